@@ -1,0 +1,89 @@
+"""Supports and linear constraints eliminated by condensation: q = q_p + T z with z the free coordinates."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+
+@dataclass
+class Condensation:
+    """q = base + T z (+ the ramp of prescribed values with the load factor)."""
+
+    T: sp.csr_matrix          # (n, nz)
+    base: np.ndarray          # (n,) values at load factor 0 (reference values of fixed coordinates)
+    target: np.ndarray        # (n,) values at load factor 1 (prescribed values)
+    free: np.ndarray          # indices of q that are independent coordinates (nz,)
+
+    def expand(self, z: np.ndarray, lam: float = 1.0) -> np.ndarray:
+        return self.base + lam * (self.target - self.base) + self.T @ z
+
+    def reduce(self, q: np.ndarray) -> np.ndarray:
+        return q[self.free]
+
+
+def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[np.ndarray, np.ndarray, float]],
+             tol: float = 1e-12) -> Condensation:
+    """Build the condensation for fixed coordinates {index: (reference value, prescribed value)} and
+    linear constraints sum_k c_k q_{i_k} = d (master-slave elimination by reduced row echelon form)."""
+    base = np.zeros(n)
+    target = np.zeros(n)
+    is_fixed = np.zeros(n, bool)
+    for i, (v0, v1) in fixed.items():
+        is_fixed[i] = True
+        base[i], target[i] = v0, v1
+    slaves: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
+    if linear:
+        cols = np.unique(np.concatenate([idx for idx, _, _ in linear]))
+        cols = cols[~is_fixed[cols]]
+        pos = {c: k for k, c in enumerate(cols)}
+        A = np.zeros((len(linear), cols.size))
+        b = np.zeros((len(linear), 2))             # right-hand sides at load factor 0 and 1
+        for r, (idx, coef, d) in enumerate(linear):
+            b[r] = d
+            for i, c in zip(idx, coef):
+                if is_fixed[i]:
+                    b[r] -= c * np.array([base[i], target[i]])   # fixed values enter the right-hand side
+                else:
+                    A[r, pos[i]] += c
+        # reduced row echelon form with partial pivoting: pivot columns become slaves
+        row = 0
+        pivots = []
+        scale = np.max(np.abs(A)) if A.size else 1.0
+        for col in range(cols.size):
+            if row == A.shape[0]:
+                break
+            p = row + int(np.argmax(np.abs(A[row:, col])))
+            if abs(A[p, col]) <= tol * scale:
+                continue
+            A[[row, p]], b[[row, p]] = A[[p, row]], b[[p, row]]
+            b[row] /= A[row, col]
+            A[row] /= A[row, col]
+            for r in range(A.shape[0]):
+                if r != row and A[r, col] != 0.0:
+                    b[r] -= A[r, col] * b[row]
+                    A[r] -= A[r, col] * A[row]
+            pivots.append(col)
+            row += 1
+        if np.any(np.abs(b[row:]) > 1e-9 * (1.0 + np.max(np.abs(b)))):
+            raise ValueError("constraints are inconsistent: after elimination a row reads 0 = "
+                             f"{b[row:][np.argmax(np.abs(b[row:]))]:.6g}")
+        for r, col in enumerate(pivots):
+            others = np.array([k for k in range(cols.size) if k not in pivots and A[r, k] != 0.0], dtype=int)
+            slaves[int(cols[col])] = (cols[others], -A[r, others], b[r].copy())
+    is_dep = is_fixed.copy()
+    for i in slaves:
+        is_dep[i] = True
+    free = np.flatnonzero(~is_dep)
+    col_of = -np.ones(n, dtype=int)
+    col_of[free] = np.arange(free.size)
+    rows, cols_, vals = list(free), list(range(free.size)), [1.0] * free.size
+    for i, (masters, coef, d) in slaves.items():
+        base[i], target[i] = d
+        for m, c in zip(masters, coef):
+            rows.append(i)
+            cols_.append(col_of[m])
+            vals.append(c)
+    T = sp.csr_matrix((vals, (rows, cols_)), shape=(n, free.size))
+    return Condensation(T, base, target, free)

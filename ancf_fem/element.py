@@ -1,0 +1,105 @@
+"""The Shabana-Yakoub 24-coordinate beam element (paper eqs. 1-2) as a scikit-fem element on MeshLine1.
+
+DOF layout (per node, 12 coordinates, node-major as in Chrono's 3243):
+
+    local index  0-2   r     position of the centre line
+                 3-5   r_x   dr/dx, axial slope (a physical gradient on any element length)
+                 6-8   r_y   dr/dy, section gradient along the section's y axis
+                 9-11  r_z   dr/dz, section gradient along the section's z axis
+
+so an element holds 24 coordinates e = [r_A, r_xA, r_yA, r_zA, r_B, r_xB, r_yB, r_zB] and the global
+index of coordinate k of mesh node n is ``12 * n + k``.  The field is
+
+    r(x, y, z) = r0(x) + y r_y(x) + z r_z(x),
+
+r0 cubic Hermite in x (from r, r_x), r_y and r_z linear in x: the polynomial of eq. 1 with n = 7.
+Written per scalar shape function s = 4 a + k (node a, vector kind k), the local DOF of component c
+is ``3 s + c``.
+
+The value of a basis function at a point is the 3x3 matrix [r0 | r_y | r_z]; ``grad`` is its
+x-derivative (shape (3, 3, 1, ...)), ``hess`` its second x-derivative.
+"""
+from __future__ import annotations
+
+import numpy as np
+from skfem.element import Element
+from skfem.element.discrete_field import DiscreteField
+from skfem.refdom import RefLine
+
+#: names of the four nodal vectors, in DOF order
+NODAL_VECTORS = ("r", "r_x", "r_y", "r_z")
+#: which column of the value matrix [r0 | r_y | r_z] each vector kind feeds
+_COLUMN = (0, 0, 1, 2)
+
+
+def scalar_shape(xi: np.ndarray, length: np.ndarray, order: int = 0) -> np.ndarray:
+    """The 8 scalar shape functions of the element, or their ``order``-th x-derivative.
+
+    ``xi`` in [0, 1] is the reference coordinate, ``length`` the signed element length (broadcast
+    with ``xi``).  Returns shape (8,) + broadcast shape, ordered s = 4 a + k: per node a the Hermite
+    position function, the Hermite slope function (scaled by the length, so that r_x is dr/dx), and
+    the linear function twice (for r_y and r_z).
+    """
+    xi, l = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(length, dtype=float))
+    one, zero = np.ones_like(xi), np.zeros_like(xi)
+    if order == 0:
+        h = [1 - 3 * xi**2 + 2 * xi**3, l * (xi - 2 * xi**2 + xi**3),
+             3 * xi**2 - 2 * xi**3, l * (xi**3 - xi**2)]
+        n = [1 - xi, xi]
+    elif order == 1:
+        h = [(-6 * xi + 6 * xi**2) / l, 1 - 4 * xi + 3 * xi**2,
+             (6 * xi - 6 * xi**2) / l, 3 * xi**2 - 2 * xi]
+        n = [-one / l, one / l]
+    elif order == 2:
+        h = [(-6 + 12 * xi) / l**2, (-4 + 6 * xi) / l,
+             (6 - 12 * xi) / l**2, (6 * xi - 2) / l]
+        n = [zero, zero]
+    elif order == 3:
+        h = [12 / l**3 * one, 6 / l**2 * one, -12 / l**3 * one, 6 / l**2 * one]
+        n = [zero, zero]
+    else:
+        return np.zeros((8,) + xi.shape)
+    return np.stack([h[0], h[1], n[0], n[0], h[2], h[3], n[1], n[1]])
+
+
+def scalar_columns() -> np.ndarray:
+    """Column of [r0 | r_y | r_z] fed by each of the 8 scalar shape functions, shape (8,)."""
+    return np.array([_COLUMN[s % 4] for s in range(8)])
+
+
+class ElementBeam3243(Element):
+    """Shabana-Yakoub ANCF beam: nodal r, r_x, r_y, r_z (12 per node), value [r0 | r_y | r_z]."""
+
+    nodal_dofs = 12
+    maxdeg = 3
+    refdom = RefLine
+    dofnames = [f"{v}^{c}" for v in NODAL_VECTORS for c in (1, 2, 3)]
+    doflocs = np.array([[0.0]] * 12 + [[1.0]] * 12)
+
+    def gbasis(self, mapping, X, i, tind=None):
+        if i < 0 or i >= 24:
+            self._index_error()
+        a, rem = divmod(i, 12)
+        kind, comp = divmod(rem, 3)
+        s = 4 * a + kind
+        xi = X[0][None, :] if X.ndim == 2 else X[0]
+        # signed element length dx/dxi: slopes r_x stay physical gradients on any element length
+        length = mapping.DF(X, tind)[0, 0]
+        phi = [scalar_shape(xi, length, k)[s] for k in range(3)]
+        col = _COLUMN[kind]
+        shape = phi[0].shape
+        value = np.zeros((3, 3) + shape)
+        grad = np.zeros((3, 3, 1) + shape)
+        hess = np.zeros((3, 3, 1, 1) + shape)
+        value[comp, col] = phi[0]
+        grad[comp, col, 0] = phi[1]
+        hess[comp, col, 0, 0] = phi[2]
+        return (DiscreteField(value=value, grad=grad, hess=hess),)
+
+
+def vector_index(node: int, vector: str) -> np.ndarray:
+    """Global indices (3,) of nodal vector ``vector`` ('r', 'r_x', 'r_y', 'r_z') of mesh node ``node``."""
+    if vector not in NODAL_VECTORS:
+        raise ValueError(f"vector must be one of {NODAL_VECTORS}, got {vector!r}")
+    k = NODAL_VECTORS.index(vector)
+    return 12 * int(node) + 3 * k + np.arange(3)

@@ -1,0 +1,163 @@
+"""Vectorized hot path of the continuum energy: the integrand of ``forms.continuum`` contracted with
+scikit-fem's basis arrays over all elements at once (no Python loop over elements).
+
+Arrange the element coordinates as Q (8 scalar shape functions, 3 components) and map the shape
+gradients of each integration point to beam axes, B_p = Ghat_p T_p (8, 3) with T = J0^-1 R0. Then
+F_p = Q^T B_p, and with the Gram matrix g = Q Q^T (8, 8) of the element the St. Venant-Kirchhoff
+energy is a fixed quartic in Q.  All integration points (section and centre-line sets) fold into
+one reference tensor per element, built once:
+
+    X[a, b, c, d] = sum_p w_p B_aK B_bL C_KLMN B_cM B_dN,   L[a, b] = sum_p w_p B_aK C_KLMM B_bL,
+    c0 = sum_p w_p C_KKMM,
+
+so that, exactly,
+
+    U            = (g:X:g - 2 L:g + c0) / 8
+    Kg[s, t]     = (X[s, t, :, :] : g - L[s, t]) / 2          (geometric part, = sum_p w B S B^T)
+    R[s, c]      = sum_t Kg[s, t] Q[t, c]                       (dU/dQ)
+    K[(s,c),(t,d)] = sum_uv Q[u, c] Q[v, d] X[u, s, v, t] + Kg[s, t] delta_cd.
+
+The local DOF (s, c) is 3 s + c, the element's own ordering. Elements with the same reference data
+(a uniform straight or circular beam) share one X.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from forms.continuum import VOIGT, stress_tensor, strain_voigt
+from forms.field import section_triad
+
+
+@dataclass
+class PointSet:
+    """Integration points of one elasticity set of one beam."""
+
+    B: np.ndarray        # (nel, P, 8, 3) shape gradients in beam axes
+    w: np.ndarray        # (nel, P) weights incl. det J0
+    D: np.ndarray        # (6, 6)
+
+
+def scalar_basis_arrays(basis) -> tuple[np.ndarray, np.ndarray]:
+    """Values and x-derivatives of the 8 scalar shape functions from scikit-fem's basis arrays:
+    phi (8, 3 columns, nel, nq) of [r0 | r_y | r_z] and dphi likewise."""
+    phi = np.stack([basis.basis[3 * s][0][0] for s in range(8)])          # component 0 of DOF 3 s
+    dphi = np.stack([basis.basis[3 * s][0].grad[0, :, 0] for s in range(8)])
+    return phi, dphi
+
+
+def reference_gradient(phi, dphi, q0e, y, z):
+    """Ghat (nel, nq, 8, 3) at section point (y, z) and the reference J0 (nel, nq, 3, 3)."""
+    g = np.stack([dphi[:, 0] + y * dphi[:, 1] + z * dphi[:, 2], phi[:, 1], phi[:, 2]], axis=-1)  # (8, nel, nq, 3)
+    G = np.moveaxis(g, 0, 2)                                                                    # (nel, nq, 8, 3)
+    J0 = np.einsum("esc,eqsK->eqcK", q0e, G)
+    return G, J0
+
+
+def build_point_sets(basis, q0_beam: np.ndarray, section, sets, weights_axial) -> list[PointSet]:
+    """Precompute the point sets of one beam (reference-only data, built once)."""
+    phi, dphi = scalar_basis_arrays(basis)
+    q0e = q0_beam[basis.element_dofs.T].reshape(-1, 8, 3)
+    dx = np.abs(basis.mapping.DF(basis.X)[0, 0]) * weights_axial[None, :]            # (nel, nq)
+    # reference section frame R0 at the centre line of each axial point
+    _, J00 = reference_gradient(phi, dphi, q0e, 0.0, 0.0)
+    R0 = np.moveaxis(section_triad(np.moveaxis(J00[..., 1], -1, 0), np.moveaxis(J00[..., 2], -1, 0)), (0, 1), (-2, -1))
+    out = []
+    for kind, D in sets:
+        pts = list(zip(*section.rule(4))) if kind == "section" else [(0.0, 0.0, section.area)]
+        Bs, ws = [], []
+        for y, z, wa in pts:
+            G, J0 = reference_gradient(phi, dphi, q0e, y, z)
+            det = np.linalg.det(J0)
+            if np.any(det <= 0.0):
+                raise ValueError("reference configuration is inverted (det J0 <= 0): section vectors r_y, r_z and "
+                                 "slope r_x must form a right-handed frame")
+            T = np.linalg.solve(J0, R0)                                                       # J0^-1 R0
+            Bs.append(G @ T)
+            ws.append(dx * wa * det)
+        out.append(PointSet(np.concatenate(Bs, axis=1), np.concatenate(ws, axis=1), np.asarray(D, float)))
+    return out
+
+
+
+@dataclass
+class ReferenceTensors:
+    """X (ntypes, 64, 64), L (ntypes, 64), c0 (ntypes,) and the type of each element (nel,)."""
+
+    X: np.ndarray
+    L: np.ndarray
+    c0: np.ndarray
+    kind: np.ndarray
+
+    @property
+    def groups(self) -> list[tuple[int, np.ndarray]]:
+        order = np.argsort(self.kind, kind="stable")
+        bounds = np.flatnonzero(np.diff(self.kind[order])) + 1
+        return [(int(self.kind[g[0]]), g) for g in np.split(order, bounds)]
+
+
+def _voigt_pairs(B: np.ndarray) -> np.ndarray:
+    """Ysym[..., (a, b), v] = B_aK B_bL symmetrized in Voigt form (engineering shears); (..., 64, 6)."""
+    out = np.empty(B.shape[:-2] + (8, 8, 6))
+    for v, (i, j) in enumerate(VOIGT):
+        bi, bj = B[..., :, i], B[..., :, j]
+        out[..., v] = bi[..., :, None] * bj[..., None, :]
+        if i != j:
+            out[..., v] += bj[..., :, None] * bi[..., None, :]
+    return out.reshape(B.shape[:-2] + (64, 6))
+
+
+def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> ReferenceTensors:
+    """Fold the point sets of one beam into its reference tensors (once per distinct element)."""
+    nel = point_sets[0].B.shape[0]
+    # elements with equal reference data share one tensor
+    sig = np.concatenate([np.concatenate([ps.B.reshape(nel, -1), ps.w], axis=1) for ps in point_sets], axis=1)
+    scale = np.max(np.abs(sig), axis=0, keepdims=True) + 1e-300
+    key = np.round(sig / scale / dedupe_tol).astype(np.int64)
+    _, first, kind = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    X = np.zeros((first.size, 64, 64))
+    L = np.zeros((first.size, 64))
+    c0 = np.zeros(first.size)
+    unit = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    for ps in point_sets:
+        B, w = ps.B[first], ps.w[first]
+        Y = _voigt_pairs(B)                                          # (nt, P, 64, 6)
+        YD = Y @ ps.D
+        X += np.einsum("epav,epbv,ep->eab", YD, Y, w, optimize=True)
+        L += np.einsum("epav,v,ep->ea", YD, unit, w)
+        c0 += np.sum(w, axis=1) * (unit @ ps.D @ unit)
+    return ReferenceTensors(X, L, c0, kind.reshape(-1))
+
+
+def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2):
+    """Energy (nel,), residual dU/de (nel, 24) and tangent d2U/de2 (nel, 24, 24) of elements with
+    coordinates qe (nel, 24). ``order`` 0: energy only; 1: and residual; 2: and tangent."""
+    nel = qe.shape[0]
+    Q = qe.reshape(nel, 8, 3)
+    U = np.empty(nel)
+    R = np.empty((nel, 8, 3)) if order >= 1 else None
+    K = np.empty((nel, 8, 3, 8, 3)) if order >= 2 else None
+    for k, idx in ref.groups:
+        X, L = ref.X[k], ref.L[k]
+        Qg = Q[idx]
+        n = idx.size
+        g = np.matmul(Qg, Qg.transpose(0, 2, 1)).reshape(n, 64)
+        Xg = g @ X                                                   # X is symmetric in (ab) <-> (cd)
+        U[idx] = (np.einsum("ea,ea->e", g, Xg) - 2.0 * g @ L + ref.c0[k]) / 8.0
+        if order < 1:
+            continue
+        Kg = (0.5 * (Xg - L)).reshape(n, 8, 8)
+        R[idx] = np.matmul(Kg, Qg)
+        if order < 2:
+            continue
+        # Y[e, c, s, v, t] = sum_u Q[e, u, c] X[u, s, v, t]   (one GEMM for the whole group)
+        Y = (Qg.transpose(0, 2, 1).reshape(n * 3, 8) @ X.reshape(8, 512)).reshape(n, 3, 8, 8, 8)
+        # Km[e, c, s, t, d] = sum_v Y[e, c, s, v, t] Q[e, v, d]
+        Km = np.matmul(Y.transpose(0, 1, 2, 4, 3).reshape(n, 192, 8), Qg).reshape(n, 3, 8, 8, 3)
+        Km = Km.transpose(0, 2, 1, 3, 4)
+        for c in range(3):
+            Km[:, :, c, :, c] += Kg
+        K[idx] = Km
+    U, R = U, (R.reshape(nel, 24) if R is not None else None)
+    return U, R, (K.reshape(nel, 24, 24) if K is not None else None)

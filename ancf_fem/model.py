@@ -1,0 +1,354 @@
+"""The assembled model: beams with their scikit-fem bases, the elastic energy, mass, loads and supports."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import skfem
+from skfem import asm
+
+from forms.continuum import elasticity_sets
+from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
+from forms.mass import mass as mass_form
+
+from . import kernel
+from .constraints import Condensation, condense
+from .element import NODAL_VECTORS, ElementBeam3243, scalar_columns
+from .geometry import Beam, _vector
+
+ELASTIC_MODELS = ("continuum", "structural")
+
+
+def gauss_line(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre rule with n points on the reference line [0, 1]."""
+    x, w = np.polynomial.legendre.leggauss(int(n))
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+@dataclass
+class _Discretization:
+    """What the model keeps per beam: offset of its coordinates, scikit-fem basis, element DOFs."""
+
+    beam: Beam
+    offset: int
+    basis: skfem.CellBasis
+    weights: np.ndarray
+    element_dofs: np.ndarray            # (nel, 24) global indices
+    energy: object = None               # element energy evaluator (built on first use)
+
+
+@dataclass
+class _PointLoad:
+    beam: Beam
+    s: float
+    vector: np.ndarray
+    y: float = 0.0
+    z: float = 0.0
+    moment: bool = False
+
+
+class Model:
+    """Beams, elastic model, supports and loads. Coordinates of all beams are stacked beam after beam,
+    each node-major r, r_x, r_y, r_z (see ``ancf_fem.element``)."""
+
+    def __init__(self, beams, elastic: str = "continuum", *, poisson_remedy: bool = True,
+                 shear_correction: bool = True, axial_points: int = 5, rotary_inertia: bool = True,
+                 structural_terms=None, structural_stiffness=None) -> None:
+        beams = [beams] if isinstance(beams, Beam) else list(beams)
+        if not beams:
+            raise ValueError("beams must hold at least one Beam, got an empty list")
+        for b in beams:
+            if not isinstance(b, Beam):
+                raise ValueError(f"beams must be ancf_fem.Beam objects, got {b!r}")
+        names = [b.name for b in beams]
+        if len(set(names)) != len(names):
+            raise ValueError(f"beam names must be unique, got {names}")
+        if elastic not in ELASTIC_MODELS:
+            raise ValueError(f"elastic must be one of {ELASTIC_MODELS}, got {elastic!r}")
+        if isinstance(axial_points, bool) or not isinstance(axial_points, (int, np.integer)) or not 1 <= axial_points <= 20:
+            raise ValueError(f"axial_points must be an integer in 1..20, got {axial_points!r}")
+        self.beams = beams
+        self.elastic = elastic
+        self.poisson_remedy = bool(poisson_remedy)
+        self.shear_correction = bool(shear_correction)
+        self.rotary_inertia = bool(rotary_inertia)
+        self.axial_points = int(axial_points)
+        self.structural_terms = structural_terms
+        self.structural_stiffness = structural_stiffness
+        X, W = gauss_line(self.axial_points)
+        self._disc: dict[str, _Discretization] = {}
+        offset = 0
+        for b in beams:
+            basis = skfem.CellBasis(b.mesh(), ElementBeam3243(), quadrature=(X[None, :], W), disable_doflocs=True)
+            self._disc[b.name] = _Discretization(b, offset, basis, W, basis.element_dofs.T + offset)
+            offset += b.ndofs
+        self.n = offset
+        self._fixed: dict[int, tuple[float, float]] = {}
+        self._linear: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self._point_loads: list[_PointLoad] = []
+        self._gravity: np.ndarray | None = None
+        self._line_loads: list[tuple[Beam, np.ndarray]] = []
+        self._mass = None
+        self._f_dead = None
+        self._pattern = None
+        self._condensation = None
+
+    # ---- bookkeeping ------------------------------------------------------------------------
+    def beam(self, beam) -> Beam:
+        """The Beam object for a Beam or its name."""
+        key = beam.name if isinstance(beam, Beam) else beam
+        if key not in self._disc or (isinstance(beam, Beam) and self._disc[key].beam is not beam):
+            raise ValueError(f"beam {getattr(beam, 'name', beam)!r} is not part of this model "
+                             f"(beams: {[b.name for b in self.beams]})")
+        return self._disc[key].beam
+
+    def offset(self, beam) -> int:
+        return self._disc[self.beam(beam).name].offset
+
+    def beam_state(self, q: np.ndarray, beam) -> np.ndarray:
+        """The coordinates (12 * nodes,) of one beam in a model state."""
+        b = self.beam(beam)
+        o = self.offset(b)
+        return np.asarray(q)[o:o + b.ndofs]
+
+    def dofs(self, beam, node) -> dict[str, np.ndarray]:
+        """Global indices of the nodal vectors r, r_x, r_y, r_z of a node (index, 'start', 'end' or arc length)."""
+        b = self.beam(beam)
+        if isinstance(node, (int, np.integer)) and not isinstance(node, bool):
+            if not 0 <= node < b.nodes:
+                raise ValueError(f"node must lie in 0..{b.nodes - 1} for beam {b.name!r}, got {node!r}")
+            i = int(node)
+        else:
+            i = b.node_at(node, "node")
+        base = self.offset(b) + 12 * i
+        return {v: base + 3 * k + np.arange(3) for k, v in enumerate(NODAL_VECTORS)}
+
+    def reference_state(self) -> np.ndarray:
+        """Reference nodal coordinates of all beams, (n,)."""
+        return np.concatenate([b.reference_state() for b in self.beams])
+
+    def _check_state(self, q) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise ValueError(f"q must have shape ({self.n},), got {q.shape}")
+        return q
+
+    # ---- elastic energy ---------------------------------------------------------------------
+    def _energy(self, d: _Discretization):
+        if d.energy is None:
+            b = d.beam
+            q0 = b.reference_state()
+            if self.elastic == "continuum":
+                sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
+                ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights))
+                d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)
+            else:
+                from .structural import structural_evaluator
+                d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms)
+        return d.energy
+
+    def _assemble_pattern(self):
+        if self._pattern is None:
+            rows = np.concatenate([np.repeat(d.element_dofs, 24, axis=1).ravel() for d in self._disc.values()])
+            cols = np.concatenate([np.tile(d.element_dofs, (1, 24)).ravel() for d in self._disc.values()])
+            key = rows.astype(np.int64) * self.n + cols
+            uniq, inverse = np.unique(key, return_inverse=True)
+            r, c = np.divmod(uniq, self.n)
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=self.n))])
+            self._pattern = (indptr, c.astype(np.int32), inverse.reshape(-1))
+        return self._pattern
+
+    def internal(self, q, order: int = 2):
+        """Strain energy U, its gradient dU/dq (n,) and Hessian (scipy.sparse CSR) at state q."""
+        q = self._check_state(q)
+        U = 0.0
+        R = np.zeros(self.n) if order >= 1 else None
+        Ks = []
+        for d in self._disc.values():
+            Ue, Re, Ke = self._energy(d)(q[d.element_dofs], order)
+            U += float(np.sum(Ue))
+            if order >= 1:
+                np.add.at(R, d.element_dofs, Re)
+            if order >= 2:
+                Ks.append(Ke.reshape(-1))
+        K = None
+        if order >= 2:
+            indptr, indices, inverse = self._assemble_pattern()
+            data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
+            K = sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
+        return U, R, K
+
+    def strain_energy(self, q) -> float:
+        return self.internal(q, 0)[0]
+
+    def elastic_force(self, q) -> np.ndarray:
+        """Generalized elastic force Q = -dU/dq (paper eq. 37)."""
+        return -self.internal(q, 1)[1]
+
+    def tangent_stiffness(self, q) -> sp.csr_matrix:
+        """d2U/dq2 at state q (the elastic part of the iteration matrix)."""
+        return self.internal(q, 2)[2]
+
+    # ---- mass -------------------------------------------------------------------------------
+    def _assemble_bilinear(self, make_form) -> sp.csr_matrix:
+        blocks = []
+        for d in self._disc.values():
+            b = d.beam
+            Mb = asm(make_form(b), d.basis, q0=d.basis.interpolate(b.reference_state()))
+            blocks.append(Mb)
+        return sp.block_diag(blocks, format="csr")
+
+    def mass_matrix(self, rotary: bool | None = None, translational: bool = True) -> sp.csr_matrix:
+        """Constant mass matrix M = int rho S^T S dV (eq. 24), assembled once by scikit-fem.
+        ``rotary`` None follows the model's ``rotary_inertia`` switch."""
+        rot = self.rotary_inertia if rotary is None else bool(rotary)
+        if (rot, translational) == (self.rotary_inertia, True):
+            if self._mass is None:
+                self._mass = self._assemble_bilinear(lambda b: mass_form(b.section, b.material.rho, True, rot))
+            return self._mass
+        return self._assemble_bilinear(lambda b: mass_form(b.section, b.material.rho, translational, rot))
+
+    # ---- supports ---------------------------------------------------------------------------
+    def _fix(self, idx: np.ndarray, values: np.ndarray | None = None) -> None:
+        q0 = self.reference_state()
+        vals = q0[idx] if values is None else values
+        for i, v in zip(idx, vals):
+            self._fixed[int(i)] = (float(q0[i]), float(v))
+        self._condensation = None
+
+    def clamp(self, beam, where="start") -> None:
+        """Clamp a node: r, r_y and r_z fixed at their reference values; r_x stays free so that axial
+        strain and shear at the root are not suppressed."""
+        d = self.dofs(beam, where)
+        self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
+
+    def fix_all(self, beam, where="start") -> None:
+        """Fix all 12 coordinates of a node (also r_x: over-constrains axial strain at the root)."""
+        d = self.dofs(beam, where)
+        self._fix(np.concatenate([d[v] for v in NODAL_VECTORS]))
+
+    def pin(self, beam, where="start") -> None:
+        """Pin a node: position fixed, gradients free."""
+        self._fix(self.dofs(beam, where)["r"])
+
+    def prescribe(self, beam, where, vector: str, value) -> None:
+        """Prescribe nodal vector ``vector`` ('r', 'r_x', 'r_y', 'r_z') of a node; static solves ramp it from
+        its reference value with the load factor."""
+        if vector not in NODAL_VECTORS:
+            raise ValueError(f"vector must be one of {NODAL_VECTORS}, got {vector!r}")
+        self._fix(self.dofs(beam, where)[vector], _vector("value", value))
+
+    def constrain(self, indices, coefficients, rhs: float = 0.0) -> None:
+        """General linear constraint sum_k coefficients[k] * q[indices[k]] = rhs."""
+        idx = np.asarray(indices, dtype=int).reshape(-1)
+        c = np.asarray(coefficients, dtype=float).reshape(-1)
+        if idx.size != c.size or idx.size == 0:
+            raise ValueError(f"indices and coefficients must be non-empty and of equal length, got {idx.size} and {c.size}")
+        if np.any(idx < 0) or np.any(idx >= self.n):
+            raise ValueError(f"indices must lie in 0..{self.n - 1}, got {idx.tolist()}")
+        if not (np.all(np.isfinite(c)) and math.isfinite(float(rhs))):
+            raise ValueError(f"coefficients and rhs must be finite, got {c.tolist()}, {rhs!r}")
+        self._linear.append((idx, c, float(rhs)))
+        self._condensation = None
+
+    def connect(self, beam_a, where_a, beam_b, where_b, vectors=NODAL_VECTORS) -> None:
+        """Rigidly connect two nodes (equal r, r_x, r_y, r_z), e.g. beams meeting at a joint; a hinge
+        connects only ('r',) or a subset."""
+        da, db = self.dofs(beam_a, where_a), self.dofs(beam_b, where_b)
+        for v in vectors:
+            for i, j in zip(da[v], db[v]):
+                self.constrain([i, j], [1.0, -1.0], 0.0)
+
+    def condensation(self) -> Condensation:
+        if self._condensation is None:
+            self._condensation = condense(self.n, self._fixed, self._linear)
+        return self._condensation
+
+    # ---- loads ------------------------------------------------------------------------------
+    def force(self, beam, where, F, y: float = 0.0, z: float = 0.0) -> None:
+        """Dead force F (global axes) at the material point (s, y, z) of a beam (s: 'start', 'end', number)."""
+        b = self.beam(beam)
+        s = b.arc_length(where, "where")
+        y, z = float(y), float(z)
+        if not (math.isfinite(y) and math.isfinite(z)):
+            raise ValueError(f"y and z must be finite, got y={y!r}, z={z!r}")
+        self._point_loads.append(_PointLoad(b, s, _vector("F", F), y, z))
+        self._f_dead = None
+
+    def moment(self, beam, where, M) -> None:
+        """Dead moment M in global axes at a centre-line point; its generalized force acts through the
+        current section gradients and carries a load stiffness."""
+        b = self.beam(beam)
+        self._point_loads.append(_PointLoad(b, b.arc_length(where, "where"), _vector("M", M), moment=True))
+
+    def gravity(self, g) -> None:
+        """Gravity acceleration g (global axes) acting on all beams as a body force."""
+        self._gravity = _vector("g", g)
+        self._f_dead = None
+
+    def line_load(self, beam, q) -> None:
+        """Distributed dead load q (force per reference length) on the centre line of a beam."""
+        self._line_loads.append((self.beam(beam), _vector("q", q)))
+        self._f_dead = None
+
+    @property
+    def has_moments(self) -> bool:
+        return any(p.moment for p in self._point_loads)
+
+    def dead_load(self) -> np.ndarray:
+        """The state-independent generalized external force (n,), assembled once."""
+        if self._f_dead is None:
+            f = np.zeros(self.n)
+            cols = scalar_columns()
+            for p in self._point_loads:
+                if p.moment:
+                    continue
+                dofs, N = p.beam.shape_at(p.s)
+                w = point_force_weights(N, cols, p.y, p.z)[0]
+                np.add.at(f, self.offset(p.beam) + dofs[0], np.outer(w, p.vector).ravel())
+            for d in self._disc.values():
+                b = d.beam
+                q0i = d.basis.interpolate(b.reference_state())
+                if self._gravity is not None:
+                    f[d.offset:d.offset + b.ndofs] += asm(gravity_form(b.section, b.material.rho, self._gravity), d.basis, q0=q0i)
+                for lb, qv in self._line_loads:
+                    if lb is b:
+                        f[d.offset:d.offset + b.ndofs] += asm(line_load(qv), d.basis)
+            self._f_dead = f
+        return self._f_dead
+
+    def external_force(self, q, jacobian: bool = False):
+        """Generalized external force Q_ext(q) (n,) and, if asked, dQ_ext/dq (sparse; moments only)."""
+        f = self.dead_load().copy()
+        rows, cols_, vals = [], [], []
+        columns = scalar_columns()
+        for p in self._point_loads:
+            if not p.moment:
+                continue
+            dofs, N = p.beam.shape_at(p.s, 0)
+            _, dN = p.beam.shape_at(p.s, 1)
+            gd = self.offset(p.beam) + dofs[0]
+            Qm, dQ = point_moment(p.vector, N[0], dN[0], columns, np.asarray(q)[gd].reshape(8, 3))
+            np.add.at(f, gd, Qm.ravel())
+            if jacobian:
+                rows.append(np.repeat(gd, 24))
+                cols_.append(np.tile(gd, 24))
+                vals.append(dQ.ravel())
+        if not jacobian:
+            return f
+        J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols_))), shape=(self.n, self.n))
+             if vals else sp.csr_matrix((self.n, self.n)))
+        return f, J
+
+    # ---- results ----------------------------------------------------------------------------
+    def position(self, q, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+        """Position (3,) of material point (s, y, z) of a beam in state q."""
+        b = self.beam(beam)
+        s = b.arc_length(where, "where")
+        f = b.field(self.beam_state(q, b), [s])
+        return f["r"][0] + y * f["r_y"][0] + z * f["r_z"][0]
+
+    def __repr__(self) -> str:
+        return f"Model({len(self.beams)} beams, n={self.n}, elastic={self.elastic!r})"

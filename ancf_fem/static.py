@@ -1,0 +1,154 @@
+"""Static equilibrium: Newton's method with load stepping, step cut-back and line search, and the
+linear solve about the reference configuration."""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+
+class SolverError(RuntimeError):
+    """A solver did not converge; ``history`` holds what it did (load steps, iterations, residuals)."""
+
+    def __init__(self, message: str, history: list | None = None, state: np.ndarray | None = None):
+        super().__init__(message)
+        self.history = history or []
+        self.state = state
+
+
+@dataclass
+class StaticResult:
+    """Converged static state and how it was reached."""
+
+    model: object
+    state: np.ndarray
+    load_factors: list[float] = field(default_factory=list)
+    states: list[np.ndarray] = field(default_factory=list)
+    history: list[dict] = field(default_factory=list)
+
+    def position(self, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+        """Position (3,) of a material point in the final state."""
+        return self.model.position(self.state, beam, where, y, z)
+
+    def displacement(self, beam, where) -> np.ndarray:
+        return self.position(beam, where) - self.model.position(self.model.reference_state(), beam, where)
+
+    @property
+    def iterations(self) -> int:
+        return sum(h["iterations"] for h in self.history if h["converged"])
+
+
+def _residual(model, cond, z, lam):
+    q = cond.expand(z, lam)
+    if model.has_moments:
+        f, dF = model.external_force(q, jacobian=True)
+    else:
+        f, dF = model.external_force(q), None
+    _, dU, K = model.internal(q, 2)
+    r = dU - lam * f
+    if dF is not None:
+        K = K - lam * dF
+    T = cond.T
+    return q, T.T @ r, T.T @ f, (T.T @ K @ T).tocsc()
+
+
+def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
+                 line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
+                 q_start: np.ndarray | None = None, stream=None) -> StaticResult:
+    """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
+    coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
+    SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
+    the first residual of the step) together with a small increment."""
+    if isinstance(load_steps, bool) or not isinstance(load_steps, (int, np.integer)) or load_steps < 1:
+        raise ValueError(f"load_steps must be an integer >= 1, got {load_steps!r}")
+    if not (math.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite positive number, got {tol!r}")
+    out = stream if stream is not None else sys.stdout
+    cond = model.condensation()
+    q = model.reference_state() if q_start is None else np.asarray(q_start, float).copy()
+    z = cond.reduce(q).copy()
+    lam, dlam = 0.0, 1.0 / load_steps
+    res = StaticResult(model, q.copy())
+    qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    while lam < 1.0 - 1e-14:
+        target = min(1.0, lam + dlam)
+        zt, ok, norms = z.copy(), False, []
+        for it in range(max_iter):
+            q, r, fr, K = _residual(model, cond, zt, target)
+            rn = float(np.linalg.norm(r))
+            norms.append(rn)
+            if not np.isfinite(rn):
+                break
+            fscale = max(target * float(np.linalg.norm(fr)), norms[0], 1e-300)
+            if it == 0:
+                # round-off floor of the residual: eps |K| |q| (slender beams cannot go below it)
+                floor = 10.0 * np.finfo(float).eps * float(abs(K).sum(axis=1).max()) * \
+                    float(np.max(np.abs(q))) * math.sqrt(K.shape[0])
+            if it > 0 and rn <= max(tol * fscale, floor) and step_norm <= 1e-8 * qscale:
+                ok = True
+                break
+            try:
+                dz = spla.spsolve(K, -r)
+            except Exception:  # singular iteration matrix
+                break
+            if not np.all(np.isfinite(dz)):
+                break
+            alpha = 1.0
+            if line_search and it > 0:
+                for _ in range(6):
+                    _, r_try, _, _ = _residual_light(model, cond, zt + alpha * dz, target)
+                    if np.linalg.norm(r_try) <= (1.0 - 1e-4 * alpha) * rn or alpha < 0.05:
+                        break
+                    alpha *= 0.5
+            zt = zt + alpha * dz
+            step_norm = float(np.max(np.abs(alpha * dz)))
+            if step_norm <= 1e-14 * qscale and rn <= 1e-4 * fscale:
+                # increment at round-off: the residual is as small as the conditioning allows
+                q = cond.expand(zt, target)
+                ok = True
+                norms.append(float(np.linalg.norm(_residual_light(model, cond, zt, target)[1])))
+                break
+        entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok}
+        res.history.append(entry)
+        if verbose:
+            print(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
+                  f"{'' if ok else '  (not converged, cutting step)'}", file=out)
+        if ok:
+            z, lam = zt, target
+            res.load_factors.append(lam)
+            res.states.append(cond.expand(z, lam))
+            if it <= 4 and dlam < 1.0 / load_steps:
+                dlam = min(2.0 * dlam, 1.0 / load_steps)
+        else:
+            dlam *= 0.5
+            if dlam < min_step:
+                raise SolverError(
+                    f"static solve failed at load factor {target:.6g} (step {dlam * 2:.3g} after cut-backs): "
+                    f"{len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history, cond.expand(z, lam))
+    res.state = cond.expand(z, 1.0)
+    return res
+
+
+def _residual_light(model, cond, z, lam):
+    """Residual only (no tangent), for the line search."""
+    q = cond.expand(z, lam)
+    f = model.external_force(q)
+    _, dU, _ = model.internal(q, 1)
+    return q, cond.T.T @ (dU - lam * f), None, None
+
+
+def solve_linear(model) -> StaticResult:
+    """Linear static solve about the reference configuration: K0 dq = Q_ext (small loads)."""
+    cond = model.condensation()
+    q0 = model.reference_state()
+    z0 = cond.reduce(q0)
+    q, r, _, K = _residual(model, cond, z0, 1.0)
+    dz = spla.spsolve(K, -r)
+    res = StaticResult(model, cond.expand(z0 + dz, 1.0), [1.0])
+    res.states.append(res.state)
+    res.history.append({"load_factor": 1.0, "iterations": 1, "residuals": [float(np.linalg.norm(r))], "converged": True})
+    return res
