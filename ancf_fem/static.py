@@ -57,7 +57,7 @@ def _residual(model, cond, z, lam):
 
 
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
-                 line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
+                 line_search: bool = True, predictor: bool = False, min_step: float = 1e-5, verbose: bool = False,
                  q_start: np.ndarray | None = None, stream=None) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
@@ -72,11 +72,15 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     q = model.reference_state() if q_start is None else np.asarray(q_start, float).copy()
     z = cond.reduce(q).copy()
     lam, dlam = 0.0, 1.0 / load_steps
+    z_prev, lam_prev = None, 0.0
     res = StaticResult(model, q.copy())
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
         zt, ok, norms = z.copy(), False, []
+        if predictor and z_prev is not None:
+            # secant predictor: extrapolate the last converged increment along the path
+            zt = z + (target - lam) / (lam - lam_prev) * (z - z_prev)
         for it in range(max_iter):
             q, r, fr, K = _residual(model, cond, zt, target)
             rn = float(np.linalg.norm(r))
@@ -97,13 +101,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                 break
             if not np.all(np.isfinite(dz)):
                 break
-            alpha = 1.0
-            if line_search and it > 0:
-                for _ in range(6):
-                    _, r_try, _, _ = _residual_light(model, cond, zt + alpha * dz, target)
-                    if np.linalg.norm(r_try) <= (1.0 - 1e-4 * alpha) * rn or alpha < 0.05:
-                        break
-                    alpha *= 0.5
+            alpha = _line_search(model, cond, zt, dz, r, target) if line_search and it > 0 else 1.0
             zt = zt + alpha * dz
             step_norm = float(np.max(np.abs(alpha * dz)))
             if step_norm <= 1e-14 * qscale and rn <= 1e-4 * fscale:
@@ -118,6 +116,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             print(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
                   f"{'' if ok else '  (not converged, cutting step)'}", file=out)
         if ok:
+            z_prev, lam_prev = z, lam
             z, lam = zt, target
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
@@ -131,6 +130,20 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                     f"{len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history, cond.expand(z, lam))
     res.state = cond.expand(z, 1.0)
     return res
+
+
+def _line_search(model, cond, z, dz, r0, lam, max_tries: int = 8) -> float:
+    """Safeguard of the Newton step: halve it while the trial residual is not finite (an inverted
+    section) or exceeds 1e8 times the current one; ANCF iterations legitimately pass through large
+    axial residuals, so a norm-decrease rule would stall them."""
+    rn = float(np.linalg.norm(r0))
+    a = 1.0
+    for _ in range(max_tries):
+        rt = float(np.linalg.norm(_residual_light(model, cond, z + a * dz, lam)[1]))
+        if np.isfinite(rt) and rt <= 1e8 * max(rn, 1e-300):
+            return a
+        a *= 0.5
+    return a
 
 
 def _residual_light(model, cond, z, lam):

@@ -1,4 +1,4 @@
-"""Objective structural energy density of eq. 27 (strains, curvatures, section stiffness) with its exact gradient and Hessian."""
+"""Structural energy density of eq. 27 in objective strains and curvatures, with exact gradient and Hessian."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -118,6 +118,10 @@ def _invariants(X: Array, names: tuple[str, ...]) -> tuple[dict[str, Array], Arr
     return values, c
 
 
+# (coefficient c (n,), times yz?, α, β): one weighted coefficient function c [yz] yy^α Q^β.
+_Weighted = tuple[Array, bool, float, float]
+
+
 class _Metric:
     """The coefficient functions f = [yz] yy^α Q^β of the measures (Q = yy zz − yz² = |r_y × r_z|²) and
     weighted sums Σ c_f ∇f, Σ c_f ∇²f of their derivatives with respect to (yy, zz, yz), in closed form.
@@ -154,13 +158,13 @@ class _Metric:
         P = self.power(alpha, beta)
         return self.yz * P if with_yz else P
 
-    def _sums(self, weighted: list[tuple[Array, bool, float, float]]) -> Iterator[tuple[Array, Array, bool, float, float]]:
-        """Yield (c P, c yz^δ P, δ, α, β) for weighted = [(c, δ, α, β), ...]."""
+    def _sums(self, weighted: list[_Weighted]) -> Iterator[tuple[Array, Array, bool, float, float]]:
+        """(c P, c yz^δ P, δ, α, β) for each (c, δ, α, β) in weighted."""
         for c, with_yz, alpha, beta in weighted:
             cP = c * self.power(alpha, beta)
             yield cP, (cP * self.yz if with_yz else cP), with_yz, alpha, beta
 
-    def grad(self, weighted: list[tuple[Array, bool, float, float]]) -> Array:
+    def grad(self, weighted: list[_Weighted]) -> Array:
         """Σ c ∇f, (n, 3)."""
         A, B, C = (np.zeros_like(self.yy) for _ in range(3))
         for cP, cyP, with_yz, alpha, beta in self._sums(weighted):
@@ -173,7 +177,7 @@ class _Metric:
         g[:, 2] += C
         return g
 
-    def hess(self, weighted: list[tuple[Array, bool, float, float]]) -> Array:
+    def hess(self, weighted: list[_Weighted]) -> Array:
         """Σ c ∇²f, (n, 3, 3)."""
         a1, a2, a3, a4, b1, b2 = (np.zeros_like(self.yy) for _ in range(6))
         for cP, cyP, with_yz, alpha, beta in self._sums(weighted):
@@ -328,12 +332,15 @@ def structural_density(
     HW = np.zeros((n, nI, nI)) if order >= 2 else None    # ∂²W/∂I²
 
     if measures:
+        metric = _Metric(inv["yy"], inv["zz"], inv["yz"], order)
+        if np.any(~(metric.Q > 0.0)):
+            raise ValueError("degenerate section: r_y and r_z must be finite and not parallel (r_y × r_z ≠ 0)")
         Gamma0, K0, _ = reference
         ref = np.concatenate([_per_point(Gamma0, lead, (3,)), _per_point(K0, lead, (3,))], axis=1)
-        metric = _Metric(inv["yy"], inv["zz"], inv["yz"], order)
-        k = np.stack([_per_point(getattr(stiffness, m.stiffness), lead) for m in measures], axis=1)
-        delta = np.stack([_measure_value(m, inv, metric) for m in measures], axis=1) - ref[:, [m.slot for m in measures]]
-        W += 0.5 * np.einsum("nm,nm->n", k, delta * delta)
+        ref = ref[:, [m.slot for m in measures]]
+        stiff = np.stack([_per_point(getattr(stiffness, m.stiffness), lead) for m in measures], axis=1)
+        delta = np.stack([_measure_value(m, inv, metric) for m in measures], axis=1) - ref
+        W += 0.5 * np.einsum("nm,nm->n", stiff, delta * delta)
     if measures and order >= 1:
         # m = Σ sign ℓ f(yy, zz, yz) is linear in each ℓ: ∂m/∂ℓ = sign f, ∂m/∂(yy, zz, yz) = Σ sign ℓ ∇f.
         G = np.zeros((n, len(measures), nI))
@@ -341,16 +348,16 @@ def structural_density(
             G[:, row, :3] = metric.grad([(s * inv[lin], d, a, b) for lin, s, d, a, b in m.terms])
             for lin, s, d, a, b in m.terms:
                 G[:, row, index[lin]] += s * metric.value(d, a, b)
-        kd = k * delta
+        kd = stiff * delta
         gW += np.einsum("nm,nmi->ni", kd, G)
     if measures and order >= 2:
         # 1/2 k δ² has Hessian k ∇m ∇mᵀ + k δ ∇²m; ∇²m has only the (metric, metric) block
         # Σ sign ℓ ∇²f and the (metric, ℓ) blocks sign ∇f, since m is linear in ℓ.
-        HW += np.matmul(G.transpose(0, 2, 1) * k[:, None, :], G)
-        terms_ = [(row, t) for row, m in enumerate(measures) for t in m.terms]
-        HW[:, :3, :3] += metric.hess([(kd[:, row] * s * inv[lin], d, a, b) for row, (lin, s, d, a, b) in terms_])
-        for lin in {t[0] for _, t in terms_}:
-            mixed = metric.grad([(kd[:, row] * s, d, a, b) for row, (l, s, d, a, b) in terms_ if l == lin])
+        HW += np.matmul(G.transpose(0, 2, 1) * stiff[:, None, :], G)
+        flat = [(row, t) for row, m in enumerate(measures) for t in m.terms]
+        HW[:, :3, :3] += metric.hess([(kd[:, row] * s * inv[lin], d, a, b) for row, (lin, s, d, a, b) in flat])
+        for lin in dict.fromkeys(t[0] for _, t in flat):
+            mixed = metric.grad([(kd[:, row] * s, d, a, b) for row, (other, s, d, a, b) in flat if other == lin])
             HW[:, :3, index[lin]] += mixed
             HW[:, index[lin], :3] += mixed
 

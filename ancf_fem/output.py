@@ -1,0 +1,96 @@
+"""From a model state to files: ANCF field samples per beam, deformed tubes and centre lines as VTK,
+JSON results written whole."""
+from __future__ import annotations
+
+import json
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+from . import kinematics
+from .vtk_output import BeamSamples, PvdWriter, centreline_mesh, merge_meshes, snapshot_png, tube_mesh, write_vtu
+
+
+def stations(beam, per_element: int = 8) -> np.ndarray:
+    """Arc lengths sampling every element ``per_element`` times (nodes included once)."""
+    s = beam.s_nodes
+    inner = (s[:-1, None] + np.outer(np.diff(s), np.arange(per_element) / per_element)).ravel()
+    return np.append(inner, s[-1])
+
+
+def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int = 32) -> BeamSamples:
+    """The ANCF field of one beam at its stations, with point data for ParaView: displacement, section
+    triad [t_s | n_s | b_s], shear measure v (eq. 18), axial stretch |r_x| - 1, Frenet curvature and
+    the objective twist rate relative to the reference."""
+    b = model.beam(beam)
+    s = stations(b, per_element)
+    qb, q0b = model.beam_state(q, b), b.reference_state()
+    f0, f1, f2, f3 = (b.field(qb, s, k) for k in range(4))
+    g0, g1 = b.field(q0b, s, 0), b.field(q0b, s, 1)
+    r_x = f1["r"]
+    t, n, bb = kinematics.section_triad(f0["r_y"], f0["r_z"])
+    frenet = kinematics.frenet_frame(r_x, f2["r"], f3["r"])
+    twist = kinematics.torsion_rate(f0["r_y"], f0["r_z"], f1["r_y"], f1["r_z"]) - \
+        kinematics.torsion_rate(g0["r_y"], g0["r_z"], g1["r_y"], g1["r_z"])
+    data = {
+        "section_triad": np.stack([t, n, bb], axis=-1),
+        "shear_measure": kinematics.shear_measure(r_x, f0["r_y"], f0["r_z"]),
+        "axial_stretch": np.linalg.norm(r_x, axis=1) / np.linalg.norm(g1["r"], axis=1) - 1.0,
+        "curvature": np.nan_to_num(frenet.curvature),
+        "twist_rate": twist,
+    }
+    return BeamSamples(name=b.name, s=s, r=f0["r"], r_y=f0["r_y"], r_z=f0["r_z"],
+                       outline=b.section.outline(outline_points), point_data=data,
+                       displacement=f0["r"] - g0["r"])
+
+
+def write_state(model, q: np.ndarray, directory, stem: str = "beam", per_element: int = 8) -> dict[str, Path]:
+    """Write the deformed tubes (``stem_tube.vtu``) and centre lines (``stem_line.vtu``) of all beams."""
+    d = Path(directory)
+    samples = [sample(model, q, b, per_element) for b in model.beams]
+    tube = merge_meshes([tube_mesh(s) for s in samples])
+    line = merge_meshes([centreline_mesh(s) for s in samples])
+    return {"tube": write_vtu(d / f"{stem}_tube.vtu", tube), "line": write_vtu(d / f"{stem}_line.vtu", line)}
+
+
+def write_series(model, states, times, directory, stem: str = "beam", per_element: int = 8) -> Path:
+    """A time series (or mode animation) of deformed tubes as .vtu frames plus a .pvd collection."""
+    with PvdWriter(directory, stem) as pvd:
+        for q, t in zip(states, times):
+            pvd.add(merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams]), float(t))
+    return pvd.pvd_path
+
+
+def picture(model, q: np.ndarray, path, title: str | None = None, scalars: str | None = None) -> Path:
+    """PNG snapshot of the deformed tubes (pyvista, off-screen)."""
+    meshes = [tube_mesh(sample(model, q, b)) for b in model.beams]
+    return snapshot_png(meshes, path, title=title, scalars=scalars)
+
+
+def write_json(path, data: dict) -> Path:
+    """Write JSON whole or not at all (temporary file in the same directory, then rename)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(f".{p.name}.{uuid.uuid4().hex}.tmp")
+    try:
+        with open(tmp, "w") as fh:
+            json.dump(data, fh, indent=1, default=_jsonable)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, p)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return p
+
+
+def _jsonable(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, Path):
+        return str(x)
+    raise TypeError(f"not JSON serializable: {type(x).__name__}")
