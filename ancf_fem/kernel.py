@@ -90,22 +90,16 @@ class ReferenceTensors:
     c0: np.ndarray
     kind: np.ndarray
 
-    @property
-    def groups(self) -> list[tuple[int, np.ndarray]]:
-        order = np.argsort(self.kind, kind="stable")
-        bounds = np.flatnonzero(np.diff(self.kind[order])) + 1
-        return [(int(self.kind[g[0]]), g) for g in np.split(order, bounds)]
 
 
 def _voigt_pairs(B: np.ndarray) -> np.ndarray:
     """Ysym[..., (a, b), v] = B_aK B_bL symmetrized in Voigt form (engineering shears); (..., 64, 6)."""
-    out = np.empty(B.shape[:-2] + (8, 8, 6))
-    for v, (i, j) in enumerate(VOIGT):
-        bi, bj = B[..., :, i], B[..., :, j]
-        out[..., v] = bi[..., :, None] * bj[..., None, :]
-        if i != j:
-            out[..., v] += bj[..., :, None] * bi[..., None, :]
-    return out.reshape(B.shape[:-2] + (64, 6))
+    I = np.array([i for i, _ in VOIGT])
+    J = np.array([j for _, j in VOIGT])
+    Bi, Bj = B[..., :, I], B[..., :, J]                       # (..., 8, 6)
+    Y = Bi[..., :, None, :] * Bj[..., None, :, :]
+    Y += (I != J) * (Bj[..., :, None, :] * Bi[..., None, :, :])
+    return Y.reshape(B.shape[:-2] + (64, 6))
 
 
 def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> ReferenceTensors:
@@ -121,43 +115,57 @@ def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> 
     c0 = np.zeros(first.size)
     unit = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
     for ps in point_sets:
-        B, w = ps.B[first], ps.w[first]
-        Y = _voigt_pairs(B)                                          # (nt, P, 64, 6)
-        YD = Y @ ps.D
-        X += np.einsum("epav,epbv,ep->eab", YD, Y, w, optimize=True)
-        L += np.einsum("epav,v,ep->ea", YD, unit, w)
-        c0 += np.sum(w, axis=1) * (unit @ ps.D @ unit)
+        for a in range(0, first.size, 128):                        # chunks keep the pair arrays small
+            idx = first[a:a + 128]
+            B, w = ps.B[idx], ps.w[idx]
+            nt, P = w.shape
+            Y = _voigt_pairs(B)                                    # (nt, P, 64, 6)
+            YD = (Y @ ps.D) * w[..., None, None]
+            X[a:a + nt] += np.matmul(YD.transpose(0, 2, 1, 3).reshape(nt, 64, P * 6),
+                                     Y.transpose(0, 1, 3, 2).reshape(nt, P * 6, 64))
+            L[a:a + nt] += np.einsum("epav,v->ea", YD, unit)
+            c0[a:a + nt] += np.sum(w, axis=1) * (unit @ ps.D @ unit)
     return ReferenceTensors(X, L, c0, kind.reshape(-1))
 
 
-def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2):
+def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int = 256):
     """Energy (nel,), residual dU/de (nel, 24) and tangent d2U/de2 (nel, 24, 24) of elements with
-    coordinates qe (nel, 24). ``order`` 0: energy only; 1: and residual; 2: and tangent."""
+    coordinates qe (nel, 24). ``order`` 0: energy only; 1: and residual; 2: and tangent.
+
+    Elements are processed in chunks (cache-sized arrays); a chunk whose elements share one reference
+    tensor uses plain matrix products, otherwise batched products over the gathered tensors."""
     nel = qe.shape[0]
     Q = qe.reshape(nel, 8, 3)
     U = np.empty(nel)
     R = np.empty((nel, 8, 3)) if order >= 1 else None
     K = np.empty((nel, 8, 3, 8, 3)) if order >= 2 else None
-    for k, idx in ref.groups:
-        X, L = ref.X[k], ref.L[k]
-        Qg = Q[idx]
-        n = idx.size
+    for a in range(0, nel, chunk):
+        sl = slice(a, min(a + chunk, nel))
+        kinds = ref.kind[sl]
+        shared = bool(np.all(kinds == kinds[0]))
+        X = ref.X[kinds[0]] if shared else ref.X[kinds]              # (64, 64) or (n, 64, 64)
+        L = ref.L[kinds[0]] if shared else ref.L[kinds]
+        Qg = Q[sl]
+        n = Qg.shape[0]
         g = np.matmul(Qg, Qg.transpose(0, 2, 1)).reshape(n, 64)
-        Xg = g @ X                                                   # X is symmetric in (ab) <-> (cd)
-        U[idx] = (np.einsum("ea,ea->e", g, Xg) - 2.0 * g @ L + ref.c0[k]) / 8.0
+        Xg = g @ X if shared else np.matmul(g[:, None, :], X)[:, 0]   # X symmetric in (ab) <-> (cd)
+        U[sl] = (np.einsum("ea,ea->e", g, Xg - 2.0 * L) + ref.c0[kinds]) / 8.0
         if order < 1:
             continue
         Kg = (0.5 * (Xg - L)).reshape(n, 8, 8)
-        R[idx] = np.matmul(Kg, Qg)
+        R[sl] = np.matmul(Kg, Qg)
         if order < 2:
             continue
-        # Y[e, c, s, v, t] = sum_u Q[e, u, c] X[u, s, v, t]   (one GEMM for the whole group)
-        Y = (Qg.transpose(0, 2, 1).reshape(n * 3, 8) @ X.reshape(8, 512)).reshape(n, 3, 8, 8, 8)
+        # Y[e, c, s, v, t] = sum_u Q[e, u, c] X[u, s, v, t]
+        Qt = Qg.transpose(0, 2, 1)
+        if shared:
+            Y = (Qt.reshape(n * 3, 8) @ X.reshape(8, 512)).reshape(n, 3, 8, 8, 8)
+        else:
+            Y = np.matmul(Qt, X.reshape(n, 8, 512)).reshape(n, 3, 8, 8, 8)
         # Km[e, c, s, t, d] = sum_v Y[e, c, s, v, t] Q[e, v, d]
         Km = np.matmul(Y.transpose(0, 1, 2, 4, 3).reshape(n, 192, 8), Qg).reshape(n, 3, 8, 8, 3)
         Km = Km.transpose(0, 2, 1, 3, 4)
         for c in range(3):
             Km[:, :, c, :, c] += Kg
-        K[idx] = Km
-    U, R = U, (R.reshape(nel, 24) if R is not None else None)
-    return U, R, (K.reshape(nel, 24, 24) if K is not None else None)
+        K[sl] = Km
+    return U, (R.reshape(nel, 24) if R is not None else None), (K.reshape(nel, 24, 24) if K is not None else None)

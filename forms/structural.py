@@ -138,6 +138,8 @@ class _Metric:
     def __init__(self, yy: Array, zz: Array, yz: Array, order: int):
         self.yy, self.yz = yy, yz
         self.Q = yy * zz - yz * yz
+        if np.any(~(self.Q > 0.0)):
+            raise ValueError("degenerate section: r_y and r_z must be finite and not parallel (r_y × r_z ≠ 0)")
         self._powers: dict[tuple[float, float], Array] = {}
         if order >= 1:
             self.q = np.stack([zz, yy, -2.0 * yz], axis=1) / self.Q[:, None]
@@ -283,6 +285,22 @@ def _jacobian(X: Array, names: tuple[str, ...], c: Array | None) -> Array:
     return (Fj @ Mj).reshape(X.shape[0], len(names), 15)
 
 
+def _gradient(X: Array, names: tuple[str, ...], c: Array | None, gW: Array) -> Array:
+    """Σ_k ∂W/∂I_k ∂I_k/∂X (n, 5, 3) without forming ∂I/∂X (the order=1 path)."""
+    g = np.zeros_like(X)
+    for k, name in enumerate(names):
+        kind, i, j = _INVARIANTS[name]
+        w = gW[:, k, None]
+        if kind == "dot":
+            g[:, i] += w * X[:, j]
+            g[:, j] += w * X[:, i]
+        else:
+            g[:, RY] += w * np.cross(X[:, RZ], X[:, i])
+            g[:, RZ] += w * np.cross(X[:, i], X[:, RY])
+            g[:, i] += w * c
+    return g
+
+
 def _invariant_curvature(X: Array, names: tuple[str, ...], gW: Array) -> Array:
     """Σ_k ∂W/∂I_k ∂²I_k/∂X² (n, 225): constant for dot products, linear in X for triple products."""
     _, Mc = _derivative_maps(names)
@@ -333,8 +351,6 @@ def structural_density(
 
     if measures:
         metric = _Metric(inv["yy"], inv["zz"], inv["yz"], order)
-        if np.any(~(metric.Q > 0.0)):
-            raise ValueError("degenerate section: r_y and r_z must be finite and not parallel (r_y × r_z ≠ 0)")
         Gamma0, K0, _ = reference
         ref = np.concatenate([_per_point(Gamma0, lead, (3,)), _per_point(K0, lead, (3,))], axis=1)
         ref = ref[:, [m.slot for m in measures]]
@@ -380,10 +396,10 @@ def structural_density(
 
     if order == 0:
         return W.reshape(lead)
+    if order == 1:
+        return W.reshape(lead), _gradient(Xf, names, c, gW).reshape(lead + (5, 3))
     J = _jacobian(Xf, names, c)
     g = np.einsum("nk,nkx->nx", gW, J)
-    if order == 1:
-        return W.reshape(lead), g.reshape(lead + (5, 3))
     # H = Jᵀ (∂²W/∂I²) J + Σ_k ∂W/∂I_k ∂²I_k/∂X². The products are symmetric only up to round-off
     # and Newton solvers want it exact: form half of it (halving is exact) and add its transpose.
     HW *= 0.5
