@@ -5,8 +5,8 @@ from .geometry import Beam
 from .material import Material
 from .model import Model
 from .section import Circle, GeneralSection, Rectangle
-from .static import SolverError, StaticResult, solve_linear, solve_static
+from .static import SolverError, StaticResult, solve_arclength, solve_linear, solve_static
 
 __all__ = ["Beam", "Circle", "ElementBeam3243", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
-           "Rectangle", "SolverError", "StaticResult", "solve_linear", "solve_static", "vector_index"]
+           "Rectangle", "SolverError", "StaticResult", "solve_arclength", "solve_linear", "solve_static", "vector_index"]
 __version__ = "0.1.0"

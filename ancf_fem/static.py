@@ -56,6 +56,40 @@ def _residual(model, cond, z, lam):
     return q, T.T @ r, T.T @ f, (T.T @ K @ T).tocsc()
 
 
+def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, line_search: bool,
+            qscale: float) -> tuple[np.ndarray, bool, list[float]]:
+    """Newton iterations at a fixed load factor from z; returns (z, converged, residual norms)."""
+    norms: list[float] = []
+    step_norm = np.inf
+    for it in range(max_iter):
+        q, r, fr, K = _residual(model, cond, z, lam)
+        rn = float(np.linalg.norm(r))
+        norms.append(rn)
+        if not np.isfinite(rn):
+            return z, False, norms
+        fscale = max(lam * float(np.linalg.norm(fr)), norms[0], 1e-300)
+        if it == 0:
+            # round-off floor of the residual: eps |K| |q| (slender beams cannot go below it)
+            floor = 10.0 * np.finfo(float).eps * float(abs(K).sum(axis=1).max()) * \
+                float(np.max(np.abs(q))) * math.sqrt(K.shape[0])
+        if it > 0 and rn <= max(tol * fscale, floor) and step_norm <= 1e-8 * qscale:
+            return z, True, norms
+        try:
+            dz = spla.spsolve(K, -r)
+        except Exception:  # singular iteration matrix
+            return z, False, norms
+        if not np.all(np.isfinite(dz)):
+            return z, False, norms
+        alpha = _line_search(model, cond, z, dz, r, lam) if line_search and it > 0 else 1.0
+        z = z + alpha * dz
+        step_norm = float(np.max(np.abs(alpha * dz)))
+        if step_norm <= 1e-14 * qscale and rn <= 1e-4 * fscale:
+            # increment at round-off: the residual is as small as the conditioning allows
+            norms.append(float(np.linalg.norm(_residual_light(model, cond, z, lam)[1])))
+            return z, True, norms
+    return z, False, norms
+
+
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
                  line_search: bool = True, predictor: bool = False, min_step: float = 1e-5, verbose: bool = False,
                  q_start: np.ndarray | None = None, stream=None) -> StaticResult:
@@ -77,39 +111,12 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
-        zt, ok, norms = z.copy(), False, []
+        zt = z.copy()
         if predictor and z_prev is not None:
             # secant predictor: extrapolate the last converged increment along the path
             zt = z + (target - lam) / (lam - lam_prev) * (z - z_prev)
-        for it in range(max_iter):
-            q, r, fr, K = _residual(model, cond, zt, target)
-            rn = float(np.linalg.norm(r))
-            norms.append(rn)
-            if not np.isfinite(rn):
-                break
-            fscale = max(target * float(np.linalg.norm(fr)), norms[0], 1e-300)
-            if it == 0:
-                # round-off floor of the residual: eps |K| |q| (slender beams cannot go below it)
-                floor = 10.0 * np.finfo(float).eps * float(abs(K).sum(axis=1).max()) * \
-                    float(np.max(np.abs(q))) * math.sqrt(K.shape[0])
-            if it > 0 and rn <= max(tol * fscale, floor) and step_norm <= 1e-8 * qscale:
-                ok = True
-                break
-            try:
-                dz = spla.spsolve(K, -r)
-            except Exception:  # singular iteration matrix
-                break
-            if not np.all(np.isfinite(dz)):
-                break
-            alpha = _line_search(model, cond, zt, dz, r, target) if line_search and it > 0 else 1.0
-            zt = zt + alpha * dz
-            step_norm = float(np.max(np.abs(alpha * dz)))
-            if step_norm <= 1e-14 * qscale and rn <= 1e-4 * fscale:
-                # increment at round-off: the residual is as small as the conditioning allows
-                q = cond.expand(zt, target)
-                ok = True
-                norms.append(float(np.linalg.norm(_residual_light(model, cond, zt, target)[1])))
-                break
+        zt, ok, norms = _newton(model, cond, zt, target, tol, max_iter, line_search, qscale)
+        it = len(norms) - 1
         entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok}
         res.history.append(entry)
         if verbose:
@@ -164,4 +171,95 @@ def solve_linear(model) -> StaticResult:
     res = StaticResult(model, cond.expand(z0 + dz, 1.0), [1.0])
     res.states.append(res.state)
     res.history.append({"load_factor": 1.0, "iterations": 1, "residuals": [float(np.linalg.norm(r))], "converged": True})
+    return res
+
+
+def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
+                    tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
+                    stream=None) -> StaticResult:
+    """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
+    unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
+    limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
+    step length adapts to the iteration count. Prescribed coordinates must be at their reference values
+    (the path parameter is the load factor of the model's loads)."""
+    cond = model.condensation()
+    if np.any(cond.target != cond.base):
+        raise ValueError("solve_arclength follows load paths: prescribed coordinates must equal their reference values")
+    out = stream if stream is not None else sys.stdout
+    q = model.reference_state()
+    z = cond.reduce(q).copy()
+    lam = 0.0
+    res = StaticResult(model, q.copy())
+    _, _, fr, K = _residual(model, cond, z, 0.0)
+    dz_f = spla.spsolve(K, fr)
+    ds = float(arc_length) if arc_length is not None else float(np.linalg.norm(dz_f)) * lam_max / 10.0
+    if not (math.isfinite(ds) and ds > 0):
+        raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
+    prev = dz_f / np.linalg.norm(dz_f)
+    ds_min = ds * 1e-4
+    qscale = max(1.0, float(np.max(np.abs(q))))
+    for step in range(max_steps):
+        _, r, fr, K = _residual(model, cond, z, lam)
+        dz_f = spla.spsolve(K, fr)
+        sign = 1.0 if dz_f @ prev >= 0.0 else -1.0
+        dlam = sign * ds / np.linalg.norm(dz_f)
+        Dz, Dlam = dlam * dz_f, dlam
+        ok, norms = False, []
+        for it in range(max_iter):
+            q, r, fr, K = _residual(model, cond, z + Dz, lam + Dlam)
+            rn = float(np.linalg.norm(r))
+            norms.append(rn)
+            if not np.isfinite(rn):
+                break
+            fscale = max(abs(lam + Dlam) * float(np.linalg.norm(fr)), 1e-300)
+            if it == 0:
+                floor = 10.0 * np.finfo(float).eps * float(abs(K).sum(axis=1).max()) * \
+                    float(np.max(np.abs(q))) * math.sqrt(K.shape[0])
+            elif rn <= max(tol * fscale, floor):
+                ok = True
+                break
+            lu = spla.splu(K.tocsc())
+            dr, df = lu.solve(-r), lu.solve(fr)
+            # |Dz + dr + x df|^2 = ds^2
+            a = df @ df
+            b = 2.0 * df @ (Dz + dr)
+            c = (Dz + dr) @ (Dz + dr) - ds * ds
+            disc = b * b - 4.0 * a * c
+            if disc < 0.0:
+                break
+            roots = [(-b + sgn * math.sqrt(disc)) / (2.0 * a) for sgn in (1.0, -1.0)]
+            # the root that keeps the increment closest to the previous one
+            x = max(roots, key=lambda t: (Dz + dr + t * df) @ Dz)
+            Dz, Dlam = Dz + dr + x * df, Dlam + x
+        entry = {"load_factor": lam + Dlam, "iterations": len(norms) - 1, "residuals": norms,
+                 "converged": ok, "arc_length": ds}
+        res.history.append(entry)
+        if verbose:
+            print(f"  arc step {step:3d}  load {lam + Dlam:9.5f}  iterations {entry['iterations']:3d}  "
+                  f"|r| {norms[-1]:.3e}{'' if ok else '  (not converged, halving arc length)'}", file=out)
+        if not ok:
+            ds *= 0.5
+            if ds < ds_min:
+                raise SolverError(f"arc-length solve failed at load factor {lam:.6g}: arc length {ds * 2:.3g} "
+                                  f"did not converge ({len(norms) - 1} iterations, residual {norms[-1]:.3e})",
+                                  res.history, cond.expand(z, lam))
+            continue
+        if lam + Dlam > lam_max and lam < lam_max:
+            # land exactly on lam_max: Newton at fixed load from the interpolated state
+            t = (lam_max - lam) / Dlam
+            zl, okl, nl = _newton(model, cond, z + t * Dz, lam_max, tol, max_iter, True, qscale)
+            if okl:
+                z, lam = zl, lam_max
+                res.load_factors.append(lam)
+                res.states.append(cond.expand(z, lam))
+                res.history.append({"load_factor": lam, "iterations": len(nl) - 1, "residuals": nl, "converged": True})
+                break
+        prev = Dz.copy()
+        z, lam = z + Dz, lam + Dlam
+        res.load_factors.append(lam)
+        res.states.append(cond.expand(z, lam))
+        ds *= min(2.0, max(0.5, math.sqrt(target_iter / max(entry["iterations"], 1))))
+        if lam >= lam_max:
+            break
+    res.state = cond.expand(z, lam)
     return res

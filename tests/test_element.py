@@ -121,15 +121,15 @@ def test_scikit_fem_basis_reproduces_cubic_field_value_gradient_and_hessian(uneq
     basis = skfem.CellBasis(unequal_beam.mesh(), ElementBeam3243(), quadrature=(xq, np.full(5, 0.2)),
                             disable_doflocs=True)
     u = basis.interpolate(q)
-    s = basis.global_coordinates().value[0]                    # (nel, nq) arc lengths
+    s = np.asarray(basis.global_coordinates())[0]                    # (nel, nq) arc lengths
     r, d1, d2 = (a.reshape(s.shape + (3,)) for a in _cubic(s.ravel()))
-    np.testing.assert_allclose(np.moveaxis(u.value[:, 0], 0, -1), r, atol=1e-12 * np.abs(r).max())
+    np.testing.assert_allclose(np.moveaxis(np.asarray(u)[:, 0], 0, -1), r, atol=1e-12 * np.abs(r).max())
     np.testing.assert_allclose(np.moveaxis(u.grad[:, 0, 0], 0, -1), d1, atol=1e-12 * np.abs(d1).max())
     np.testing.assert_allclose(np.moveaxis(u.hess[:, 0, 0, 0], 0, -1), d2, atol=1e-11 * np.abs(d2).max())
     ry = _linear(s.ravel(), RY0, RY1).reshape(s.shape + (3,))
     rz = _linear(s.ravel(), RZ0, RZ1).reshape(s.shape + (3,))
-    np.testing.assert_allclose(np.moveaxis(u.value[:, 1], 0, -1), ry, atol=1e-12)
-    np.testing.assert_allclose(np.moveaxis(u.value[:, 2], 0, -1), rz, atol=1e-12)
+    np.testing.assert_allclose(np.moveaxis(np.asarray(u)[:, 1], 0, -1), ry, atol=1e-12)
+    np.testing.assert_allclose(np.moveaxis(np.asarray(u)[:, 2], 0, -1), rz, atol=1e-12)
     np.testing.assert_allclose(np.moveaxis(u.grad[:, 1, 0], 0, -1), np.broadcast_to(RY1, ry.shape), atol=1e-11)
 
 
@@ -142,7 +142,7 @@ def test_nodal_values_are_interpolated_and_continuous_across_nodes(unequal_beam)
                             quadrature=(np.array([[0.0, 1.0]]), np.array([0.5, 0.5])), disable_doflocs=True)
     u = basis.interpolate(q)
     nodal = q.reshape(unequal_beam.nodes, 4, 3)
-    got = {"r": u.value[:, 0], "r_x": u.grad[:, 0, 0], "r_y": u.value[:, 1], "r_z": u.value[:, 2]}
+    got = {"r": np.asarray(u)[:, 0], "r_x": u.grad[:, 0, 0], "r_y": np.asarray(u)[:, 1], "r_z": np.asarray(u)[:, 2]}
     for k, v in enumerate(NODAL_VECTORS):
         left = got[v][:, :, 0].T      # (nel, 3) at the start node of each element
         right = got[v][:, :, 1].T     # at the end node
@@ -159,11 +159,14 @@ def test_beam_field_is_continuous_at_interior_nodes():
     beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 3, SEC, MAT, nodes=FRACTIONS)
     q = np.random.default_rng(4).standard_normal(beam.ndofs)
     for sn in beam.s_nodes[1:-1]:
-        eps = 1e-9
+        eps = 1e-12
         for order in (0, 1):
             lo, hi = beam.field(q, [sn - eps], order), beam.field(q, [sn + eps], order)
             for key in ("r", "r_y", "r_z") if order == 0 else ("r",):
-                np.testing.assert_allclose(lo[key], hi[key], atol=1e-6)
+                np.testing.assert_allclose(lo[key], hi[key], atol=1e-8)
+    # the curvature jumps at a node for general nodal values (so the comparison can fail)
+    lo, hi = beam.field(q, [beam.s_nodes[1] - 1e-12], 2), beam.field(q, [beam.s_nodes[1] + 1e-12], 2)
+    assert np.max(np.abs(lo["r"] - hi["r"])) > 1e-3
 
 
 def test_shape_functions_form_partition_of_unity_for_position_and_section_vectors():
