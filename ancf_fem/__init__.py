@@ -3,6 +3,7 @@
 from .element import ElementBeam3243, NODAL_VECTORS, vector_index
 from .geometry import Beam
 from .material import Material
+from .modal import Buckling, Modes, solve_buckling, solve_modes
 from .model import Model
 from .section import Circle, GeneralSection, Rectangle
 from .static import SolverError, StaticResult, solve_arclength, solve_linear, solve_static

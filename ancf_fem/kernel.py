@@ -12,8 +12,8 @@ one reference tensor per element, built once:
 
 so that, exactly,
 
-    U            = (g:X:g - 2 L:g + c0) / 8
-    Kg[s, t]     = (X[s, t, :, :] : g - L[s, t]) / 2          (geometric part, = sum_p w B S B^T)
+    U            = (g:X:g - 2 L:g + c0) / 8  = dg:X:dg / 8,  dg = g - g0 (X g0 = L at the stress-free reference)
+    Kg[s, t]     = (X[s, t, :, :] : g - L[s, t]) / 2 = (X dg)[s, t] / 2   (geometric part, sum_p w B S B^T)
     R[s, c]      = sum_t Kg[s, t] Q[t, c]                       (dU/dQ)
     K[(s,c),(t,d)] = sum_uv Q[u, c] Q[v, d] X[u, s, v, t] + Kg[s, t] delta_cd.
 
@@ -89,6 +89,10 @@ class ReferenceTensors:
     L: np.ndarray
     c0: np.ndarray
     kind: np.ndarray
+    Q0: np.ndarray | None = None      # (nel, 8, 3) reference coordinates, positions relative to node A
+
+    def reference_gram(self) -> np.ndarray:
+        return np.matmul(self.Q0, self.Q0.transpose(0, 2, 1))
 
 
 
@@ -128,14 +132,25 @@ def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> 
     return ReferenceTensors(X, L, c0, kind.reshape(-1))
 
 
+def local_coordinates(qe: np.ndarray) -> np.ndarray:
+    """Element coordinates (nel, 8, 3) with positions taken relative to the element's first node: the
+    energy is translation invariant, and small Gram matrices keep the strain free of cancellation."""
+    Q = qe.reshape(qe.shape[0], 8, 3).copy()
+    Q[:, [0, 4], :] -= Q[:, 0:1, :]
+    return Q
+
+
 def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int = 256):
     """Energy (nel,), residual dU/de (nel, 24) and tangent d2U/de2 (nel, 24, 24) of elements with
     coordinates qe (nel, 24). ``order`` 0: energy only; 1: and residual; 2: and tangent.
 
-    Elements are processed in chunks (cache-sized arrays); a chunk whose elements share one reference
-    tensor uses plain matrix products, otherwise batched products over the gathered tensors."""
+    The Gram matrix enters through its change dg = g - g0 from the reference, computed as
+    (dQ (Q + Q0)^T + transpose) / 2 so that small strains lose no digits; since X g0 = L (the
+    reference is stress-free), U = dg:X:dg / 8 and Kg = X dg / 2.  Elements are processed in chunks;
+    a chunk whose elements share one reference tensor uses plain matrix products, otherwise batched
+    products over the gathered tensors."""
     nel = qe.shape[0]
-    Q = qe.reshape(nel, 8, 3)
+    Q = local_coordinates(qe)
     U = np.empty(nel)
     R = np.empty((nel, 8, 3)) if order >= 1 else None
     K = np.empty((nel, 8, 3, 8, 3)) if order >= 2 else None
@@ -144,15 +159,15 @@ def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int =
         kinds = ref.kind[sl]
         shared = bool(np.all(kinds == kinds[0]))
         X = ref.X[kinds[0]] if shared else ref.X[kinds]              # (64, 64) or (n, 64, 64)
-        L = ref.L[kinds[0]] if shared else ref.L[kinds]
-        Qg = Q[sl]
+        Qg, Q0 = Q[sl], ref.Q0[sl]
         n = Qg.shape[0]
-        g = np.matmul(Qg, Qg.transpose(0, 2, 1)).reshape(n, 64)
-        Xg = g @ X if shared else np.matmul(g[:, None, :], X)[:, 0]   # X symmetric in (ab) <-> (cd)
-        U[sl] = (np.einsum("ea,ea->e", g, Xg - 2.0 * L) + ref.c0[kinds]) / 8.0
+        half = np.matmul(Qg - Q0, (Qg + Q0).transpose(0, 2, 1))
+        dg = (0.5 * (half + half.transpose(0, 2, 1))).reshape(n, 64)
+        Xd = dg @ X if shared else np.matmul(dg[:, None, :], X)[:, 0]   # X symmetric in (ab) <-> (cd)
+        U[sl] = np.einsum("ea,ea->e", dg, Xd) / 8.0
         if order < 1:
             continue
-        Kg = (0.5 * (Xg - L)).reshape(n, 8, 8)
+        Kg = (0.5 * Xd).reshape(n, 8, 8)
         R[sl] = np.matmul(Kg, Qg)
         if order < 2:
             continue

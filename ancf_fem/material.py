@@ -40,11 +40,17 @@ class Material:
             G = finite_positive("G", G)
             if nu is None:
                 nu = E / (2.0 * G) - 1.0
-        nu_f = float(nu) if np.isscalar(nu) else nu
-        if not isinstance(nu_f, float) or not math.isfinite(nu_f) or not (-1.0 < nu_f < 0.5):
+        try:
+            nu_f = float(nu)
+        except (TypeError, ValueError):
+            raise ValueError(f"nu must be a number in (-1, 0.5), got {nu!r}") from None
+        if not math.isfinite(nu_f) or not (-1.0 < nu_f < 0.5):
             raise ValueError(f"nu must lie in (-1, 0.5), got {nu!r}")
         if G is None:
             G = E / (2.0 * (1.0 + nu_f))
+        elif self.nu is not None and abs(G - E / (2.0 * (1.0 + nu_f))) > 1e-9 * G:
+            raise ValueError(f"G = {G!r} contradicts E and nu (isotropy needs G = E / (2 (1 + nu)) = "
+                             f"{E / (2.0 * (1.0 + nu_f))!r}); give nu or G, not both")
         object.__setattr__(self, "E", E)
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "nu", nu_f)

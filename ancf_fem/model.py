@@ -99,9 +99,11 @@ class Model:
     def beam(self, beam) -> Beam:
         """The Beam object for a Beam or its name."""
         key = beam.name if isinstance(beam, Beam) else beam
-        if key not in self._disc or (isinstance(beam, Beam) and self._disc[key].beam is not beam):
-            raise ValueError(f"beam {getattr(beam, 'name', beam)!r} is not part of this model "
-                             f"(beams: {[b.name for b in self.beams]})")
+        if key not in self._disc:
+            raise ValueError(f"beam {key!r} is not part of this model (beams: {[b.name for b in self.beams]})")
+        if isinstance(beam, Beam) and self._disc[key].beam is not beam:
+            raise ValueError(f"beam {key!r}: this Beam object is not the one in the model (another beam with "
+                             "the same name); pass the model's beam or its name")
         return self._disc[key].beam
 
     def offset(self, beam) -> int:
@@ -113,15 +115,15 @@ class Model:
         o = self.offset(b)
         return np.asarray(q)[o:o + b.ndofs]
 
-    def dofs(self, beam, node) -> dict[str, np.ndarray]:
+    def dofs(self, beam, node, name: str = "node") -> dict[str, np.ndarray]:
         """Global indices of the nodal vectors r, r_x, r_y, r_z of a node (index, 'start', 'end' or arc length)."""
         b = self.beam(beam)
         if isinstance(node, (int, np.integer)) and not isinstance(node, bool):
             if not 0 <= node < b.nodes:
-                raise ValueError(f"node must lie in 0..{b.nodes - 1} for beam {b.name!r}, got {node!r}")
+                raise ValueError(f"{name} must lie in 0..{b.nodes - 1} for beam {b.name!r}, got {node!r}")
             i = int(node)
         else:
-            i = b.node_at(node, "node")
+            i = b.node_at(node, name)
         base = self.offset(b) + 12 * i
         return {v: base + 3 * k + np.arange(3) for k, v in enumerate(NODAL_VECTORS)}
 
@@ -143,6 +145,7 @@ class Model:
             if self.elastic == "continuum":
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights))
+                ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T])
                 d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)
             else:
                 from .structural import structural_evaluator
@@ -221,24 +224,24 @@ class Model:
     def clamp(self, beam, where="start") -> None:
         """Clamp a node: r, r_y and r_z fixed at their reference values; r_x stays free so that axial
         strain and shear at the root are not suppressed."""
-        d = self.dofs(beam, where)
+        d = self.dofs(beam, where, "where")
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
 
     def fix_all(self, beam, where="start") -> None:
         """Fix all 12 coordinates of a node (also r_x: over-constrains axial strain at the root)."""
-        d = self.dofs(beam, where)
+        d = self.dofs(beam, where, "where")
         self._fix(np.concatenate([d[v] for v in NODAL_VECTORS]))
 
     def pin(self, beam, where="start") -> None:
         """Pin a node: position fixed, gradients free."""
-        self._fix(self.dofs(beam, where)["r"])
+        self._fix(self.dofs(beam, where, "where")["r"])
 
     def prescribe(self, beam, where, vector: str, value) -> None:
         """Prescribe nodal vector ``vector`` ('r', 'r_x', 'r_y', 'r_z') of a node; static solves ramp it from
         its reference value with the load factor."""
         if vector not in NODAL_VECTORS:
             raise ValueError(f"vector must be one of {NODAL_VECTORS}, got {vector!r}")
-        self._fix(self.dofs(beam, where)[vector], _vector("value", value))
+        self._fix(self.dofs(beam, where, "where")[vector], _vector("value", value))
 
     def constrain(self, indices, coefficients, rhs: float = 0.0) -> None:
         """General linear constraint sum_k coefficients[k] * q[indices[k]] = rhs."""
@@ -256,7 +259,7 @@ class Model:
     def connect(self, beam_a, where_a, beam_b, where_b, vectors=NODAL_VECTORS) -> None:
         """Rigidly connect two nodes (equal r, r_x, r_y, r_z), e.g. beams meeting at a joint; a hinge
         connects only ('r',) or a subset."""
-        da, db = self.dofs(beam_a, where_a), self.dofs(beam_b, where_b)
+        da, db = self.dofs(beam_a, where_a, "where_a"), self.dofs(beam_b, where_b, "where_b")
         for v in vectors:
             for i, j in zip(da[v], db[v]):
                 self.constrain([i, j], [1.0, -1.0], 0.0)

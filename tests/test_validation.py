@@ -51,15 +51,11 @@ def test_material_refuses_shear_modulus_that_implies_nu_out_of_range():
     _refused(lambda: af.Material(E=1.0, G=0.3, rho=1.0), "nu", "0.666")
 
 
-@pytest.mark.xfail(strict=True, reason="library bug: Material(E, nu, G) accepts a G that contradicts isotropy "
-                   "(G != E/(2(1+nu))); elasticity() then uses mu from nu while D0 uses G")
 def test_material_refuses_contradictory_nu_and_G():
     with pytest.raises(ValueError, match="G"):
         af.Material(E=2.1e11, nu=0.3, G=5.0e10, rho=7850.0)
 
 
-@pytest.mark.xfail(strict=True, reason="library bug: a non-numeric nu raises numpy/float's own message "
-                   "('could not convert string to float') that does not name nu")
 def test_material_refuses_non_numeric_nu_naming_it():
     _refused(lambda: af.Material(E=2.1e11, nu="abc", rho=7850.0), "nu", "abc")
 
@@ -124,8 +120,6 @@ def test_support_at_a_point_that_is_not_a_node_is_refused(support):
     assert not model._fixed, msg
 
 
-@pytest.mark.xfail(strict=True, reason="library bug: supports report the parameter 'where' as 'node' "
-                   "(Model.dofs is called with its own parameter name), e.g. clamp(beam, 0.3) -> 'node = 0.3 ...'")
 def test_support_error_names_the_where_parameter():
     beam = _beam()
     model = af.Model([beam])

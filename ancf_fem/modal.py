@@ -1,0 +1,453 @@
+"""Eigenvalue analyses about a (pre-stressed) state: natural frequencies and mode shapes, linear buckling."""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as sl
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .static import SolverError, StaticResult
+
+#: kinetic-energy channels used to name a mode, in the order of ``Modes.shares``
+CHANNELS = ("axial", "bending-y", "bending-z", "torsion", "section")
+#: above this many free coordinates the sparse shift-invert solver is used by default
+DENSE_LIMIT = 600
+#: dense solves beyond this size would need gigabytes: failing sparse solves raise instead
+_DENSE_MAX = 8000
+#: a mode whose M-norm lies to this fraction in the rigid-body motions of its state is "rigid"
+_RIGID_SHARE = 1.0 - 1e-4
+_GAUSS = np.polynomial.legendre.leggauss(4)
+
+
+# ---- shared helpers -------------------------------------------------------------------------
+def _count(name: str, value, upper: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= upper:
+        raise ValueError(f"{name} must be an integer in 1..{upper} (the number of free coordinates), got {value!r}")
+    return int(value)
+
+
+def _resolve_state(model, state, load_factor) -> tuple[np.ndarray, float]:
+    """The state q to linearize about and the load factor its loads carry: the reference state
+    (unloaded, factor 0), a StaticResult (its final state is at factor 1) or an array (factor 1,
+    the caller asserts it is in equilibrium with the model's loads) unless ``load_factor`` says otherwise."""
+    if state is None:
+        q, lam = model.reference_state(), 0.0
+    elif isinstance(state, StaticResult):
+        if state.model is not model:
+            raise ValueError(f"state is a StaticResult of another model ({state.model!r}), not of {model!r}")
+        q, lam = np.asarray(state.state, dtype=float), 1.0
+    else:
+        q, lam = model._check_state(state), 1.0
+        if not np.all(np.isfinite(q)):
+            raise ValueError("state must hold finite coordinates, got NaN or inf")
+    if load_factor is not None:
+        lam = float(load_factor)
+        if not math.isfinite(lam):
+            raise ValueError(f"load_factor must be finite, got {load_factor!r}")
+    return q.copy(), lam
+
+
+def _load_jacobian(model, q: np.ndarray) -> sp.csr_matrix | None:
+    """dQ_ext/dq at q, or None when no load depends on the state (dead forces only)."""
+    if not model.has_moments:
+        return None
+    return model.external_force(q, jacobian=True)[1]
+
+
+def _tangent(model, q: np.ndarray, lam: float) -> sp.csr_matrix:
+    """K_t = d2U/dq2 - lam dQ_ext/dq in full coordinates."""
+    K = model.tangent_stiffness(q)
+    J = _load_jacobian(model, q)
+    return K if J is None or lam == 0.0 else (K - lam * J).tocsr()
+
+
+def _symmetric(A: sp.spmatrix, name: str) -> sp.csc_matrix:
+    """The symmetric part of A; a dead moment in global axes is not conservative in 3D, so its load
+    Jacobian has a skew part, which the symmetric eigensolvers cannot take and which we report."""
+    A = sp.csr_matrix(A)
+    skew = abs(A - A.T).max() if A.nnz else 0.0
+    scale = abs(A).max() if A.nnz else 0.0
+    if skew > 1e-8 * scale:
+        warnings.warn(f"{name} is not symmetric (max skew part {skew:.3e} of max entry {scale:.3e}, from the "
+                      "load Jacobian of moments); its symmetric part is used", RuntimeWarning, stacklevel=3)
+    return (0.5 * (A + A.T)).tocsc()
+
+
+def _model_size(model) -> float:
+    """Diagonal of the bounding box of all reference nodes (the length for a straight beam)."""
+    pts = np.concatenate([b.reference[:, 0:3] for b in model.beams])
+    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or max(b.length for b in model.beams)
+
+
+def _amplitude(model, shapes: np.ndarray) -> np.ndarray:
+    """Largest displacement of a material point of each column of ``shapes`` (n, k), bounded from
+    above by |dr| + c (|dr_y| + |dr_z|) at the nodes, c the section's outer radius: torsion and
+    section modes move the section without moving the centre line."""
+    amp = np.zeros(shapes.shape[1])
+    for b in model.beams:
+        c = float(np.max(np.linalg.norm(b.section.outline(16), axis=1)))
+        X = model.beam_state(shapes, b).reshape(b.nodes, 4, 3, -1)
+        norms = np.linalg.norm(X, axis=2)                     # (nodes, 4 vectors, k)
+        amp = np.maximum(amp, np.max(norms[:, 0] + c * (norms[:, 2] + norms[:, 3]), axis=0))
+    return amp
+
+
+def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None):
+    """Condensation and the reduced symmetric matrices T^T K_t T (and T^T M T)."""
+    cond = model.condensation()
+    if cond.free.size == 0:
+        raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
+    T = cond.T.tocsc()
+    K = _symmetric(T.T @ _tangent(model, q, lam) @ T, "the tangent stiffness")
+    M = None if mass is None else (T.T @ mass @ T).tocsc()
+    return cond, T, K, M
+
+
+# ---- natural frequencies --------------------------------------------------------------------
+@dataclass
+class Modes:
+    """Natural frequencies and mass-normalized mode shapes (phi^T M phi = 1) about ``state``.
+
+    ``eigenvalues`` are omega^2 with their sign (round-off makes rigid modes slightly negative; a
+    genuinely negative one means the state is unstable); ``omega`` clips them at 0. ``shapes`` is
+    (n, k) in full model coordinates. ``kind`` names each mode by the channel holding most of its
+    kinetic energy, ``shares`` (k, 5) the fractions per channel of ``CHANNELS`` and ``rigid_share``
+    the fraction of its M-norm in the rigid-body motions of the state."""
+
+    model: object
+    state: np.ndarray
+    eigenvalues: np.ndarray
+    shapes: np.ndarray
+    kind: list[str]
+    shares: np.ndarray
+    rigid_share: np.ndarray
+    method: str
+    omega: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.omega = np.sqrt(np.clip(self.eigenvalues, 0.0, None))
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        return self.omega / (2.0 * np.pi)
+
+    def __len__(self) -> int:
+        return self.eigenvalues.size
+
+    def select(self, kind: str) -> np.ndarray:
+        """Indices (ascending frequency) of the modes of one kind."""
+        if kind not in CHANNELS + ("rigid",):
+            raise ValueError(f"kind must be one of {CHANNELS + ('rigid',)}, got {kind!r}")
+        return np.array([i for i, k in enumerate(self.kind) if k == kind], dtype=int)
+
+    def table(self) -> str:
+        """Printable table: one header line, a rule, then one row per mode."""
+        rows = [f"{'mode':>4}  {'frequency [Hz]':>15}  {'omega [rad/s]':>15}  kind",
+                f"{'-' * 4}  {'-' * 15}  {'-' * 15}  {'-' * 10}"]
+        for i in range(len(self)):
+            flag = "  (unstable: omega^2 < 0)" if self.eigenvalues[i] < 0 and self.kind[i] != "rigid" else ""
+            rows.append(f"{i + 1:4d}  {self.frequency_hz[i]:15.6e}  {self.omega[i]:15.6e}  {self.kind[i]}{flag}")
+        return "\n".join(rows)
+
+    def write_vtk(self, directory, stem: str = "mode", scale: float | None = None, frames: int = 16,
+                  modes=None) -> list[Path]:
+        """One .pvd animation per mode (``stem_01.pvd``, ...; frames over one period t in [0, 1)) of
+        q0 + a sin(2 pi t) phi. ``scale`` is the multiplier a of the mass-normalized shape; None
+        makes the largest material-point displacement 10 % of the model size."""
+        from .output import write_series
+
+        frames = _count("frames", frames, 10_000)
+        idx = range(len(self)) if modes is None else [int(i) for i in np.atleast_1d(modes)]
+        for i in idx:
+            if not 0 <= i < len(self):
+                raise ValueError(f"modes must hold indices in 0..{len(self) - 1}, got {i}")
+        if scale is not None and not math.isfinite(float(scale)):
+            raise ValueError(f"scale must be a finite number or None, got {scale!r}")
+        size = _model_size(self.model)
+        amp = _amplitude(self.model, self.shapes)
+        t = np.arange(frames) / frames
+        paths = []
+        for i in idx:
+            a = float(scale) if scale is not None else 0.1 * size / max(amp[i], 1e-300)
+            states = [self.state + a * math.sin(2.0 * math.pi * ti) * self.shapes[:, i] for ti in t]
+            paths.append(write_series(self.model, states, t, directory, f"{stem}_{i + 1:02d}"))
+        return paths
+
+
+def _default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
+    """A shift slightly below 0: -1e-10 of the largest diagonal ratio K_ii/M_ii (about omega_max^2).
+    Any negative shift orders the non-negative eigenvalues by distance, so this only has to be large
+    against the round-off of the rigid modes (about eps omega_max^2) and keeps K - sigma M regular."""
+    dk, dm = K.diagonal(), M.diagonal()
+    has_mass = dm > 0.0
+    ratio = np.max(np.abs(dk[has_mass]) / dm[has_mass]) if np.any(has_mass) else float(np.max(np.abs(dk)))
+    return -1e-10 * max(float(ratio), 1e-300)
+
+
+def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest k eigenpairs of K phi = lam M phi (dense). M may be singular (no rotary inertia: the
+    section vectors carry no mass): then solve M phi = mu (K - sigma M) phi, lam = sigma + 1/mu, whose
+    infinite eigenvalues become mu = 0 at the bottom of the spectrum."""
+    n = K.shape[0]
+    try:
+        return sl.eigh(K, M, subset_by_index=[0, k - 1])
+    except sl.LinAlgError:
+        pass
+    try:
+        mu, V = sl.eigh(M, K - sigma * M, subset_by_index=[n - k, n - 1])
+        lam = sigma + 1.0 / mu[::-1]
+        return lam, V[:, ::-1]
+    except sl.LinAlgError:
+        pass
+    # K - sigma M indefinite (a state beyond a stability limit) and M singular: general eigensolver
+    lam, V = sl.eig(K, M)
+    ok = np.isfinite(lam) & (np.abs(lam.imag) <= 1e-8 * np.maximum(np.abs(lam.real), 1.0))
+    lam, V = lam.real[ok], V.real[:, ok]
+    order = np.argsort(lam)[:k]
+    return lam[order], V[:, order]
+
+
+def _eigen_lowest(K: sp.csc_matrix, M: sp.csc_matrix, k: int, sigma: float | None, dense: bool | None):
+    n = K.shape[0]
+    s = _default_shift(K, M) if sigma is None else float(sigma)
+    use_dense = (n <= DENSE_LIMIT or k >= n - 1) if dense is None else bool(dense)
+    if not use_dense:
+        try:
+            lam, V = spla.eigsh(K, k=k, M=M, sigma=s, which="LM")
+            return lam, V, "eigsh"
+        except (spla.ArpackError, spla.ArpackNoConvergence, RuntimeError, ValueError) as exc:
+            if n > _DENSE_MAX:
+                raise SolverError(f"eigsh failed ({exc}) and {n} free coordinates are too many for the dense "
+                                  f"fallback (limit {_DENSE_MAX})") from exc
+            warnings.warn(f"eigsh failed ({exc}); falling back to the dense solver", RuntimeWarning, stacklevel=3)
+    lam, V = _dense_pencil(K.toarray(), M.toarray(), k, s)
+    return lam, V, "dense"
+
+
+def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rotary: bool | None = None, *,
+                load_factor: float | None = None, dense: bool | None = None) -> Modes:
+    """Lowest k natural modes of K_t(q) phi = omega^2 M phi with the constant mass matrix (eq. 24),
+    K_t the Hessian of the strain energy minus the load Jacobian (moments) at ``state`` (None: the
+    unloaded reference state; a StaticResult or an (n,) array: loaded with factor 1, or ``load_factor``),
+    reduced to the free coordinates by the model's condensation (T^T K T, T^T M T).
+
+    ``sigma``: shift of the shift-invert solver (default slightly below 0, so that the rigid modes of
+    a free beam are found); ``rotary``: include the rotary inertia of the section (None: the model's
+    switch); ``dense``: force (True) or forbid (False) the dense solver, default dense up to
+    ``DENSE_LIMIT`` free coordinates, and as fallback when eigsh fails."""
+    q, lam = _resolve_state(model, state, load_factor)
+    if sigma is not None and not (math.isfinite(float(sigma))):
+        raise ValueError(f"sigma must be a finite number or None, got {sigma!r}")
+    Mfull = model.mass_matrix(rotary=rotary)
+    cond, T, K, M = _reduced(model, q, lam, Mfull)
+    k = _count("k", k, cond.free.size)
+    ev, V, method = _eigen_lowest(K, M, k, sigma, dense)
+    order = np.argsort(ev)
+    ev, V = ev[order], V[:, order]
+    # mass-normalize and fix the sign (largest coordinate positive) so results are reproducible
+    V = V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))
+    V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
+    shapes = np.asarray(T @ V)
+    shares, rigid = _classify(model, q, shapes, Mfull)
+    kind = ["rigid" if r >= _RIGID_SHARE else CHANNELS[int(np.argmax(s))] for s, r in zip(shares, rigid)]
+    return Modes(model, q, ev, shapes, kind, shares, rigid, method)
+
+
+# ---- naming the modes -------------------------------------------------------------------------
+def _batch_field(beam, X: np.ndarray, s: np.ndarray, order: int = 0) -> tuple[np.ndarray, ...]:
+    """r0, r_y, r_z (or their x-derivatives) at arc lengths s (m,) for a batch of beam coordinate
+    vectors X (12 nodes, k): each (m, 3, k)."""
+    dofs, N = beam.shape_at(s, order)
+    Xe = X[dofs].reshape(s.size, 8, 3, -1)
+    kind = np.arange(8) % 4
+    r0 = np.einsum("ms,msck->mck", N[:, kind < 2], Xe[:, kind < 2])
+    ry = np.einsum("ms,msck->mck", N[:, kind == 2], Xe[:, kind == 2])
+    rz = np.einsum("ms,msck->mck", N[:, kind == 3], Xe[:, kind == 3])
+    return r0, ry, rz
+
+
+def _rigid_motions(model, q: np.ndarray) -> np.ndarray:
+    """The six rigid-body velocity fields of state q (n, 6): translations along e_i, and rotations
+    theta e_i x (r - c) of positions, theta e_i x v of the gradient vectors r_x, r_y, r_z."""
+    R = np.zeros((model.n, 6))
+    pts = np.concatenate([model.beam_state(q, b).reshape(-1, 4, 3)[:, 0] for b in model.beams])
+    c = pts.mean(axis=0)
+    E = np.eye(3)
+    for b in model.beams:
+        o = model.offset(b)
+        X = model.beam_state(q, b).reshape(b.nodes, 4, 3).copy()
+        X[:, 0] -= c
+        for i in range(3):
+            blk = np.zeros((b.nodes, 4, 3))
+            blk[:, 0] = E[i]
+            R[o:o + b.ndofs, i] = blk.ravel()
+            R[o:o + b.ndofs, 3 + i] = np.cross(E[i], X).ravel()
+    return R
+
+
+def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic-energy shares (k, 5) of each mode per channel and its rigid-body share (k,).
+
+    At Gauss points along every beam the mode's centre-line velocity dr0 and section-vector
+    velocities dr_y, dr_z are resolved in the section triad (t, n, b) of the state (t along r_x,
+    n, b by Gram-Schmidt of r_y, r_z, eqs. 5-7) and weighted with the section's inertia:
+    axial rho A (dr0.t)^2; bending about y (deflection along b) rho A (dr0.b)^2 + rho I_y (dr_z.t)^2;
+    bending about z rho A (dr0.n)^2 + rho I_z (dr_y.t)^2; torsion rho I_p theta^2 and section
+    rho (I_z (dr_y.n)^2 + I_y (dr_z.b)^2 + I_p gamma^2), theta and gamma the antisymmetric and
+    symmetric parts of (dr_y.b, -dr_z.n): the in-plane spin and shear of the section."""
+    from .kinematics import section_triad
+
+    k = shapes.shape[1]
+    energy = np.zeros((k, len(CHANNELS)))
+    gp, gw = 0.5 * (_GAUSS[0] + 1.0), 0.5 * _GAUSS[1]
+    for b in model.beams:
+        le = np.diff(b.s_nodes)
+        s = (b.s_nodes[:-1, None] + le[:, None] * gp[None, :]).ravel()
+        w = (le[:, None] * gw[None, :]).ravel()
+        qb = model.beam_state(q, b)[:, None]
+        _, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s))
+        rx0 = _batch_field(b, qb, s, 1)[0][..., 0]
+        _, n, bn = section_triad(ry0, rz0)
+        t = rx0 / np.linalg.norm(rx0, axis=1, keepdims=True)
+        d0, dy, dz = _batch_field(b, model.beam_state(shapes, b), s)
+
+        def comp(v, e):
+            return np.einsum("mck,mc->mk", v, e)
+
+        sec, rho = b.section, b.material.rho
+        theta = 0.5 * (comp(dy, bn) - comp(dz, n))
+        gamma = 0.5 * (comp(dy, bn) + comp(dz, n))
+        dens = np.stack([
+            sec.area * comp(d0, t) ** 2,
+            sec.area * comp(d0, bn) ** 2 + sec.Iy * comp(dz, t) ** 2,
+            sec.area * comp(d0, n) ** 2 + sec.Iz * comp(dy, t) ** 2,
+            sec.Ip * theta ** 2,
+            sec.Iz * comp(dy, n) ** 2 + sec.Iy * comp(dz, bn) ** 2 + sec.Ip * gamma ** 2,
+        ], axis=-1)                                            # (m, k, 5)
+        energy += rho * np.einsum("m,mkc->kc", w, dens)
+    shares = energy / np.maximum(energy.sum(axis=1, keepdims=True), 1e-300)
+    R = _rigid_motions(model, q)
+    MR = M @ R
+    G = R.T @ MR
+    # M-orthogonal projection on the rigid motions; lstsq copes with a rank-deficient G
+    # (no rotary inertia: the spin of a straight beam about its axis carries no mass)
+    coef = np.linalg.lstsq(G, MR.T @ shapes, rcond=1e-10)[0]
+    norm2 = np.einsum("ik,ik->k", shapes, M @ shapes)
+    rigid = np.einsum("ik,ik->k", coef, MR.T @ shapes) / np.maximum(norm2, 1e-300)
+    return shares, rigid
+
+
+# ---- linear buckling ------------------------------------------------------------------------
+@dataclass
+class Buckling:
+    """Critical load factors (ascending, positive) of the model's loads and their buckling shapes
+    (n, k), each scaled to a largest material-point displacement of 1. ``prebuckling`` is the
+    linear path direction dq/dlambda (n,) about ``state``; ``load_factors`` multiply the model's
+    loads in full (they include the factor of a pre-loaded state)."""
+
+    model: object
+    state: np.ndarray
+    load_factors: np.ndarray
+    shapes: np.ndarray
+    prebuckling: np.ndarray
+    method: str
+
+    def __len__(self) -> int:
+        return self.load_factors.size
+
+    def table(self) -> str:
+        """Printable table: one header line, a rule, then one row per buckling mode."""
+        rows = [f"{'mode':>4}  {'load factor':>15}", f"{'-' * 4}  {'-' * 15}"]
+        rows += [f"{i + 1:4d}  {f:15.8e}" for i, f in enumerate(self.load_factors)]
+        if not len(self):
+            rows.append("   -  no positive critical load (the loads do not destabilize the model)")
+        return "\n".join(rows)
+
+
+def _central_step(model, q: np.ndarray, u: np.ndarray) -> float:
+    """Step h of the central difference along u: h u moves material points by 1 % of the model size.
+    For the continuum energy (polynomial of degree 4 in q) any h is exact and a large one only keeps
+    the round-off eps |K| / h small; for other energies the error is O(h^2)."""
+    amp = float(_amplitude(model, u[:, None])[0])
+    rel = 1e-2 if model.elastic == "continuum" else 1e-4
+    return rel * _model_size(model) / max(amp, 1e-300)
+
+
+def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: float) -> sp.csr_matrix:
+    """Directional derivative d/de K_t(q + e u, lam + e) at e = 0, K_t = d2U/dq2 - lam dQ/dq.
+
+    The continuum strain energy is a polynomial of degree 4 in q (St. Venant-Kirchhoff in the Green
+    strain, which is quadratic in q), so d2U/dq2 is quadratic in q and its central difference
+    (K(q + h u) - K(q - h u)) / 2h equals the derivative exactly, up to round-off. The load part
+    (moments: a rational function of q) is differenced with a small step of its own."""
+    KG = (model.tangent_stiffness(q + h * u) - model.tangent_stiffness(q - h * u)) / (2.0 * h)
+    if model.has_moments:
+        hl = 1e-6 * h / 1e-2
+        Jp, Jm = _load_jacobian(model, q + hl * u), _load_jacobian(model, q - hl * u)
+        KG = KG - _load_jacobian(model, q) - lam * (Jp - Jm) / (2.0 * hl)
+    return sp.csr_matrix(KG)
+
+
+def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None = None,
+                   dense: bool | None = None) -> Buckling:
+    """Linear buckling (K0 + dlam K_G) phi = 0 under the model's loads about ``state`` (None: the
+    reference state, unloaded; a StaticResult or array: loaded with factor 1 or ``load_factor`` lam0).
+
+    K0 = T^T K_t(q0, lam0) T; the linear pre-buckling path dq/dlam = T z + (target - base) solves
+    T^T K_t T z = T^T (Q_ext - K_t (target - base)) (prescribed coordinates ramp as in statics);
+    K_G = T^T dK_t/dlam T along it (the moments' load Jacobian enters with the load, i.e. here).
+    Returns the k smallest positive factors, as multiples lam0 + dlam of the model's loads."""
+    q, lam0 = _resolve_state(model, state, load_factor)
+    cond, T, K0, _ = _reduced(model, q, lam0)
+    nz = cond.free.size
+    k = _count("k", k, nz)
+    Kt = _tangent(model, q, lam0)
+    f = model.external_force(q)
+    ramp = cond.target - cond.base
+    rhs = T.T @ (f - Kt @ ramp)
+    if not np.any(rhs):
+        raise ValueError("the model has no loads (and no prescribed motion): nothing can buckle")
+    try:
+        lu = spla.splu(K0)
+    except RuntimeError as exc:
+        raise SolverError(f"the tangent stiffness about the state is singular ({exc}): the model has rigid "
+                          "modes or the state is already at a stability limit") from exc
+    u = np.asarray(T @ lu.solve(rhs)) + ramp
+    KG = _symmetric(T.T @ _geometric_stiffness(model, q, u, lam0, _central_step(model, q, u)) @ T,
+                    "the geometric stiffness")
+    # K0 phi = dlam (-K_G) phi, K0 positive definite: solve -K_G phi = mu K0 phi, dlam = 1/mu, so
+    # the smallest positive factors are the largest positive mu (well separated, quick to converge)
+    use_dense = (nz <= DENSE_LIMIT or k >= nz - 1) if dense is None else bool(dense)
+    method = "dense"
+    mu = V = None
+    if not use_dense:
+        try:
+            Minv = spla.LinearOperator(K0.shape, matvec=lu.solve, dtype=float)
+            mu, V = spla.eigsh(-KG, k=min(k + 2, nz - 1), M=K0, Minv=Minv, which="LA")
+            method = "eigsh"
+        except (spla.ArpackError, spla.ArpackNoConvergence, RuntimeError, ValueError) as exc:
+            if nz > _DENSE_MAX:
+                raise SolverError(f"eigsh failed ({exc}) and {nz} free coordinates are too many for the dense "
+                                  f"fallback (limit {_DENSE_MAX})") from exc
+            warnings.warn(f"eigsh failed ({exc}); falling back to the dense solver", RuntimeWarning, stacklevel=2)
+    if mu is None:
+        try:
+            mu, V = sl.eigh(-KG.toarray(), K0.toarray())
+        except sl.LinAlgError as exc:
+            raise SolverError(f"the tangent stiffness about the state is not positive definite ({exc}): "
+                              "the state is beyond a stability limit") from exc
+    keep = mu > 1e-12 * max(float(np.max(np.abs(mu))), 1e-300)
+    mu, V = mu[keep], V[:, keep]
+    order = np.argsort(mu)[::-1][:k]
+    factors = lam0 + 1.0 / mu[order]
+    shapes = np.asarray(T @ V[:, order]).reshape(model.n, -1)
+    if shapes.shape[1]:
+        amp = _amplitude(model, shapes)
+        shapes = shapes / amp
+        shapes *= np.where(shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])] < 0.0, -1.0, 1.0)
+    return Buckling(model, q, factors, shapes, u, method)
