@@ -164,7 +164,7 @@ def test_load_or_support_on_a_beam_not_in_the_model_is_refused(action):
 def test_a_different_beam_object_with_a_models_beam_name_is_refused():
     beam, twin = _beam("arm"), _beam("arm")
     model = af.Model([beam])
-    _refused(lambda: model.force(twin, "end", (0, 0, 1.0)), "arm", "not part of this model")
+    _refused(lambda: model.force(twin, "end", (0, 0, 1.0)), "arm", "not the one in the model")
 
 
 @pytest.mark.parametrize("F", [(0, 0), (0, 0, math.nan), (1, 2, 3, 4)])
