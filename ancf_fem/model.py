@@ -223,9 +223,19 @@ class Model:
 
     def clamp(self, beam, where="start") -> None:
         """Clamp a node: r, r_y and r_z fixed at their reference values; r_x stays free so that axial
-        strain and shear at the root are not suppressed."""
+        strain and shear at the root are not suppressed (continuum model). With the structural model
+        the direction of r_x is held too (its length stays free): bending is measured on the centre line."""
         d = self.dofs(beam, where, "where")
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
+        if self.elastic == "structural":
+            # the structural model bends the centre line (eq. 27): a clamp must also hold the
+            # direction of r_x, else the root slope is restrained only by shear in the first element
+            q0 = self.reference_state()
+            ry, rz = q0[d["r_y"]], q0[d["r_z"]]
+            n = ry / np.linalg.norm(ry)
+            b = rz - (rz @ n) * n
+            for v in (n, b / np.linalg.norm(b)):
+                self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
 
     def fix_all(self, beam, where="start") -> None:
         """Fix all 12 coordinates of a node (also r_x: over-constrains axial strain at the root)."""

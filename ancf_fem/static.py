@@ -56,6 +56,16 @@ def _residual(model, cond, z, lam):
     return q, T.T @ r, T.T @ f, (T.T @ K @ T).tocsc()
 
 
+def scaled_solve(K: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+    """Solve K x = b with symmetric Jacobi scaling D K D (D = |diag K|^-1/2): slope and position
+    coordinates of slender beams differ in stiffness by (L/h)^2, and scaling cuts the condition number
+    by one to two orders of magnitude before the sparse LU."""
+    d = np.abs(K.diagonal())
+    d = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+    D = sp.diags(d)
+    return d * spla.spsolve((D @ K @ D).tocsc(), d * b)
+
+
 def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, line_search: bool,
             qscale: float) -> tuple[np.ndarray, bool, list[float]]:
     """Newton iterations at a fixed load factor from z; returns (z, converged, residual norms)."""
@@ -75,7 +85,7 @@ def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, l
         if it > 0 and rn <= max(tol * fscale, floor) and step_norm <= 1e-8 * qscale:
             return z, True, norms
         try:
-            dz = spla.spsolve(K, -r)
+            dz = scaled_solve(K, -r)
         except Exception:  # singular iteration matrix
             return z, False, norms
         if not np.all(np.isfinite(dz)):
@@ -167,7 +177,7 @@ def solve_linear(model) -> StaticResult:
     q0 = model.reference_state()
     z0 = cond.reduce(q0)
     q, r, _, K = _residual(model, cond, z0, 1.0)
-    dz = spla.spsolve(K, -r)
+    dz = scaled_solve(K, -r)
     res = StaticResult(model, cond.expand(z0 + dz, 1.0), [1.0])
     res.states.append(res.state)
     res.history.append({"load_factor": 1.0, "iterations": 1, "residuals": [float(np.linalg.norm(r))], "converged": True})
@@ -191,7 +201,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     lam = 0.0
     res = StaticResult(model, q.copy())
     _, _, fr, K = _residual(model, cond, z, 0.0)
-    dz_f = spla.spsolve(K, fr)
+    dz_f = scaled_solve(K, fr)
     ds = float(arc_length) if arc_length is not None else float(np.linalg.norm(dz_f)) * lam_max / 10.0
     if not (math.isfinite(ds) and ds > 0):
         raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
@@ -200,7 +210,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     qscale = max(1.0, float(np.max(np.abs(q))))
     for step in range(max_steps):
         _, r, fr, K = _residual(model, cond, z, lam)
-        dz_f = spla.spsolve(K, fr)
+        dz_f = scaled_solve(K, fr)
         sign = 1.0 if dz_f @ prev >= 0.0 else -1.0
         dlam = sign * ds / np.linalg.norm(dz_f)
         Dz, Dlam = dlam * dz_f, dlam

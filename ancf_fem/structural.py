@@ -1,9 +1,26 @@
-"""Element evaluator of the structural energy (paper eq. 27, ``forms.structural``): the field's five
-centre-line vectors r_x, r_y, r_z, r_yx, r_zx at the axial points are linear in the element
-coordinates, so the exact residual and tangent follow from the density's gradient and Hessian."""
+"""Element evaluator of the structural energy (paper eq. 27, ``forms.structural``): the field's six
+centre-line vectors r_x, r_y, r_z, r_yx, r_zx, r_xx at the axial points are linear in the element
+coordinates, so the exact residual and tangent follow from the density's gradient and Hessian.
+
+Each term has its own axial rule, chosen so that the linear section vectors do not lock the cubic
+centre line (measured on the elastica and the roll-up, see tests/test_structural_model.py):
+- axial strain and bending (on the centre line, eq. 27's second x-derivatives): the model's rule
+  (5 Gauss points by default);
+- shear: the element midpoint, plus ``shear_stabilization`` (0.03) times the 2-point Gauss value.
+  Tied at more points, the stiff shear term forces the quadratic tangent to follow the linear section
+  rotation and the element locks; the small 2-point share removes the one zero-energy (hourglass)
+  mode of midpoint shear, so the eigenvalue test still finds exactly 6 zero eigenvalues;
+- torsion: 2 Gauss points;
+- section deformation (the h ~ 0 penalty of section 4): at the two nodes, where r_y and r_z are
+  the nodal vectors themselves: between nodes, linearly interpolated rotated vectors shrink, and a
+  stiff penalty there would resist any large rotation within an element.
+"""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+import skfem
 
 from forms.structural import StructuralStiffness, StructuralTerms, structural_density, structural_strains
 
@@ -20,37 +37,68 @@ def stiffness_of(beam, shear_correction: bool = True) -> StructuralStiffness:
 
 
 def centreline_operators(basis) -> np.ndarray:
-    """A (nel, nq, 5, 8): the five vectors X_k = sum_s A_ks q_s at each axial point, from scikit-fem's
-    basis arrays (r_x = r0', r_y, r_z, r_y', r_z')."""
+    """A (nel, nq, 6, 8): the six vectors X_k = sum_s A_ks q_s at each axial point, from scikit-fem's
+    basis arrays (r_x = r0', r_y, r_z, r_y', r_z', r_xx = r0'')."""
     phi, dphi = scalar_basis_arrays(basis)                      # (8, 3, nel, nq)
-    A = np.stack([dphi[:, 0], phi[:, 1], phi[:, 2], dphi[:, 1], dphi[:, 2]])   # (5, 8, nel, nq)
+    ddphi = np.stack([basis.basis[3 * s][0].hess[0, 0, 0, 0] for s in range(8)])
+    A = np.stack([dphi[:, 0], phi[:, 1], phi[:, 2], dphi[:, 1], dphi[:, 2], ddphi])   # (6, 8, nel, nq)
     return np.ascontiguousarray(A.transpose(2, 3, 0, 1))
 
 
+def _rule(kind, n: int):
+    if kind == "nodes":
+        return np.array([0.0, 1.0]), np.array([0.5, 0.5])
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
 def structural_evaluator(basis, q0_beam: np.ndarray, beam, stiffness: StructuralStiffness | None = None,
-                         terms: StructuralTerms | None = None, shear_correction: bool = True):
+                         terms: StructuralTerms | None = None, shear_correction: bool = True,
+                         shear_stabilization: float = 0.03):
     """Callable (qe (nel, 24), order) -> (U (nel,), dU/de (nel, 24), d2U/de2 (nel, 24, 24))."""
-    A = centreline_operators(basis)
-    w = np.abs(basis.mapping.DF(basis.X)[0, 0]) * basis.W[None, :]        # (nel, nq)
-    q0e = q0_beam[basis.element_dofs.T].reshape(-1, 8, 3)
-    reference = structural_strains(np.einsum("eqks,esc->eqkc", A, q0e))
-    stiff = stiffness or stiffness_of(beam, shear_correction)
     terms = terms or StructuralTerms()
+    stiff = stiffness or stiffness_of(beam, shear_correction)
+    q0e = q0_beam[basis.element_dofs.T].reshape(-1, 8, 3)
+    off = StructuralTerms(False, False, False, False, False)
+    nfull = basis.X.shape[1]
+    plan = [(replace(off, axial=terms.axial, bending=terms.bending), ("gauss", nfull), 1.0),
+            (replace(off, shear=terms.shear), ("gauss", 1), 1.0 - shear_stabilization),
+            (replace(off, shear=terms.shear), ("gauss", 2), shear_stabilization),
+            (replace(off, torsion=terms.torsion), ("gauss", 2), 1.0),
+            (replace(off, section=terms.section), ("nodes", 2), 1.0)]
+    parts = []
+    for active, (kind, n), scale in plan:
+        if not any(vars(active).values()) or scale == 0.0:
+            continue   # a term that is off costs nothing
+        x, w = _rule(kind, n)
+        b = basis if (kind, n) == ("gauss", nfull) else skfem.CellBasis(
+            basis.mesh, basis.elem, quadrature=(x[None, :], w), disable_doflocs=True)
+        A = centreline_operators(b)
+        wq = scale * np.abs(b.mapping.DF(b.X)[0, 0]) * b.W[None, :]           # (nel, nq)
+        ref = structural_strains(np.einsum("eqks,esc->eqkc", A, q0e))
+        parts.append((A, wq, ref, active))
 
     def evaluate(qe: np.ndarray, order: int = 2):
         nel = qe.shape[0]
         Q = qe.reshape(nel, 8, 3)
-        X = np.einsum("eqks,esc->eqkc", A, Q)
-        out = structural_density(X, reference, stiff, terms, order)
-        W = out if order == 0 else out[0]
-        U = np.einsum("eq,eq->e", w, W)
-        if order == 0:
-            return U, None, None
-        R = np.einsum("eq,eqks,eqkc->esc", w, A, out[1]).reshape(nel, 24)
-        if order == 1:
-            return U, R, None
-        H = out[2] * w[:, :, None, None, None, None]
-        K = np.einsum("eqks,eqkcld,eqlt->esctd", A, H, A, optimize=True).reshape(nel, 24, 24)
-        return U, R, K
+        U = np.zeros(nel)
+        R = np.zeros((nel, 8, 3)) if order >= 1 else None
+        K = np.zeros((nel, 8, 3, 8, 3)) if order >= 2 else None
+        for A, wq, ref, active in parts:
+            X = np.einsum("eqks,esc->eqkc", A, Q)
+            out = structural_density(X, ref, stiff, active, order)
+            W = out if order == 0 else out[0]
+            U += np.einsum("eq,eq->e", wq, W)
+            if order >= 1:
+                R += np.einsum("eq,eqks,eqkc->esc", wq, A, out[1])
+            if order >= 2:
+                # K = sum_q (A_q x I3)^T H_q (A_q x I3), as two batched matrix products
+                nq, nk = A.shape[1], A.shape[2]
+                H = (out[2] * wq[:, :, None, None, None, None]).reshape(nel * nq, nk, 3 * nk * 3)
+                Af = A.reshape(nel * nq, nk, 8)
+                T1 = np.matmul(Af.transpose(0, 2, 1), H).reshape(nel * nq, 8 * 3, nk, 3)
+                T2 = np.matmul(T1.transpose(0, 1, 3, 2).reshape(nel * nq, 24 * 3, nk), Af)   # (., (s,c,d), t)
+                K += T2.reshape(nel, nq, 8, 3, 3, 8).sum(axis=1).transpose(0, 1, 2, 4, 3)
+        return U, (R.reshape(nel, 24) if R is not None else None), (K.reshape(nel, 24, 24) if K is not None else None)
 
     return evaluate
