@@ -168,3 +168,32 @@ def torsion_rate(r_y: ArrayLike, r_z: ArrayLike, r_yx: ArrayLike, r_zx: ArrayLik
     Same sign as torsion_angle; its square equals eq. 33 where the section coincides with A.
     """
     return curvature_vector(r_y, r_z, r_yx, r_zx)[..., 0]
+
+
+def at(model, q, beam, s, s_ref=None) -> dict[str, Array]:
+    """All section-kinematics quantities of a model state at arc lengths ``s`` of a beam (vectorized):
+    the field vectors r, r_x, r_xx, r_y, r_z, the section triad (eqs. 5-7), the Frenet frame with
+    curvature and torsion (eqs. 9-17), the shear measure v (eq. 18), the shear angles (eqs. 34-35),
+    the torsion angle relative to the section at ``s_ref`` (eqs. 19, 32; default: the same point in the
+    reference state) and the curvature vector of the section triad (its first component the twist
+    rate, eq. 33)."""
+    b = model.beam(beam)
+    s_arr = np.atleast_1d(np.asarray([b.arc_length(v, "s") for v in np.atleast_1d(s)], dtype=float))
+    qb = model.beam_state(q, b)
+    f = [b.field(qb, s_arr, k) for k in range(4)]
+    r_x, r_xx, r_xxx = f[1]["r"], f[2]["r"], f[3]["r"]
+    r_y, r_z = f[0]["r_y"], f[0]["r_z"]
+    if s_ref is None:
+        g = b.field(b.reference_state(), s_arr, 0)
+    else:
+        g = b.field(qb, np.full_like(s_arr, b.arc_length(s_ref, "s_ref")), 0)
+    t_s, n_s, b_s = section_triad(r_y, r_z)
+    beta_y, beta_z = shear_angles(r_x, r_y, r_z)
+    return {
+        "s": s_arr, "r": f[0]["r"], "r_x": r_x, "r_xx": r_xx, "r_y": r_y, "r_z": r_z,
+        "h": section_h(r_y, r_z), "t_s": t_s, "n_s": n_s, "b_s": b_s,
+        "frenet": frenet_frame(r_x, r_xx, r_xxx),
+        "shear_measure": shear_measure(r_x, r_y, r_z), "beta_y": beta_y, "beta_z": beta_z,
+        "beta_x": torsion_angle(r_y, r_z, g["r_y"], g["r_z"]),
+        "curvature_vector": curvature_vector(r_y, r_z, f[1]["r_y"], f[1]["r_z"]),
+    }
