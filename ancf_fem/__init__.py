@@ -6,8 +6,18 @@ from .material import Material
 from .modal import Buckling, Modes, solve_buckling, solve_modes
 from .model import Model
 from .section import Circle, GeneralSection, Rectangle
+from .damping import KelvinVoigt, Rayleigh
+from .dynamics import DynamicResult, critical_time_step, rigid_state, solve_dynamic
+from .joints import DrivenNode, Revolute, Spherical
 from .static import SolverError, StaticResult, solve_arclength, solve_linear, solve_static
 
 __all__ = ["Beam", "Circle", "ElementBeam3243", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
            "Rectangle", "SolverError", "StaticResult", "solve_arclength", "solve_linear", "solve_static", "vector_index"]
+__all__ += ["DrivenNode", "DynamicResult", "KelvinVoigt", "Rayleigh", "Revolute", "Spherical",
+            "critical_time_step", "rigid_state", "solve_dynamic"]
+__all__ += ["Buckling", "Modes", "solve_buckling", "solve_modes"]
 __version__ = "0.1.0"
+
+from .scene import Scene, SceneError  # noqa: E402  (the top layer: after the solvers it runs)
+
+__all__ += ["Scene", "SceneError"]

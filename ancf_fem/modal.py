@@ -22,12 +22,14 @@ _DENSE_MAX = 8000
 #: a mode whose M-norm lies to this fraction in the rigid-body motions of its state is "rigid"
 _RIGID_SHARE = 1.0 - 1e-4
 _GAUSS = np.polynomial.legendre.leggauss(4)
+#: a buckling factor whose linearized-path tangent keeps more than this share of the stiffness is suspect
+_RETAINED_LIMIT = 0.1
 
 
 # ---- shared helpers -------------------------------------------------------------------------
-def _count(name: str, value, upper: int) -> int:
+def _count(name: str, value, upper: int, what: str = "the number of free coordinates") -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= upper:
-        raise ValueError(f"{name} must be an integer in 1..{upper} (the number of free coordinates), got {value!r}")
+        raise ValueError(f"{name} must be an integer in 1..{upper} ({what}), got {value!r}")
     return int(value)
 
 
@@ -42,7 +44,9 @@ def _resolve_state(model, state, load_factor) -> tuple[np.ndarray, float]:
             raise ValueError(f"state is a StaticResult of another model ({state.model!r}), not of {model!r}")
         q, lam = np.asarray(state.state, dtype=float), 1.0
     else:
-        q, lam = model._check_state(state), 1.0
+        q, lam = np.asarray(state, dtype=float), 1.0
+        if q.shape != (model.n,):
+            raise ValueError(f"state must be None, a StaticResult or an array of shape ({model.n},), got shape {q.shape}")
         if not np.all(np.isfinite(q)):
             raise ValueError("state must hold finite coordinates, got NaN or inf")
     if load_factor is not None:
@@ -161,7 +165,7 @@ class Modes:
         makes the largest material-point displacement 10 % of the model size."""
         from .output import write_series
 
-        frames = _count("frames", frames, 10_000)
+        frames = _count("frames", frames, 10_000, "frames per period")
         idx = range(len(self)) if modes is None else [int(i) for i in np.atleast_1d(modes)]
         for i in idx:
             if not 0 <= i < len(self):
@@ -190,21 +194,24 @@ def _default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
 
 
 def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lowest k eigenpairs of K phi = lam M phi (dense). M may be singular (no rotary inertia: the
-    section vectors carry no mass): then solve M phi = mu (K - sigma M) phi, lam = sigma + 1/mu, whose
-    infinite eigenvalues become mu = 0 at the bottom of the spectrum."""
+    """Lowest k eigenpairs of K phi = lam M phi (dense), in shift-invert form M phi = mu (K - sigma M) phi,
+    lam = sigma + 1/mu. Unlike eigh(K, M), whose absolute error eps lam_max swamps the lowest modes of a
+    slender beam (relative 4e-7 for the first bending mode at L/h = 100), this keeps their relative
+    accuracy, and a singular M (no rotary inertia: the section vectors carry no mass) only adds
+    infinite eigenvalues at mu = 0, which are dropped."""
     n = K.shape[0]
+    try:
+        mu, V = sl.eigh(M, K - sigma * M, subset_by_index=[n - k, n - 1])
+        finite = mu > 1e-13 * max(float(np.max(np.abs(mu))), 1e-300)
+        return sigma + 1.0 / mu[finite][::-1], V[:, finite][:, ::-1]
+    except sl.LinAlgError:
+        pass
+    # K - sigma M indefinite: the state is beyond a stability limit (negative eigenvalues)
     try:
         return sl.eigh(K, M, subset_by_index=[0, k - 1])
     except sl.LinAlgError:
         pass
-    try:
-        mu, V = sl.eigh(M, K - sigma * M, subset_by_index=[n - k, n - 1])
-        lam = sigma + 1.0 / mu[::-1]
-        return lam, V[:, ::-1]
-    except sl.LinAlgError:
-        pass
-    # K - sigma M indefinite (a state beyond a stability limit) and M singular: general eigensolver
+    # ... and M singular as well: the general eigensolver, keeping the finite real eigenvalues
     lam, V = sl.eig(K, M)
     ok = np.isfinite(lam) & (np.abs(lam.imag) <= 1e-8 * np.maximum(np.abs(lam.real), 1.0))
     lam, V = lam.real[ok], V.real[:, ok]
@@ -348,13 +355,20 @@ class Buckling:
     """Critical load factors (ascending, positive) of the model's loads and their buckling shapes
     (n, k), each scaled to a largest material-point displacement of 1. ``prebuckling`` is the
     linear path direction dq/dlambda (n,) about ``state``; ``load_factors`` multiply the model's
-    loads in full (they include the factor of a pre-loaded state)."""
+    loads in full (they include the factor of a pre-loaded state).
+
+    ``retained_stiffness`` (k,) checks the linearization: phi^T K_t phi on the linearized path at
+    the critical load over phi^T K0 phi. A trustworthy factor has it near 0 (the tangent really
+    vanishes there: 1e-4 for a compressed column); near or above 1 the second-order terms of the
+    path, which the linear analysis drops, are as large as K_G (bending-dominated pre-buckling
+    states, e.g. end moments), the factor is spurious and a nonlinear analysis must decide."""
 
     model: object
     state: np.ndarray
     load_factors: np.ndarray
     shapes: np.ndarray
     prebuckling: np.ndarray
+    retained_stiffness: np.ndarray
     method: str
 
     def __len__(self) -> int:
@@ -362,8 +376,9 @@ class Buckling:
 
     def table(self) -> str:
         """Printable table: one header line, a rule, then one row per buckling mode."""
-        rows = [f"{'mode':>4}  {'load factor':>15}", f"{'-' * 4}  {'-' * 15}"]
-        rows += [f"{i + 1:4d}  {f:15.8e}" for i, f in enumerate(self.load_factors)]
+        rows = [f"{'mode':>4}  {'load factor':>15}  {'retained stiffness':>18}", f"{'-' * 4}  {'-' * 15}  {'-' * 18}"]
+        rows += [f"{i + 1:4d}  {f:15.8e}  {r:18.3e}{'  (suspect: check nonlinearly)' if r > _RETAINED_LIMIT else ''}"
+                 for i, (f, r) in enumerate(zip(self.load_factors, self.retained_stiffness))]
         if not len(self):
             rows.append("   -  no positive critical load (the loads do not destabilize the model)")
         return "\n".join(rows)
@@ -387,7 +402,7 @@ def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: flo
     (moments: a rational function of q) is differenced with a small step of its own."""
     KG = (model.tangent_stiffness(q + h * u) - model.tangent_stiffness(q - h * u)) / (2.0 * h)
     if model.has_moments:
-        hl = 1e-6 * h / 1e-2
+        hl = 1e-4 * h
         Jp, Jm = _load_jacobian(model, q + hl * u), _load_jacobian(model, q - hl * u)
         KG = KG - _load_jacobian(model, q) - lam * (Jp - Jm) / (2.0 * hl)
     return sp.csr_matrix(KG)
@@ -401,7 +416,13 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     K0 = T^T K_t(q0, lam0) T; the linear pre-buckling path dq/dlam = T z + (target - base) solves
     T^T K_t T z = T^T (Q_ext - K_t (target - base)) (prescribed coordinates ramp as in statics);
     K_G = T^T dK_t/dlam T along it (the moments' load Jacobian enters with the load, i.e. here).
-    Returns the k smallest positive factors, as multiples lam0 + dlam of the model's loads."""
+    Returns the k smallest positive factors, as multiples lam0 + dlam of the model's loads.
+
+    K_G is the full directional derivative of the tangent, so it holds the initial-stress terms of
+    the classical analysis and the initial-displacement terms as well. Under membrane pre-buckling
+    states (columns, axial forces) the latter vanish and the factors are those of the classical
+    analysis. Under bending-dominated ones (end moments, transverse loads) they dominate and the
+    factors come out far too low; ``retained_stiffness`` flags these and a warning is issued."""
     q, lam0 = _resolve_state(model, state, load_factor)
     cond, T, K0, _ = _reduced(model, q, lam0)
     nz = cond.free.size
@@ -444,10 +465,24 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     keep = mu > 1e-12 * max(float(np.max(np.abs(mu))), 1e-300)
     mu, V = mu[keep], V[:, keep]
     order = np.argsort(mu)[::-1][:k]
-    factors = lam0 + 1.0 / mu[order]
-    shapes = np.asarray(T @ V[:, order]).reshape(model.n, -1)
+    dlam, V = 1.0 / mu[order], V[:, order]
+    shapes = np.asarray(T @ V).reshape(model.n, -1)
     if shapes.shape[1]:
-        amp = _amplitude(model, shapes)
-        shapes = shapes / amp
+        shapes = shapes / _amplitude(model, shapes)
         shapes *= np.where(shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])] < 0.0, -1.0, 1.0)
-    return Buckling(model, q, factors, shapes, u, method)
+    retained = np.array([_retained(model, T, q, u, lam0, d, K0, v) for d, v in zip(dlam, V.T)])
+    suspect = retained > _RETAINED_LIMIT
+    if np.any(suspect):
+        warnings.warn(f"linear buckling factors {np.round(lam0 + dlam[suspect], 6).tolist()} are suspect: on the "
+                      f"linearized path the tangent keeps {np.round(retained[suspect], 3).tolist()} of its stiffness "
+                      "in the buckling mode (the pre-buckling state is bending-dominated); confirm with a nonlinear "
+                      "analysis (solve_static with an imperfection)", RuntimeWarning, stacklevel=2)
+    return Buckling(model, q, lam0 + dlam, shapes, u, retained, method)
+
+
+def _retained(model, T, q, u, lam0, dlam, K0, v) -> float:
+    """v^T T^T K_t(q + dlam u, lam0 + dlam) T v / v^T K0 v: what the tangent on the linearized path
+    still has at the predicted load, in the buckling mode (0 when the linear analysis is exact)."""
+    Kt = _tangent(model, q + dlam * u, lam0 + dlam)
+    w = T @ v
+    return float(w @ (Kt @ w)) / float(v @ (K0 @ v))
