@@ -11,7 +11,7 @@ from skfem import asm
 
 from forms.continuum import elasticity_sets
 from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
-from forms.mass import mass as mass_form
+from forms.mass import mass as mass_form, section_inertia
 
 from . import kernel
 from .constraints import Condensation, condense
@@ -90,7 +90,8 @@ class Model:
         self._point_loads: list[_PointLoad] = []
         self._gravity: np.ndarray | None = None
         self._line_loads: list[tuple[Beam, np.ndarray]] = []
-        self._mass = None
+        self._mass = None                  # the model's mass matrix once assembled (None: never built)
+        self._masses: dict = {}
         self._f_dead = None
         self._pattern = None
         self._condensation = None
@@ -195,23 +196,21 @@ class Model:
         return self.internal(q, 2)[2]
 
     # ---- mass -------------------------------------------------------------------------------
-    def _assemble_bilinear(self, make_form) -> sp.csr_matrix:
-        blocks = []
-        for d in self._disc.values():
-            b = d.beam
-            Mb = asm(make_form(b), d.basis, q0=d.basis.interpolate(b.reference_state()))
-            blocks.append(Mb)
-        return sp.block_diag(blocks, format="csr")
-
     def mass_matrix(self, rotary: bool | None = None, translational: bool = True) -> sp.csr_matrix:
-        """Constant mass matrix M = int rho S^T S dV (eq. 24), assembled once by scikit-fem.
-        ``rotary`` None follows the model's ``rotary_inertia`` switch."""
+        """Constant mass matrix M = int rho S^T S dV (eq. 24), assembled by scikit-fem once per
+        combination of the eq. 26 terms. ``rotary`` None follows the model's ``rotary_inertia`` switch."""
         rot = self.rotary_inertia if rotary is None else bool(rotary)
-        if (rot, translational) == (self.rotary_inertia, True):
-            if self._mass is None:
-                self._mass = self._assemble_bilinear(lambda b: mass_form(b.section, b.material.rho, True, rot))
-            return self._mass
-        return self._assemble_bilinear(lambda b: mass_form(b.section, b.material.rho, translational, rot))
+        key = (rot, bool(translational))
+        if key not in self._masses:
+            blocks = []
+            for d in self._disc.values():
+                b = d.beam
+                m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
+                blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))
+            self._masses[key] = sp.block_diag(blocks, format="csr")
+            if key == (self.rotary_inertia, True):
+                self._mass = self._masses[key]
+        return self._masses[key]
 
     # ---- supports ---------------------------------------------------------------------------
     def _fix(self, idx: np.ndarray, values: np.ndarray | None = None) -> None:

@@ -5,26 +5,37 @@ from __future__ import annotations
 import numpy as np
 from skfem import BilinearForm
 
-from .field import gradient, inverse3, position
+from .field import gradient, inverse3
 
 
-def mass(section, rho: float, translational: bool = True, rotary: bool = True) -> BilinearForm:
-    """Mass form (eq. 24). ``translational``: the first term of eq. 26, rho int r0_u . r0_v dV;
-    ``rotary``: the rest, rho int (2 r0 . r_s + r_s . r_s) dV with r_s = y r_y + z r_z (eq. 3).
-    Assemble with the reference field ``q0`` (for the volume element det J0 of curved beams)."""
-    rule = [tuple(map(float, p)) for p in zip(*section.rule(4))]
+def section_inertia(q0, section, rho: float) -> np.ndarray:
+    """m_ij = rho int phi_i phi_j det J0 dA with phi = (1, y, z), at every quadrature point:
+    (3, 3, nel, nq) from the reference field q0 (a scikit-fem field with value [r0 | r_y | r_z]).
+
+    With r = r0 + y r_y + z r_z (eq. 3) the kinetic energy density per unit length is
+    1/2 sum_ij m_ij rdot_i . rdot_j: m_00 = rho A is the centre-line term of eq. 26, the rest its
+    rotary-inertia term (first moments vanish on a straight centroidal beam, and det J0 = 1 there)."""
+    out = 0.0
+    for y, z, wa in zip(*section.rule(4)):
+        _, det = inverse3(gradient(q0, float(y), float(z)))
+        phi = np.array([1.0, y, z])
+        out = out + rho * wa * np.outer(phi, phi)[:, :, None, None] * det[None, None]
+    return out
+
+
+def mass(section=None, rho: float | None = None, translational: bool = True, rotary: bool = True) -> BilinearForm:
+    """Mass form (eq. 24) reading the section inertia ``m`` (see ``section_inertia``) from the form
+    parameters: ``asm(mass(), basis, inertia=section_inertia(q0, section, rho))``.
+    ``translational``: the first term of eq. 26; ``rotary``: the rest (rotary inertia)."""
 
     @BilinearForm
     def form(u, v, w):
+        m = w["inertia"]
         out = 0.0
-        for y, z, wa in rule:
-            _, det = inverse3(gradient(w["q0"], y, z))
-            ru, rv = position(u, y, z), position(v, y, z)
-            u0, v0 = u[:, 0], v[:, 0]
-            full = np.sum(ru * rv, axis=0)
-            centre = np.sum(u0 * v0, axis=0)
-            part = (centre if translational else 0.0) + ((full - centre) if rotary else 0.0)
-            out = out + rho * wa * det * part
+        for i in range(3):
+            for j in range(3):
+                if (i == 0 and j == 0 and translational) or ((i or j) and rotary):
+                    out = out + m[i, j] * np.sum(u[:, i] * v[:, j], axis=0)
         return out
 
     return form
