@@ -184,3 +184,15 @@ def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int =
             Km[:, :, c, :, c] += Kg
         K[sl] = Km
     return U, (R.reshape(nel, 24) if R is not None else None), (K.reshape(nel, 24, 24) if K is not None else None)
+
+
+def stress_matrix(qe: np.ndarray, ue: np.ndarray, ref: ReferenceTensors) -> np.ndarray:
+    """Initial-stress (geometric) matrix (nel, 24, 24) of the stress that the linearized strain of the
+    increment ue (nel, 24) about qe carries: Kg(dg) x I3 with dg = Q U^T + U Q^T, the classical
+    matrix of linear buckling analysis (without the initial-displacement terms)."""
+    nel = qe.shape[0]
+    Q, Uc = local_coordinates(qe), local_coordinates(ue)
+    half = np.matmul(Uc, Q.transpose(0, 2, 1))
+    dg = (half + half.transpose(0, 2, 1)).reshape(nel, 64)
+    Kg = 0.5 * np.matmul(dg[:, None, :], ref.X[ref.kind])[:, 0].reshape(nel, 8, 8)
+    return np.einsum("est,cd->esctd", Kg, np.eye(3)).reshape(nel, 24, 24)

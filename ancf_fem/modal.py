@@ -400,7 +400,11 @@ def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: flo
     strain, which is quadratic in q), so d2U/dq2 is quadratic in q and its central difference
     (K(q + h u) - K(q - h u)) / 2h equals the derivative exactly, up to round-off. The load part
     (moments: a rational function of q) is differenced with a small step of its own."""
-    KG = (model.tangent_stiffness(q + h * u) - model.tangent_stiffness(q - h * u)) / (2.0 * h)
+    if model.elastic == "continuum":
+        # classical initial-stress matrix: the stress of the linearized pre-buckling strain
+        KG = model.stress_stiffness(q, u)
+    else:
+        KG = (model.tangent_stiffness(q + h * u) - model.tangent_stiffness(q - h * u)) / (2.0 * h)
     if model.has_moments:
         hl = 1e-4 * h
         Jp, Jm = _load_jacobian(model, q + hl * u), _load_jacobian(model, q - hl * u)

@@ -37,6 +37,7 @@ class _Discretization:
     weights: np.ndarray
     element_dofs: np.ndarray            # (nel, 24) global indices
     energy: object = None               # element energy evaluator (built on first use)
+    reference: object = None            # continuum reference tensors (kernel.ReferenceTensors)
 
 
 @dataclass
@@ -147,6 +148,7 @@ class Model:
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights))
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T])
+                d.reference = ref
                 d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)
             else:
                 from .structural import structural_evaluator
@@ -183,6 +185,22 @@ class Model:
             data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
             K = sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
         return U, R, K
+
+    def stress_stiffness(self, q, u) -> sp.csr_matrix:
+        """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q
+        (continuum model; the classical geometric matrix of linear buckling). For the structural model
+        it falls back to the directional derivative of the tangent along u (central difference)."""
+        q, u = self._check_state(q), self._check_state(u)
+        if self.elastic != "continuum":
+            h = 1e-6 * max(1.0, float(np.max(np.abs(q)))) / max(float(np.max(np.abs(u))), 1e-300)
+            return (self.tangent_stiffness(q + h * u) - self.tangent_stiffness(q - h * u)) / (2.0 * h)
+        Ks = []
+        for d in self._disc.values():
+            self._energy(d)
+            Ks.append(kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], d.reference).reshape(-1))
+        indptr, indices, inverse = self._assemble_pattern()
+        data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
+        return sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
 
     def strain_energy(self, q) -> float:
         return self.internal(q, 0)[0]

@@ -181,20 +181,19 @@ def test_cantilever_buckling_load_matches_euler_with_engesser_correction():
 
 
 @pytest.mark.filterwarnings("ignore:the .* is not symmetric")   # a dead moment is not conservative in 3D
-def test_linear_buckling_under_an_end_moment_is_flagged_as_spurious():
-    # Bending about the weak axis cannot buckle, yet the consistent linearization (the directional
-    # derivative of the full tangent, whose initial-displacement terms dominate in a bending
-    # pre-buckling state) predicts a factor 0.016; the linearized-path check exposes it, and the
-    # nonlinear path beyond that load is stable.
+@pytest.mark.filterwarnings("ignore:linear buckling factors")
+def test_linear_buckling_under_a_weak_axis_end_moment_finds_no_low_factor():
+    # Bending about the weak axis cannot buckle. The full directional derivative of the tangent
+    # (initial-displacement terms included) predicted a spurious factor 0.016 here; the classical
+    # initial-stress matrix of the continuum model gives none below 100, and the nonlinear path at
+    # factor 1 is stable.
     sec = af.Rectangle(width=0.04, height=0.01)
     beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 8, sec, STEEL, name="beam")
     model = af.Model([beam])
     model.clamp(beam, "start")
     model.moment(beam, "end", (0.0, 0.2 * STEEL.E * sec.Iy, 0.0))
-    with pytest.warns(RuntimeWarning, match="suspect"):
-        buckling = af.solve_buckling(model, k=1)
-    assert buckling.load_factors[0] < 0.05 and buckling.retained_stiffness[0] > 0.5
-    # the real path at 1 (60 times the predicted factor): stable
+    buckling = af.solve_buckling(model, k=1)
+    assert buckling.load_factors[0] > 100.0
     modes = af.solve_modes(model, k=3, state=af.solve_static(model, load_steps=2))
     assert np.all(modes.eigenvalues > 0.0)
 
