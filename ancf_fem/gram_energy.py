@@ -74,9 +74,35 @@ class BlockAssembler:
         self._indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=n))])
         self._indices = c.astype(np.int32)
 
+    @property
+    def nnz(self) -> int:
+        return self._indices.size
+
+    def rows_cols(self) -> tuple[np.ndarray, np.ndarray]:
+        """Row and column of every stored entry, in CSR order."""
+        return np.repeat(np.arange(self.n), np.diff(self._indptr)), self._indices
+
     def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
         data = np.bincount(self._inverse.reshape(-1), weights=blocks.reshape(-1), minlength=self._indices.size)
         return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
+
+    def data_of(self, A) -> np.ndarray | None:
+        """The entries of A in this pattern's CSR order, or None when A has entries outside the pattern."""
+        A = sp.csr_matrix(A)
+        if A.shape != (self.n, self.n):
+            return None
+        if A.nnz == self._indices.size and np.array_equal(A.indptr, self._indptr) and \
+                np.array_equal(A.indices, self._indices):
+            return A.data                       # same pattern (the model's tangent is assembled alike)
+        C = A.tocoo()
+        key = C.row.astype(np.int64) * self.n + C.col
+        r, c = self.rows_cols()
+        pkey = r.astype(np.int64) * self.n + c
+        pos = np.searchsorted(pkey, key)
+        pos = np.minimum(pos, pkey.size - 1)
+        if pkey.size == 0 or np.any(pkey[pos] != key):
+            return None
+        return np.bincount(pos, weights=C.data, minlength=pkey.size)
 
     def vector(self, local: np.ndarray) -> np.ndarray:
         return np.bincount(self.dofs.reshape(-1), weights=local.reshape(-1), minlength=self.n)

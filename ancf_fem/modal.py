@@ -422,11 +422,11 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     K_G = T^T dK_t/dlam T along it (the moments' load Jacobian enters with the load, i.e. here).
     Returns the k smallest positive factors, as multiples lam0 + dlam of the model's loads.
 
-    K_G is the full directional derivative of the tangent, so it holds the initial-stress terms of
-    the classical analysis and the initial-displacement terms as well. Under membrane pre-buckling
-    states (columns, axial forces) the latter vanish and the factors are those of the classical
-    analysis. Under bending-dominated ones (end moments, transverse loads) they dominate and the
-    factors come out far too low; ``retained_stiffness`` flags these and a warning is issued."""
+    With the continuum model K_G is the classical initial-stress matrix of the linearized pre-buckling
+    strain (``Model.stress_stiffness``). With the structural model it is the full directional
+    derivative of the tangent, which also holds initial-displacement terms: exact for membrane
+    pre-buckling states (columns), too low under bending-dominated ones; ``retained_stiffness``
+    flags suspect factors and a warning is issued."""
     q, lam0 = _resolve_state(model, state, load_factor)
     cond, T, K0, _ = _reduced(model, q, lam0)
     nz = cond.free.size
