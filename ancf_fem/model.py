@@ -152,7 +152,8 @@ class Model:
                 d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)
             else:
                 from .structural import structural_evaluator
-                d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms)
+                d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms,
+                                                self.shear_correction)
         return d.energy
 
     def _assemble_pattern(self):
@@ -284,12 +285,42 @@ class Model:
         self._condensation = None
 
     def connect(self, beam_a, where_a, beam_b, where_b, vectors=NODAL_VECTORS) -> None:
-        """Rigidly connect two nodes (equal r, r_x, r_y, r_z), e.g. beams meeting at a joint; a hinge
-        connects only ('r',) or a subset."""
+        """Connect two nodes whose reference positions coincide. With all four vectors: a rigid joint;
+        where the reference frames differ (beams meeting at an angle) the gradients are tied by
+        F_b = F_a C, F = [r_x | r_y | r_z], C = F_a0^-1 F_b0, which keeps the reference angle (the
+        slope-discontinuity joint of Shabana & Mikkola 2003). ``vectors=('r',)`` is a spherical joint;
+        a subset of equal gradients ties just those."""
         da, db = self.dofs(beam_a, where_a, "where_a"), self.dofs(beam_b, where_b, "where_b")
+        vectors = tuple(vectors)
         for v in vectors:
+            if v not in NODAL_VECTORS:
+                raise ValueError(f"vectors must be a subset of {NODAL_VECTORS}, got {vectors!r}")
+        q0 = self.reference_state()
+        size = max(b.length for b in self.beams)
+        if "r" in vectors and np.linalg.norm(q0[da["r"]] - q0[db["r"]]) > 1e-9 * size:
+            raise ValueError(f"where_b = {where_b!r}: the node at {q0[db['r']].round(9).tolist()} does not coincide "
+                             f"with the node at {q0[da['r']].round(9).tolist()}")
+        gradients = [v for v in vectors if v != "r"]
+        differ = [v for v in gradients if np.linalg.norm(q0[da[v]] - q0[db[v]]) > 1e-9]
+        if differ and set(gradients) != {"r_x", "r_y", "r_z"}:
+            raise ValueError(f"vectors = {vectors!r}: {', '.join(differ)} differ between the two beams in the "
+                             "reference; join all of r_x, r_y, r_z (a rigid joint at an angle) or only r")
+        for v in (vectors if not differ else [v for v in vectors if v == "r"]):
             for i, j in zip(da[v], db[v]):
                 self.constrain([i, j], [1.0, -1.0], 0.0)
+        if differ:
+            Fa = np.column_stack([q0[da[v]] for v in ("r_x", "r_y", "r_z")])
+            Fb = np.column_stack([q0[db[v]] for v in ("r_x", "r_y", "r_z")])
+            C = np.linalg.solve(Fa, Fb)
+            for j, vb in enumerate(("r_x", "r_y", "r_z")):
+                for c in range(3):
+                    idx = [db[vb][c]] + [da[va][c] for va in ("r_x", "r_y", "r_z")]
+                    self.constrain(idx, [1.0, -C[0, j], -C[1, j], -C[2, j]], 0.0)
+
+    @property
+    def mass_assembled(self) -> bool:
+        """Whether any mass matrix was assembled (a static analysis never needs one)."""
+        return bool(self._masses)
 
     def condensation(self) -> Condensation:
         if self._condensation is None:

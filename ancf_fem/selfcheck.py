@@ -1,0 +1,165 @@
+"""Element self-checks: rigid-motion invariance, six zero eigenvalues of a free element, tangent vs. differences."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .geometry import Beam
+from .model import Model
+
+#: a rigid motion may leave at most this equivalent strain (energy) or force / EA: round-off only
+RIGID_LIMIT = 1e-9
+#: an eigenvalue below this fraction of the largest counts as zero
+ZERO_EIGENVALUE = 1e-9
+#: largest relative difference between the tangent and its central finite differences
+TANGENT_LIMIT = 1e-6
+
+
+@dataclass
+class Check:
+    """One self-check: the measured value against its limit; status "pass", "fail" or "skip"."""
+
+    name: str
+    value: float
+    limit: float
+    status: str
+    detail: str = ""
+
+    @property
+    def passed(self) -> bool:
+        return self.status != "fail"
+
+
+def large_rotation(rng: np.random.Generator) -> np.ndarray:
+    """A random rotation (3, 3) by an angle between 1 rad and pi about a random axis."""
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    return Rotation.from_rotvec(rng.uniform(1.0, np.pi) * axis).as_matrix()
+
+
+def rigid_motion(q: np.ndarray, R: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Nodal coordinates (n,) moved rigidly: positions to R r + c, gradients r_x, r_y, r_z to R v."""
+    v = np.asarray(q, dtype=float).reshape(-1, 4, 3) @ R.T
+    v[:, 0, :] += c
+    return v.reshape(-1)
+
+
+def _stiffness_scales(model: Model) -> tuple[float, float]:
+    """Largest axial stiffness EA (a force) and the sum of EA L (an energy) over the beams."""
+    EA = [b.material.E * b.section.area for b in model.beams]
+    return max(EA), sum(ea * b.length for ea, b in zip(EA, model.beams))
+
+
+def check_rigid_motion(model: Model, rng: np.random.Generator) -> list[Check]:
+    """Energy and elastic force at a large random rigid motion of the reference: both must vanish. The
+    energy is reported as the equivalent strain sqrt(2 U / sum EA L), the force as max |dU/dq| / EA."""
+    q0 = model.reference_state()
+    size = max(b.length for b in model.beams)
+    q = rigid_motion(q0, large_rotation(rng), rng.normal(size=3) * size)
+    U, dU, _ = model.internal(q, 1)
+    EA, EAL = _stiffness_scales(model)
+    strain = float(np.sqrt(2.0 * abs(U) / EAL))
+    force = float(np.max(np.abs(dU)) / EA)
+    return [Check("rigid motion: strain energy", strain, RIGID_LIMIT, "pass" if strain <= RIGID_LIMIT else "fail",
+                  f"U = {U:.3e} J, as equivalent strain"),
+            Check("rigid motion: elastic force", force, RIGID_LIMIT, "pass" if force <= RIGID_LIMIT else "fail",
+                  f"max |dU/dq| = {force * EA:.3e}, over EA")]
+
+
+def _terms_off(model: Model) -> list[str]:
+    terms = model.structural_terms
+    if model.elastic != "structural" or terms is None:
+        return []
+    return [name for name in ("axial", "shear", "bending", "torsion", "section") if not getattr(terms, name)]
+
+
+def one_element(model: Model) -> Model:
+    """A model of the first element of the model's first beam, free, with the model's energy settings."""
+    b = model.beams[0]
+    element = Beam(f"{b.name}[0]", b.s_nodes[:2] - b.s_nodes[0], b.reference[:2], b.section, b.material)
+    return Model([element], elastic=model.elastic, poisson_remedy=model.poisson_remedy,
+                 shear_correction=model.shear_correction, axial_points=model.axial_points,
+                 rotary_inertia=model.rotary_inertia, structural_terms=model.structural_terms,
+                 structural_stiffness=model.structural_stiffness)
+
+
+def check_element_eigenvalues(model: Model) -> Check:
+    """The tangent of one free element at its reference state has exactly six zero eigenvalues, the
+    rigid-body motions (three translations, three infinitesimal rotations), and no others."""
+    off = _terms_off(model)
+    if off:
+        return Check("one element: 6 zero eigenvalues", float("nan"), 6, "skip",
+                     f"structural terms off ({', '.join(off)}) leave zero-energy modes of their own")
+    m1 = one_element(model)
+    K = m1.tangent_stiffness(m1.reference_state()).toarray()
+    ev = np.sort(np.abs(np.linalg.eigvalsh(0.5 * (K + K.T))))
+    zeros = int(np.sum(ev <= ZERO_EIGENVALUE * ev[-1]))
+    return Check("one element: 6 zero eigenvalues", zeros, 6, "pass" if zeros == 6 else "fail",
+                 f"|lambda_6| / lambda_max = {ev[5] / ev[-1]:.1e}, lambda_7 / lambda_max = {ev[6] / ev[-1]:.1e}")
+
+
+def _random_deformed(model: Model, rng: np.random.Generator) -> np.ndarray:
+    """A large rigid motion of the reference plus random nodal perturbations: 1 % of the element
+    length on positions, 0.03 on gradients (strains of a few per cent, no inverted section)."""
+    parts = []
+    for b in model.beams:
+        h = b.length / b.elements
+        scale = np.tile(np.repeat([0.01 * h, 0.03, 0.03, 0.03], 3), b.nodes)
+        parts.append(scale * rng.normal(size=b.ndofs))
+    size = max(b.length for b in model.beams)
+    q = rigid_motion(model.reference_state(), large_rotation(rng), rng.normal(size=3) * size)
+    return q + np.concatenate(parts)
+
+
+def _coordinate_scale(model: Model) -> np.ndarray:
+    """Typical size of each coordinate (element length for positions, 1 for gradients), for FD steps."""
+    return np.concatenate([np.tile(np.repeat([b.length / b.elements, 1.0, 1.0, 1.0], 3), b.nodes)
+                           for b in model.beams])
+
+
+def check_tangent(model: Model, rng: np.random.Generator, columns: int = 48, step: float = 1e-6) -> Check:
+    """The iteration matrix d2U/dq2 - dQ_ext/dq at a random deformed state against central finite
+    differences of the residual dU/dq - Q_ext(q) (loads at factor 1), on ``columns`` random columns
+    (all if fewer); reported as max |K_fd - K| / max |K| over those columns."""
+    q = _random_deformed(model, rng)
+    _, _, K = model.internal(q, 2)
+    if model.has_moments:
+        _, J = model.external_force(q, jacobian=True)
+        K = K - J
+    K = K.tocsc()
+    cols = np.arange(model.n) if model.n <= columns else np.sort(rng.choice(model.n, columns, replace=False))
+    h = step * _coordinate_scale(model)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        return model.internal(x, 1)[1] - model.external_force(x)
+
+    worst, scale = 0.0, 0.0
+    for j in cols:
+        e = np.zeros(model.n)
+        e[j] = h[j]
+        fd = (residual(q + e) - residual(q - e)) / (2.0 * h[j])
+        exact = K[:, j].toarray().ravel()
+        worst = max(worst, float(np.max(np.abs(fd - exact))))
+        scale = max(scale, float(np.max(np.abs(exact))))
+    rel = worst / max(scale, 1e-300)
+    return Check("tangent vs central differences", rel, TANGENT_LIMIT, "pass" if rel <= TANGENT_LIMIT else "fail",
+                 f"{cols.size} of {model.n} columns at a random deformed state")
+
+
+def run_checks(model: Model, seed: int = 0) -> list[Check]:
+    """All self-checks on a model (only its elastic energy and loads are used; supports are ignored)."""
+    rng = np.random.default_rng(seed)
+    return [*check_rigid_motion(model, rng), check_element_eigenvalues(model), check_tangent(model, rng)]
+
+
+def table(checks: list[Check]) -> str:
+    """Printable table of the checks: name, value, limit, status and detail."""
+    rows = [f"{'check':<34}  {'value':>10}  {'limit':>8}  {'':4}  detail",
+            f"{'-' * 34}  {'-' * 10}  {'-' * 8}  ----  ------"]
+    for c in checks:
+        value = f"{c.value:10.2e}" if isinstance(c.value, float) else f"{c.value:10d}"
+        limit = f"{c.limit:8.0e}" if isinstance(c.limit, float) else f"{c.limit:8d}"
+        rows.append(f"{c.name:<34}  {value}  {limit}  {c.status:4}  {c.detail}")
+    return "\n".join(rows)

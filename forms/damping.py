@@ -1,0 +1,58 @@
+"""Kelvin-Voigt strain-rate damping as a scikit-fem form: the viscous stress eta D E_dot of the continuum energy's
+integration sets, whose virtual work dE . (eta D E_dot) vanishes under any rigid motion (E_dot = 0 there)."""
+from __future__ import annotations
+
+import numpy as np
+from skfem import Functional, LinearForm
+
+from .continuum import VOIGT, elasticity_sets
+from .field import gradient, inverse3, section_triad
+
+
+def _voigt_rate(F: np.ndarray, dF: np.ndarray) -> np.ndarray:
+    """Voigt form (engineering shears) of the first variation of E = (F^T F - I)/2 along dF; F, dF (..., 3, 3)."""
+    dC = np.einsum("...kK,...kL->...KL", dF, F)
+    dC = dC + np.swapaxes(dC, -1, -2)
+    out = np.stack([dC[..., i, j] for i, j in VOIGT], axis=-1)
+    out[..., :3] *= 0.5
+    return out
+
+
+def kelvin_voigt(material, section, eta: float, poisson_remedy: bool = True,
+                 shear_correction: bool = True) -> tuple[LinearForm, Functional]:
+    """(force LinearForm, dissipation-power Functional) of the viscous law S_v = eta D E_dot, with D the
+    elasticity of each integration set of ``forms.continuum`` (so eta is a retardation time in seconds).
+    Assemble with fields ``q`` (state), ``qdot`` (rate) and ``q0`` (reference):
+    ``asm(force, basis, q=basis.interpolate(q), qdot=basis.interpolate(v), q0=basis.interpolate(q0))``."""
+    eta = float(eta)
+    sets = elasticity_sets(material, section, poisson_remedy, shear_correction)
+    points = [(D, float(y), float(z), float(wa)) for kind, D in sets
+              for y, z, wa in (zip(*section.rule(4)) if kind == "section" else [(0.0, 0.0, section.area)])]
+
+    def frames(w, y, z):
+        J0 = gradient(w["q0"], y, z)
+        J0inv, det = inverse3(J0)
+        T = np.einsum("ik...,kj...->ij...", J0inv, section_triad(w["q0"][:, 1], w["q0"][:, 2]))
+        F = np.einsum("ik...,kj...->ij...", gradient(w["q"], y, z), T)
+        Fdot = np.einsum("ik...,kj...->ij...", gradient(w["qdot"], y, z), T)
+        move = lambda a: np.moveaxis(a, (0, 1), (-2, -1))  # noqa: E731
+        return T, det, move(F), _voigt_rate(move(F), move(Fdot))
+
+    @LinearForm
+    def force(u, w):
+        out = 0.0
+        for D, y, z, wa in points:
+            T, det, F, edot = frames(w, y, z)
+            dF = np.moveaxis(np.einsum("ik...,kj...->ij...", gradient(u, y, z), T), (0, 1), (-2, -1))
+            out = out + eta * wa * det * np.sum((edot @ D) * _voigt_rate(F, dF), axis=-1)
+        return out
+
+    @Functional
+    def power(w):
+        out = 0.0
+        for D, y, z, wa in points:
+            _, det, _, edot = frames(w, y, z)
+            out = out + eta * wa * det * np.einsum("...a,ab,...b->...", edot, D, edot)
+        return out
+
+    return force, power
