@@ -16,6 +16,11 @@ __all__ = ["Beam", "Circle", "ElementBeam3243", "GeneralSection", "Material", "M
 __all__ += ["DrivenNode", "DynamicResult", "KelvinVoigt", "Rayleigh", "Revolute", "Spherical",
             "critical_time_step", "rigid_state", "solve_dynamic"]
 __all__ += ["Buckling", "Modes", "solve_buckling", "solve_modes"]
+from .polynomial import beam_coefficients, coefficients_from_nodal, evaluate_polynomial, nodal_from_coefficients  # noqa: E402
+from .cholesky import CholeskyCoordinates, CholeskyRun, solve_explicit_p  # noqa: E402
+
+__all__ += ["beam_coefficients", "coefficients_from_nodal", "evaluate_polynomial", "nodal_from_coefficients",
+            "CholeskyCoordinates", "CholeskyRun", "solve_explicit_p"]
 __version__ = "0.1.0"
 
 from .scene import Scene, SceneError  # noqa: E402  (the top layer: after the solvers it runs)

@@ -223,7 +223,8 @@ class MotionSystem:
                 cols.append(np.tile(j.idx, j.idx.size))
                 data.append(H.ravel())
             r0 += j.m
-        return sp.csr_matrix((np.concatenate(data), (np.concatenate(rows), np.concatenate(cols))), shape=(self.n, self.n))
+        return sp.csr_matrix((np.concatenate(data), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(self.n, self.n))
 
     def averaged_constraints(self, q0: np.ndarray, q1: np.ndarray, lam: np.ndarray):
         """Discrete derivative of g on the segment q0 -> q1 (3-point Gauss average of G, exact for the cubic

@@ -204,7 +204,8 @@ class DrivenNode:
         self.vectors = ("r", "r_x", "r_y", "r_z") if vectors == "all" else tuple(vectors)
         bad = [v for v in self.vectors if v not in ("r", "r_x", "r_y", "r_z")]
         if bad or not self.vectors:
-            raise ValueError(f"vectors must be 'all' or a non-empty subset of ('r', 'r_x', 'r_y', 'r_z'), got {vectors!r}")
+            raise ValueError("vectors must be 'all' or a non-empty subset of ('r', 'r_x', 'r_y', 'r_z'), "
+                             f"got {vectors!r}")
         self.step = float(step)
         if not (math.isfinite(self.step) and self.step > 0.0):
             raise ValueError(f"step must be a finite positive number, got {step!r}")

@@ -53,7 +53,7 @@ class RunStore:
                 (self.dir / c["file"]).unlink(missing_ok=True)
             self.chunks = []
             self._write_index()
-        self._cache: tuple[int, dict] | None = None
+        self._cache: dict[tuple[int, str], np.ndarray] = {}
 
     def _write_index(self) -> None:
         data = {"format": FORMAT, "meta": self.meta, "chunks": self.chunks}
@@ -76,24 +76,26 @@ class RunStore:
                             "t0": float(records["time"][0]), "t1": float(records["time"][-1])})
         self._write_index()
 
-    def load(self, i: int) -> dict:
-        if self._cache is None or self._cache[0] != i:
+    def load(self, i: int, keys) -> dict[str, np.ndarray]:
+        """Arrays ``keys`` of chunk i (only those are read from the file; the last ones read are kept)."""
+        missing = [k for k in keys if (i, k) not in self._cache]
+        if missing:
+            if len(self._cache) > 8:
+                self._cache.clear()
             with np.load(self.dir / self.chunks[i]["file"]) as f:
-                self._cache = (i, {k: f[k] for k in f.files})
-        return self._cache[1]
+                for k in missing:
+                    self._cache[(i, k)] = f[k]
+        return {k: self._cache[(i, k)] for k in keys}
 
     def restart(self) -> dict[str, np.ndarray]:
-        data = self.load(len(self.chunks) - 1)
-        return {k[len("restart_"):]: v for k, v in data.items() if k.startswith("restart_")}
+        with np.load(self.dir / self.chunks[-1]["file"]) as f:
+            return {k[len("restart_"):]: f[k] for k in f.files if k.startswith("restart_")}
 
     def small_fields(self) -> dict[str, np.ndarray]:
         """All per-step arrays except q and v, concatenated over the chunks."""
-        out: dict[str, list] = {k: [] for k in STEP_FIELDS if k not in ("q", "v")}
-        for i in range(len(self.chunks)):
-            data = self.load(i)
-            for k in out:
-                out[k].append(data[k])
-        return {k: np.concatenate(v) if v else np.zeros(0) for k, v in out.items()}
+        keys = [k for k in STEP_FIELDS if k not in ("q", "v")]
+        parts = [self.load(i, keys) for i in range(len(self.chunks))]
+        return {k: np.concatenate([p[k] for p in parts]) if parts else np.zeros(0) for k in keys}
 
 
 class ArrayReader:
@@ -116,7 +118,7 @@ class ArrayReader:
         if not 0 <= i < len(self):
             raise IndexError(f"step {i} out of range for {len(self)} stored steps")
         c = int(np.searchsorted(self._starts, i, side="right") - 1)
-        return self.store.load(c)[self.key][i - self._starts[c]]
+        return self.store.load(c, [self.key])[self.key][i - self._starts[c]]
 
     def __getitem__(self, item):
         if isinstance(item, (int, np.integer)):
@@ -129,12 +131,15 @@ class ArrayReader:
 
     def columns(self, idx: np.ndarray) -> np.ndarray:
         """All steps of the coordinates ``idx``, chunk by chunk (never the whole history in memory)."""
-        return np.concatenate([self.store.load(i)[self.key][:, idx] for i in range(len(self.store.chunks))])
+        return np.concatenate([self._chunk(i)[:, idx] for i in range(len(self.store.chunks))])
+
+    def _chunk(self, i: int) -> np.ndarray:
+        return self.store.load(i, [self.key])[self.key]
 
     def __array__(self, dtype=None, copy=None):
-        a = np.concatenate([self.store.load(i)[self.key] for i in range(len(self.store.chunks))])
+        a = np.concatenate([self._chunk(i) for i in range(len(self.store.chunks))])
         return a.astype(dtype) if dtype is not None else a
 
     def __iter__(self):
         for i in range(len(self.store.chunks)):
-            yield from self.store.load(i)[self.key]
+            yield from self._chunk(i)

@@ -32,7 +32,7 @@ def time_steps(model, integrator: str, steps: int, dt: float):
 def step_table(sizes=(16, 64, 256), steps: int = 60, dt: float = 1e-3) -> None:
     # shares of the stepping loop (set-up excluded); "assembly" is everything in the residual and iteration matrix
     # (forces, tangent, reduction to the free coordinates), "rest" the Newton bookkeeping, energies and momenta
-    print("| elements | coordinates | integrator | median per step [ms] | Newton evaluations / step | assembly | "
+    print("| elements | coordinates | integrator | median per step [ms] | Newton iterations / step | assembly | "
           "factorization | solve | rest |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in sizes:
@@ -44,8 +44,8 @@ def step_table(sizes=(16, 64, 256), steps: int = 60, dt: float = 1e-3) -> None:
             t = sim.timing
             share = {k: t[k] / t["stepping"] for k in ("assembly", "factorization", "solve")}
             its = np.mean([h["iterations"] for h in sim.history[1:]])
-            print(f"| {n} | {model.n} | {integrator} | {1e3 * median:.2f} | {its:.2f} | {100 * share['assembly']:.0f} % | "
-                  f"{100 * share['factorization']:.0f} % | {100 * share['solve']:.0f} % | "
+            print(f"| {n} | {model.n} | {integrator} | {1e3 * median:.2f} | {its:.2f} | "
+                  f"{100 * share['assembly']:.0f} % | {100 * share['factorization']:.0f} % | {100 * share['solve']:.0f} % | "
                   f"{100 * (1 - sum(share.values())):.0f} % |", flush=True)
 
 

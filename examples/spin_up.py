@@ -44,7 +44,7 @@ for k in range(0, sim.steps + 1, 200):
     print(f"{t:6.1f} {rate:11.3f} {axial[k]:11.5f} {transverse[k]:15.5f}")
 print(f"max |transverse| = {np.abs(transverse).max():.4f} m ({np.abs(transverse).max() / L:.2e} L), "
       f"max |axial| = {np.abs(axial).max():.2e} m; {sim.steps} steps, "
-      f"{np.mean([h['iterations'] for h in sim.history[1:]]):.2f} Newton evaluations per step")
+      f"{np.mean([h['iterations'] for h in sim.history[1:]]):.2f} Newton iterations per step")
 e = sim.energy
 print(f"drive work {e['external_work'][-1]:.2f} J, kinetic {e['kinetic'][-1]:.2f} J, strain {e['strain'][-1]:.4f} J, "
       f"dissipated by the integrator {e['external_work'][-1] - e['kinetic'][-1] - e['strain'][-1]:.3f} J")

@@ -8,7 +8,9 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import scipy.sparse as sp
 import skfem
+from scipy.interpolate import CubicHermiteSpline
 from scipy.special import ellipk
 
 import ancf_fem as af
@@ -170,7 +172,7 @@ def test_mass_matrix_is_a_scalar_block_times_the_identity_and_gravity_is_split_e
     model = pendulum()
     system = MotionSystem(model)
     M = model.mass_matrix()
-    assert abs(M - __import__("scipy.sparse").sparse.kron(system.Mhat, np.eye(3))).max() == 0.0
+    assert abs(M - sp.kron(system.Mhat, np.eye(3))).max() == 0.0
     assert np.abs(system.f_gravity - model.dead_load()).max() <= 1e-14 * np.abs(system.f_gravity).max()
     # the gravity force is M times the rigid translation field g
     t = np.zeros(model.n)
@@ -265,7 +267,6 @@ def test_stiff_pendulum_reaches_the_lowest_point_at_the_elliptic_quarter_period(
     k = int(np.flatnonzero((x[:-1] > 0) & (x[1:] <= 0))[0])
     t0, h = sim.time[k], sim.time[k + 1] - sim.time[k]
     # cubic Hermite interpolation of x(t) between the two steps around the crossing
-    from scipy.interpolate import CubicHermiteSpline
     spline = CubicHermiteSpline(sim.time[k:k + 2], x[k:k + 2], vx[k:k + 2])
     t_bottom = [r for r in spline.roots() if t0 - 1e-12 <= r <= t0 + h + 1e-12][0]
     assert t_bottom == pytest.approx(quarter, rel=1e-3)       # measured 6e-5
@@ -282,8 +283,8 @@ def test_cantilever_free_vibration_period_matches_the_first_mode():
     period = 2 * math.pi / omega
     q0 = modal_start(model, 1e-4)
     sim = af.solve_dynamic(model, t_end=3 * period, dt=period / 100, integrator="newmark", q0=q0)
-    w = sim.position("c", "end")[:, 2] if np.ptp(sim.position("c", "end")[:, 2]) > 1e-6 else \
-        sim.position("c", "end")[:, 1]
+    tip = sim.position("c", "end")
+    w = tip[:, 2] if np.ptp(tip[:, 2]) > np.ptp(tip[:, 1]) else tip[:, 1]     # the square's modes are a pair
     crossings = zero_crossings(sim.time, w)
     measured = 2 * np.mean(np.diff(crossings))
     assert len(crossings) >= 5
@@ -292,8 +293,8 @@ def test_cantilever_free_vibration_period_matches_the_first_mode():
 
 @functools.lru_cache(maxsize=None)
 def tiny_cantilever():
-    beam = af.Beam.straight((0, 0, 0), (0.5, 0, 0), 2, af.Rectangle(0.02, 0.01), af.Material(E=7e10, nu=0.3, rho=2700.0),
-                            name="t")
+    beam = af.Beam.straight((0, 0, 0), (0.5, 0, 0), 2, af.Rectangle(0.02, 0.01),
+                            af.Material(E=7e10, nu=0.3, rho=2700.0), name="t")
     model = af.Model([beam])
     model.clamp(beam, "start")
     model.gravity((0, 0, -G_ACC))
@@ -445,8 +446,9 @@ def test_joints_between_two_beams_match_the_condensed_hinge_and_conserve_energy(
     g = np.array([joint.value(np.asarray(q)[joint.idx]) for q in rev.states])
     assert np.abs(g).max() <= 1e-10                            # position and the two axis conditions hold
     assert np.abs(rev.energy["total"] - rev.energy["total"][0]).max() <= 1e-8 * MGL
-    # the second bar folds in the plane normal to the hinge axis u_A = r_z of the first bar's end section (up to
-    # its own bending), which the spherical pair does not do
+    # the second bar folds in the plane normal to the hinge axis u_A = r_z of the first bar's end section up to its
+    # own sag under the out-of-plane gravity (measured 0.8 mm, about q L^4 / 8 EI), while the spherical pair leaves
+    # it (16 mm) in 0.1 s
     rz = model.dofs("a", "end")["r_z"]
 
     def out_of_hinge_plane(sim):
@@ -454,7 +456,7 @@ def test_joints_between_two_beams_match_the_condensed_hinge_and_conserve_energy(
         u = np.asarray(sim.states)[:, rz]
         return np.abs(np.einsum("ti,ti->t", chord, u / np.linalg.norm(u, axis=1)[:, None])).max()
 
-    assert out_of_hinge_plane(rev) < 1e-3 * out_of_hinge_plane(sph)
+    assert out_of_hinge_plane(rev) < 0.1 * out_of_hinge_plane(sph)
 
 
 @pytest.mark.parametrize("integrator", ["generalized-alpha", "hht", "newmark", "energy-momentum"])
@@ -534,3 +536,15 @@ def test_interrupted_stream_keeps_completed_steps_and_resume_reaches_the_same_st
     assert resumed.position("p", "end") == pytest.approx(whole.position("p", "end"), abs=0)
     with pytest.raises(ValueError, match="cannot resume"):
         af.solve_dynamic(model, out=out, resume=True, **{**kw, "dt": 2e-3})
+
+
+def test_a_step_limit_returns_an_incomplete_run_that_resume_completes(tmp_path):
+    model = pendulum(elements=4)
+    kw = dict(t_end=0.02, dt=1e-3, integrator="energy-momentum", out=tmp_path / "run", chunk=7)
+    part = af.solve_dynamic(model, max_steps=12, **kw)
+    assert not part.complete and part.steps == 12
+    rest = af.solve_dynamic(model, resume=True, **kw)
+    whole = af.solve_dynamic(model, t_end=0.02, dt=1e-3, integrator="energy-momentum")
+    assert rest.complete and rest.steps == 20
+    assert np.array_equal(rest.final_state, whole.final_state)
+    assert [h["iterations"] for h in rest.history] == [h["iterations"] for h in whole.history]
