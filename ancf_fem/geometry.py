@@ -9,7 +9,7 @@ from typing import Callable, Sequence
 import numpy as np
 import skfem
 
-from .element import NODAL_VECTORS, scalar_shape
+from .element import scalar_shape
 from .material import Material
 
 

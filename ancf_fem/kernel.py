@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forms.continuum import VOIGT, stress_tensor, strain_voigt
+from forms.continuum import VOIGT
 from forms.field import section_triad
 
 

@@ -3,13 +3,12 @@ JSON results written whole."""
 from __future__ import annotations
 
 import json
-import os
-import uuid
 from pathlib import Path
 
 import numpy as np
 
 from . import kinematics
+from .atomic import atomic_write
 from .vtk_output import BeamSamples, PvdWriter, centreline_mesh, merge_meshes, snapshot_png, tube_mesh, write_vtu
 
 
@@ -71,19 +70,7 @@ def picture(model, q: np.ndarray, path, title: str | None = None, scalars: str |
 
 def write_json(path, data: dict) -> Path:
     """Write JSON whole or not at all (temporary file in the same directory, then rename)."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(f".{p.name}.{uuid.uuid4().hex}.tmp")
-    try:
-        with open(tmp, "w") as fh:
-            json.dump(data, fh, indent=1, default=_jsonable)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return p
+    return atomic_write(path, lambda fh: fh.write(json.dumps(data, indent=1, default=_jsonable).encode()))
 
 
 def _jsonable(x):

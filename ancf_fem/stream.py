@@ -3,31 +3,17 @@ interrupted run keeps every completed chunk and can be resumed from its last sav
 from __future__ import annotations
 
 import json
-import os
-import uuid
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import atomic_write
 
 FORMAT = "ancf-fem dynamics stream 1"
 #: per-step arrays of a chunk (besides the restart data)
 STEP_FIELDS = ("time", "q", "v", "kinetic", "strain", "gravity", "external_work", "dissipated", "total",
                "linear", "angular", "dt", "iterations", "failed_attempts", "residual_counts", "residuals")
 ENERGY_FIELDS = ("kinetic", "strain", "gravity", "external_work", "dissipated", "total")
-
-
-def _atomic_write(path: Path, write) -> None:
-    """Write through a temporary file in the same directory, then rename: the file is whole or absent."""
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 class RunStore:
@@ -57,7 +43,7 @@ class RunStore:
 
     def _write_index(self) -> None:
         data = {"format": FORMAT, "meta": self.meta, "chunks": self.chunks}
-        _atomic_write(self.index_path, lambda fh: fh.write(json.dumps(data, indent=1).encode()))
+        atomic_write(self.index_path, lambda fh: fh.write(json.dumps(data, indent=1).encode()))
 
     @property
     def steps_stored(self) -> int:
@@ -71,7 +57,7 @@ class RunStore:
         name = f"chunk_{len(self.chunks):06d}.npz"
         arrays = dict(records)
         arrays.update({f"restart_{key}": np.asarray(val) for key, val in restart.items()})
-        _atomic_write(self.dir / name, lambda fh: np.savez(fh, **arrays))
+        atomic_write(self.dir / name, lambda fh: np.savez(fh, **arrays))
         self.chunks.append({"file": name, "first": self.steps_stored, "records": k,
                             "t0": float(records["time"][0]), "t1": float(records["time"][-1])})
         self._write_index()

@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
-import uuid
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 
 import meshio
 import numpy as np
+
+from .atomic import atomic_path, atomic_write
 
 __all__ = [
     "BeamSamples",
@@ -170,36 +170,14 @@ def centreline_mesh(samples: BeamSamples) -> meshio.Mesh:
     return meshio.Mesh(samples.r.copy(), [("line", lines)], point_data=_station_fields(samples))
 
 
-@contextlib.contextmanager
-def _atomic_target(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
-    """Yield a temporary path next to `path`; on success move it over `path`, on failure delete it.
-
-    The temporary file lives in the same directory so that os.replace is an atomic rename.
-    A uuid name (rather than mkstemp) keeps the usual umask-based permissions of the final file.
-    """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.{uuid.uuid4().hex}{suffix}")
-    try:
-        yield tmp
-        # Flush to disk before the rename so a crash cannot leave a renamed but empty file.
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-
-
 def _atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    with _atomic_target(path) as tmp:
-        tmp.write_bytes(data)
+    atomic_write(path, lambda fh: fh.write(data))
 
 
 def write_vtu(path: str | os.PathLike[str], mesh: meshio.Mesh) -> Path:
     """Write `mesh` to a .vtu file atomically (whole or not at all), creating parent directories."""
     target = Path(path)
-    with _atomic_target(target) as tmp:
+    with atomic_path(target) as tmp:
         # file_format is explicit because the temporary name does not end in .vtu.
         meshio.write(tmp, mesh, file_format="vtu")
     return target
@@ -413,7 +391,7 @@ def snapshot_png(
         plotter.view_isometric()
         plotter.reset_camera()  # fit the whole model into the view
         # pyvista picks the image format from the suffix, so the temporary name ends in .png.
-        with _atomic_target(target, suffix=".tmp.png") as tmp:
+        with atomic_path(target, suffix=".tmp.png") as tmp:
             plotter.screenshot(str(tmp))
             if not tmp.is_file() or tmp.stat().st_size == 0:
                 raise RuntimeError("pyvista produced no image")
