@@ -55,8 +55,9 @@ def reference_gradient(phi, dphi, q0e, y, z):
     return G, J0
 
 
-def build_point_sets(basis, q0_beam: np.ndarray, section, sets, weights_axial) -> list[PointSet]:
-    """Precompute the point sets of one beam (reference-only data, built once)."""
+def build_point_sets(basis, q0_beam: np.ndarray, section, sets, weights_axial, section_degree: int = 4) -> list[PointSet]:
+    """Precompute the point sets of one beam (reference-only data, built once); the section rule is
+    exact for polynomials of ``section_degree`` (4: the St. Venant-Kirchhoff integrand, exactly)."""
     phi, dphi = scalar_basis_arrays(basis)
     q0e = q0_beam[basis.element_dofs.T].reshape(-1, 8, 3)
     dx = np.abs(basis.mapping.DF(basis.X)[0, 0]) * weights_axial[None, :]            # (nel, nq)
@@ -65,7 +66,7 @@ def build_point_sets(basis, q0_beam: np.ndarray, section, sets, weights_axial) -
     R0 = np.moveaxis(section_triad(np.moveaxis(J00[..., 1], -1, 0), np.moveaxis(J00[..., 2], -1, 0)), (0, 1), (-2, -1))
     out = []
     for kind, D in sets:
-        pts = list(zip(*section.rule(4))) if kind == "section" else [(0.0, 0.0, section.area)]
+        pts = list(zip(*section.rule(section_degree))) if kind == "section" else [(0.0, 0.0, section.area)]
         Bs, ws = [], []
         for y, z, wa in pts:
             G, J0 = reference_gradient(phi, dphi, q0e, y, z)

@@ -52,10 +52,15 @@ class _PointLoad:
 
 class Model:
     """Beams, elastic model, supports and loads. Coordinates of all beams are stacked beam after beam,
-    each node-major r, r_x, r_y, r_z (see ``ancf_fem.element``)."""
+    each node-major r, r_x, r_y, r_z (see ``ancf_fem.element``).
+
+    ``axial_points`` (Gauss points per element) and ``section_degree`` (exactness of the section rule)
+    set the quadrature of the continuum energy; the defaults, 5 and 4, integrate the St. Venant-
+    Kirchhoff energy of a straight beam exactly (a curved reference makes the integrand rational)."""
 
     def __init__(self, beams, elastic: str = "continuum", *, poisson_remedy: bool = True,
-                 shear_correction: bool = True, axial_points: int = 5, rotary_inertia: bool = True,
+                 shear_correction: bool = True, axial_points: int = 5, section_degree: int = 4,
+                 rotary_inertia: bool = True,
                  structural_terms=None, structural_stiffness=None) -> None:
         beams = [beams] if isinstance(beams, Beam) else list(beams)
         if not beams:
@@ -70,7 +75,10 @@ class Model:
             raise ValueError(f"elastic must be one of {ELASTIC_MODELS}, got {elastic!r}")
         if isinstance(axial_points, bool) or not isinstance(axial_points, (int, np.integer)) or not 1 <= axial_points <= 20:
             raise ValueError(f"axial_points must be an integer in 1..20, got {axial_points!r}")
+        if isinstance(section_degree, bool) or not isinstance(section_degree, (int, np.integer)) or not 0 <= section_degree <= 12:
+            raise ValueError(f"section_degree must be an integer in 0..12, got {section_degree!r}")
         self.beams = beams
+        self.section_degree = int(section_degree)
         self.elastic = elastic
         self.poisson_remedy = bool(poisson_remedy)
         self.shear_correction = bool(shear_correction)
@@ -146,7 +154,8 @@ class Model:
             q0 = b.reference_state()
             if self.elastic == "continuum":
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
-                ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights))
+                ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights,
+                                                                          self.section_degree))
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T])
                 d.reference = ref
                 d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)

@@ -62,9 +62,9 @@ def stress_tensor(sig: np.ndarray) -> np.ndarray:
 
 
 # ---- readable definition with scikit-fem forms (the test oracle) -----------------------------------
-def _points(kind: str, section):
+def _points(kind: str, section, degree: int = 4):
     if kind == "section":
-        return zip(*section.rule(4))
+        return zip(*section.rule(degree))
     return [(0.0, 0.0, section.area)]
 
 
@@ -87,7 +87,8 @@ def _strain_and_variation(J, dJ, T):
     return Fm, dFm, deps
 
 
-def continuum_forms(material, section, poisson_remedy: bool = True, shear_correction: bool = True):
+def continuum_forms(material, section, poisson_remedy: bool = True, shear_correction: bool = True,
+                    section_degree: int = 4):
     """scikit-fem forms of the continuum energy: (energy Functional, residual LinearForm dU/de,
     tangent BilinearForm d2U/de2). Assemble with ``q`` (current) and ``q0`` (reference) interpolated
     fields, e.g. ``asm(residual, basis, q=basis.interpolate(q), q0=basis.interpolate(q0))``."""
@@ -95,7 +96,7 @@ def continuum_forms(material, section, poisson_remedy: bool = True, shear_correc
 
     def points():
         for kind, D in sets:
-            for y, z, wa in _points(kind, section):
+            for y, z, wa in _points(kind, section, section_degree):
                 yield D, float(y), float(z), float(wa)
 
     @Functional
