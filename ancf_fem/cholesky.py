@@ -228,8 +228,13 @@ def solve_explicit_p(model, t_end: float, dt: float, q0=None, v0=None, chol: Cho
     z0 = cond.reduce(q_start)
     if np.abs(cond.expand(z0) - q_start).max() > 1e-8 * max(1.0, float(np.abs(q_start).max())):
         raise ValueError("q0 violates the model's supports")
-    zd0 = np.zeros(c.nz) if v0 is None else np.asarray(v0, dtype=float).reshape(model.n)[cond.free]
     T = cond.T.tocsr()
+    zd0 = np.zeros(c.nz)
+    if v0 is not None:
+        v_start = np.asarray(v0, dtype=float).reshape(model.n)
+        zd0 = v_start[cond.free]
+        if np.abs(T @ zd0 - v_start).max() > 1e-8 * max(float(np.abs(v_start).max()), 1e-300):
+            raise ValueError("v0 violates the model's supports (fixed or dependent coordinates move)")
     TT = T.T.tocsr()
 
     def acceleration(p):

@@ -1,4 +1,5 @@
-"""The ``ancf`` command: run a scene file, run the built-in demo, or run the element self-checks."""
+"""The ``ancf`` command: run a scene file, run a convergence study of it, run the built-in demo, or run the element
+self-checks."""
 from __future__ import annotations
 
 import argparse
@@ -99,6 +100,27 @@ def _cmd_check(args) -> int:
     return EXIT_FAILED if failed else 0
 
 
+def _cmd_study(args) -> int:
+    from . import study
+
+    if not args.vary:
+        raise study.StudyError("ancf study needs at least one --vary NAME=VALUES (e.g. --vary elements=1,2,4,...,64)")
+    varies = [study.parse_vary(v) for v in args.vary]
+    peers: list[str] = []
+    for p in args.peers or []:
+        peers += list(study.PEERS) if p == "exudyn" else [p]
+    scene = Scene.from_toml(args.scene)
+    out = args.out if args.out is not None else Path("out") / "study" / args.scene.stem
+    res = study.run_study(scene, varies, repeats=args.repeats, jobs=args.jobs, scheduler=args.scheduler,
+                          reference=args.reference, peers=tuple(dict.fromkeys(peers)), n_modes=args.modes,
+                          max_repeat_time=args.max_repeat_time, progress=None if args.quiet else sys.stderr)
+    files = res.write(out)
+    if not args.quiet:
+        print(res.markdown())
+        print("written " + ", ".join(str(p) for p in files.values()))
+    return 0
+
+
 def _progress_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--quiet", action="store_true", help="print nothing (errors still go to stderr)")
@@ -108,12 +130,36 @@ def _progress_flags(p: argparse.ArgumentParser) -> None:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ancf", description="Large-deformation 3D beams with the ANCF 24-coordinate "
                                 "element of Shabana & Yakoub (2000).")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,demo,check}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,study,demo,check}")
     run = sub.add_parser("run", help="solve a scene file and write result.json, VTK files and a PNG")
     run.add_argument("scene", type=Path, help="scene file (TOML, see docs/scene.md)")
     run.add_argument("--out", type=Path, default=None, help="output directory (default: the scene's output.directory)")
     _progress_flags(run)
     run.set_defaults(handler=_cmd_run)
+    st = sub.add_parser("study", help="convergence study: vary a setting, measure error against a reference and "
+                        "wall time; write a table (CSV, markdown, JSON) and plots",
+                        description="Run a scene family (one setting varied), each case's error against a reference "
+                        "(closed form, elastica, Euler-Bernoulli, or the finest run) and its median wall time; write "
+                        "study.csv, study.md, study.json and three PNG plots.")
+    st.add_argument("scene", type=Path, help="scene file (TOML, see docs/scene.md)")
+    st.add_argument("--vary", action="append", metavar="NAME=VALUES",
+                    help="elements=1,2,4,...,256 | quadrature=2,3,5 (axial Gauss points) | dt=0.01,0.005,... | "
+                         "elastic=continuum,structural | element=beam,cable; repeat for a product (one refinement)")
+    st.add_argument("--repeats", type=int, default=3, help="timed solves per case; the median is reported (default 3)")
+    st.add_argument("--max-repeat-time", type=float, default=float("inf"), metavar="S",
+                    help="stop repeating a case once its solves took S seconds (default: always --repeats)")
+    st.add_argument("--jobs", type=int, default=None, help="parallel local processes (default: the number of cores; "
+                    "1 gives uncontended timings)")
+    st.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run the cases on this Dask scheduler instead (needs the 'cluster' extra)")
+    st.add_argument("--reference", choices=("auto", "finest"), default="auto",
+                    help="auto: closed form / elastica / Euler-Bernoulli where they apply, else the finest run")
+    st.add_argument("--peers", action="append", choices=("exudyn", "exudyn-cable", "exudyn-beam"),
+                    help="add Exudyn's ANCF cable and/or beam as series at equal coordinates (needs the 'peers' extra)")
+    st.add_argument("--modes", type=int, default=4, help="modal: bending modes compared (default 4)")
+    st.add_argument("--out", type=Path, default=None, help="output directory (default: out/study/<scene stem>)")
+    st.add_argument("--quiet", action="store_true", help="print nothing")
+    st.set_defaults(handler=_cmd_study)
     demo = sub.add_parser("demo", help="run the built-in cantilever example (large tip load and tip moment)")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output directory (default: out/demo)")
     _progress_flags(demo)

@@ -95,6 +95,16 @@ class Beam:
             raise ValueError(f"reference coordinates of beam {self.name!r} must be finite")
         if np.any(np.diff(self.s_nodes) <= 0.0):
             raise ValueError(f"beam {self.name!r}: nodes must be distinct and ordered along the beam")
+        # the nodal frames [r_x, r_y, r_z] of the reference must be right-handed and non-degenerate
+        F = self.reference.reshape(-1, 4, 3)[:, 1:, :]
+        det = np.linalg.det(F)
+        scale = np.prod(np.linalg.norm(F, axis=2), axis=1)
+        bad = np.flatnonzero(~(det > 1e-9 * scale))
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"reference of beam {self.name!r}: node {i} has a degenerate or left-handed frame "
+                             f"[r_x, r_y, r_z] (det = {det[i]:.3g}); r_y and r_z must span the section and "
+                             "r_x leave it on the right-handed side")
 
     # ---- construction -----------------------------------------------------------------------
     @classmethod

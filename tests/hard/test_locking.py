@@ -4,7 +4,6 @@ A linear section field cannot contract laterally in bending, so with the full is
 modulus were E (1 - nu) / ((1 + nu)(1 - 2 nu)): 1.346 E at nu = 0.3, 17.1 E at nu = 0.49. The "enhanced continuum"
 split (poisson_remedy=True) must remove that; without it the tip deflection must show exactly that factor.
 """
-import numpy as np
 import pytest
 
 import ancf_fem as af

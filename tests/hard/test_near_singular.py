@@ -100,7 +100,7 @@ def test_static_solve_under_a_section_crushing_load_converges_or_raises_solver_e
     cond = model.condensation()
     r = cond.T.T @ (model.internal(q, 1)[1] - model.external_force(q))
     assert np.linalg.norm(r) <= 1e-6 * np.linalg.norm(cond.T.T @ model.external_force(q))
-    # the tip section really was crushed through: r_y at the tip is reversed (measured -0.5 to -9.5 times)
+    # at 1000 EA the tip section is crushed through: r_y reversed (measured -9.47 continuum, -6.89 structural)
     ry = q[model.dofs(beam, "end")["r_y"]]
     print(f"\n{elastic} F = {factor:g} EA: converged in {res.iterations} iterations, tip r_y = {ry.round(4).tolist()}")
     assert factor < 10 or ry[1] < 0

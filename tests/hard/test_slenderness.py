@@ -8,7 +8,7 @@ condensed iteration matrix with and without the symmetric Jacobi scaling of ``an
 The residual floor: the internal force is EA times a strain that is computed from absolute coordinates of size
 L, so its round-off is about eps * EA * (L / l_e) = eps * EA * N_el whatever the load. The load that gives a
 deflection of 1e-3 L is P = 3e-3 EI / L^2, so the floor relative to P grows like (L/h)^2: 2e-9 P at L/h = 10,
-2e-5 P at 1,000 and 3e-3 P at 10,000 (measured 1.5 times the estimate). The test asserts |r| < 1e-6 |P| or,
+2e-5 P at 1,000 and 2e-3 P at 10,000 (measured 1.3 to 2.5 times the estimate). The test asserts |r| < 1e-6 |P| or,
 where the floor is above that, |r| < 10 eps EA N_el.
 """
 import numpy as np

@@ -1,0 +1,236 @@
+"""Convergence studies (ancf study): the family, the table, the files, the --vary parser, the CLI, the Dask path."""
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import ancf_fem as af
+from ancf_fem import study
+from ancf_fem.cli import main
+
+E, B, L = 2.1e11, 0.01, 1.0
+I = B**4 / 12
+
+
+def cantilever(elements: int = 2, P: float = 0.01, kind: str = "static") -> dict:
+    """A steel cantilever, 10 mm square, under a small tip force (PL^2/EI = 6e-5: the linear closed form holds)."""
+    d = {"title": "small-load cantilever",
+         "materials": {"steel": {"E": E, "nu": 0.3, "rho": 7850.0}},
+         "sections": {"bar": {"kind": "rectangle", "width": B, "height": B}},
+         "beams": [{"name": "arm", "kind": "straight", "start": [0, 0, 0], "end": [L, 0, 0], "elements": elements,
+                    "section": "bar", "material": "steel"}],
+         "supports": [{"kind": "clamp", "beam": "arm", "at": "start"}],
+         "loads": [{"kind": "force", "beam": "arm", "at": "end", "vector": [0.0, 0.0, -P]}],
+         "analysis": {"kind": "static", "load_steps": 1}}
+    if kind == "modal":
+        d["loads"] = []
+        d["analysis"] = {"kind": "modal"}
+    return d
+
+
+TOML = """
+title = "small-load cantilever"
+[materials.steel]
+E = 2.1e11
+nu = 0.3
+rho = 7850.0
+[sections.bar]
+kind = "rectangle"
+width = 0.01
+height = 0.01
+[[beams]]
+name = "arm"
+kind = "straight"
+start = [0.0, 0.0, 0.0]
+end = [1.0, 0.0, 0.0]
+elements = 2
+section = "bar"
+material = "steel"
+[[supports]]
+kind = "clamp"
+beam = "arm"
+at = "start"
+[[loads]]
+kind = "force"
+beam = "arm"
+at = "end"
+vector = [0.0, 0.0, -0.01]
+[analysis]
+kind = "static"
+load_steps = 1
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    res = study.run_study(cantilever(), ["elements=2,4"], repeats=1, jobs=1)
+    out = tmp_path_factory.mktemp("study")
+    files = res.write(out)
+    return res, files
+
+
+def test_tiny_study_table_has_the_columns_and_error_falls(tiny):
+    res, _ = tiny
+    rows = res.table("ours continuum")
+    assert [r["value"] for r in rows] == [2, 4]
+    for r in rows:
+        for c in ("case", "parameter", "value", "coordinates", "quantity", "result", "reference", "reference_source",
+                  "error", "wall_time_s", "repeats", "status"):
+            assert c in r
+        assert r["status"] == "ok" and r["wall_time_s"] > 0 and r["repeats"] == 1
+    assert [r["coordinates"] for r in rows] == [36, 60]
+    assert "closed form" in rows[0]["reference_source"]
+    assert rows[1]["error"] < rows[0]["error"]
+    # the reference is PL^3/3EI + PL/(k G A) along the load
+    k = 10 * 1.3 / (12 + 11 * 0.3)
+    G = E / 2.6
+    delta = 0.01 * L**3 / (3 * E * I) + 0.01 * L / (k * G * B * B)
+    assert rows[0]["reference"][2] == pytest.approx(-delta, rel=1e-12)
+
+
+def test_tiny_study_files_exist_and_parse(tiny):
+    res, files = tiny
+    with open(files["csv"], newline="") as fh:
+        table = list(csv.DictReader(fh))
+    assert list(table[0]) == list(study.CSV_COLUMNS)
+    assert [int(r["coordinates"]) for r in table] == [36, 60]
+    assert float(table[1]["error"]) < float(table[0]["error"])
+    md = files["markdown"].read_text()
+    assert "| series | parameter | value | coordinates |" in md and "observed order" in md
+    assert "Wall time: median" in md and "one at a time" in md
+    import json
+    data = json.loads(files["json"].read_text())
+    assert len(data["rows"]) == 2 and data["meta"]["jobs"] == 1
+    import matplotlib.image as mpimg
+    for name in ("error_vs_coordinates", "error_vs_time", "time_vs_coordinates"):
+        img = mpimg.imread(files[name])
+        assert img.ndim == 3 and img.shape[0] > 100
+    assert not list(files["csv"].parent.glob(".*.tmp"))          # written whole: no temporary files left
+
+
+def test_vary_parses_sequences():
+    assert study.parse_vary("elements=1,2,4,...,256").values == (1, 2, 4, 8, 16, 32, 64, 128, 256)
+    assert study.parse_vary("quadrature=1,2,...,5").values == (1, 2, 3, 4, 5)
+    dt = study.parse_vary("dt=0.02,0.01,...,0.00125").values
+    assert np.allclose(dt, [0.02, 0.01, 0.005, 0.0025, 0.00125])
+    assert study.parse_vary("elastic=continuum,structural").values == ("continuum", "structural")
+    assert study.parse_vary("element=beam,cable").values == ("beam", "cable")
+
+
+@pytest.mark.parametrize("text, bad", [
+    ("elements=1,x,4", "'x'"),
+    ("elemnts=1,2", "'elemnts'"),
+    ("elements", "'elements'"),
+    ("elements=1,,2", "empty"),
+    ("quadrature=0,2", "quadrature = 0"),
+    ("dt=0.01,-1", "-1"),
+    ("elastic=continuum,plastic", "'plastic'"),
+    ("element=beam,rope", "'rope'"),
+    ("elements=3,6,...,100", "does not reach 100"),
+    ("elements=2,2", "repeats"),
+])
+def test_vary_errors_name_the_bad_text(text, bad):
+    with pytest.raises(study.StudyError) as err:
+        study.parse_vary(text)
+    assert bad in str(err.value) and text in str(err.value)
+
+
+def test_study_refuses_two_refinements_and_dt_on_a_static_scene():
+    with pytest.raises(study.StudyError, match="one refinement"):
+        study.family(cantilever(), ["elements=2,4", "quadrature=2,3"])
+    with pytest.raises(study.StudyError, match="dynamic"):
+        study.family(cantilever(), ["dt=0.1,0.05"])
+
+
+def test_cable_rows_say_not_available():
+    res = study.run_study(cantilever(), ["elements=2", "element=beam,cable"], repeats=1, jobs=1)
+    cable = res.table("cable (continuum)")
+    assert cable and all(r["status"] == "not available" and "no cable element" in r["note"] for r in cable)
+    assert res.table("ours continuum")[0]["status"] == "ok"
+
+
+def test_quadrature_sets_the_models_axial_points():
+    res = study.run_study(cantilever(4), ["quadrature=2,3,5"], repeats=1, jobs=1)
+    two, three, five = res.table("ours continuum")
+    # two axial points leave zero-energy modes: the solve fails, and the table says so instead of stopping
+    assert two["status"] == "failed" and "SolverError" in two["note"]
+    assert three["status"] == five["status"] == "ok"
+    assert three["error"] == pytest.approx(five["error"], rel=1e-6)    # 3 points integrate the linear energy exactly
+
+
+def test_modal_study_compares_with_euler_bernoulli():
+    res = study.run_study(cantilever(kind="modal"), ["elements=4,8"], repeats=1, jobs=1, n_modes=2)
+    rows = res.table("ours continuum")
+    assert "Euler-Bernoulli" in rows[0]["reference_source"]
+    assert len(rows[0]["mode_errors"]) == 2 and rows[1]["error"] < rows[0]["error"] and rows[1]["error"] < 0.05
+
+
+def test_parallel_local_pool_gives_the_same_errors(tiny):
+    res, _ = tiny
+    par = study.run_study(cantilever(), ["elements=2,4"], repeats=1, jobs=2)
+    assert [r["error"] for r in par.rows] == pytest.approx([r["error"] for r in res.rows], rel=1e-12)
+    assert par.meta["concurrent"] and "contention" in par.markdown()
+
+
+def test_cli_study_writes_the_table(tmp_path, capsys):
+    scene = tmp_path / "cantilever.toml"
+    scene.write_text(TOML)
+    out = tmp_path / "out"
+    assert main(["study", str(scene), "--vary", "elements=2,4", "--repeats", "1", "--jobs", "1",
+                 "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "| ours continuum | elements | 2 |" in printed
+    for name in ("study.csv", "study.md", "study.json", "study_error_vs_time.png"):
+        assert (out / name).is_file()
+    assert main(["study", str(scene), "--vary", "elements=2,four", "--out", str(out)]) == 2
+    assert "'four'" in capsys.readouterr().err
+
+
+def test_scheduler_without_dask_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)     # import fails as if not installed
+    with pytest.raises(study.StudyError, match=r"ancf-fem\[cluster\]"):
+        study.run_study(cantilever(), ["elements=2"], repeats=1, scheduler="tcp://127.0.0.1:1")
+
+
+def test_dask_scheduler_runs_the_same_sweep(tiny):
+    distributed = pytest.importorskip("dask.distributed")
+    res, _ = tiny
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as c:
+        dk = study.run_study(cantilever(), ["elements=2,4"], repeats=1, scheduler=c.scheduler_address)
+    assert [r["error"] for r in dk.rows] == pytest.approx([r["error"] for r in res.rows], rel=1e-12)
+    assert "Dask cluster" in dk.markdown()
+
+
+def test_library_does_not_import_the_peers_or_dask():
+    code = ("import sys, ancf_fem, ancf_fem.study, ancf_fem.peers, ancf_fem.cli; "
+            "bad = [m for m in ('exudyn', 'dask', 'distributed') if m in sys.modules]; print(bad); "
+            "sys.exit(1 if bad else 0)")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0
+
+
+def test_exudyn_peers_at_equal_coordinates():
+    pytest.importorskip("exudyn")
+    res = study.run_study(cantilever(), ["elements=2,5"], repeats=1, jobs=1, peers=study.PEERS)
+    ours = [r["coordinates"] for r in res.table("ours continuum")]
+    assert [r["coordinates"] for r in res.table("exudyn-cable")] == ours == [36, 72]
+    assert res.table("exudyn-beam")[0]["coordinates"] == 36
+    cable = res.table("exudyn-cable")
+    assert all(r["status"] == "ok" and r["error"] < 1e-6 for r in cable)   # cubic Hermite: exact for a tip load
+    assert "no shear" in cable[0]["reference_source"]
+
+
+def test_peer_that_cannot_do_a_case_says_so():
+    pytest.importorskip("exudyn")
+    d = cantilever()
+    d["loads"] = [{"kind": "line_load", "beam": "arm", "vector": [0.0, 0.0, -1.0]}]
+    res = study.run_study(d, ["elements=2"], repeats=1, jobs=1, peers=("exudyn-cable",))
+    row = res.table("exudyn-cable")[0]
+    assert row["status"] == "not available" and "line loads" in row["note"]
+
+
+def test_scene_object_is_accepted():
+    scene = af.Scene.from_dict(cantilever())
+    cases = study.family(scene, [study.Vary("elements", (2, 3))])
+    assert [c.scene["beams"][0]["elements"] for c in cases] == [2, 3]
