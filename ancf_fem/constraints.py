@@ -16,6 +16,13 @@ class Condensation:
     target: np.ndarray        # (n,) values at load factor 1 (prescribed values)
     free: np.ndarray          # indices of q that are independent coordinates (nz,)
 
+    def starting_from(self, q: np.ndarray) -> "Condensation":
+        """The same condensation with the prescribed coordinates ramping from their values in q."""
+        fixed = np.flatnonzero(np.asarray(self.T.getnnz(axis=1)) == 0)   # rows with no free coordinate
+        base = self.base.copy()
+        base[fixed] = q[fixed]
+        return Condensation(self.T, base, self.target, self.free)
+
     def expand(self, z: np.ndarray, lam: float = 1.0) -> np.ndarray:
         return self.base + lam * (self.target - self.base) + self.T @ z
 

@@ -90,9 +90,15 @@ class Beam:
         if not hasattr(self.section, "rule"):
             raise ValueError(f"section must be a section object (Rectangle, Circle, GeneralSection), got {self.section!r}")
         self.s_nodes = np.asarray(self.s_nodes, dtype=float)
-        self.reference = np.asarray(self.reference, dtype=float).reshape(self.s_nodes.size, 12)
+        self.reference = np.asarray(self.reference, dtype=float)
+        if self.reference.size != 12 * self.s_nodes.size:
+            raise ValueError(f"beam {self.name!r}: reference must hold 12 coordinates per node "
+                             f"({self.s_nodes.size} nodes), got shape {self.reference.shape}")
+        self.reference = self.reference.reshape(self.s_nodes.size, 12)
         if not np.all(np.isfinite(self.reference)):
             raise ValueError(f"reference coordinates of beam {self.name!r} must be finite")
+        if self.s_nodes.ndim != 1 or self.s_nodes.size < 2 or not np.all(np.isfinite(self.s_nodes)):
+            raise ValueError(f"beam {self.name!r}: nodes (arc lengths) must be at least 2 finite numbers, got {self.s_nodes.tolist()}")
         if np.any(np.diff(self.s_nodes) <= 0.0):
             raise ValueError(f"beam {self.name!r}: nodes must be distinct and ordered along the beam")
         # the nodal frames [r_x, r_y, r_z] of the reference must be right-handed and non-degenerate

@@ -141,11 +141,68 @@ class Model:
         """Reference nodal coordinates of all beams, (n,)."""
         return np.concatenate([b.reference_state() for b in self.beams])
 
-    def _check_state(self, q) -> np.ndarray:
+    def _check_state(self, q, name: str = "q") -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n,):
-            raise ValueError(f"q must have shape ({self.n},), got {q.shape}")
+            raise ValueError(f"{name} must have shape ({self.n},), got {q.shape}")
+        bad = np.flatnonzero(~np.isfinite(q))
+        if bad.size:
+            raise ValueError(f"{name} must be finite: {name}[{bad[0]}] = {q[bad[0]]} ({self.describe_dof(bad[0])})")
         return q
+
+    def describe_dof(self, i: int) -> str:
+        """'beam NAME node N vector[c]' for a global coordinate index."""
+        for d in self._disc.values():
+            if d.offset <= i < d.offset + d.beam.ndofs:
+                node, k = divmod(int(i) - d.offset, 12)
+                return f"beam {d.beam.name!r} node {node} {NODAL_VECTORS[k // 3]}[{k % 3}]"
+        return f"coordinate {i}"
+
+    def rigid_modes(self) -> tuple[np.ndarray, list[str]]:
+        """The 6 infinitesimal rigid-body modes of every beam about the reference, (n, 6 * beams), and
+        their names: translations along x, y, z and rotations about the axes through the origin."""
+        q0 = self.reference_state().reshape(-1, 4, 3)
+        modes, names = [], []
+        for d in self._disc.values():
+            sl = slice(d.offset // 12, (d.offset + d.beam.ndofs) // 12)
+            for k, axis in enumerate("xyz"):
+                m = np.zeros_like(q0)
+                m[sl, 0, k] = 1.0
+                modes.append(m.reshape(-1))
+                names.append(f"translation along {axis} of beam {d.beam.name!r}")
+            for k, axis in enumerate("xyz"):
+                m = np.zeros_like(q0)
+                m[sl] = np.cross(np.eye(3)[k], q0[sl])
+                modes.append(m.reshape(-1))
+                names.append(f"rotation about {axis} of beam {d.beam.name!r}")
+        return np.array(modes).T, names
+
+    def free_rigid_modes(self) -> list[str]:
+        """Rigid-body motions that the supports and constraints leave free (an unsupported static model
+        is singular): empty for a supported model, else one description per free mode."""
+        R, names = self.rigid_modes()
+        rows = [R[sorted(self._fixed)]] if self._fixed else []
+        for idx, coef, _ in self._linear:
+            rows.append((coef @ R[idx])[None, :])
+        A = np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+        scale = np.linalg.norm(R, axis=0)
+        A = A / scale
+        _, sv, Vt = np.linalg.svd(A) if A.shape[0] else (None, np.zeros(0), np.eye(R.shape[1]))
+        rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
+        out = []
+        for v in Vt[rank:]:
+            big = np.argsort(-np.abs(v))
+            main = [j for j in big if abs(v[j]) > 0.1 * abs(v[big[0]])]
+            out.append(names[main[0]] if len(main) == 1 else
+                       " ".join(f"{v[j] / v[main[0]]:+.2g} x {names[j]}" for j in main))
+        return out
+
+    def check_supported(self) -> None:
+        """Raise ValueError naming the free rigid-body modes of an unsupported model (before any solve)."""
+        free = self.free_rigid_modes()
+        if free:
+            raise ValueError(f"the model is not supported: {len(free)} free rigid-body mode(s) make the static "
+                             f"system singular: {'; '.join(free)}. Add supports (clamp, pin, prescribe) or joints.")
 
     # ---- elastic energy ---------------------------------------------------------------------
     def _energy(self, d: _Discretization):

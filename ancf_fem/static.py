@@ -111,9 +111,16 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         raise ValueError(f"load_steps must be an integer >= 1, got {load_steps!r}")
     if not (math.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a finite positive number, got {tol!r}")
+    _check_iterations(max_iter)
+    model.check_supported()
     out = stream if stream is not None else sys.stdout
     cond = model.condensation()
-    q = model.reference_state() if q_start is None else np.asarray(q_start, float).copy()
+    if q_start is None:
+        q = model.reference_state()
+    else:
+        q = model._check_state(q_start, "q_start").copy()
+        # prescribed coordinates ramp from the start state's values, not from the reference
+        cond = cond.starting_from(q)
     z = cond.reduce(q).copy()
     lam, dlam = 0.0, 1.0 / load_steps
     z_prev, lam_prev = None, 0.0
@@ -171,8 +178,14 @@ def _residual_light(model, cond, z, lam):
     return q, cond.T.T @ (dU - lam * f), None, None
 
 
+def _check_iterations(max_iter) -> None:
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+
+
 def solve_linear(model) -> StaticResult:
     """Linear static solve about the reference configuration: K0 dq = Q_ext (small loads)."""
+    model.check_supported()
     cond = model.condensation()
     q0 = model.reference_state()
     z0 = cond.reduce(q0)
@@ -192,6 +205,8 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
     step length adapts to the iteration count. Prescribed coordinates must be at their reference values
     (the path parameter is the load factor of the model's loads)."""
+    _check_iterations(max_iter)
+    model.check_supported()
     cond = model.condensation()
     if np.any(cond.target != cond.base):
         raise ValueError("solve_arclength follows load paths: prescribed coordinates must equal their reference values")
@@ -201,6 +216,9 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     lam = 0.0
     res = StaticResult(model, q.copy())
     _, _, fr, K = _residual(model, cond, z, 0.0)
+    if not np.any(fr):
+        raise ValueError("solve_arclength follows the path of the model's loads, and the model has none "
+                         "(add force, moment, gravity or line_load)")
     dz_f = scaled_solve(K, fr)
     ds = float(arc_length) if arc_length is not None else float(np.linalg.norm(dz_f)) * lam_max / 10.0
     if not (math.isfinite(ds) and ds > 0):

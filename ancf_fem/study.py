@@ -270,12 +270,13 @@ def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float 
                     axial = int(value)
                 elif r.name != "case":
                     note = _apply(d, r.name, value)
-                if element in PEERS and r.name == "elements" and equal_coordinates:
+                if element in PEERS and equal_coordinates and len(d["beams"]) == 1:
                     from .peers import peer_elements
-                    m = peer_elements(int(value), element)
+                    n = int(d["beams"][0]["elements"])
+                    m = peer_elements(n, element)
                     if m is None:
                         per = 6 if element == "exudyn-cable" else 9
-                        m = max(1, round(12 * (int(value) + 1) / per) - 1)
+                        m = max(1, round(12 * (n + 1) / per) - 1)
                         note = "no element count with equal coordinates: the nearest"
                     for b in d["beams"]:
                         b["elements"] = m

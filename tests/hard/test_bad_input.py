@@ -104,8 +104,6 @@ def test_general_beam_refuses_duplicated_nodes_and_non_finite_reference():
         af.Beam("b", [0, 0.5, 1], ref, SECTION, STEEL)
 
 
-@pytest.mark.xfail(strict=True, reason="Beam.__post_init__ checks np.diff(s_nodes) <= 0, which is False for NaN: "
-                   "a NaN node arc length is accepted and the model's energy is NaN")
 def test_general_beam_refuses_non_finite_node_arc_lengths():
     with pytest.raises(ValueError, match="nodes"):
         af.Beam("b", [0, NAN, 1], _reference(), SECTION, STEEL)
@@ -165,8 +163,7 @@ def test_a_beam_object_with_the_name_of_a_model_beam_but_not_in_the_model_is_ref
 # ---- states passed to the model ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("bad", [NAN, INF])
 @pytest.mark.parametrize("elastic", [
-    pytest.param("continuum", marks=pytest.mark.xfail(strict=True, reason="the continuum kernel does not check q: "
-                 "model.internal returns NaN energy, force and tangent for a non-finite q")),
+    "continuum",
     "structural"])
 def test_internal_refuses_a_non_finite_state(elastic, bad):
     beam, model = _cantilever(elastic)
@@ -191,8 +188,6 @@ def test_solve_static_refuses_bad_step_count_and_tolerance(kw, name):
         af.solve_static(model, **kw)
 
 
-@pytest.mark.xfail(strict=True, reason="solve_static does not check max_iter: max_iter=0 raises IndexError "
-                   "(norms[-1] of an empty list) instead of a ValueError")
 @pytest.mark.parametrize("max_iter", [0, -1])
 def test_solve_static_refuses_a_non_positive_iteration_limit(max_iter):
     beam, model = _cantilever()
@@ -201,8 +196,6 @@ def test_solve_static_refuses_a_non_positive_iteration_limit(max_iter):
         af.solve_static(model, 1, max_iter=max_iter)
 
 
-@pytest.mark.xfail(strict=True, reason="solve_static does not check q_start: a non-finite q_start ends in a "
-                   "SolverError after 17 cut-backs ('residual nan'), a wrong shape in an IndexError")
 @pytest.mark.parametrize("q_start", ["nan", "short"])
 def test_solve_static_refuses_a_non_finite_or_misshapen_start_state(q_start):
     beam, model = _cantilever()
@@ -220,8 +213,6 @@ def test_solve_arclength_refuses_a_non_positive_arc_length(arc_length):
         af.solve_arclength(model, arc_length=arc_length)
 
 
-@pytest.mark.xfail(strict=True, reason="solve_arclength on a model without loads reports 'arc_length must be a finite "
-                   "positive number, got None' (the default arc length is zero) instead of saying there is no load")
 def test_solve_arclength_without_loads_says_there_is_nothing_to_follow():
     _, model = _cantilever()
     with pytest.raises(ValueError, match=r"load"):
@@ -241,13 +232,14 @@ def _free(elastic, load):
 
 
 @pytest.mark.parametrize("elastic", ["continuum", "structural"])
-def test_free_floating_static_model_under_unbalanced_load_raises_solver_error_with_finite_state(elastic):
+def test_free_floating_static_model_is_refused_before_any_solve_naming_all_six_modes(elastic):
     model = _free(elastic, "unbalanced")
-    with pytest.raises(af.SolverError) as info:
+    with pytest.raises(ValueError, match="6 free rigid-body mode") as info:
         af.solve_static(model, load_steps=1)
-    err = info.value
-    assert err.history and not any(h["converged"] for h in err.history)
-    assert np.array_equal(err.state, model.reference_state())    # nothing converged: the start state
+    for word in ("translation along x", "translation along z", "rotation about y"):
+        assert word in str(info.value)
+    model.pin(model.beams[0], "start")                 # a pin leaves exactly the three rotations free
+    assert model.free_rigid_modes() == [f"rotation about {a} of beam '{model.beams[0].name}'" for a in "xyz"]
 
 
 FREE_REASON = ("a free-floating model is not detected: solve_static reports only 'static solve failed at load factor "
@@ -255,7 +247,6 @@ FREE_REASON = ("a free-floating model is not detected: solve_static reports only
                "an arbitrary rigid motion), and solve_linear returns NaN (structural) or 1e10 m (continuum)")
 
 
-@pytest.mark.xfail(strict=True, reason=FREE_REASON)
 @pytest.mark.parametrize("load", ["unbalanced", "balanced"])
 @pytest.mark.parametrize("elastic", ["continuum", "structural"])
 def test_free_floating_static_model_is_reported_as_singular_naming_the_free_rigid_modes(elastic, load):
@@ -264,7 +255,6 @@ def test_free_floating_static_model_is_reported_as_singular_naming_the_free_rigi
         af.solve_static(model, load_steps=1)
 
 
-@pytest.mark.xfail(strict=True, reason=FREE_REASON)
 @pytest.mark.parametrize("elastic", ["continuum", "structural"])
 def test_linear_solve_of_a_free_floating_model_raises_instead_of_returning_nan_or_garbage(elastic):
     model = _free(elastic, "unbalanced")

@@ -92,9 +92,6 @@ def test_one_turn_in_15_degree_steps_from_the_unrotated_state_structural():
     assert max(s["error"] for s in steps) < 1e-9
 
 
-@pytest.mark.xfail(strict=True, reason="solve_static(q_start=...) ramps prescribed coordinates from their reference "
-                   "values, not from q_start: the path of a continuation from a rotated state starts at a state that "
-                   "is neither q_start nor the reference, and step cut-backs move the root back towards the reference")
 def test_continuation_from_q_start_ramps_prescribed_values_from_the_start_state():
     beam, model = _spin_model("continuum", elements=4)
     q0 = model.reference_state()

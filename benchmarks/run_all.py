@@ -1,0 +1,183 @@
+"""Run every convergence study of benchmarks/convergence.py (ours, both elastic models, and Exudyn's cable and beam
+where it is installed) one case at a time, and write benchmarks/RESULTS.md with the plots in benchmarks/results/.
+
+    python benchmarks/run_all.py [--repeats 3] [--max-repeat-time 2] [--only NAME ...]
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import platform
+import pstats
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import convergence  # noqa: E402
+import ancf_fem as af  # noqa: E402
+from ancf_fem import peers, study  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+
+
+def side_by_side(res: study.StudyResult) -> str:
+    """Error and wall time of every series at equal coordinates (or equal dt), one row per refinement."""
+    series = res.series
+    key = "value" if res.rows and res.rows[0]["parameter"] == "dt" else "coordinates"
+    values = sorted({r[key] for r in res.rows if r.get(key) is not None}, key=float,
+                    reverse=key == "value")
+    head = [("dt [s]" if key == "value" else "coordinates")] + [f"{s}: error / time [s]" for s in series]
+    out = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for v in values:
+        cells = [study._short(v, 4)]
+        for s in series:
+            r = next((r for r in res.table(s) if r.get(key) == v), None)
+            if r is None:
+                cells.append("")
+            elif r["status"] != "ok":
+                cells.append(r["status"])
+            else:
+                e = "reference" if r.get("is_reference") else study._short(r.get("error"), 2)
+                cells.append(f"{e} / {r['wall_time_s']:.3g}")
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def headline(res: study.StudyResult) -> list[str]:
+    """One line per series: order and the cheapest setting to 1e-3."""
+    lines = []
+    for s, f in res.fits.items():
+        c3, c4 = res.cheapest[s][1e-3], res.cheapest[s][1e-4]
+        fmt = (lambda c: "not reached" if c is None else
+               f"{c['parameter']} = {study._short(c['value'], 4)} ({c['coordinates']} coord., {c['wall_time_s']:.3g} s)")
+        lines.append(f"{s}: order {'–' if f is None else format(f.order, '.2f')}; 1e-3: {fmt(c3)}; 1e-4: {fmt(c4)}")
+    return lines
+
+
+def profile_static(defn, elastic: str, elements: int, top: int = 12) -> tuple[str, float]:
+    """cProfile of our static solve of a study's scene (top entries by own time) and its wall time."""
+    d = study.scene_dict(defn.scene)
+    study._set_elastic(d, elastic)
+    d["beams"][0]["elements"] = elements
+    d["output"] = {"vtk": False, "png": False}
+    scene = af.Scene.from_dict(d)
+    model = scene.build_model()
+    prof = cProfile.Profile()
+    t0 = time.perf_counter()
+    prof.enable()
+    af.solve_static(model, load_steps=scene.analysis.parameters()["load_steps"])
+    prof.disable()
+    wall = time.perf_counter() - t0
+    buf = io.StringIO()
+    pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(top)
+    lines = [ln for ln in buf.getvalue().splitlines() if ln.strip()]
+    start = next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("ncalls"))
+    body = [ln.replace(str(Path(af.__file__).parent.parent) + "/", "") for ln in lines[start:start + top + 1]]
+    body = [ln.replace(sys.prefix, "<python>") for ln in body]
+    return "\n".join(body), wall
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--max-repeat-time", type=float, default=2.0)
+    ap.add_argument("--only", nargs="*", default=None)
+    args = ap.parse_args(argv)
+    RESULTS.mkdir(exist_ok=True)
+    have_exudyn = peers.exudyn_available()
+    peer_list = study.PEERS if have_exudyn else ()
+    t_all = time.perf_counter()
+    sections, heads, results = [], [], {}
+    for defn in convergence.definitions():
+        if args.only and defn.name not in args.only:
+            continue
+        print(f"== {defn.name}", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        res = convergence.run(defn, repeats=args.repeats, max_repeat_time=args.max_repeat_time, jobs=1,
+                              peers=peer_list, progress=sys.stderr)
+        results[defn.name] = res
+        files = res.write(RESULTS, defn.name)
+        took = time.perf_counter() - t0
+        pngs = [files[k] for k in ("error_vs_coordinates", "error_vs_time", "time_vs_coordinates")]
+        heads.append((defn, res))
+        body = [f"## {defn.title}", "", defn.why, "",
+                f"Files: [{defn.name}.csv](results/{defn.name}.csv), [{defn.name}.json](results/{defn.name}.json). "
+                f"Study time {took:.0f} s.", "",
+                " ".join(f"![{p.stem}](results/{p.name})" for p in pngs), "",
+                "### At equal coordinates" if res.rows[0]["parameter"] != "dt" else "### At equal time steps", "",
+                side_by_side(res), "",
+                "### Convergence orders and cheapest settings", "", study._fits_markdown(res), "",
+                "<details><summary>Full table</summary>", "", res.markdown(defn.title, level=3), "</details>", ""]
+        sections.append("\n".join(body))
+    profiles = []
+    if not args.only or "elastica" in args.only:
+        defn = next(d for d in convergence.definitions() if d.name == "elastica")
+        for elastic in ("continuum", "structural"):
+            text, wall = profile_static(defn, elastic, 23)
+            profiles.append((elastic, text, wall))
+    total = time.perf_counter() - t_all
+    write_results(heads, sections, profiles, total, have_exudyn, args)
+    print(f"wrote {HERE / 'RESULTS.md'} in {total:.0f} s", file=sys.stderr)
+    return 0
+
+
+def write_results(heads, sections, profiles, total, have_exudyn, args) -> None:
+    try:
+        import exudyn
+        exu_version = exudyn.__version__
+    except ImportError:
+        exu_version = None
+    out = ["# Convergence and cost: ancf-fem against references and peers", "",
+           "Written by `python benchmarks/run_all.py` (do not edit by hand). Every study varies one setting, runs "
+           "the scene for both elastic models of the 24-coordinate element (continuum: St. Venant-Kirchhoff over the "
+           "section with the Poisson-locking remedy; structural: paper eq. 27) and, at equal coordinates, for "
+           "Exudyn's 12-coordinate ANCF cable and 18-coordinate ANCF beam, and measures the error against the "
+           "reference named in each table and the wall time.", "",
+           f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy "
+           f"{np.__version__}, ancf-fem {af.__version__}"
+           + (f", Exudyn {exu_version}" if exu_version else ", Exudyn not installed (peer columns missing)")
+           + f". Total run time {total:.0f} s.", "",
+           f"Timing: one case at a time (jobs = 1), median of up to {args.repeats} solves per case (fewer once a "
+           f"case's solves passed {args.max_repeat_time:g} s), measured inside the process that ran the case. Ours: "
+           "the analysis (`Scene.run`'s solve time: assembly of the forms it needs and the solver); Exudyn: "
+           "`mbs.Assemble()` and the solve (modal: the matrices and scipy's dense eigensolver). The machine is shared "
+           "with other work, so single timings can scatter by a factor of two; compare orders of magnitude.", "",
+           "Errors: static and dynamic positions |x - x_ref| / |x_ref - x_0| (relative to the reference "
+           "displacement; for the small-load closed form the deflection component); frequencies: the largest "
+           "relative error over bending modes 1-4 of both planes.", "",
+           "## Headlines", ""]
+    for defn, res in heads:
+        out.append(f"**{defn.title}**")
+        out.append("")
+        out += [f"- {line}" for line in headline(res)]
+        out.append("")
+    out += sections
+    if profiles:
+        out += ["## Where we are slower", "",
+                "At equal coordinates Exudyn's cable is one to three orders of magnitude faster (tables above). A "
+                "profile of our elastica solve at 23 elements (288 coordinates, 10 load steps), top entries by own "
+                "time:", ""]
+        for elastic, text, wall in profiles:
+            out += [f"### {elastic} ({wall:.2f} s with the profiler)", "", "```", text, "```", ""]
+        out += [WHY, ""]
+    (HERE / "RESULTS.md").write_text("\n".join(out))
+
+
+WHY = """Why: the 24-coordinate element carries twice the cable's coordinates per node and integrates a 3D
+continuum (or the eq. 27 invariants) at every axial and section point; every Newton iteration evaluates energy,
+residual and the exact tangent in vectorized numpy (many small einsum/matmul calls over (elements, points, 24, 24)
+arrays), builds a scipy sparse matrix from COO triplets, condenses the supports and factorizes with SuperLU, plus a
+line search that evaluates the residual again. Exudyn does the same work element by element in compiled C++ with a
+reused sparsity pattern. At these sizes the cost is per-call overhead in Python and numpy, not arithmetic, so it
+grows slowly with the element count; the fixed cost per iteration (tens of milliseconds) is the difference."""
+
+
+if __name__ == "__main__":
+    sys.exit(main())
