@@ -52,6 +52,18 @@ def test_cantilever_bending_frequencies_match_euler_bernoulli(slender_modes, kin
     assert np.all(np.abs(error) < tolerance), error
 
 
+@pytest.mark.parametrize("kind, inertia", [("bending-y", "Iy"), ("bending-z", "Iz")])
+def test_structural_cantilever_bending_frequencies_meet_the_half_and_two_percent_marks(kind, inertia):
+    # the structural model bends the cubic centre line (eq. 27): measured at 16 elements, about y
+    # +0.006, +0.055, +0.15, +0.32 %, about z -0.005, -0.03, -0.06, -0.10 %
+    modes = af.solve_modes(cantilever(elastic="structural"), k=16)
+    idx = modes.select(kind)[:4]
+    assert idx.size == 4
+    exact = euler_bernoulli(CANTILEVER_BL, STEEL.E * getattr(SLENDER, inertia), STEEL.rho * SLENDER.area, 1.0)
+    error = np.abs(modes.omega[idx] / exact - 1.0)
+    assert error[0] < 0.005 and error[3] < 0.02, error
+
+
 def test_cantilever_axial_frequencies_match_rod_theory(slender_modes):
     # 0.47 % stiff at nu = 0.3: the clamp fixes r_y and r_z, so the first element cannot contract
     # laterally (the error halves with the element length; see the nu = 0 test below)
