@@ -1,6 +1,6 @@
 """ancf-fem: large-rotation, large-deformation 3D beams with the absolute nodal coordinate formulation
 (Shabana & Yakoub 2000) as scikit-fem elements and forms."""
-from .element import ElementBeam3243, NODAL_VECTORS, vector_index
+from .element import ElementBeam3243, ElementBeam5, NODAL_VECTORS, family as element_family, vector_index
 from .geometry import Beam
 from .material import Material
 from .modal import Buckling, Modes, solve_buckling, solve_modes
@@ -11,7 +11,7 @@ from .dynamics import DynamicResult, critical_time_step, rigid_state, solve_dyna
 from .joints import DrivenNode, Revolute, Spherical
 from .static import SolverError, StaticResult, solve_arclength, solve_linear, solve_static
 
-__all__ = ["Beam", "Circle", "ElementBeam3243", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
+__all__ = ["Beam", "Circle", "ElementBeam3243", "ElementBeam5", "element_family", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
            "Rectangle", "SolverError", "StaticResult", "solve_arclength", "solve_linear", "solve_static", "vector_index"]
 __all__ += ["DrivenNode", "DynamicResult", "KelvinVoigt", "Rayleigh", "Revolute", "Spherical",
             "critical_time_step", "rigid_state", "solve_dynamic"]

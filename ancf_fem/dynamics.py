@@ -84,6 +84,7 @@ def rigid_state(model, position=None, rotation=None, velocity=None, angular_velo
     ``rotation`` R about the point ``about`` (default: the centre of mass), which is moved to ``position``
     (default: stays), translating with ``velocity`` v (of that point) and spinning with ``angular_velocity`` w:
     r -> p + R (r0 - about), gradients -> R gradients; rates v + w x (r - p) and w x gradient."""
+    model.require_cubic("rigid_state")
     q0 = model.reference_state()
     nodes = q0.reshape(-1, 4, 3)
     if about is None:

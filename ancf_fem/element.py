@@ -103,3 +103,110 @@ def vector_index(node: int, vector: str) -> np.ndarray:
         raise ValueError(f"vector must be one of {NODAL_VECTORS}, got {vector!r}")
     k = NODAL_VECTORS.index(vector)
     return 12 * int(node) + 3 * k + np.arange(3)
+
+
+# ---- the element family: cubic (above) and quintic centre line ---------------------------------------
+# Quintic Hermite functions on [0, 1] (value, slope, second slope at xi = 0, then at xi = 1), as ascending
+# polynomial coefficients in xi; the slope functions carry l, the curvature functions l^2.
+_QUINTIC = np.array([[1, 0, 0, -10, 15, -6],
+                     [0, 1, 0, -6, 8, -3],
+                     [0, 0, 0.5, -1.5, 1.5, -0.5],
+                     [0, 0, 0, 10, -15, 6],
+                     [0, 0, 0, -4, 7, -3],
+                     [0, 0, 0, 0.5, -1, 0.5]], dtype=float)
+_CUBIC = np.array([[1, 0, -3, 2], [0, 1, -2, 1], [0, 0, 3, -2], [0, 0, -1, 1]], dtype=float)
+
+
+class Family:
+    """One member of the element family: the nodal vectors, the column of [r0 | r_y | r_z] each feeds, its
+    derivative order at the node and the scalar shape functions (s = nvec a + k, local DOF 3 s + c).
+
+    ``order`` 3: the paper's element (r, r_x, r_y, r_z; cubic r0, linear r_y, r_z; 12 coordinates per node).
+    ``order`` 5: quintic Hermite r0 from r, r_x, r_xx and cubic Hermite r_y, r_z from r_y, r_yx, r_z, r_zx
+    (21 coordinates per node, 14 scalar functions)."""
+
+    def __init__(self, order: int, vectors, columns, derivatives) -> None:
+        self.order = order
+        self.nodal_vectors = tuple(vectors)
+        self.columns = tuple(columns)
+        self.derivatives = tuple(derivatives)
+        self.nvec = len(self.nodal_vectors)
+        self.ns = 2 * self.nvec
+        self.per_node = 3 * self.nvec
+        self.element_dofs = 2 * self.per_node
+        self.positions = (0, self.nvec)        # the two position functions (translation: they sum to 1)
+
+    def index(self, vector: str) -> int:
+        return self.nodal_vectors.index(vector)
+
+    def scalar_columns(self) -> np.ndarray:
+        return np.array([self.columns[s % self.nvec] for s in range(self.ns)])
+
+    def scalar_shape(self, xi, length, order: int = 0) -> np.ndarray:
+        """The ns scalar shape functions (or their ``order``-th x-derivative), shape (ns,) + broadcast shape."""
+        if self.order == 3:
+            return scalar_shape(xi, length, order)
+        xi, l = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(length, dtype=float))
+        out = []
+        for a in range(2):
+            for k in range(self.nvec):
+                table = _QUINTIC if self.columns[k] == 0 else _CUBIC
+                n_d = table.shape[0] // 2
+                coef = table[n_d * a + self.derivatives[k]]
+                dcoef = np.polynomial.polynomial.polyder(coef, order) if order else coef
+                out.append(np.polynomial.polynomial.polyval(xi, dcoef) * l ** (self.derivatives[k] - order))
+        return np.stack(out)
+
+
+CUBIC = Family(3, NODAL_VECTORS, _COLUMN, (0, 1, 0, 0))
+QUINTIC = Family(5, ("r", "r_x", "r_xx", "r_y", "r_yx", "r_z", "r_zx"), (0, 0, 0, 1, 1, 2, 2), (0, 1, 2, 0, 1, 0, 1))
+FAMILIES = {3: CUBIC, 5: QUINTIC}
+ELEMENT_NAMES = {"cubic": 3, "quintic": 5}
+
+
+def family(order) -> Family:
+    """The family member of ``order`` (3 or 5, or 'cubic' / 'quintic')."""
+    key = ELEMENT_NAMES.get(order, order) if isinstance(order, str) else order
+    if isinstance(key, bool) or key not in FAMILIES:
+        raise ValueError(f"element order must be 3 ('cubic') or 5 ('quintic'), got {order!r}")
+    return FAMILIES[key]
+
+
+class ElementBeam5(Element):
+    """Higher-order member: quintic Hermite centre line (nodal r, r_x, r_xx), cubic Hermite section
+    gradients (nodal r_y, r_yx, r_z, r_zx); 21 coordinates per node, value [r0 | r_y | r_z]."""
+
+    family = QUINTIC
+    nodal_dofs = QUINTIC.per_node
+    maxdeg = 5
+    refdom = RefLine
+    dofnames = [f"{v}^{c}" for v in QUINTIC.nodal_vectors for c in (1, 2, 3)]
+    doflocs = np.array([[0.0]] * QUINTIC.per_node + [[1.0]] * QUINTIC.per_node)
+
+    def gbasis(self, mapping, X, i, tind=None):
+        fam = self.family
+        if i < 0 or i >= fam.element_dofs:
+            self._index_error()
+        a, rem = divmod(i, fam.per_node)
+        kind, comp = divmod(rem, 3)
+        s = fam.nvec * a + kind
+        xi = X[0][None, :] if X.ndim == 2 else X[0]
+        length = mapping.DF(X, tind)[0, 0]
+        phi = [fam.scalar_shape(xi, length, k)[s] for k in range(3)]
+        col = fam.columns[kind]
+        shape = phi[0].shape
+        value = np.zeros((3, 3) + shape)
+        grad = np.zeros((3, 3, 1) + shape)
+        hess = np.zeros((3, 3, 1, 1) + shape)
+        value[comp, col] = phi[0]
+        grad[comp, col, 0] = phi[1]
+        hess[comp, col, 0, 0] = phi[2]
+        return (DiscreteField(value=value, grad=grad, hess=hess),)
+
+
+ElementBeam3243.family = CUBIC
+
+
+def element_for(order) -> Element:
+    """A scikit-fem element instance of the family member ``order``."""
+    return ElementBeam5() if family(order).order == 5 else ElementBeam3243()

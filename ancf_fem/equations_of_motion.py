@@ -24,6 +24,7 @@ class MotionSystem:
     with T."""
 
     def __init__(self, model, prescribed=None, joints=(), damping=None, gram: bool = False) -> None:
+        model.require_cubic("dynamics (MotionSystem)")
         self.model = model
         self.n = model.n
         cond = model.condensation()

@@ -9,7 +9,7 @@ from typing import Callable, Sequence
 import numpy as np
 import skfem
 
-from .element import scalar_shape
+from .element import Family, family as element_family, scalar_shape
 from .material import Material
 
 
@@ -71,6 +71,17 @@ def _plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.cross(normal, u)
 
 
+def _finite_derivatives(position: Callable, frame: Callable, s: float, h: float):
+    """r_xx, r_yx, r_zx at s by fourth-order central differences of the given callables."""
+    c1 = ((-2, 1.0 / 12), (-1, -8.0 / 12), (1, 8.0 / 12), (2, -1.0 / 12))
+    c2 = ((-2, -1.0 / 12), (-1, 16.0 / 12), (0, -30.0 / 12), (1, 16.0 / 12), (2, -1.0 / 12))
+    r_xx = sum(w * np.asarray(position(s + k * h), dtype=float) for k, w in c2) / h**2
+    fr = {k: [np.asarray(v, dtype=float) for v in frame(s + k * h)] for k, _ in c1}
+    r_yx = sum(w * fr[k][1] for k, w in c1) / h
+    r_zx = sum(w * fr[k][2] for k, w in c1) / h
+    return r_xx, r_yx, r_zx
+
+
 @dataclass
 class Beam:
     """One beam: a MeshLine1 in the reference arc length s in [0, L], its section and material, and
@@ -83,18 +94,22 @@ class Beam:
     section: object
     material: Material
     meta: dict = field(default_factory=dict)
+    order: int = 3                      # element family member: 3 (the paper's element) or 5 (quintic)
 
     def __post_init__(self) -> None:
+        self.family: Family = element_family(self.order)
+        self.order = self.family.order
+        per = self.family.per_node
         if not isinstance(self.material, Material):
             raise ValueError(f"material must be an ancf_fem.Material, got {self.material!r}")
         if not hasattr(self.section, "rule"):
             raise ValueError(f"section must be a section object (Rectangle, Circle, GeneralSection), got {self.section!r}")
         self.s_nodes = np.asarray(self.s_nodes, dtype=float)
         self.reference = np.asarray(self.reference, dtype=float)
-        if self.reference.size != 12 * self.s_nodes.size:
-            raise ValueError(f"beam {self.name!r}: reference must hold 12 coordinates per node "
+        if self.reference.size != per * self.s_nodes.size:
+            raise ValueError(f"beam {self.name!r}: reference must hold {per} coordinates per node "
                              f"({self.s_nodes.size} nodes), got shape {self.reference.shape}")
-        self.reference = self.reference.reshape(self.s_nodes.size, 12)
+        self.reference = self.reference.reshape(self.s_nodes.size, per)
         if not np.all(np.isfinite(self.reference)):
             raise ValueError(f"reference coordinates of beam {self.name!r} must be finite")
         if self.s_nodes.ndim != 1 or self.s_nodes.size < 2 or not np.all(np.isfinite(self.s_nodes)):
@@ -102,7 +117,7 @@ class Beam:
         if np.any(np.diff(self.s_nodes) <= 0.0):
             raise ValueError(f"beam {self.name!r}: nodes must be distinct and ordered along the beam")
         # the nodal frames [r_x, r_y, r_z] of the reference must be right-handed and non-degenerate
-        F = self.reference.reshape(-1, 4, 3)[:, 1:, :]
+        F = self.reference.reshape(-1, self.family.nvec, 3)[:, [self.family.index(v) for v in ("r_x", "r_y", "r_z")], :]
         det = np.linalg.det(F)
         scale = np.prod(np.linalg.norm(F, axis=2), axis=1)
         bad = np.flatnonzero(~(det > 1e-9 * scale))
@@ -115,9 +130,11 @@ class Beam:
     # ---- construction -----------------------------------------------------------------------
     @classmethod
     def straight(cls, start, end, elements: int, section, material: Material, name: str = "beam",
-                 y_axis=None, nodes: Sequence[float] | None = None) -> "Beam":
+                 y_axis=None, nodes: Sequence[float] | None = None, order=3) -> "Beam":
         """A straight beam from ``start`` to ``end``; the section y axis is ``y_axis`` projected on the
-        normal plane (default: Z x t, so a beam along +X has y = +Y and z = +Z)."""
+        normal plane (default: Z x t, so a beam along +X has y = +Y and z = +Z). ``order`` 3 (the paper's
+        element) or 5 / 'quintic' (r_xx, r_yx, r_zx are zero on a straight beam)."""
+        fam = element_family(order)
         a, b = _vector("start", start), _vector("end", end)
         L = float(np.linalg.norm(b - a))
         if not L > 0.0:
@@ -127,33 +144,46 @@ class Beam:
         t = (b - a) / L
         y = _perpendicular(t, None if y_axis is None else _unit("y_axis", y_axis))
         z = np.cross(t, y)
-        ref = np.zeros((n + 1, 12))
-        ref[:, 0:3] = a + np.outer(f * L, t)
-        ref[:, 3:6], ref[:, 6:9], ref[:, 9:12] = t, y, z
-        return cls(name, f * L, ref, section, material, {"kind": "straight"})
+        ref = np.zeros((n + 1, fam.nvec, 3))
+        ref[:, fam.index("r")] = a + np.outer(f * L, t)
+        ref[:, fam.index("r_x")], ref[:, fam.index("r_y")], ref[:, fam.index("r_z")] = t, y, z
+        return cls(name, f * L, ref.reshape(n + 1, -1), section, material, {"kind": "straight"}, fam.order)
 
     @classmethod
     def curve(cls, position: Callable, frame: Callable, length: float, elements: int, section,
               material: Material, name: str = "beam", nodes: Sequence[float] | None = None,
-              meta: dict | None = None) -> "Beam":
+              meta: dict | None = None, order=3, derivatives: Callable | None = None) -> "Beam":
         """A curved beam from a centre line ``position(s)`` and a section frame ``frame(s) -> (r_x, r_y, r_z)``
         given in arc length s in [0, ``length``]; nodal values are sampled and the element interpolates
-        them isoparametrically."""
+        them isoparametrically.
+
+        The quintic element (``order`` 5) also needs r_xx, r_yx, r_zx at the nodes: ``derivatives(s) ->
+        (r_xx, r_yx, r_zx)`` if given, else fourth-order central differences of ``position`` (second
+        derivative) and ``frame`` (first derivative) with step h = 1e-3 L (truncation about h^4, round-off
+        about 1e-16 / h^2 relative): the callables are then evaluated up to 2 h beyond both ends."""
         L = float(length)
         if not (math.isfinite(L) and L > 0.0):
             raise ValueError(f"length must be a finite positive number, got {length!r}")
         n = _elements(elements)
         s = _node_fractions(n, nodes) * L
-        ref = np.zeros((n + 1, 12))
+        fam = element_family(order)
+        ix = [fam.index(v) for v in ("r", "r_x", "r_y", "r_z")]
+        ref = np.zeros((n + 1, fam.nvec, 3))
         for i, si in enumerate(s):
-            ref[i, 0:3] = position(si)
-            ref[i, 3:6], ref[i, 6:9], ref[i, 9:12] = (np.asarray(v, dtype=float) for v in frame(si))
-        return cls(name, s, ref, section, material, meta or {"kind": "curve"})
+            ref[i, ix[0]] = position(si)
+            ref[i, ix[1]], ref[i, ix[2]], ref[i, ix[3]] = (np.asarray(v, dtype=float) for v in frame(si))
+            if fam.order == 5:
+                if derivatives is not None:
+                    d = [np.asarray(v, dtype=float) for v in derivatives(si)]
+                else:
+                    d = _finite_derivatives(position, frame, si, 1e-3 * L)
+                ref[i, fam.index("r_xx")], ref[i, fam.index("r_yx")], ref[i, fam.index("r_zx")] = d
+        return cls(name, s, ref.reshape(n + 1, -1), section, material, meta or {"kind": "curve"}, fam.order)
 
     @classmethod
     def arc(cls, center, radius: float, start_angle: float, angle: float, elements: int, section,
             material: Material, normal=(0.0, 0.0, 1.0), name: str = "arc",
-            nodes: Sequence[float] | None = None) -> "Beam":
+            nodes: Sequence[float] | None = None, order=3) -> "Beam":
         """A circular arc in the plane normal to ``normal``, from ``start_angle`` through ``angle`` (rad,
         signed). The section z axis is the plane normal and y = z x t (towards the centre for angle > 0)."""
         c, nrm = _vector("center", center), _unit("normal", normal)
@@ -175,13 +205,19 @@ class Beam:
             t = sign * (-math.sin(th) * u + math.cos(th) * v)
             return t, np.cross(nrm, t), nrm
 
+        def derivatives(s):
+            th = th0 + sign * s / R
+            t_x = -(math.cos(th) * u + math.sin(th) * v) / R          # r_xx: curvature 1/R towards the centre
+            return t_x, np.cross(nrm, t_x), np.zeros(3)
+
         meta = {"kind": "arc", "center": c, "radius": R, "normal": nrm}
-        return cls.curve(position, frame, R * abs(dth), elements, section, material, name, nodes, meta)
+        return cls.curve(position, frame, R * abs(dth), elements, section, material, name, nodes, meta,
+                         order, derivatives)
 
     @classmethod
     def helix(cls, center, radius: float, pitch: float, turns: float, elements: int, section,
               material: Material, axis=(0.0, 0.0, 1.0), name: str = "helix",
-              nodes: Sequence[float] | None = None) -> "Beam":
+              nodes: Sequence[float] | None = None, order=3) -> "Beam":
         """A helix about ``axis`` through ``center``: rise ``pitch`` per turn, ``turns`` turns. The section
         frame is the Frenet frame: y along the principal normal (towards the axis), z the binormal."""
         c, ax = _vector("center", center), _unit("axis", axis)
@@ -206,8 +242,16 @@ class Beam:
             nvec = -(math.cos(th) * u + math.sin(th) * v)
             return t, nvec, np.cross(t, nvec)
 
+        def derivatives(s):
+            th = s / cc
+            t, nvec, _ = frame(s)
+            t_x = -R * (math.cos(th) * u + math.sin(th) * v) / cc**2
+            n_x = (math.sin(th) * u - math.cos(th) * v) / cc
+            return t_x, n_x, np.cross(t_x, nvec) + np.cross(t, n_x)
+
         meta = {"kind": "helix", "radius": R, "pitch": p}
-        return cls.curve(position, frame, 2.0 * math.pi * nt * cc, elements, section, material, name, nodes, meta)
+        return cls.curve(position, frame, 2.0 * math.pi * nt * cc, elements, section, material, name, nodes, meta,
+                         order, derivatives)
 
     # ---- discretization ---------------------------------------------------------------------
     @property
@@ -224,7 +268,7 @@ class Beam:
 
     @property
     def ndofs(self) -> int:
-        return 12 * self.nodes
+        return self.family.per_node * self.nodes
 
     def mesh(self) -> skfem.MeshLine1:
         """The 1-D scikit-fem mesh in the reference arc length."""
@@ -232,7 +276,7 @@ class Beam:
         return skfem.MeshLine1(self.s_nodes[None, :].copy(), t)
 
     def reference_state(self) -> np.ndarray:
-        """Reference nodal coordinates of this beam, flat (12 * nodes,)."""
+        """Reference nodal coordinates of this beam, flat (per-node coordinates * nodes,)."""
         return self.reference.reshape(-1).copy()
 
     # ---- material points --------------------------------------------------------------------
@@ -269,17 +313,19 @@ class Beam:
         return e, (s - self.s_nodes[e]) / l, l
 
     def shape_at(self, s, order: int = 0) -> tuple[np.ndarray, np.ndarray]:
-        """Element DOF indices (m, 24) within the beam and scalar shape values (m, 8) at arc lengths s."""
+        """Element DOF indices (m, 24) within the beam and scalar shape values (m, 8) at arc lengths s
+        (quintic element: (m, 42) and (m, 14))."""
         e, xi, l = self.locate(s)
-        N = scalar_shape(xi, l, order).T
-        dofs = 12 * e[:, None] + np.arange(24)[None, :]
+        fam = self.family
+        N = fam.scalar_shape(xi, l, order).T
+        dofs = fam.per_node * e[:, None] + np.arange(fam.element_dofs)[None, :]
         return dofs, N
 
     def field(self, q_beam: np.ndarray, s, order: int = 0) -> dict[str, np.ndarray]:
         """The field's vectors at arc lengths ``s`` (m,): ``order``-th x-derivatives of r0, r_y, r_z, each (m, 3)."""
         dofs, N = self.shape_at(s, order)
-        qe = np.asarray(q_beam)[dofs].reshape(-1, 8, 3)
-        cols = np.array([0, 0, 1, 2] * 2)
+        qe = np.asarray(q_beam)[dofs].reshape(-1, self.family.ns, 3)
+        cols = self.family.scalar_columns()
         out = {}
         for name, c in (("r", 0), ("r_y", 1), ("r_z", 2)):
             mask = cols == c
@@ -287,5 +333,8 @@ class Beam:
         return out
 
     def __repr__(self) -> str:
+        if self.order != 3:
+            return (f"Beam({self.name!r}, {self.meta.get('kind', 'curve')}, L={self.length:g}, elements={self.elements}, "
+                    f"section={self.section!r}, order={self.order})")
         return (f"Beam({self.name!r}, {self.meta.get('kind', 'curve')}, L={self.length:g}, elements={self.elements}, "
                 f"section={self.section!r})")

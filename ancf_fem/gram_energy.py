@@ -112,6 +112,7 @@ class GramEnergy:
     """Element-level contractions of the continuum energy of a model (elastic="continuum" only)."""
 
     def __init__(self, model) -> None:
+        model.require_cubic("GramEnergy")
         if model.elastic != "continuum":
             raise ValueError(f"GramEnergy needs the continuum energy (a quartic in q), got elastic={model.elastic!r}")
         X, W = gauss_line(model.axial_points)

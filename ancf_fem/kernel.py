@@ -5,7 +5,8 @@ Arrange the element coordinates as Q (8 scalar shape functions, 3 components) an
 gradients of each integration point to beam axes, B_p = Ghat_p T_p (8, 3) with T = J0^-1 R0. Then
 F_p = Q^T B_p, and with the Gram matrix g = Q Q^T (8, 8) of the element the St. Venant-Kirchhoff
 energy is a fixed quartic in Q.  All integration points (section and centre-line sets) fold into
-one reference tensor per element, built once:
+one reference tensor per element, built once (ns = 8 scalar functions for the paper's element, 14 for the
+quintic one: X is (ns^2, ns^2); the formulas below hold for any ns):
 
     X[a, b, c, d] = sum_p w_p B_aK B_bL C_KLMN B_cM B_dN,   L[a, b] = sum_p w_p B_aK C_KLMM B_bL,
     c0 = sum_p w_p C_KKMM,
@@ -34,7 +35,7 @@ from forms.field import section_triad
 class PointSet:
     """Integration points of one elasticity set of one beam."""
 
-    B: np.ndarray        # (nel, P, 8, 3) shape gradients in beam axes
+    B: np.ndarray        # (nel, P, ns, 3) shape gradients in beam axes
     w: np.ndarray        # (nel, P) weights incl. det J0
     D: np.ndarray        # (6, 6)
 
@@ -42,8 +43,9 @@ class PointSet:
 def scalar_basis_arrays(basis) -> tuple[np.ndarray, np.ndarray]:
     """Values and x-derivatives of the 8 scalar shape functions from scikit-fem's basis arrays:
     phi (8, 3 columns, nel, nq) of [r0 | r_y | r_z] and dphi likewise."""
-    phi = np.stack([basis.basis[3 * s][0][0] for s in range(8)])          # component 0 of DOF 3 s
-    dphi = np.stack([basis.basis[3 * s][0].grad[0, :, 0] for s in range(8)])
+    ns = basis.Nbfun // 3
+    phi = np.stack([basis.basis[3 * s][0][0] for s in range(ns)])          # component 0 of DOF 3 s
+    dphi = np.stack([basis.basis[3 * s][0].grad[0, :, 0] for s in range(ns)])
     return phi, dphi
 
 
@@ -59,7 +61,7 @@ def build_point_sets(basis, q0_beam: np.ndarray, section, sets, weights_axial, s
     """Precompute the point sets of one beam (reference-only data, built once); the section rule is
     exact for polynomials of ``section_degree`` (4: the St. Venant-Kirchhoff integrand, exactly)."""
     phi, dphi = scalar_basis_arrays(basis)
-    q0e = q0_beam[basis.element_dofs.T].reshape(-1, 8, 3)
+    q0e = q0_beam[basis.element_dofs.T].reshape(-1, phi.shape[0], 3)
     dx = np.abs(basis.mapping.DF(basis.X)[0, 0]) * weights_axial[None, :]            # (nel, nq)
     # reference section frame R0 at the centre line of each axial point
     _, J00 = reference_gradient(phi, dphi, q0e, 0.0, 0.0)
@@ -90,7 +92,8 @@ class ReferenceTensors:
     L: np.ndarray
     c0: np.ndarray
     kind: np.ndarray
-    Q0: np.ndarray | None = None      # (nel, 8, 3) reference coordinates, positions relative to node A
+    Q0: np.ndarray | None = None      # (nel, ns, 3) reference coordinates, positions relative to node A
+    positions: tuple = (0, 4)         # indices of the two position functions among the ns
 
     def reference_gram(self) -> np.ndarray:
         return np.matmul(self.Q0, self.Q0.transpose(0, 2, 1))
@@ -104,7 +107,8 @@ def _voigt_pairs(B: np.ndarray) -> np.ndarray:
     Bi, Bj = B[..., :, I], B[..., :, J]                       # (..., 8, 6)
     Y = Bi[..., :, None, :] * Bj[..., None, :, :]
     Y += (I != J) * (Bj[..., :, None, :] * Bi[..., None, :, :])
-    return Y.reshape(B.shape[:-2] + (64, 6))
+    ns = B.shape[-2]
+    return Y.reshape(B.shape[:-2] + (ns * ns, 6))
 
 
 def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> ReferenceTensors:
@@ -115,8 +119,9 @@ def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> 
     scale = np.max(np.abs(sig), axis=0, keepdims=True) + 1e-300
     key = np.round(sig / scale / dedupe_tol).astype(np.int64)
     _, first, kind = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    X = np.zeros((first.size, 64, 64))
-    L = np.zeros((first.size, 64))
+    n2 = point_sets[0].B.shape[2] ** 2
+    X = np.zeros((first.size, n2, n2))
+    L = np.zeros((first.size, n2))
     c0 = np.zeros(first.size)
     unit = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
     for ps in point_sets:
@@ -126,18 +131,20 @@ def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> 
             nt, P = w.shape
             Y = _voigt_pairs(B)                                    # (nt, P, 64, 6)
             YD = (Y @ ps.D) * w[..., None, None]
-            X[a:a + nt] += np.matmul(YD.transpose(0, 2, 1, 3).reshape(nt, 64, P * 6),
-                                     Y.transpose(0, 1, 3, 2).reshape(nt, P * 6, 64))
+            X[a:a + nt] += np.matmul(YD.transpose(0, 2, 1, 3).reshape(nt, n2, P * 6),
+                                     Y.transpose(0, 1, 3, 2).reshape(nt, P * 6, n2))
             L[a:a + nt] += np.einsum("epav,v->ea", YD, unit)
             c0[a:a + nt] += np.sum(w, axis=1) * (unit @ ps.D @ unit)
     return ReferenceTensors(X, L, c0, kind.reshape(-1))
 
 
-def local_coordinates(qe: np.ndarray) -> np.ndarray:
-    """Element coordinates (nel, 8, 3) with positions taken relative to the element's first node: the
-    energy is translation invariant, and small Gram matrices keep the strain free of cancellation."""
-    Q = qe.reshape(qe.shape[0], 8, 3).copy()
-    Q[:, [0, 4], :] -= Q[:, 0:1, :]
+def local_coordinates(qe: np.ndarray, positions=(0, 4)) -> np.ndarray:
+    """Element coordinates (nel, ns, 3) with positions taken relative to the element's first node: the
+    energy is translation invariant, and small Gram matrices keep the strain free of cancellation.
+    ``positions``: indices of the two position functions, (0, 4) for the paper's element, (0, 7) quintic."""
+    ns = 2 * positions[1]
+    Q = qe.reshape(qe.shape[0], ns, 3).copy()
+    Q[:, list(positions), :] -= Q[:, 0:1, :]
     return Q
 
 
@@ -151,10 +158,12 @@ def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int =
     a chunk whose elements share one reference tensor uses plain matrix products, otherwise batched
     products over the gathered tensors."""
     nel = qe.shape[0]
-    Q = local_coordinates(qe)
+    Q = local_coordinates(qe, ref.positions)
+    ns = Q.shape[1]
+    n2, nd = ns * ns, 3 * ns
     U = np.empty(nel)
-    R = np.empty((nel, 8, 3)) if order >= 1 else None
-    K = np.empty((nel, 8, 3, 8, 3)) if order >= 2 else None
+    R = np.empty((nel, ns, 3)) if order >= 1 else None
+    K = np.empty((nel, ns, 3, ns, 3)) if order >= 2 else None
     for a in range(0, nel, chunk):
         sl = slice(a, min(a + chunk, nel))
         kinds = ref.kind[sl]
@@ -163,28 +172,28 @@ def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int =
         Qg, Q0 = Q[sl], ref.Q0[sl]
         n = Qg.shape[0]
         half = np.matmul(Qg - Q0, (Qg + Q0).transpose(0, 2, 1))
-        dg = (0.5 * (half + half.transpose(0, 2, 1))).reshape(n, 64)
+        dg = (0.5 * (half + half.transpose(0, 2, 1))).reshape(n, n2)
         Xd = dg @ X if shared else np.matmul(dg[:, None, :], X)[:, 0]   # X symmetric in (ab) <-> (cd)
         U[sl] = np.einsum("ea,ea->e", dg, Xd) / 8.0
         if order < 1:
             continue
-        Kg = (0.5 * Xd).reshape(n, 8, 8)
+        Kg = (0.5 * Xd).reshape(n, ns, ns)
         R[sl] = np.matmul(Kg, Qg)
         if order < 2:
             continue
         # Y[e, c, s, v, t] = sum_u Q[e, u, c] X[u, s, v, t]
         Qt = Qg.transpose(0, 2, 1)
         if shared:
-            Y = (Qt.reshape(n * 3, 8) @ X.reshape(8, 512)).reshape(n, 3, 8, 8, 8)
+            Y = (Qt.reshape(n * 3, ns) @ X.reshape(ns, ns**3)).reshape(n, 3, ns, ns, ns)
         else:
-            Y = np.matmul(Qt, X.reshape(n, 8, 512)).reshape(n, 3, 8, 8, 8)
+            Y = np.matmul(Qt, X.reshape(n, ns, ns**3)).reshape(n, 3, ns, ns, ns)
         # Km[e, c, s, t, d] = sum_v Y[e, c, s, v, t] Q[e, v, d]
-        Km = np.matmul(Y.transpose(0, 1, 2, 4, 3).reshape(n, 192, 8), Qg).reshape(n, 3, 8, 8, 3)
+        Km = np.matmul(Y.transpose(0, 1, 2, 4, 3).reshape(n, 3 * n2, ns), Qg).reshape(n, 3, ns, ns, 3)
         Km = Km.transpose(0, 2, 1, 3, 4)
         for c in range(3):
             Km[:, :, c, :, c] += Kg
         K[sl] = Km
-    return U, (R.reshape(nel, 24) if R is not None else None), (K.reshape(nel, 24, 24) if K is not None else None)
+    return U, (R.reshape(nel, nd) if R is not None else None), (K.reshape(nel, nd, nd) if K is not None else None)
 
 
 def stress_matrix(qe: np.ndarray, ue: np.ndarray, ref: ReferenceTensors) -> np.ndarray:
@@ -192,8 +201,9 @@ def stress_matrix(qe: np.ndarray, ue: np.ndarray, ref: ReferenceTensors) -> np.n
     increment ue (nel, 24) about qe carries: Kg(dg) x I3 with dg = Q U^T + U Q^T, the classical
     matrix of linear buckling analysis (without the initial-displacement terms)."""
     nel = qe.shape[0]
-    Q, Uc = local_coordinates(qe), local_coordinates(ue)
+    Q, Uc = local_coordinates(qe, ref.positions), local_coordinates(ue, ref.positions)
+    ns = Q.shape[1]
     half = np.matmul(Uc, Q.transpose(0, 2, 1))
-    dg = (half + half.transpose(0, 2, 1)).reshape(nel, 64)
-    Kg = 0.5 * np.matmul(dg[:, None, :], ref.X[ref.kind])[:, 0].reshape(nel, 8, 8)
-    return np.einsum("est,cd->esctd", Kg, np.eye(3)).reshape(nel, 24, 24)
+    dg = (half + half.transpose(0, 2, 1)).reshape(nel, ns * ns)
+    Kg = 0.5 * np.matmul(dg[:, None, :], ref.X[ref.kind])[:, 0].reshape(nel, ns, ns)
+    return np.einsum("est,cd->esctd", Kg, np.eye(3)).reshape(nel, 3 * ns, 3 * ns)

@@ -95,9 +95,11 @@ def _amplitude(model, shapes: np.ndarray) -> np.ndarray:
     amp = np.zeros(shapes.shape[1])
     for b in model.beams:
         c = float(np.max(np.linalg.norm(b.section.outline(16), axis=1)))
-        X = model.beam_state(shapes, b).reshape(b.nodes, 4, 3, -1)
-        norms = np.linalg.norm(X, axis=2)                     # (nodes, 4 vectors, k)
-        amp = np.maximum(amp, np.max(norms[:, 0] + c * (norms[:, 2] + norms[:, 3]), axis=0))
+        fam = b.family
+        X = model.beam_state(shapes, b).reshape(b.nodes, fam.nvec, 3, -1)
+        norms = np.linalg.norm(X, axis=2)                     # (nodes, vectors, k)
+        iy, iz = fam.index("r_y"), fam.index("r_z")
+        amp = np.maximum(amp, np.max(norms[:, 0] + c * (norms[:, iy] + norms[:, iz]), axis=0))
     return amp
 
 
@@ -270,11 +272,11 @@ def _batch_field(beam, X: np.ndarray, s: np.ndarray, order: int = 0) -> tuple[np
     """r0, r_y, r_z (or their x-derivatives) at arc lengths s (m,) for a batch of beam coordinate
     vectors X (12 nodes, k): each (m, 3, k)."""
     dofs, N = beam.shape_at(s, order)
-    Xe = X[dofs].reshape(s.size, 8, 3, -1)
-    kind = np.arange(8) % 4
-    r0 = np.einsum("ms,msck->mck", N[:, kind < 2], Xe[:, kind < 2])
-    ry = np.einsum("ms,msck->mck", N[:, kind == 2], Xe[:, kind == 2])
-    rz = np.einsum("ms,msck->mck", N[:, kind == 3], Xe[:, kind == 3])
+    col = beam.family.scalar_columns()
+    Xe = X[dofs].reshape(s.size, col.size, 3, -1)
+    r0 = np.einsum("ms,msck->mck", N[:, col == 0], Xe[:, col == 0])
+    ry = np.einsum("ms,msck->mck", N[:, col == 1], Xe[:, col == 1])
+    rz = np.einsum("ms,msck->mck", N[:, col == 2], Xe[:, col == 2])
     return r0, ry, rz
 
 
@@ -282,15 +284,15 @@ def _rigid_motions(model, q: np.ndarray) -> np.ndarray:
     """The six rigid-body velocity fields of state q (n, 6): translations along e_i, and rotations
     theta e_i x (r - c) of positions, theta e_i x v of the gradient vectors r_x, r_y, r_z."""
     R = np.zeros((model.n, 6))
-    pts = np.concatenate([model.beam_state(q, b).reshape(-1, 4, 3)[:, 0] for b in model.beams])
+    pts = np.concatenate([model.beam_state(q, b).reshape(b.nodes, -1, 3)[:, 0] for b in model.beams])
     c = pts.mean(axis=0)
     E = np.eye(3)
     for b in model.beams:
         o = model.offset(b)
-        X = model.beam_state(q, b).reshape(b.nodes, 4, 3).copy()
+        X = model.beam_state(q, b).reshape(b.nodes, b.family.nvec, 3).copy()
         X[:, 0] -= c
         for i in range(3):
-            blk = np.zeros((b.nodes, 4, 3))
+            blk = np.zeros((b.nodes, b.family.nvec, 3))
             blk[:, 0] = E[i]
             R[o:o + b.ndofs, i] = blk.ravel()
             R[o:o + b.ndofs, 3 + i] = np.cross(E[i], X).ravel()

@@ -15,7 +15,7 @@ from forms.mass import mass as mass_form, section_inertia
 
 from . import kernel
 from .constraints import Condensation, condense
-from .element import NODAL_VECTORS, ElementBeam3243, scalar_columns
+from .element import NODAL_VECTORS, element_for
 from .geometry import Beam, _vector
 
 ELASTIC_MODELS = ("continuum", "structural")
@@ -35,7 +35,7 @@ class _Discretization:
     offset: int
     basis: skfem.CellBasis
     weights: np.ndarray
-    element_dofs: np.ndarray            # (nel, 24) global indices
+    element_dofs: np.ndarray            # (nel, 24) global indices ((nel, 42) for the quintic element)
     energy: object = None               # element energy evaluator (built on first use)
     reference: object = None            # continuum reference tensors (kernel.ReferenceTensors)
 
@@ -90,7 +90,7 @@ class Model:
         self._disc: dict[str, _Discretization] = {}
         offset = 0
         for b in beams:
-            basis = skfem.CellBasis(b.mesh(), ElementBeam3243(), quadrature=(X[None, :], W), disable_doflocs=True)
+            basis = skfem.CellBasis(b.mesh(), element_for(b.order), quadrature=(X[None, :], W), disable_doflocs=True)
             self._disc[b.name] = _Discretization(b, offset, basis, W, basis.element_dofs.T + offset)
             offset += b.ndofs
         self.n = offset
@@ -120,13 +120,14 @@ class Model:
         return self._disc[self.beam(beam).name].offset
 
     def beam_state(self, q: np.ndarray, beam) -> np.ndarray:
-        """The coordinates (12 * nodes,) of one beam in a model state."""
+        """The coordinates (12 * nodes,) of one beam in a model state (21 per node for the quintic element)."""
         b = self.beam(beam)
         o = self.offset(b)
         return np.asarray(q)[o:o + b.ndofs]
 
     def dofs(self, beam, node, name: str = "node") -> dict[str, np.ndarray]:
-        """Global indices of the nodal vectors r, r_x, r_y, r_z of a node (index, 'start', 'end' or arc length)."""
+        """Global indices of the nodal vectors r, r_x, r_y, r_z of a node (index, 'start', 'end' or arc length);
+        for the quintic element also r_xx, r_yx, r_zx."""
         b = self.beam(beam)
         if isinstance(node, (int, np.integer)) and not isinstance(node, bool):
             if not 0 <= node < b.nodes:
@@ -134,8 +135,8 @@ class Model:
             i = int(node)
         else:
             i = b.node_at(node, name)
-        base = self.offset(b) + 12 * i
-        return {v: base + 3 * k + np.arange(3) for k, v in enumerate(NODAL_VECTORS)}
+        base = self.offset(b) + b.family.per_node * i
+        return {v: base + 3 * k + np.arange(3) for k, v in enumerate(b.family.nodal_vectors)}
 
     def reference_state(self) -> np.ndarray:
         """Reference nodal coordinates of all beams, (n,)."""
@@ -154,26 +155,29 @@ class Model:
         """'beam NAME node N vector[c]' for a global coordinate index."""
         for d in self._disc.values():
             if d.offset <= i < d.offset + d.beam.ndofs:
-                node, k = divmod(int(i) - d.offset, 12)
-                return f"beam {d.beam.name!r} node {node} {NODAL_VECTORS[k // 3]}[{k % 3}]"
+                node, k = divmod(int(i) - d.offset, d.beam.family.per_node)
+                return f"beam {d.beam.name!r} node {node} {d.beam.family.nodal_vectors[k // 3]}[{k % 3}]"
         return f"coordinate {i}"
 
     def rigid_modes(self) -> tuple[np.ndarray, list[str]]:
         """The 6 infinitesimal rigid-body modes of every beam about the reference, (n, 6 * beams), and
         their names: translations along x, y, z and rotations about the axes through the origin."""
-        q0 = self.reference_state().reshape(-1, 4, 3)
+        q0 = self.reference_state()
         modes, names = [], []
         for d in self._disc.values():
-            sl = slice(d.offset // 12, (d.offset + d.beam.ndofs) // 12)
+            sl = slice(d.offset, d.offset + d.beam.ndofs)
+            qb = q0[sl].reshape(d.beam.nodes, -1, 3)       # every nodal vector turns; only r translates
             for k, axis in enumerate("xyz"):
                 m = np.zeros_like(q0)
-                m[sl, 0, k] = 1.0
-                modes.append(m.reshape(-1))
+                t = np.zeros_like(qb)
+                t[:, 0, k] = 1.0
+                m[sl] = t.reshape(-1)
+                modes.append(m)
                 names.append(f"translation along {axis} of beam {d.beam.name!r}")
             for k, axis in enumerate("xyz"):
                 m = np.zeros_like(q0)
-                m[sl] = np.cross(np.eye(3)[k], q0[sl])
-                modes.append(m.reshape(-1))
+                m[sl] = np.cross(np.eye(3)[k], qb).reshape(-1)
+                modes.append(m)
                 names.append(f"rotation about {axis} of beam {d.beam.name!r}")
         return np.array(modes).T, names
 
@@ -213,7 +217,8 @@ class Model:
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights,
                                                                           self.section_degree))
-                ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T])
+                ref.positions = b.family.positions
+                ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T], b.family.positions)
                 d.reference = ref
                 d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)
             else:
@@ -224,8 +229,10 @@ class Model:
 
     def _assemble_pattern(self):
         if self._pattern is None:
-            rows = np.concatenate([np.repeat(d.element_dofs, 24, axis=1).ravel() for d in self._disc.values()])
-            cols = np.concatenate([np.tile(d.element_dofs, (1, 24)).ravel() for d in self._disc.values()])
+            rows = np.concatenate([np.repeat(d.element_dofs, d.element_dofs.shape[1], axis=1).ravel()
+                                   for d in self._disc.values()])
+            cols = np.concatenate([np.tile(d.element_dofs, (1, d.element_dofs.shape[1])).ravel()
+                                   for d in self._disc.values()])
             key = rows.astype(np.int64) * self.n + cols
             uniq, inverse = np.unique(key, return_inverse=True)
             r, c = np.divmod(uniq, self.n)
@@ -308,7 +315,9 @@ class Model:
     def clamp(self, beam, where="start") -> None:
         """Clamp a node: r, r_y and r_z fixed at their reference values; r_x stays free so that axial
         strain and shear at the root are not suppressed (continuum model). With the structural model
-        the direction of r_x is held too (its length stays free): bending is measured on the centre line."""
+        the direction of r_x is held too (its length stays free): bending is measured on the centre line.
+        The quintic element needs nothing more: r, r_y, r_z remove the six rigid motions, and r_xx, r_yx,
+        r_zx (root curvature, twist rate and section stretch rates) are free at a clamped root."""
         d = self.dofs(beam, where, "where")
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
         if self.elastic == "structural":
@@ -322,19 +331,21 @@ class Model:
                 self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
 
     def fix_all(self, beam, where="start") -> None:
-        """Fix all 12 coordinates of a node (also r_x: over-constrains axial strain at the root)."""
+        """Fix all 12 coordinates of a node (also r_x: over-constrains axial strain at the root); all 21
+        of a quintic node."""
         d = self.dofs(beam, where, "where")
-        self._fix(np.concatenate([d[v] for v in NODAL_VECTORS]))
+        self._fix(np.concatenate(list(d.values())))
 
     def pin(self, beam, where="start") -> None:
         """Pin a node: position fixed, gradients free."""
         self._fix(self.dofs(beam, where, "where")["r"])
 
     def prescribe(self, beam, where, vector: str, value) -> None:
-        """Prescribe nodal vector ``vector`` ('r', 'r_x', 'r_y', 'r_z') of a node; static solves ramp it from
-        its reference value with the load factor."""
-        if vector not in NODAL_VECTORS:
-            raise ValueError(f"vector must be one of {NODAL_VECTORS}, got {vector!r}")
+        """Prescribe nodal vector ``vector`` ('r', 'r_x', 'r_y', 'r_z'; quintic also 'r_xx', 'r_yx', 'r_zx') of a
+        node; static solves ramp it from its reference value with the load factor."""
+        names = self.beam(beam).family.nodal_vectors
+        if vector not in names:
+            raise ValueError(f"vector must be one of {names}, got {vector!r}")
         self._fix(self.dofs(beam, where, "where")[vector], _vector("value", value))
 
     def constrain(self, indices, coefficients, rhs: float = 0.0) -> None:
@@ -428,12 +439,11 @@ class Model:
         """The state-independent generalized external force (n,), assembled once."""
         if self._f_dead is None:
             f = np.zeros(self.n)
-            cols = scalar_columns()
             for p in self._point_loads:
                 if p.moment:
                     continue
                 dofs, N = p.beam.shape_at(p.s)
-                w = point_force_weights(N, cols, p.y, p.z)[0]
+                w = point_force_weights(N, p.beam.family.scalar_columns(), p.y, p.z)[0]
                 np.add.at(f, self.offset(p.beam) + dofs[0], np.outer(w, p.vector).ravel())
             for d in self._disc.values():
                 b = d.beam
@@ -450,18 +460,18 @@ class Model:
         """Generalized external force Q_ext(q) (n,) and, if asked, dQ_ext/dq (sparse; moments only)."""
         f = self.dead_load().copy()
         rows, cols_, vals = [], [], []
-        columns = scalar_columns()
         for p in self._point_loads:
             if not p.moment:
                 continue
             dofs, N = p.beam.shape_at(p.s, 0)
             _, dN = p.beam.shape_at(p.s, 1)
             gd = self.offset(p.beam) + dofs[0]
-            Qm, dQ = point_moment(p.vector, N[0], dN[0], columns, np.asarray(q)[gd].reshape(8, 3))
+            fam = p.beam.family
+            Qm, dQ = point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), np.asarray(q)[gd].reshape(fam.ns, 3))
             np.add.at(f, gd, Qm.ravel())
             if jacobian:
-                rows.append(np.repeat(gd, 24))
-                cols_.append(np.tile(gd, 24))
+                rows.append(np.repeat(gd, gd.size))
+                cols_.append(np.tile(gd, gd.size))
                 vals.append(dQ.ravel())
         if not jacobian:
             return f
@@ -476,6 +486,13 @@ class Model:
         s = b.arc_length(where, "where")
         f = b.field(self.beam_state(q, b), [s])
         return f["r"][0] + y * f["r_y"][0] + z * f["r_z"][0]
+
+    def require_cubic(self, what: str) -> None:
+        """Raise ValueError if a beam uses the quintic element where ``what`` supports only the paper's element."""
+        other = [b.name for b in self.beams if b.order != 3]
+        if other:
+            raise ValueError(f"{what} supports only the paper's element (order 3); beam(s) {other} use the quintic "
+                             "element (order 5): use static, modal or mass-matrix analyses for them")
 
     def __repr__(self) -> str:
         return f"Model({len(self.beams)} beams, n={self.n}, elastic={self.elastic!r})"

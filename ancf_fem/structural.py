@@ -37,10 +37,10 @@ def stiffness_of(beam, shear_correction: bool = True) -> StructuralStiffness:
 
 
 def centreline_operators(basis) -> np.ndarray:
-    """A (nel, nq, 6, 8): the six vectors X_k = sum_s A_ks q_s at each axial point, from scikit-fem's
+    """A (nel, nq, 6, ns): the six vectors X_k = sum_s A_ks q_s at each axial point, from scikit-fem's
     basis arrays (r_x = r0', r_y, r_z, r_y', r_z', r_xx = r0'')."""
     phi, dphi = scalar_basis_arrays(basis)                      # (8, 3, nel, nq)
-    ddphi = np.stack([basis.basis[3 * s][0].hess[0, 0, 0, 0] for s in range(8)])
+    ddphi = np.stack([basis.basis[3 * s][0].hess[0, 0, 0, 0] for s in range(phi.shape[0])])
     A = np.stack([dphi[:, 0], phi[:, 1], phi[:, 2], dphi[:, 1], dphi[:, 2], ddphi])   # (6, 8, nel, nq)
     return np.ascontiguousarray(A.transpose(2, 3, 0, 1))
 
@@ -48,6 +48,9 @@ def centreline_operators(basis) -> np.ndarray:
 def _rule(kind, n: int):
     if kind == "nodes":
         return np.array([0.0, 1.0]), np.array([0.5, 0.5])
+    if kind == "lobatto":      # Gauss-Lobatto with 4 points: the two nodes and two interior points
+        a = 0.5 / np.sqrt(5.0)
+        return np.array([0.0, 0.5 - a, 0.5 + a, 1.0]), np.array([1.0, 5.0, 5.0, 1.0]) / 12.0
     x, w = np.polynomial.legendre.leggauss(n)
     return 0.5 * (x + 1.0), 0.5 * w
 
@@ -58,14 +61,21 @@ def structural_evaluator(basis, q0_beam: np.ndarray, beam, stiffness: Structural
     """Callable (qe (nel, 24), order) -> (U (nel,), dU/de (nel, 24), d2U/de2 (nel, 24, 24))."""
     terms = terms or StructuralTerms()
     stiff = stiffness or stiffness_of(beam, shear_correction)
-    q0e = q0_beam[basis.element_dofs.T].reshape(-1, 8, 3)
+    ns = basis.Nbfun // 3
+    nd = 3 * ns
+    q0e = q0_beam[basis.element_dofs.T].reshape(-1, ns, 3)
     off = StructuralTerms(False, False, False, False, False)
     nfull = basis.X.shape[1]
+    # quintic element (ns = 14): one polynomial degree more in the section vectors than the paper's
+    # element, so each reduced rule gets two more points: shear 3 (+ 4-point share), torsion 4 and the
+    # section penalty at 4 Gauss-Lobatto points (cubic Hermite section vectors follow a rotation closely)
+    quintic = ns == 14
+    shear_rules = (("gauss", 3), ("gauss", 4)) if quintic else (("gauss", 1), ("gauss", 2))
     plan = [(replace(off, axial=terms.axial, bending=terms.bending), ("gauss", nfull), 1.0),
-            (replace(off, shear=terms.shear), ("gauss", 1), 1.0 - shear_stabilization),
-            (replace(off, shear=terms.shear), ("gauss", 2), shear_stabilization),
-            (replace(off, torsion=terms.torsion), ("gauss", 2), 1.0),
-            (replace(off, section=terms.section), ("nodes", 2), 1.0)]
+            (replace(off, shear=terms.shear), shear_rules[0], 1.0 - shear_stabilization),
+            (replace(off, shear=terms.shear), shear_rules[1], shear_stabilization),
+            (replace(off, torsion=terms.torsion), ("gauss", 4 if quintic else 2), 1.0),
+            (replace(off, section=terms.section), ("lobatto", 4) if quintic else ("nodes", 2), 1.0)]
     parts = []
     for active, (kind, n), scale in plan:
         if not any(vars(active).values()) or scale == 0.0:
@@ -80,10 +90,10 @@ def structural_evaluator(basis, q0_beam: np.ndarray, beam, stiffness: Structural
 
     def evaluate(qe: np.ndarray, order: int = 2):
         nel = qe.shape[0]
-        Q = qe.reshape(nel, 8, 3)
+        Q = qe.reshape(nel, ns, 3)
         U = np.zeros(nel)
-        R = np.zeros((nel, 8, 3)) if order >= 1 else None
-        K = np.zeros((nel, 8, 3, 8, 3)) if order >= 2 else None
+        R = np.zeros((nel, ns, 3)) if order >= 1 else None
+        K = np.zeros((nel, ns, 3, ns, 3)) if order >= 2 else None
         for A, wq, ref, active in parts:
             X = np.einsum("eqks,esc->eqkc", A, Q)
             out = structural_density(X, ref, stiff, active, order)
@@ -95,10 +105,10 @@ def structural_evaluator(basis, q0_beam: np.ndarray, beam, stiffness: Structural
                 # K = sum_q (A_q x I3)^T H_q (A_q x I3), as two batched matrix products
                 nq, nk = A.shape[1], A.shape[2]
                 H = (out[2] * wq[:, :, None, None, None, None]).reshape(nel * nq, nk, 3 * nk * 3)
-                Af = A.reshape(nel * nq, nk, 8)
-                T1 = np.matmul(Af.transpose(0, 2, 1), H).reshape(nel * nq, 8 * 3, nk, 3)
-                T2 = np.matmul(T1.transpose(0, 1, 3, 2).reshape(nel * nq, 24 * 3, nk), Af)   # (., (s,c,d), t)
-                K += T2.reshape(nel, nq, 8, 3, 3, 8).sum(axis=1).transpose(0, 1, 2, 4, 3)
-        return U, (R.reshape(nel, 24) if R is not None else None), (K.reshape(nel, 24, 24) if K is not None else None)
+                Af = A.reshape(nel * nq, nk, ns)
+                T1 = np.matmul(Af.transpose(0, 2, 1), H).reshape(nel * nq, ns * 3, nk, 3)
+                T2 = np.matmul(T1.transpose(0, 1, 3, 2).reshape(nel * nq, nd * 3, nk), Af)   # (., (s,c,d), t)
+                K += T2.reshape(nel, nq, ns, 3, 3, ns).sum(axis=1).transpose(0, 1, 2, 4, 3)
+        return U, (R.reshape(nel, nd) if R is not None else None), (K.reshape(nel, nd, nd) if K is not None else None)
 
     return evaluate

@@ -37,7 +37,7 @@ def line_load(q) -> LinearForm:
 
 
 def point_force_weights(N: np.ndarray, columns: np.ndarray, y: float, z: float) -> np.ndarray:
-    """Weights (m, 8) of the 8 scalar shape functions in r(x, y, z) = S e at a material point: the
+    """Weights (m, ns) of the ns scalar shape functions in r(x, y, z) = S e at a material point: the
     generalized force of a force F there is w_s F on the 3 coordinates of shape function s."""
     return N * np.array([1.0, y, z])[columns][None, :]
 
@@ -48,8 +48,10 @@ def point_moment(Mvec: np.ndarray, N: np.ndarray, dN: np.ndarray, columns: np.nd
     centre-line point: Q_s = 1/2 M x g_s with g_s = J^-T ghat_s the current spatial gradient of shape
     function s (its virtual work is M . delta-theta, delta-theta the spin of the section).
 
-    N, dN: (8,) shape values and x-derivatives at the point; qe: (8, 3) element coordinates."""
-    ghat = np.zeros((8, 3))
+    N, dN: (ns,) shape values and x-derivatives at the point (ns = 8, or 14 for the quintic element);
+    qe: (ns, 3) element coordinates."""
+    ns = N.shape[0]
+    ghat = np.zeros((ns, 3))
     ghat[:, 0] = np.where(columns == 0, dN, 0.0)          # at y = z = 0 only r0' feeds d/dx
     ghat[columns == 1, 1] = N[columns == 1]
     ghat[columns == 2, 2] = N[columns == 2]
@@ -58,5 +60,5 @@ def point_moment(Mvec: np.ndarray, N: np.ndarray, dN: np.ndarray, columns: np.nd
     Q = 0.5 * np.cross(Mvec[None, :], g)
     # dg_s / dq_td = -g_t g_s[d]  =>  dQ_(s,c)/dq_(t,d) = -1/2 (M x g_t)_c g_s[d]
     Mg = np.cross(Mvec[None, :], g)                       # (t, c)
-    dQ = -0.5 * np.einsum("tc,sd->sctd", Mg, g).reshape(24, 24)
+    dQ = -0.5 * np.einsum("tc,sd->sctd", Mg, g).reshape(3 * ns, 3 * ns)
     return Q, dQ
