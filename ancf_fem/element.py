@@ -147,15 +147,15 @@ class Family:
         if self.order == 3:
             return scalar_shape(xi, length, order)
         xi, l = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(length, dtype=float))
-        out = []
-        for a in range(2):
-            for k in range(self.nvec):
-                table = _QUINTIC if self.columns[k] == 0 else _CUBIC
-                n_d = table.shape[0] // 2
-                coef = table[n_d * a + self.derivatives[k]]
-                dcoef = np.polynomial.polynomial.polyder(coef, order) if order else coef
-                out.append(np.polynomial.polynomial.polyval(xi, dcoef) * l ** (self.derivatives[k] - order))
-        return np.stack(out)
+        return np.stack([self.shape_function(s, xi, l, order) for s in range(self.ns)])
+
+    def shape_function(self, s: int, xi, l, order: int = 0) -> np.ndarray:
+        """Scalar shape function s (or its ``order``-th x-derivative) of the quintic member."""
+        a, k = divmod(s, self.nvec)
+        table = _QUINTIC if self.columns[k] == 0 else _CUBIC
+        coef = table[table.shape[0] // 2 * a + self.derivatives[k]]
+        dcoef = np.polynomial.polynomial.polyder(coef, order) if order else coef
+        return np.polynomial.polynomial.polyval(xi, dcoef) * l ** (self.derivatives[k] - order)
 
 
 CUBIC = Family(3, NODAL_VECTORS, _COLUMN, (0, 1, 0, 0))
@@ -192,7 +192,8 @@ class ElementBeam5(Element):
         s = fam.nvec * a + kind
         xi = X[0][None, :] if X.ndim == 2 else X[0]
         length = mapping.DF(X, tind)[0, 0]
-        phi = [fam.scalar_shape(xi, length, k)[s] for k in range(3)]
+        xi, length = np.broadcast_arrays(xi, length)
+        phi = [fam.shape_function(s, xi, length, k) for k in range(3)]
         col = fam.columns[kind]
         shape = phi[0].shape
         value = np.zeros((3, 3) + shape)
