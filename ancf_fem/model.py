@@ -366,7 +366,9 @@ class Model:
         where the reference frames differ (beams meeting at an angle) the gradients are tied by
         F_b = F_a C, F = [r_x | r_y | r_z], C = F_a0^-1 F_b0, which keeps the reference angle (the
         slope-discontinuity joint of Shabana & Mikkola 2003). ``vectors=('r',)`` is a spherical joint;
-        a subset of equal gradients ties just those."""
+        a subset of equal gradients ties just those. Quintic beams (order 5) are tied through the same four
+        vectors: r_xx, r_yx, r_zx stay independent on both sides (the joint transmits r, r_x and the section,
+        not the curvature), so quintic and cubic beams can be joined."""
         da, db = self.dofs(beam_a, where_a, "where_a"), self.dofs(beam_b, where_b, "where_b")
         vectors = tuple(vectors)
         for v in vectors:

@@ -128,6 +128,9 @@ def beam_coefficients(model, q, beam) -> tuple[np.ndarray, np.ndarray, np.ndarra
     """Coefficients (a, b, c), each (n_elem, 8), of every element of a beam of a model in state q, with x the
     reference arc length measured from each element's first node (l the element's reference length)."""
     b = model.beam(beam)
+    if b.order != 3:
+        raise ValueError(f"beam {b.name!r} uses the quintic element (order 5): the polynomial of eq. 1 (n = 7) "
+                         "describes only the paper's element; sample the field with Beam.field instead")
     qb = np.asarray(model.beam_state(q, b), dtype=float)
     dofs = 12 * np.arange(b.elements)[:, None] + np.arange(24)[None, :]
     return coefficients_from_nodal(qb[dofs], np.diff(b.s_nodes))

@@ -268,3 +268,28 @@ def test_dofs_clamp_and_prescribe_use_the_family_vectors():
     with pytest.raises(ValueError, match="vector"):
         model.prescribe(beam, "end", "r_q", (0, 0, 0))
     assert "r_yx" in model.describe_dof(12)
+
+
+def test_quintic_buckling_load_of_a_cantilever_is_euler():
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 4, SEC, MAT, order=5)
+    model = af.Model([beam])
+    model.clamp(beam, "start")
+    model.force(beam, "end", (-1.0, 0, 0))
+    bk = af.solve_buckling(model, k=1)
+    assert bk.load_factors[0] == pytest.approx(np.pi**2 * MAT.E * SEC.Iy / 4, rel=2e-3)
+
+
+def test_output_sampling_and_mixed_cubic_quintic_joint():
+    from ancf_fem import output
+    a = af.Beam.straight((0, 0, 0), (0.5, 0, 0), 2, SEC, MAT, name="a")
+    b = af.Beam.straight((0.5, 0, 0), (1.0, 0, 0), 1, SEC, MAT, name="b", order=5)
+    model = af.Model([a, b], elastic="structural")
+    model.clamp(a, "start")
+    model.connect(a, "end", b, "start")
+    model.force(b, "end", (0, 0, -1.0))
+    res = af.solve_static(model, load_steps=1)
+    k = SEC.shear_factor(MAT.nu)
+    expected = 1.0 / (3 * MAT.E * SEC.Iy) + 1.0 / (k * MAT.G * SEC.area)
+    assert -res.position(b, "end")[2] == pytest.approx(expected, rel=0.01)
+    s = output.sample(model, res.state, b)
+    assert s.r.shape == (9, 3) and np.all(np.isfinite(s.point_data["curvature"]))
