@@ -183,6 +183,7 @@ class Case:
     max_repeat_time: float = math.inf
     n_modes: int = 4
     note: str = ""
+    coordinates: int | None = None     # expected (before supports), so that a failed row still has it
 
 
 @dataclass(kw_only=True)
@@ -280,8 +281,10 @@ def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float 
                         note = "no element count with equal coordinates: the nearest"
                     for b in d["beams"]:
                         b["elements"] = m
+                per_node = {OURS: 12, CABLE: 6, "exudyn-cable": 6, "exudyn-beam": 9}[element]
+                coords = sum(per_node * (int(b["elements"]) + 1) for b in d["beams"])
                 cases.append(Case(len(cases), series, r.name, value, element, elastic or "", d, axial, int(repeats),
-                                  float(max_repeat_time), int(n_modes), note))
+                                  float(max_repeat_time), int(n_modes), note, coords))
     return cases
 
 
@@ -292,7 +295,8 @@ def run_case(case: Case) -> dict:
     case), the times, iterations and a note. Never raises: failures are rows with status "failed"."""
     row = {"index": case.index, "series": case.series, "parameter": case.parameter, "value": case.value,
            "element": case.element, "elastic": case.elastic, "note": case.note, "pid": os.getpid(),
-           "host": os.uname().nodename, "elements_used": sum(int(b["elements"]) for b in case.scene["beams"])}
+           "host": os.uname().nodename, "elements_used": sum(int(b["elements"]) for b in case.scene["beams"]),
+           "coordinates": case.coordinates}
     kind = case.scene.get("analysis", {}).get("kind", "static")
     row["kind"] = kind
     if case.element == CABLE:
@@ -391,12 +395,6 @@ class Reference:
     value: Any
     source: str
     direction: Any = None      # compare only the component along this unit vector (the deflection of a closed form)
-
-
-def _has_shear(case_row: dict, d: dict) -> bool:
-    if case_row["element"] == "exudyn-cable":
-        return False
-    return d.get("effects", {}).get("shear", True) is not False
 
 
 def closed_form(d: dict, element: str = OURS) -> Reference | None:
@@ -884,11 +882,6 @@ def plot(res: StudyResult, directory, stem: str = "study") -> dict[str, Path]:
                 tmp.unlink()
         files[name] = path
     return files
-
-
-def summary(res: StudyResult) -> str:
-    """Printable: the markdown table and the fits."""
-    return res.markdown()
 
 
 __all__ = ["Case", "Fit", "Reference", "StudyError", "StudyResult", "Vary", "closed_form", "cheapest_settings",

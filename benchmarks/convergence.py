@@ -68,7 +68,7 @@ def definitions() -> list[Definition]:
         Definition(
             "cantilever", "Small-load cantilever: tip deflection vs PL^3/3EI + PL/(k_s G A)",
             cantilever(b, loads=[{"kind": "force", "beam": "arm", "at": "end", "vector": [0.0, 0.0, -small]}],
-                       analysis={"kind": "static", "load_steps": 1}),
+                       analysis={"kind": "static", "load_steps": 1}, title="small-load cantilever"),
             [f"elements={ELEMENTS}", both],
             why="Steel, L = 1 m, 10 mm square, P = 0.01 N (PL^2/EI = 5.7e-5): the linear closed form with the "
                 "Timoshenko shear term is exact to 1e-9; the cable, which has no shear, is compared with PL^3/3EI."),
@@ -76,7 +76,7 @@ def definitions() -> list[Definition]:
             "elastica", "Elastica PL^2/EI = 3: tip vs REFERENCE.md section 2 (u/L = 0.2544202, w/L = 0.6032534)",
             cantilever(b, loads=[{"kind": "force", "beam": "arm", "at": "end",
                                   "vector": [0.0, 0.0, -alpha * EI]}],
-                       analysis={"kind": "static", "load_steps": 10}),
+                       analysis={"kind": "static", "load_steps": 10}, title="elastica PL^2/EI = 3"),
             [f"elements={ELEMENTS}", both],
             reference=study.Reference([1.0 - u, 0.0, -w], "REFERENCE.md section 2 table (alpha = 3)"),
             why="Same beam, dead tip force PL^2/EI = 3 in 10 load steps. The table is inextensible and unshearable: "
@@ -85,7 +85,7 @@ def definitions() -> list[Definition]:
             "rollup", "Roll-up under M = 2 pi EI / L: tip gap / L",
             cantilever(b, loads=[{"kind": "moment", "beam": "arm", "at": "end",
                                   "vector": [0.0, -2.0 * math.pi * EI, 0.0]}],
-                       analysis={"kind": "static", "load_steps": 4}),
+                       analysis={"kind": "static", "load_steps": 4}, title="roll-up M = 2 pi EI / L"),
             [f"elements={ELEMENTS}", both],
             why="Dead end moment about the fixed axis -y (bending in the x-z plane) in 4 load steps; the exact "
                 "shape is a full circle, so the error is the gap between tip and clamp over L. Exudyn's cable has "

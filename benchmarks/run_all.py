@@ -167,16 +167,49 @@ def write_results(heads, sections, profiles, total, have_exudyn, args) -> None:
         for elastic, text, wall in profiles:
             out += [f"### {elastic} ({wall:.2f} s with the profiler)", "", "```", text, "```", ""]
         out += [WHY, ""]
+    out += [FINDINGS]
     (HERE / "RESULTS.md").write_text("\n".join(out))
 
 
-WHY = """Why: the 24-coordinate element carries twice the cable's coordinates per node and integrates a 3D
-continuum (or the eq. 27 invariants) at every axial and section point; every Newton iteration evaluates energy,
-residual and the exact tangent in vectorized numpy (many small einsum/matmul calls over (elements, points, 24, 24)
-arrays), builds a scipy sparse matrix from COO triplets, condenses the supports and factorizes with SuperLU, plus a
-line search that evaluates the residual again. Exudyn does the same work element by element in compiled C++ with a
-reused sparsity pattern. At these sizes the cost is per-call overhead in Python and numpy, not arithmetic, so it
-grows slowly with the element count; the fixed cost per iteration (tens of milliseconds) is the difference."""
+WHY = """Why. Continuum: no single hot spot; the time is spread over scipy.sparse bookkeeping (thousands of
+matrix constructions and format checks per solve: assembly from triplets, the condensation T^T K T, products),
+SuperLU and the vectorized kernel, each called per Newton iteration and again in the line search. That is a fixed
+cost of some milliseconds per iteration, where Exudyn's compiled element loop with a reused sparsity pattern takes
+tens of microseconds; it grows slowly with the element count. Structural: one function,
+`forms/structural.py:_invariant_curvature` (the dense product of the invariants' second derivatives with the
+derivative map `Mc`, about 3 ms per call), takes 40 % of the solve (a third to a half between runs), and `structural_density` around it most of
+the rest: the structural energy is several times dearer per iteration than the continuum one, although it needs far
+fewer elements for the same error."""
+
+
+FINDINGS = """## Findings in the core (slow or wrong), with reproduction
+
+1. **The structural energy has no shear flexibility under a tip force.** The small-load cantilever converges to
+   PL^3/3EI exactly (95 elements: -8e-8 relative), not to PL^3/3EI + PL/(k_s G A): the shear part of the deflection
+   is missing (measured/expected shear part -0.001; the continuum model gives 0.64 and rising, Exudyn's ANCFBeam
+   0.80). Its error therefore stalls at the shear ratio 7.7e-5 for L/h = 100 (larger for stockier beams).
+   Reproduce: `python benchmarks/convergence.py cantilever` (ours structural rows), or `ancf study` on the same
+   scene with `--vary elements=23,47,95 --vary elastic=structural`.
+2. **The structural soft pendulum runs away.** With generalized-alpha (rho_inf 0.8 or 0.5) and 8 elements the
+   structural pendulum stretches far more than the continuum one (distance tip-pin at t = 0.5 s: 1.59 m against 1.33
+   m, for a 1.2 m rod, at dt = 5e-3; the energy is conserved to 1e-2 J, so it is not the integrator), and after
+   about 0.8-0.98 s the energy check stops the run at every dt from 0.02 to 0.00125 s; at dt = 0.000625 s it
+   completes in 1648 steps (20-50 s between runs) with the tip 4.95 m below the pin. The continuum model and both Exudyn elements
+   keep the tip-pin distance within 2 % of L (dt <= 0.01 s). Reproduce: `python benchmarks/convergence.py pendulum`, or
+   `af.solve_dynamic(model, t_end=0.5, dt=5e-3)` on `Model([Beam.straight((0,0,0), (1.2,0,0), 8,
+   Rectangle(0.2, 0.009), Material(E=0.7e6, nu=0, rho=5540))], elastic="structural")` pinned at the start, gravity
+   (0, 0, -9.81), against `elastic="continuum"`.
+3. **The structural energy is slow**: `_invariant_curvature` (above) is a third to a half of every structural solve.
+4. **The dense modal solver is used where the sparse one is faster**: `modal.DENSE_LIMIT = 600` free coordinates
+   sends the 47-element cantilever (567 free) to the dense shift-invert (about 1 s), while 95 elements (1143 free)
+   go to eigsh and take 0.3 s (frequencies table: time falls from 576 to 1152 coordinates).
+5. **One or two axial Gauss points make the continuum model singular** (zero-energy modes): Newton fails at the first
+   load step (`ancf study SCENE --vary quadrature=1,2,3,5`: 1 and 2 fail, 3 and 5 agree to 1e-11 on a linear
+   problem). `Model(axial_points=...)` accepts 1..20 without saying so.
+6. **The continuum element locks in slender bending**: at L/h = 500 (frequencies) it needs 191 elements for 1e-4
+   where the structural energy needs 95, and in the roll-up it does not reach 1e-4 at 95 elements. This is the
+   known behaviour of the linear section field, not a bug, but it is what the accuracy costs.
+"""
 
 
 if __name__ == "__main__":
