@@ -6,7 +6,7 @@ Each term has its own axial rule, chosen so that the linear section vectors do n
 centre line (measured on the elastica and the roll-up, see tests/test_structural_model.py):
 - axial strain and bending (on the centre line, eq. 27's second x-derivatives): the model's rule
   (5 Gauss points by default);
-- shear: the element midpoint, plus ``shear_stabilization`` (0.03) times the 2-point Gauss value.
+- shear: the element midpoint, plus ``shear_stabilization`` (0.3) times the 2-point Gauss value.
   Tied at more points, the stiff shear term forces the quadratic tangent to follow the linear section
   rotation and the element locks; the small 2-point share removes the one zero-energy (hourglass)
   mode of midpoint shear, so the eigenvalue test still finds exactly 6 zero eigenvalues;
@@ -14,6 +14,16 @@ centre line (measured on the elastica and the roll-up, see tests/test_structural
 - section deformation (the h ~ 0 penalty of section 4): at the two nodes, where r_y and r_z are
   the nodal vectors themselves: between nodes, linearly interpolated rotated vectors shrink, and a
   stiff penalty there would resist any large rotation within an element.
+
+The 0.3 share of 2-point shear is a compromise measured on three cases: smaller shares make the
+elastica and roll-up more accurate but leave the tilt of the section against the tangent so soft
+that a soft pendulum (E = 0.7 MPa) runs away under gravity and the tip section of a cantilever
+under an end moment over-rotates by 2-3 %.
+
+As eq. 27 is written, bending is carried by the centre line and the clamp holds its tangent, so
+this model has no Timoshenko shear deflection: a cantilever's tip load gives PL^3/3EI, without the
+PL/(k G A) term (the shear energy measures the section's tilt against the tangent but does not move
+the centre line). Use the continuum model where shear deflection matters (stocky beams).
 """
 from __future__ import annotations
 
@@ -57,7 +67,7 @@ def _rule(kind, n: int):
 
 def structural_evaluator(basis, q0_beam: np.ndarray, beam, stiffness: StructuralStiffness | None = None,
                          terms: StructuralTerms | None = None, shear_correction: bool = True,
-                         shear_stabilization: float = 0.03):
+                         shear_stabilization: float = 0.3):
     """Callable (qe (nel, 24), order) -> (U (nel,), dU/de (nel, 24), d2U/de2 (nel, 24, 24))."""
     terms = terms or StructuralTerms()
     stiff = stiffness or stiffness_of(beam, shear_correction)

@@ -140,3 +140,17 @@ def test_structural_clamp_holds_the_slope_direction():
     q = af.solve_static(model, load_steps=2).state
     r_x = q[model.dofs(beam, "start")["r_x"]]
     assert abs(r_x[1]) < 1e-12 and abs(r_x[2]) < 1e-12
+
+
+def test_structural_cantilever_has_euler_bernoulli_deflection_without_shear_term():
+    # documented property of eq. 27 as written (bending on the centre line, tangent held at the
+    # clamp): on a stocky beam the tip deflection is PL^3/3EI, not PL^3/3EI + PL/(k G A)
+    stocky = af.Rectangle(width=0.1, height=0.1)              # L/h = 10: the shear term is 0.77 %
+    beam, model = _cantilever("structural", 16, stocky)
+    P = 1e-4 * MAT.E * stocky.Iy
+    model.force(beam, "end", (0, 0, -P))
+    w = -af.solve_linear(model).displacement(beam, "end")[2]
+    bending = P / (3 * MAT.E * stocky.Iy)
+    shear = P / (stocky.shear_factor(MAT.nu) * MAT.G * stocky.area)
+    assert abs(w / bending - 1) < 1e-4                         # measured -8.5e-6
+    assert shear / bending > 7e-3

@@ -148,9 +148,6 @@ def test_roll_up_into_two_full_circles_closes_with_uniform_curvature_structural(
     assert np.abs(np.linalg.norm(qb[:, 0] - centre, axis=1) * kappa - 1).max() < 1e-2
 
 
-@pytest.mark.xfail(strict=True, reason="structural model: under a tip moment the section vectors r_y, r_z of the last "
-                   "elements zig-zag about the centre line (shear layer), so the tip section over-rotates by 1.4 % "
-                   "(4 elements) to 2.7 % (64 elements) in the linear range: the error grows with refinement")
 def test_structural_tip_section_rotation_under_a_small_tip_moment_is_ML_over_EI():
     beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 32, ROLL_SECTION, STEEL, name="arm")
     model = af.Model([beam], elastic="structural")
