@@ -16,7 +16,7 @@ from .static import SolverError, StaticResult
 #: kinetic-energy channels used to name a mode, in the order of ``Modes.shares``
 CHANNELS = ("axial", "bending-y", "bending-z", "torsion", "section")
 #: above this many free coordinates the sparse shift-invert solver is used by default
-DENSE_LIMIT = 600
+DENSE_LIMIT = 150   # measured: shift-invert eigsh is faster from about 100 free coordinates
 #: dense solves beyond this size would need gigabytes: failing sparse solves raise instead
 _DENSE_MAX = 8000
 #: a mode whose M-norm lies to this fraction in the rigid-body motions of its state is "rigid"

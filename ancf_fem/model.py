@@ -73,8 +73,9 @@ class Model:
             raise ValueError(f"beam names must be unique, got {names}")
         if elastic not in ELASTIC_MODELS:
             raise ValueError(f"elastic must be one of {ELASTIC_MODELS}, got {elastic!r}")
-        if isinstance(axial_points, bool) or not isinstance(axial_points, (int, np.integer)) or not 1 <= axial_points <= 20:
-            raise ValueError(f"axial_points must be an integer in 1..20, got {axial_points!r}")
+        if isinstance(axial_points, bool) or not isinstance(axial_points, (int, np.integer)) or not 3 <= axial_points <= 20:
+            # fewer than 3 Gauss points leave zero-energy modes in the element (a singular tangent)
+            raise ValueError(f"axial_points must be an integer in 3..20, got {axial_points!r}")
         if isinstance(section_degree, bool) or not isinstance(section_degree, (int, np.integer)) or not 0 <= section_degree <= 12:
             raise ValueError(f"section_degree must be an integer in 0..12, got {section_degree!r}")
         self.beams = beams

@@ -170,11 +170,15 @@ class BeamSpec:
     section: str
     material: str
     nodes: list[float] | None = None
+    order: int = 3                      # 3: the cubic 24-coordinate element; 5: the quintic family
     kind: ClassVar[str] = ""
 
     def validate(self, path: str) -> None:
         self.name = _text(f"{path}.name", self.name)
         self.elements = _integer(f"{path}.elements", self.elements, 1)
+        self.order = _integer(f"{path}.order", self.order, 3)
+        if self.order not in (3, 5):
+            _fail(f"{path}.order", self.order, "must be 3 (cubic element) or 5 (quintic element)")
         self.section = _text(f"{path}.section", self.section)
         self.material = _text(f"{path}.material", self.material)
         if self.nodes is not None:
@@ -220,7 +224,7 @@ class Straight(BeamSpec):
 
     def build(self, section, material: Material) -> Beam:
         return Beam.straight(self.start, self.end, self.elements, section, material, self.name,
-                             y_axis=self.y_axis, nodes=self.nodes)
+                             y_axis=self.y_axis, nodes=self.nodes, order=self.order)
 
 
 @dataclass(kw_only=True)
@@ -247,7 +251,8 @@ class Arc(BeamSpec):
 
     def build(self, section, material: Material) -> Beam:
         return Beam.arc(self.center, self.radius, math.radians(self.start_angle_deg), math.radians(self.angle_deg),
-                        self.elements, section, material, normal=self.normal, name=self.name, nodes=self.nodes)
+                        self.elements, section, material, normal=self.normal, name=self.name, nodes=self.nodes,
+                        order=self.order)
 
 
 @dataclass(kw_only=True)
@@ -271,7 +276,7 @@ class Helix(BeamSpec):
 
     def build(self, section, material: Material) -> Beam:
         return Beam.helix(self.center, self.radius, self.pitch, self.turns, self.elements, section, material,
-                          axis=self.axis, name=self.name, nodes=self.nodes)
+                          axis=self.axis, name=self.name, nodes=self.nodes, order=self.order)
 
 
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}

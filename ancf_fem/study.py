@@ -113,8 +113,9 @@ def parse_vary(text: str) -> Vary:
         values.append(_number(where, t, integer))
         i += 1
     for v in values:
-        if name == "quadrature" and not 1 <= v <= 20:
-            raise StudyError(f"{where}: quadrature = {v} (axial Gauss points) must lie in 1..20")
+        if name == "quadrature" and not 3 <= v <= 20:
+            raise StudyError(f"{where}: quadrature = {v} (axial Gauss points) must lie in 3..20 "
+                             "(fewer leave zero-energy modes)")
         if v <= 0:
             raise StudyError(f"{where}: {name} = {v!r} must be positive")
     if len(set(values)) != len(values):

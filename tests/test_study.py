@@ -112,7 +112,7 @@ def test_tiny_study_files_exist_and_parse(tiny):
 
 def test_vary_parses_sequences():
     assert study.parse_vary("elements=1,2,4,...,256").values == (1, 2, 4, 8, 16, 32, 64, 128, 256)
-    assert study.parse_vary("quadrature=1,2,...,5").values == (1, 2, 3, 4, 5)
+    assert study.parse_vary("quadrature=3,4,...,6").values == (3, 4, 5, 6)
     dt = study.parse_vary("dt=0.02,0.01,...,0.00125").values
     assert np.allclose(dt, [0.02, 0.01, 0.005, 0.0025, 0.00125])
     assert study.parse_vary("elastic=continuum,structural").values == ("continuum", "structural")
@@ -139,7 +139,7 @@ def test_vary_errors_name_the_bad_text(text, bad):
 
 def test_study_refuses_two_refinements_and_dt_on_a_static_scene():
     with pytest.raises(study.StudyError, match="one refinement"):
-        study.family(cantilever(), ["elements=2,4", "quadrature=2,3"])
+        study.family(cantilever(), ["elements=2,4", "quadrature=3,4"])
     with pytest.raises(study.StudyError, match="dynamic"):
         study.family(cantilever(), ["dt=0.1,0.05"])
 
@@ -152,10 +152,8 @@ def test_cable_rows_say_not_available():
 
 
 def test_quadrature_sets_the_models_axial_points():
-    res = study.run_study(cantilever(4), ["quadrature=2,3,5"], repeats=1, jobs=1)
-    two, three, five = res.table("ours continuum")
-    # two axial points leave zero-energy modes: the solve fails, and the table says so instead of stopping
-    assert two["status"] == "failed" and "SolverError" in two["note"]
+    res = study.run_study(cantilever(4), ["quadrature=3,5"], repeats=1, jobs=1)
+    three, five = res.table("ours continuum")
     assert three["status"] == five["status"] == "ok"
     assert three["error"] == pytest.approx(five["error"], rel=1e-6)    # 3 points integrate the linear energy exactly
 
@@ -234,3 +232,9 @@ def test_scene_object_is_accepted():
     scene = af.Scene.from_dict(cantilever())
     cases = study.family(scene, [study.Vary("elements", (2, 3))])
     assert [c.scene["beams"][0]["elements"] for c in cases] == [2, 3]
+
+
+def test_quadrature_below_three_points_is_refused_before_any_run():
+    # two axial points leave zero-energy modes (a singular tangent): refused with the bad text named
+    with pytest.raises(study.StudyError, match="quadrature = 2"):
+        study.run_study(cantilever(4), ["quadrature=2,3"], repeats=1, jobs=1)
