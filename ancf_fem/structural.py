@@ -10,7 +10,8 @@ centre line (measured on the elastica and the roll-up, see tests/test_structural
   Tied at more points, the stiff shear term forces the quadratic tangent to follow the linear section
   rotation and the element locks; the small 2-point share removes the one zero-energy (hourglass)
   mode of midpoint shear, so the eigenvalue test still finds exactly 6 zero eigenvalues;
-- torsion: 2 Gauss points;
+- torsion: the model's rule (with 2 points, a soft twist of a slender section could run away in a
+  large-deformation dynamic run: the soft pendulum with a 9 mm square-equivalent section);
 - section deformation (the h ~ 0 penalty of section 4): at the two nodes, where r_y and r_z are
   the nodal vectors themselves: between nodes, linearly interpolated rotated vectors shrink, and a
   stiff penalty there would resist any large rotation within an element.
@@ -77,14 +78,14 @@ def structural_evaluator(basis, q0_beam: np.ndarray, beam, stiffness: Structural
     off = StructuralTerms(False, False, False, False, False)
     nfull = basis.X.shape[1]
     # quintic element (ns = 14): one polynomial degree more in the section vectors than the paper's
-    # element, so each reduced rule gets two more points: shear 3 (+ 4-point share), torsion 4 and the
+    # element, so each reduced rule gets two more points: shear 3 (+ 4-point share) and the
     # section penalty at 4 Gauss-Lobatto points (cubic Hermite section vectors follow a rotation closely)
     quintic = ns == 14
     shear_rules = (("gauss", 3), ("gauss", 4)) if quintic else (("gauss", 1), ("gauss", 2))
     plan = [(replace(off, axial=terms.axial, bending=terms.bending), ("gauss", nfull), 1.0),
             (replace(off, shear=terms.shear), shear_rules[0], 1.0 - shear_stabilization),
             (replace(off, shear=terms.shear), shear_rules[1], shear_stabilization),
-            (replace(off, torsion=terms.torsion), ("gauss", 4 if quintic else 2), 1.0),
+            (replace(off, torsion=terms.torsion), ("gauss", nfull), 1.0),
             (replace(off, section=terms.section), ("lobatto", 4) if quintic else ("nodes", 2), 1.0)]
     parts = []
     for active, (kind, n), scale in plan:

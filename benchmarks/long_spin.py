@@ -10,8 +10,8 @@ time.
 dt = 1/64 is a binary fraction: solve_dynamic's running time sum stays exact and the run has exactly STEPS steps.
 With a decimal dt (try 0.02) the sum falls short of t_end after ~10^4 steps and solve_dynamic appends a sliver step
 of ~1e-9 s, which alone spoils the conservation (see the strict xfail in tests/hard/test_stiff_dynamics.py).
-tests/hard/test_stiff_dynamics.py runs the same case for 20,000 steps (the test time budget does not hold 100,000:
-about 1.7 ms per step on the 2-core test machine).
+tests/hard/test_stiff_dynamics.py runs the same case for 30,000 steps (the test time budget does not hold 100,000:
+1.2 to 1.4 ms per step, 120 to 140 s, on the 2-core test machine).
 """
 import sys
 import time
@@ -51,9 +51,9 @@ def run(steps: int, dt: float = DT) -> None:
           "max abs(E - E0) / E0 | max abs(L - L0) / abs(L0) | the same without the last step | max abs(p) [N s] | "
           "max U / K0 |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    print(f"| {steps} | {sim.steps} | {dt:g} | {sim.history[-1]['dt']:.3g} | {wall:.1f} | {1e3 * wall / sim.steps:.2f} | "
-          f"{its:.2f} | {d['energy']:.2e} | {d['angular']:.2e} | {before['energy']:.2e}, {before['angular']:.2e} | "
-          f"{d['linear']:.2e} | {d['strain_over_kinetic']:.2e} |")
+    print(f"| {steps} | {sim.steps} | {dt:g} | {sim.history[-1]['dt']:.3g} | {wall:.1f} | "
+          f"{1e3 * wall / sim.steps:.2f} | {its:.2f} | {d['energy']:.2e} | {d['angular']:.2e} | "
+          f"{before['energy']:.2e}, {before['angular']:.2e} | {d['linear']:.2e} | {d['strain_over_kinetic']:.2e} |")
 
 
 if __name__ == "__main__":

@@ -332,7 +332,7 @@ def test_poisson_ratios_just_inside_the_range_are_accepted(tmp_path):
         assert model.beams[0].material.nu == nu
 
 
-# ---- units -------------------------------------------------------------------------------------------------------------
+# ---- units ---------------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("anchor, path, known", [
     ('title = "bad-scene base"', "units", "title, materials, sections, beams, supports, loads, effects, analysis, "
                                           "output"),
@@ -435,7 +435,7 @@ def test_the_same_free_beam_runs_as_a_dynamic_scene(tmp_path):
     assert data["n_free"] == data["n_coordinates"] == 36
 
 
-# ---- Newton failure at a load step ------------------------------------------------------------------------------------
+# ---- Newton failure at a load step --------------------------------------------------------------------------------
 ARCH = """\
 title = "shallow arch past its limit point by load control"
 [materials.aluminium]

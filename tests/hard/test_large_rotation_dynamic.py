@@ -7,10 +7,10 @@ Strain: the one strain a rigid spin has is the centrifugal stretch. Its steady v
 a transverse axis through its centre is U / K = rho omega^2 L^2 / (10 E) = 1.80e-7 here (N(x) = rho A omega^2
 (L^2/4 - x^2) / 2); released unstretched, the beam overshoots like a step-loaded one, to at most twice the static
 stretch, four times the energy. Measured: max U / K = 6.89e-7 = 3.83 x the steady value, the same in the tenth turn
-as in the first (to 1.6e-5 at n = 36, 3.4e-4 at n = 72): ten turns add no strain of their own. U is ``Model.strain_energy`` of the states (the
-kernel's evaluation: 1.2e-24 K at exactly rotated rigid states). The energy bookkeeping's
-``energy["strain"]`` of the energy-momentum scheme is the Gram-matrix evaluation, whose round-off floor is about
-5e-16 of EAL (2e-8 J here, 6e-9 K, and it dips below zero): it is not used for this bound.
+as in the first (to 1.6e-5 at n = 36, 3.4e-4 at n = 72): ten turns add no strain of their own. U is
+``Model.strain_energy`` of the states (the kernel's evaluation: 1.2e-24 K at exactly rotated rigid states). The
+energy bookkeeping's ``energy["strain"]`` of the energy-momentum scheme is the Gram-matrix evaluation, whose
+round-off floor is about 5e-16 of EAL (2e-8 J here, 6e-9 K, and it dips below zero): it is not used for this bound.
 
 Return of the tip: after exactly t = 10 (2 pi / omega) the tip is back at its start up to the phase lag of the
 implicit midpoint rule, which turns a rigid body by 2 atan(omega dt / 2) per step instead of omega dt: error =

@@ -13,7 +13,6 @@ raised in-process at that point) by the strict xfails at the end: a Ctrl-C durin
 that chunk's steps twice, and one between accepting a step and recording it loses that step from the stored history.
 """
 import json
-import os
 import re
 import signal
 import subprocess

@@ -7,7 +7,7 @@ get rid of them without touching the bending.
    as mode 1, given as velocity), the section-mode energy falls step by step as the scheme's spectral radius at
    infinity says (to 1e-5 of the mode-1 energy within one period) while the mode-1 amplitude, measured by projection
    onto the mass-normalized shape of ``solve_modes``, loses what the scheme's amplification matrix at omega_1 dt
-   predicts (measured to 1e-6 of it) and stays within 1 % over 10 periods (measured: -0.44 % at rho_inf = 0.5,
+   predicts (measured to 3e-6 of it) and stays within 1 % over 10 periods (measured: -0.44 % at rho_inf = 0.5,
    -0.016 % at 0.8).
 
    The deflection is the mode shape with the stiff coordinates relaxed (minimum strain energy at the given mode-1
@@ -17,13 +17,14 @@ get rid of them without touching the bending.
    library's energy blow-up guard. The relaxed start has the initial acceleration along mode 1 only.
 
 2. The energy-momentum scheme on a one-element free beam released in a rigid spin about a non-principal axis (soft,
-   E = 1 MPa: centrifugal stretching and precession): 20,000 steps of dt = 1/64 s (312.5 s, about 100 turns) with
-   no drift of energy or angular momentum (measured: 2.6e-12 and 6.5e-13 relative; bound 1e-8). 100,000 steps do
-   not fit the test time budget (1.7 ms per step here): ``benchmarks/long_spin.py`` runs the same beam for 100,000
-   steps of dt = 0.02 s and measured a drift of 3.6e-9 (energy) and 2.0e-9 (angular momentum), almost all of it
-   from one sliver step of 1.5e-9 s that ``solve_dynamic`` appends at the end of a long run with a decimal dt (its
-   time is a running sum; see the strict xfail below). dt = 1/64 is a binary fraction, so the running sum is exact
-   here.
+   E = 1 MPa: centrifugal stretching and precession): 30,000 steps of dt = 1/64 s (468.75 s, 154 turns of the beam
+   axis) with no drift of energy or angular momentum (measured: 2.2e-12 and 8.5e-13 relative; bound 1e-8).
+   100,000 steps do not fit the test time budget (1.2 to 1.4 ms per step, 120 to 140 s): ``benchmarks/long_spin.py`` runs the same
+   beam for 100,000 steps of dt = 1/64 s and measured 2.3e-12 (energy) and 1.1e-12 (angular momentum). With a
+   decimal dt = 0.02 s the same 100,000 steps end with one sliver step of 1.5e-9 s that ``solve_dynamic`` appends
+   because its time is a running sum (see the strict xfail below), and that step alone lifts the drift from 2.7e-12
+   to 3.6e-9 (energy) and from 1.7e-12 to 2.6e-9 (angular momentum). dt = 1/64 is a binary fraction, so the running
+   sum is exact here.
 """
 import math
 
@@ -124,16 +125,16 @@ def test_generalized_alpha_damps_section_modes_while_mode_1_keeps_its_amplitude_
     assert np.abs(amplitude - 1.0).max() < 0.01                   # within 1 % all along
     lam = np.linalg.eigvals(_ga_amplification(rho_inf, w[0] * dt))
     predicted = np.abs(lam[np.abs(lam.imag) > 0]).max() ** n
-    assert amplitude[-1] == pytest.approx(predicted, rel=2e-5)     # measured 1e-6: the scheme's own decay
+    assert amplitude[-1] == pytest.approx(predicted, rel=2e-5)     # measured 5e-7, 3e-6: the scheme's own decay
     assert predicted < 1.0 - (1e-4 if rho_inf == 0.8 else 4e-3)    # and there is some (0.016 %, 0.44 %)
 
     # section modes: as much kinetic energy as mode 1 at the start, then the spectral radius at infinity
     K_sec = 0.5 * (ad[:, section] ** 2).sum(axis=1)
     assert K_sec[0] == pytest.approx(E1, rel=1e-8)
     expected = _ga_energy_sequence(rho_inf, w[section].min() * dt, 4)
-    assert K_sec[1:5] / K_sec[0] == pytest.approx(expected[1:] / expected[0], rel=2e-2)
+    assert K_sec[1:5] / K_sec[0] == pytest.approx(expected[1:] / expected[0], rel=1e-3)   # measured 2e-5
     after_one_period = K_sec[STEPS_PER_PERIOD:]
-    assert after_one_period.max() < 1e-5 * E1                     # measured 5e-14 (0.5), 1.8e-6 (0.8)
+    assert after_one_period.max() < 1e-5 * E1                     # measured 3.7e-11 (0.5), 1.8e-6 (0.8)
     assert sim.energy["total"][-1] == pytest.approx(0.5 * sim.energy["total"][0], rel=2e-2)   # their half is gone
 
 
@@ -146,14 +147,14 @@ def _spinning_free_beam():
     return model, q0, v0
 
 
-def test_energy_momentum_runs_20000_steps_of_a_free_spinning_beam_without_energy_or_momentum_drift():
+def test_energy_momentum_runs_30000_steps_of_a_free_spinning_beam_without_energy_or_momentum_drift():
     model, q0, v0 = _spinning_free_beam()
-    dt, steps = 1.0 / 64.0, 20_000
+    dt, steps = 1.0 / 64.0, 30_000
     sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator="energy-momentum", q0=q0, v0=v0)
     assert sim.steps == steps and sim.complete
     e, L, p = sim.energy["total"], sim.momentum["angular"], sim.momentum["linear"]
-    assert np.abs(e - e[0]).max() < 1e-8 * e[0]                              # measured 2.6e-12
-    assert np.linalg.norm(L - L[0], axis=1).max() < 1e-8 * np.linalg.norm(L[0])   # measured 6.5e-13
+    assert np.abs(e - e[0]).max() < 1e-8 * e[0]                              # measured 2.2e-12
+    assert np.linalg.norm(L - L[0], axis=1).max() < 1e-8 * np.linalg.norm(L[0])   # measured 8.5e-13
     mass = 1000.0 * 0.02 * 0.02
     assert np.abs(p).max() < 1e-8 * mass * np.linalg.norm(v0.reshape(-1, 3)[0])    # free: no linear momentum
     # a real motion: the centrifugal load stretches the beam (strain up to 1.7e-3 of the kinetic energy) and the
@@ -162,7 +163,7 @@ def test_energy_momentum_runs_20000_steps_of_a_free_spinning_beam_without_energy
     chord = sim.position("spin", "end") - sim.position("spin", "start")
     u = chord / np.linalg.norm(chord, axis=1)[:, None]
     turned = np.arccos(np.clip(np.einsum("ti,ti->t", u[1:], u[:-1]), -1, 1)).sum()
-    assert turned > 2 * math.pi * 50
+    assert turned > 2 * math.pi * 150
 
 
 @pytest.mark.xfail(strict=True, reason="solve_dynamic advances time by a running sum t += h and steps on while "
