@@ -213,15 +213,20 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         ctrl = {"h": dt, "W_ext": 0.0, "W_diss": 0.0, "total0": rec["total"], "gravity0": rec["gravity"],
                 "scale": rec["kinetic"] + abs(rec["strain"]), "easy": 0.0, "step": 0.0}
         entry = {"time": 0.0, "dt": 0.0, "iterations": 0, "residuals": [], "failed_attempts": 0}
-        _remember(rec, entry, mem, history, buffer, store is not None)
+        _remember(rec, entry, mem, history, buffer, store is not None, (state, dict(ctrl)))
 
     def flush() -> None:
         if store is None or not buffer:
             return
-        restart = {f"state_{k}": v for k, v in state.to_arrays().items()}
-        restart.update({k: np.float64(v) for k, v in ctrl.items()})
-        store.append(_pack(buffer), restart)
+        # the restart point is the one recorded with the last buffered step, so a Ctrl-C anywhere in the
+        # step loop leaves records and restart consistent; the buffer is emptied before writing so that
+        # an interrupted write is not repeated by the final flush
+        last = buffer[-1]
+        restart = {f"state_{k}": v for k, v in last["_state"].to_arrays().items()}
+        restart.update({k: np.float64(v) for k, v in last["_ctrl"].items()})
+        packed = _pack(buffer)
         buffer.clear()
+        store.append(packed, restart)
 
     last_print = 0.0
     steps_this_call = 0
@@ -234,7 +239,10 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
             if max_steps is not None and steps_this_call >= max_steps:
                 complete = False
                 break
-            h_try = min(h, t_end - state.t)
+            remaining = t_end - state.t
+            # a running sum of decimal steps misses t_end by round-off: within 1e-6 of the step, finish
+            # exactly instead of leaving a sliver step for later
+            h_try = remaining if remaining <= h * (1.0 + 1e-6) else h
             new, info = scheme.step(state, h_try, settings, qscale, timing)
             if new is None:
                 failed += 1
@@ -250,15 +258,16 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
             rec = bookkeeping(new, ctrl["W_ext"] + info.dW_ext, ctrl["W_diss"] + info.dW_diss)
             ctrl["step"] += 1
             _check_energy(rec, ctrl, energy_growth, history, new)
-            state = new                                  # accepted only now: a blown-up state is never stored
             ctrl["W_ext"], ctrl["W_diss"] = rec["external_work"], rec["dissipated"]
-            entry = {"time": state.t, "dt": h_try, "iterations": info.iterations, "residuals": info.residuals,
+            entry = {"time": new.t, "dt": h_try, "iterations": info.iterations, "residuals": info.residuals,
                      "failed_attempts": failed}
-            _remember(rec, entry, mem, history, buffer, store is not None)
-            failed = 0
-            steps_this_call += 1
             h = _control(h, info.iterations, adaptive, dt, h_max, ctrl)
             ctrl["h"] = h
+            # one list append commits the step with its restart point (a blown-up state never gets here)
+            _remember(rec, entry, mem, history, buffer, store is not None, (new, dict(ctrl)))
+            state = new
+            failed = 0
+            steps_this_call += 1
             if store is not None and len(buffer) >= chunk:
                 flush()
             if callback is not None:
@@ -315,10 +324,12 @@ def _check_energy(rec: dict, ctrl: dict, growth: float, history: list, state: St
                           history, state.q)
 
 
-def _remember(rec: dict, entry: dict, mem: dict, history: list, buffer: list, streaming: bool) -> None:
+def _remember(rec: dict, entry: dict, mem: dict, history: list, buffer: list, streaming: bool,
+              restart: tuple) -> None:
     history.append(entry)
     if streaming:
-        buffer.append({**rec, **{k: entry[k] for k in ("dt", "iterations", "failed_attempts", "residuals")}})
+        buffer.append({**rec, **{k: entry[k] for k in ("dt", "iterations", "failed_attempts", "residuals")},
+                       "_state": restart[0], "_ctrl": restart[1]})
         return
     for k in mem:
         mem[k].append(rec[k])

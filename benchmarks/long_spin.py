@@ -12,6 +12,10 @@ With a decimal dt (try 0.02) the sum falls short of t_end after ~10^4 steps and 
 of ~1e-9 s, which alone spoils the conservation (see the strict xfail in tests/hard/test_stiff_dynamics.py).
 tests/hard/test_stiff_dynamics.py runs the same case for 30,000 steps (the test time budget does not hold 100,000:
 1.2 to 1.4 ms per step, 120 to 140 s, on the 2-core test machine).
+
+Measured on that machine: dt = 1/64: 100,000 steps in 120 s, max |E - E0| / E0 = 2.26e-12, max |L - L0| / |L0| =
+1.11e-12, max |p| = 1.2e-13 N s. dt = 0.02: 100,001 steps (the last of 1.53e-9 s), 3.62e-9 and 2.59e-9; without that
+last step 2.70e-12 and 1.65e-12.
 """
 import sys
 import time

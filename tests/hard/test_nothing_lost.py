@@ -248,10 +248,6 @@ def _interrupt_once(monkeypatch, obj, name, at_call: int):
 SHORT = dict(t_end=0.05, dt=1e-3, integrator="generalized-alpha", chunk=10)
 
 
-@pytest.mark.xfail(strict=True, reason="a KeyboardInterrupt inside RunStore.append after the chunk is listed in "
-                   "memory but before the index is written leaves the buffer uncleared; the finally-flush of "
-                   "solve_dynamic appends the same steps again as the next chunk (stored history: 60 steps for 50, "
-                   "times repeated)")
 def test_ctrl_c_during_the_index_write_of_a_chunk_does_not_store_its_steps_twice(tmp_path, monkeypatch):
     model, _ = _model()
     reference = af.solve_dynamic(model, **{k: v for k, v in SHORT.items() if k != "chunk"})
@@ -266,9 +262,6 @@ def test_ctrl_c_during_the_index_write_of_a_chunk_does_not_store_its_steps_twice
     assert resumed.steps == reference.steps
 
 
-@pytest.mark.xfail(strict=True, reason="solve_dynamic accepts a step (state = new) before it records it in the "
-                   "stream buffer; a KeyboardInterrupt in between is flushed with the new state as restart point "
-                   "but without its record, so the resumed history misses that step")
 def test_ctrl_c_between_accepting_a_step_and_recording_it_does_not_lose_the_step(tmp_path, monkeypatch):
     model, _ = _model()
     reference = af.solve_dynamic(model, **{k: v for k, v in SHORT.items() if k != "chunk"})

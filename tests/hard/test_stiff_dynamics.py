@@ -18,13 +18,13 @@ get rid of them without touching the bending.
 
 2. The energy-momentum scheme on a one-element free beam released in a rigid spin about a non-principal axis (soft,
    E = 1 MPa: centrifugal stretching and precession): 30,000 steps of dt = 1/64 s (468.75 s, 154 turns of the beam
-   axis) with no drift of energy or angular momentum (measured: 2.2e-12 and 8.5e-13 relative; bound 1e-8).
-   100,000 steps do not fit the test time budget (1.2 to 1.4 ms per step, 120 to 140 s): ``benchmarks/long_spin.py`` runs the same
-   beam for 100,000 steps of dt = 1/64 s and measured 2.3e-12 (energy) and 1.1e-12 (angular momentum). With a
-   decimal dt = 0.02 s the same 100,000 steps end with one sliver step of 1.5e-9 s that ``solve_dynamic`` appends
-   because its time is a running sum (see the strict xfail below), and that step alone lifts the drift from 2.7e-12
-   to 3.6e-9 (energy) and from 1.7e-12 to 2.6e-9 (angular momentum). dt = 1/64 is a binary fraction, so the running
-   sum is exact here.
+   axis) with no drift of energy or angular momentum (measured: 2.0e-12 and 8.5e-13 relative; bound 1e-8).
+   100,000 steps do not fit the test time budget (1.2 to 1.4 ms per step, 120 to 140 s): ``benchmarks/long_spin.py``
+   runs the same beam for 100,000 steps of dt = 1/64 s and measured 2.3e-12 (energy) and 1.1e-12 (angular momentum).
+   With a decimal dt = 0.02 s the same 100,000 steps end with one sliver step of 1.5e-9 s that ``solve_dynamic``
+   appends because its time is a running sum (see the strict xfail below), and that step alone lifts the drift from
+   2.7e-12 to 3.6e-9 (energy) and from 1.7e-12 to 2.6e-9 (angular momentum). dt = 1/64 is a binary fraction, so the
+   running sum is exact here.
 """
 import math
 
@@ -153,7 +153,7 @@ def test_energy_momentum_runs_30000_steps_of_a_free_spinning_beam_without_energy
     sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator="energy-momentum", q0=q0, v0=v0)
     assert sim.steps == steps and sim.complete
     e, L, p = sim.energy["total"], sim.momentum["angular"], sim.momentum["linear"]
-    assert np.abs(e - e[0]).max() < 1e-8 * e[0]                              # measured 2.2e-12
+    assert np.abs(e - e[0]).max() < 1e-8 * e[0]                              # measured 2.0e-12
     assert np.linalg.norm(L - L[0], axis=1).max() < 1e-8 * np.linalg.norm(L[0])   # measured 8.5e-13
     mass = 1000.0 * 0.02 * 0.02
     assert np.abs(p).max() < 1e-8 * mass * np.linalg.norm(v0.reshape(-1, 3)[0])    # free: no linear momentum
@@ -166,11 +166,6 @@ def test_energy_momentum_runs_30000_steps_of_a_free_spinning_beam_without_energy
     assert turned > 2 * math.pi * 150
 
 
-@pytest.mark.xfail(strict=True, reason="solve_dynamic advances time by a running sum t += h and steps on while "
-                   "t_end - t > 1e-9 dt: after ~10^4 steps of a decimal dt the sum falls short by more than that and "
-                   "one extra sliver step (1e-13 .. 1e-9 s) is taken; with the energy-momentum scheme that step "
-                   "turns round-off of q into velocity errors (v = 2 dq / h - v0): 5e-7 relative energy error after "
-                   "20,000 steps of 0.02 s whose drift was 2e-12 before it")
 def test_a_run_of_n_steps_of_dt_takes_exactly_n_steps_and_no_sliver_step():
     beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 1, af.Rectangle(0.02, 0.02), af.Material(E=1e6, nu=0.0, rho=1000.0),
                             name="b")
