@@ -805,6 +805,13 @@ class Scene:
             progress.done()
             data.update(status="failed", error=str(exc), convergence=_convergence(exc.history),
                         wall_time_s={"solve": time.perf_counter() - t0, "total": time.perf_counter() - t0})
+            if exc.state is not None and np.all(np.isfinite(exc.state)):
+                # keep what was computed: the last converged state, its load factor, and its tubes
+                data["beams"] = _beam_entries(model, exc.state)
+                data["load_factors"] = [h["load_factor"] for h in exc.history if h.get("converged")]
+                if self.output.vtk:
+                    data["files"] = {k: str(v) for k, v in
+                                     write_state(model, exc.state, directory, f"{self.output.stem}_last_converged").items()}
             write_json(directory / "result.json", data)
             raise
         solve_time = time.perf_counter() - t0
@@ -814,10 +821,7 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = {b.name: {"elements": b.elements, "length": b.length,
-                                  "nodes": model.beam_state(outcome.state, b).reshape(-1, 12),
-                                  "start": model.position(outcome.state, b, "start"),
-                                  "end": model.position(outcome.state, b, "end")} for b in model.beams}
+        data["beams"] = _beam_entries(model, outcome.state)
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -936,6 +940,14 @@ def _connect(model: Model, s: Support, path: str) -> None:
     except ValueError as err:
         key = "to_at" if "where_b" in str(err) else "vectors" if "vectors" in str(err) else "at"
         _fail(f"{path}.{key}", getattr(s, key), str(err))
+
+
+def _beam_entries(model: Model, q: np.ndarray) -> dict:
+    """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends."""
+    return {b.name: {"elements": b.elements, "length": b.length,
+                     "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
+                     "start": model.position(q, b, "start"), "end": model.position(q, b, "end")}
+            for b in model.beams}
 
 
 def analysis_function(kind: str):

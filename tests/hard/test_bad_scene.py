@@ -514,7 +514,9 @@ def test_a_failed_scene_writes_result_json_with_status_failed_and_every_residual
     assert conv["history"] == json.loads(json.dumps(api.history))            # every attempt, every residual norm
     assert conv["attempts"] == len(api.history) and conv["steps"] == sum(h["converged"] for h in api.history)
     assert any(not h["converged"] for h in conv["history"][:-1])            # cut-backs before the final failure
-    assert sorted(p.name for p in out_dir.iterdir()) == ["result.json"]     # no state files of a failed solve
+    # the last converged state is drawn (and named as such) besides result.json
+    assert sorted(p.name for p in out_dir.iterdir()) == ["model_last_converged_line.vtu",
+                                                        "model_last_converged_tube.vtu", "result.json"]
 
 
 def test_the_api_keeps_the_last_converged_state_in_the_solver_error(arch_failure):
@@ -528,9 +530,6 @@ def test_the_api_keeps_the_last_converged_state_in_the_solver_error(arch_failure
     assert np.linalg.norm(r) <= 1e-6 * lam * np.linalg.norm(cond.T.T @ f)   # in equilibrium at that load factor
 
 
-@pytest.mark.xfail(strict=True, reason="Scene.run writes result.json for a SolverError with status, error and "
-                   "convergence only: the last converged state that SolverError.state carries (and its load factor) "
-                   "is dropped, so a failed run keeps no state on disk")
 def test_a_failed_scene_writes_the_last_converged_state_to_result_json(arch_failure):
     code, err, out_dir, model, api = arch_failure
     data = json.loads((out_dir / "result.json").read_text())
