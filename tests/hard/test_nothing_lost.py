@@ -8,9 +8,9 @@ The same for ``ancf run``: killed while it writes its frames, every .vtu, .pvd a
 the .pvd only lists frames that exist and parse.
 
 SIGINT is asynchronous: the KeyboardInterrupt can land anywhere between two bytecodes. The child-process tests below
-check what holds wherever it lands; two narrow windows where it does not are pinned deterministically (the interrupt
-raised in-process at that point) by the strict xfails at the end: a Ctrl-C during the index write of a chunk stores
-that chunk's steps twice, and one between accepting a step and recording it loses that step from the stored history.
+check what holds wherever it lands; the two narrowest windows are pinned deterministically (the interrupt raised
+in-process at that point) by the tests at the end: a Ctrl-C during the index write of a chunk (it once stored that
+chunk's steps twice), and one between accepting a step and recording it (it once lost that step).
 """
 import json
 import re

@@ -21,10 +21,9 @@ get rid of them without touching the bending.
    axis) with no drift of energy or angular momentum (measured: 2.0e-12 and 8.5e-13 relative; bound 1e-8).
    100,000 steps do not fit the test time budget (1.2 to 1.4 ms per step, 120 to 140 s): ``benchmarks/long_spin.py``
    runs the same beam for 100,000 steps of dt = 1/64 s and measured 2.3e-12 (energy) and 1.1e-12 (angular momentum).
-   With a decimal dt = 0.02 s the same 100,000 steps end with one sliver step of 1.5e-9 s that ``solve_dynamic``
-   appends because its time is a running sum (see the strict xfail below), and that step alone lifts the drift from
-   2.7e-12 to 3.6e-9 (energy) and from 1.7e-12 to 2.6e-9 (angular momentum). dt = 1/64 is a binary fraction, so the
-   running sum is exact here.
+   With a decimal dt = 0.02 s the same 100,000 steps once ended with a sliver step of 1.5e-9 s (time is a running
+   sum), which alone lifted the drift from 2.7e-12 to 3.6e-9; ``solve_dynamic`` now finishes exactly at t_end (see
+   the test below). dt = 1/64 is a binary fraction, so the running sum is exact here anyway.
 """
 import math
 
