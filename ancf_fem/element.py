@@ -67,6 +67,18 @@ def scalar_columns() -> np.ndarray:
     return np.array([_COLUMN[s % 4] for s in range(8)])
 
 
+def _matrix_field(phi: list[np.ndarray], comp: int, col: int) -> tuple[DiscreteField]:
+    """A basis function's value [r0 | r_y | r_z] (3, 3, ...) with its first two x-derivatives: the scalar
+    shape function and its derivatives ``phi`` in row ``comp`` of column ``col``."""
+    value = np.zeros((3, 3) + phi[0].shape)
+    grad = np.zeros((3, 3, 1) + phi[0].shape)
+    hess = np.zeros((3, 3, 1, 1) + phi[0].shape)
+    value[comp, col] = phi[0]
+    grad[comp, col, 0] = phi[1]
+    hess[comp, col, 0, 0] = phi[2]
+    return (DiscreteField(value=value, grad=grad, hess=hess),)
+
+
 class ElementBeam3243(Element):
     """Shabana-Yakoub ANCF beam: nodal r, r_x, r_y, r_z (12 per node), value [r0 | r_y | r_z]."""
 
@@ -86,15 +98,7 @@ class ElementBeam3243(Element):
         # signed element length dx/dxi: slopes r_x stay physical gradients on any element length
         length = mapping.DF(X, tind)[0, 0]
         phi = [scalar_shape(xi, length, k)[s] for k in range(3)]
-        col = _COLUMN[kind]
-        shape = phi[0].shape
-        value = np.zeros((3, 3) + shape)
-        grad = np.zeros((3, 3, 1) + shape)
-        hess = np.zeros((3, 3, 1, 1) + shape)
-        value[comp, col] = phi[0]
-        grad[comp, col, 0] = phi[1]
-        hess[comp, col, 0, 0] = phi[2]
-        return (DiscreteField(value=value, grad=grad, hess=hess),)
+        return _matrix_field(phi, comp, _COLUMN[kind])
 
 
 def vector_index(node: int, vector: str) -> np.ndarray:
@@ -194,15 +198,7 @@ class ElementBeam5(Element):
         length = mapping.DF(X, tind)[0, 0]
         xi, length = np.broadcast_arrays(xi, length)
         phi = [fam.shape_function(s, xi, length, k) for k in range(3)]
-        col = fam.columns[kind]
-        shape = phi[0].shape
-        value = np.zeros((3, 3) + shape)
-        grad = np.zeros((3, 3, 1) + shape)
-        hess = np.zeros((3, 3, 1, 1) + shape)
-        value[comp, col] = phi[0]
-        grad[comp, col, 0] = phi[1]
-        hess[comp, col, 0, 0] = phi[2]
-        return (DiscreteField(value=value, grad=grad, hess=hess),)
+        return _matrix_field(phi, comp, fam.columns[kind])
 
 
 ElementBeam3243.family = CUBIC

@@ -8,15 +8,9 @@ import skfem
 
 import ancf_fem as af
 from forms.continuum import continuum_forms
+from timing import median_time
 
 
-def median_time(fn, repeats):
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
 
 
 def main(sizes=(10, 100, 1000, 10000)):

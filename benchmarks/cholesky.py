@@ -16,6 +16,7 @@ import scipy.sparse.linalg as spla
 
 import ancf_fem as af
 from ancf_fem.cholesky import CholeskyCoordinates, _cholmod_available, solve_explicit_p
+from timing import median_time
 
 L, A, I, RHO, E = 1.2, 0.0018, 1.215e-8, 5540.0, 0.7e6
 T_END = 0.05
@@ -73,12 +74,7 @@ def solve_times(model, chols, repeats: int = 2000) -> dict:
     f = np.random.default_rng(0).standard_normal(c0.nz)
 
     def median(fn):
-        ts = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            fn()
-            ts.append(time.perf_counter() - t0)
-        return float(np.median(ts))
+        return median_time(fn, repeats)
 
     out = {"M_c solve (SuperLU)": median(lambda: lu.solve(f))}
     for name, c in chols.items():

@@ -9,17 +9,11 @@ import numpy as np
 from ancf_fem.material import Material
 from ancf_fem.scene import Effects, Scene, Straight, Support
 from ancf_fem.section import Rectangle
+from timing import median_time
 
 STRUCTURAL_TERMS = ("axial", "shear", "bending", "torsion", "section_deformation")
 
 
-def median_time(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
 
 
 def scene(elements: int, effects: Effects) -> Scene:

@@ -8,6 +8,7 @@ import scipy.linalg as sl
 import scipy.optimize as so
 
 import ancf_fem as af
+from timing import median_time
 
 MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SEC = af.Rectangle(width=0.02, height=0.01)        # bending about y: L/h = 100
@@ -15,13 +16,6 @@ L = 1.0
 BETA_L = np.array([1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349])
 
 
-def median_time(fn, repeats=3):
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
 
 
 def timoshenko(count=4):
