@@ -279,6 +279,14 @@ class Helix(BeamSpec):
                           axis=self.axis, name=self.name, nodes=self.nodes, order=self.order)
 
 
+#: declared unit systems and the range of material values that solids have in them (a units hint).
+#: Densities separate the systems by eight orders of magnitude; moduli overlap between 1e4 and 1e7
+#: (a soft rubber in Pa, a metal in MPa), so E is caught only outside the overlap.
+UNIT_SYSTEMS: dict[str, dict[str, tuple[float, float, str]]] = {
+    "SI": {"E": (1e4, 1e13, "Pa"), "rho": (1.0, 1e5, "kg/m^3")},
+    "mm-N-t-s": {"E": (1e-2, 1e7, "MPa"), "rho": (1e-12, 1e-7, "t/mm^3")},
+}
+
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}
 
 #: fields of each support kind: (required, optional)
@@ -626,8 +634,9 @@ class Scene:
     analysis: Analysis = field(default_factory=Analysis)
     output: Output = field(default_factory=Output)
     title: str = ""
+    units: str | None = None            # a declared unit system: material values are checked against it
 
-    TOP_KEYS: ClassVar[tuple[str, ...]] = ("title", "materials", "sections", "beams", "supports", "loads",
+    TOP_KEYS: ClassVar[tuple[str, ...]] = ("title", "units", "materials", "sections", "beams", "supports", "loads",
                                            "effects", "analysis", "output")
 
     # ---- reading ---------------------------------------------------------------------------
@@ -670,7 +679,7 @@ class Scene:
         analysis = _read_analysis(_Table(top.get("analysis", {}), "analysis"))
         output = _read_dataclass(Output, _Table(top.get("output", {}), "output"))
         scene = cls(materials=materials, sections=sections, beams=beams, supports=supports, loads=loads,
-                    effects=effects, analysis=analysis, output=output, title=title)
+                    effects=effects, analysis=analysis, output=output, title=title, units=top.get("units"))
         scene.validate()
         return scene
 
@@ -685,7 +694,7 @@ class Scene:
                         "material": b.material, "nodes": b.nodes, **b.geometry()}) for b in self.beams]
         supports = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.supports]
         loads = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.loads]
-        return {"title": self.title, "materials": materials, "sections": sections, "beams": beams,
+        return {"title": self.title, **({"units": self.units} if self.units else {}), "materials": materials, "sections": sections, "beams": beams,
                 "supports": supports, "loads": loads,
                 "effects": clean({f.name: getattr(self.effects, f.name) for f in fields(Effects)}),
                 "analysis": clean({f.name: getattr(self.analysis, f.name) for f in fields(Analysis)}),
@@ -696,9 +705,17 @@ class Scene:
         """Check every field (normalizing values), naming the key path and the value of the first bad one."""
         if not isinstance(self.title, str):
             _fail("title", self.title, "must be a string")
+        if self.units is not None and self.units not in UNIT_SYSTEMS:
+            _fail("units", self.units, f"must be one of {sorted(UNIT_SYSTEMS)}")
         for name, m in self.materials.items():
             if not isinstance(m, Material):
                 _fail(f"materials.{name}", m, "must be an ancf_fem.Material")
+            if self.units is not None:
+                for key, (lo, hi, unit) in UNIT_SYSTEMS[self.units].items():
+                    v = getattr(m, key)
+                    if not lo <= v <= hi:
+                        _fail(f"materials.{name}.{key}", v, f"is implausible for units = {self.units!r} ({key} in "
+                              f"{unit}: solids lie between {lo:g} and {hi:g}); is it given in another unit system?")
         for name, s in self.sections.items():
             if not hasattr(s, "rule") or not hasattr(s, "outline"):
                 _fail(f"sections.{name}", s, "must be a section (Rectangle, Circle, GeneralSection)")

@@ -334,23 +334,38 @@ def test_poisson_ratios_just_inside_the_range_are_accepted(tmp_path):
 
 # ---- units ---------------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("anchor, path, known", [
-    ('title = "bad-scene base"', "units", "title, materials, sections, beams, supports, loads, effects, analysis, "
-                                          "output"),
     ("rho = 7850.0", "materials.steel.units", "E, nu, G, rho"),
     ("height = 0.01", "sections.bar.units", "kind, width, height"),
     ("gravity = [0.0, 0.0, -9.81]", "effects.units", "elastic, axial, bending, shear, torsion, section_deformation, "
                                                      "poisson, rotary_inertia, gravity"),
     ("png = false", "output.units", "directory, vtk, png, per_element, every, stem"),
 ])
-def test_a_units_key_is_refused_as_unknown_naming_the_known_keys(tmp_path, anchor, path, known):
+def test_a_units_key_below_the_top_level_is_refused_as_unknown_naming_the_known_keys(tmp_path, anchor, path, known):
     text = _edit(anchor, f'{anchor}\nunits = "SI"')
     assert _refusal(tmp_path, text) == f"{path} = 'SI': unknown key (known keys here: {known})"
 
 
-def test_ancf_run_refuses_a_units_key_with_exit_code_2(tmp_path):
+def test_ancf_run_refuses_an_unknown_unit_system_with_exit_code_2(tmp_path):
     code, out, err, out_dir = _ancf_run(tmp_path, _edit('title = "bad-scene base"',
                                                         'title = "bad-scene base"\nunits = "MPa-mm-t"'))
-    assert code == 2 and "units = 'MPa-mm-t': unknown key" in err and not out_dir.exists()
+    assert code == 2 and "units = 'MPa-mm-t': must be one of ['SI', 'mm-N-t-s']" in err and not out_dir.exists()
+
+
+@pytest.mark.parametrize("units, anchor, edit, key", [
+    ("SI", "rho = 7850.0", "rho = 7.85e-9", "materials.steel.rho"),             # a density in t/mm^3
+    ("mm-N-t-s", "E = 2.1e11", "E = 2.1e11", "materials.steel.E"),               # a modulus in Pa
+    ("mm-N-t-s", "E = 2.1e11", "E = 2.1e5", "materials.steel.rho"),         # MPa right, density in kg/m^3
+])
+def test_material_values_inconsistent_with_the_declared_units_are_refused(tmp_path, units, anchor, edit, key):
+    text = _edit(anchor, edit)
+    text = _edit('title = "bad-scene base"', f'title = "bad-scene base"\nunits = "{units}"', text)
+    message = _refusal(tmp_path, text)
+    assert message.startswith(f"{key} = ") and f"implausible for units = {units!r}" in message
+
+
+def test_consistent_declared_units_pass(tmp_path):
+    text = _edit('title = "bad-scene base"', 'title = "bad-scene base"\nunits = "SI"')
+    Scene.from_toml(_scene_file(tmp_path, text)).build_model()
 
 
 # ---- loads and supports on missing beams -----------------------------------------------------------------------------
