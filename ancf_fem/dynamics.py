@@ -11,7 +11,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
-from .element import scalar_columns
+
 from .equations_of_motion import MotionSystem
 from .integrators import (INTEGRATORS, CentralDifference, EnergyMomentum, NewmarkFamily, NewtonSettings, State,
                           initial_state, new_timing)
@@ -62,9 +62,9 @@ class DynamicResult:
     def _point(self, data, beam, where, y, z) -> np.ndarray:
         b = self.model.beam(beam)
         dofs, N = b.shape_at(b.arc_length(where, "where"))
-        w = N[0] * np.array([1.0, float(y), float(z)])[scalar_columns()]
+        w = N[0] * np.array([1.0, float(y), float(z)])[b.family.scalar_columns()]
         cols = self._columns(data, self.model.offset(b) + dofs[0])
-        return np.einsum("s,tsc->tc", w, cols.reshape(-1, 8, 3))
+        return np.einsum("s,tsc->tc", w, cols.reshape(cols.shape[0], -1, 3))
 
 
 def _positive(name: str, value) -> float:
@@ -84,14 +84,16 @@ def rigid_state(model, position=None, rotation=None, velocity=None, angular_velo
     ``rotation`` R about the point ``about`` (default: the centre of mass), which is moved to ``position``
     (default: stays), translating with ``velocity`` v (of that point) and spinning with ``angular_velocity`` w:
     r -> p + R (r0 - about), gradients -> R gradients; rates v + w x (r - p) and w x gradient."""
-    model.require_cubic("rigid_state")
     q0 = model.reference_state()
-    nodes = q0.reshape(-1, 4, 3)
+    # per beam (nodes, nodal vectors, 3): the first vector of every node is its position r, the others
+    # (r_x, r_y, r_z and, on the quintic element, their x-derivatives) are gradients that only turn
+    layout = [(model.offset(b), b.nodes, b.family.nvec) for b in model.beams]
     if about is None:
         M = model.mass_matrix()
         t = np.zeros((3, model.n))
-        for c in range(3):
-            t[c, c::12] = 1.0                           # rigid translation: r = e_c at every node
+        for o, nn, nv in layout:
+            for c in range(3):
+                t[c, o + c:o + 3 * nv * nn:3 * nv] = 1.0     # rigid translation: r = e_c at every node
         mass = float(t[0] @ (M @ t[0]))
         about = (t @ (M @ q0)) / mass
     a = as_finite("about", about, (3,)).reshape(3)
@@ -101,11 +103,15 @@ def rigid_state(model, position=None, rotation=None, velocity=None, angular_velo
         raise ValueError(f"rotation must be a proper rotation matrix (R^T R = I, det R = 1), got {R.tolist()}")
     v = np.zeros(3) if velocity is None else as_finite("velocity", velocity, (3,)).reshape(3)
     w = np.zeros(3) if angular_velocity is None else as_finite("angular_velocity", angular_velocity, (3,)).reshape(3)
-    q = nodes @ R.T                                      # gradients (and positions, fixed below) turned by R
-    q[:, 0] = p + (nodes[:, 0] - a) @ R.T
-    qd = np.cross(w, q)                                  # w x gradient
-    qd[:, 0] = v + np.cross(w, q[:, 0] - p)
-    return q.reshape(-1), qd.reshape(-1)
+    q, qd = np.empty(model.n), np.empty(model.n)
+    for o, nn, nv in layout:
+        nodes = q0[o:o + 3 * nv * nn].reshape(nn, nv, 3)
+        qb = nodes @ R.T                                  # gradients (and positions, fixed below) turned by R
+        qb[:, 0] = p + (nodes[:, 0] - a) @ R.T
+        qdb = np.cross(w, qb)                             # w x gradient
+        qdb[:, 0] = v + np.cross(w, qb[:, 0] - p)
+        q[o:o + qb.size], qd[o:o + qb.size] = qb.reshape(-1), qdb.reshape(-1)
+    return q, qd
 
 
 # ---- explicit stability limit -------------------------------------------------------------------------------------
@@ -163,7 +169,9 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     h_min = dt / 1024.0 if min_dt is None else _positive("min_dt", min_dt)
     h_max = (10.0 * dt if adaptive else dt) if max_dt is None else _positive("max_dt", max_dt)
     if discrete_gradient is None:
-        discrete_gradient = "gram" if model.elastic == "continuum" else "average"
+        # the Gram form (exact in energy and angular momentum) is built on the cubic element's kernel
+        cubic = all(b.order == 3 for b in model.beams)
+        discrete_gradient = "gram" if model.elastic == "continuum" and cubic else "average"
     out_stream = stream if stream is not None else _sys.stderr
     system = MotionSystem(model, prescribed, joints, damping,
                           gram=integrator == "energy-momentum" and discrete_gradient == "gram")

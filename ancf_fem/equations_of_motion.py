@@ -24,7 +24,8 @@ class MotionSystem:
     with T."""
 
     def __init__(self, model, prescribed=None, joints=(), damping=None, gram: bool = False) -> None:
-        model.require_cubic("dynamics (MotionSystem)")
+        if joints:
+            model.require_cubic("joints")
         self.model = model
         self.n = model.n
         cond = model.condensation()
@@ -54,9 +55,7 @@ class MotionSystem:
         self.free = cond.free[keep]
         # without linear constraints T is a selection of columns of the identity: reduce by slicing (cheaper)
         self.selection = bool(self.T.nnz == self.nz)
-        self.pattern = BlockAssembler(
-            [model.offset(b) + 12 * np.arange(b.elements)[:, None] + np.arange(24)[None, :] for b in model.beams],
-            self.n)
+        self.pattern = BlockAssembler([d.element_dofs for d in model._disc.values()], self.n)
         self._build_reducer()
         self.M = model.mass_matrix()
         self.M_data = self._data_or_fail(self.M, "mass matrix")

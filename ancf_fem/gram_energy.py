@@ -61,14 +61,15 @@ def _kron_eye3(A: np.ndarray) -> np.ndarray:
 
 
 class BlockAssembler:
-    """Scatter element blocks (nel, 24, 24) and vectors (nel, 24) into global CSR / dense arrays with a fixed
-    sparsity pattern (built once; exact zeros are kept so the pattern never changes)."""
+    """Scatter element blocks (nel, m, m) and vectors (nel, m) into global CSR / dense arrays with a fixed
+    sparsity pattern (built once; exact zeros are kept so the pattern never changes). Beams may differ in m
+    (element order); blocks and vectors then come concatenated flat in the same beam order."""
 
     def __init__(self, element_dofs: list[np.ndarray], n: int) -> None:
         self.n = n
-        self.dofs = np.concatenate(element_dofs, axis=0)
-        rows = np.repeat(self.dofs, 24, axis=1).ravel().astype(np.int64)
-        cols = np.tile(self.dofs, (1, 24)).ravel().astype(np.int64)
+        self._flat = np.concatenate([d.reshape(-1) for d in element_dofs])
+        rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in element_dofs]).astype(np.int64)
+        cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in element_dofs]).astype(np.int64)
         uniq, self._inverse = np.unique(rows * n + cols, return_inverse=True)
         r, c = np.divmod(uniq, n)
         self._indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=n))])
@@ -105,7 +106,7 @@ class BlockAssembler:
         return np.bincount(pos, weights=C.data, minlength=pkey.size)
 
     def vector(self, local: np.ndarray) -> np.ndarray:
-        return np.bincount(self.dofs.reshape(-1), weights=local.reshape(-1), minlength=self.n)
+        return np.bincount(self._flat, weights=local.reshape(-1), minlength=self.n)
 
 
 class GramEnergy:

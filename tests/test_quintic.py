@@ -246,14 +246,27 @@ def test_quintic_cantilever_frequencies_match_euler_bernoulli():
     assert np.all(np.abs(modes.omega[idx] / exact - 1.0) < 0.01)
 
 
-def test_dynamics_refuse_the_quintic_element_with_a_clear_error():
-    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 2, SEC, MAT, order=5)
+def test_quintic_dynamics_vibrate_at_the_modal_frequency_and_rigid_states_carry_no_strain():
+    # implicit and explicit integrators run on the quintic element (joints and the Gram-based
+    # energy-momentum form stay with the cubic one)
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 3, SEC, MAT, order=5)
     model = af.Model([beam])
     model.clamp(beam, "start")
+    omega = af.solve_modes(model, k=1).omega[0]
+    loaded = af.Model([beam])
+    loaded.clamp(beam, "start")
+    loaded.force(beam, "end", (0, 0, -1e-4 * MAT.E * SEC.Iy))
+    q0 = af.solve_linear(loaded).state
+    period = 2 * np.pi / omega
+    sim = af.solve_dynamic(model, t_end=3 * period, dt=period / 200, integrator="newmark", q0=q0)
+    z, t = sim.position(beam, "end")[:, 2], sim.time
+    up = t[1:][(z[:-1] < 0) & (z[1:] >= 0)]
+    assert abs(np.diff(up).mean() / period - 1) < 5e-3                   # measured +2.5e-3 (dt = T/200)
+    assert np.ptp(sim.energy["total"]) < 1e-6 * sim.energy["total"].max()
+    q, qdot = af.rigid_state(model, angular_velocity=(0, 0, 1.0), rotation=np.eye(3))
+    assert model.strain_energy(q) < 1e-20
     with pytest.raises(ValueError, match="quintic"):
-        af.solve_dynamic(model, t_end=1e-3, dt=1e-4)
-    with pytest.raises(ValueError, match="quintic"):
-        af.rigid_state(model)
+        af.solve_dynamic(model, t_end=1e-3, dt=1e-4, joints=[af.Spherical(beam, "end")])
 
 
 def test_dofs_clamp_and_prescribe_use_the_family_vectors():
