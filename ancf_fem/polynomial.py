@@ -1,4 +1,4 @@
-"""The polynomial view of the element (paper eqs. 1-2, section 8): the coefficients a, b, c of eq. 1 with n = 7 and
+"""The polynomial view of the element family (paper eqs. 1-2, section 8): the coefficients a, b, c of eq. 1 with n = 7 and
 their exact conversion to and from the 24 nodal coordinates.
 
 Per element, in the element coordinate x from 0 to l (the reference arc length from the element's first node),
@@ -12,8 +12,9 @@ The element of ``ancf_fem.element`` is exactly this polynomial: r0 cubic Hermite
 
     r0(x) = a0 + a1 x + a6 x^2 + a7 x^3,   r_y(x) = a2 + a4 x,   r_z(x) = a3 + a5 x
 
-(a, b, c stacked per term). Eq. 1 with n > 7 (quartic and higher terms in x, more deformation modes per element)
-is not provided by this element, so the conversion is for n = 7 only.
+(a, b, c stacked per term). The quintic member of the family (``Beam(..., order=5)``) is eq. 1 with n = 9 plus the
+x^2 y, x^3 y, x^2 z, x^3 z terms of its cubic section gradients: ``QUINTIC_TERMS`` and the ``quintic_*`` functions
+at the end convert it by a solve of its 14 x 14 nodal map.
 
 Both directions are closed forms (no linear solve), obtained from the Hermite and linear shape functions:
 
@@ -125,14 +126,16 @@ def polynomial_triad(a, b, c, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def beam_coefficients(model, q, beam) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Coefficients (a, b, c), each (n_elem, 8), of every element of a beam of a model in state q, with x the
-    reference arc length measured from each element's first node (l the element's reference length)."""
+    """Coefficients (a, b, c), each (n_elem, 8) (cubic element) or (n_elem, 14) (quintic element, the terms
+    ``QUINTIC_TERMS``), of every element of a beam of a model in state q, with x the reference arc length
+    measured from each element's first node (l the element's reference length)."""
     b = model.beam(beam)
-    if b.order != 3:
-        raise ValueError(f"beam {b.name!r} uses the quintic element (order 5): the polynomial of eq. 1 (n = 7) "
-                         "describes only the paper's element; sample the field with Beam.field instead")
     qb = np.asarray(model.beam_state(q, b), dtype=float)
-    dofs = 12 * np.arange(b.elements)[:, None] + np.arange(24)[None, :]
+    m = b.family.per_node
+    dofs = m * np.arange(b.elements)[:, None] + np.arange(2 * m)[None, :]
+    if b.order == 5:
+        C = quintic_coefficients_from_nodal(qb[dofs], np.diff(b.s_nodes))
+        return C[..., 0], C[..., 1], C[..., 2]
     return coefficients_from_nodal(qb[dofs], np.diff(b.s_nodes))
 
 
@@ -146,3 +149,67 @@ def table(a, b, c, digits: int = 6) -> str:
     for k, t in enumerate(TERMS):
         lines.append(f"{t:>5} " + " ".join(f"{v:{w}.{digits}g}" for v in C[k]))
     return "\n".join(lines)
+
+
+# ---- the quintic member of the element family ------------------------------------------------------------------
+#: eq. 1 with n = 9 (r0 quintic in x) extended by the x^2 and x^3 section terms that its cubic Hermite section
+#: gradients need (eq. 1 keeps r_y, r_z linear in x); coefficient order of the quintic polynomial view
+QUINTIC_TERMS = ("1", "x", "y", "z", "xy", "xz", "x^2", "x^3", "x^4", "x^5", "x^2 y", "x^3 y", "x^2 z", "x^3 z")
+#: (column of [r0 | r_y | r_z], power of x) of each term
+_QUINTIC_TERM_KIND = ((0, 0), (0, 1), (1, 0), (2, 0), (1, 1), (2, 1), (0, 2), (0, 3), (0, 4), (0, 5),
+                      (1, 2), (1, 3), (2, 2), (2, 3))
+
+
+def quintic_nodal_map(l) -> np.ndarray:
+    """(..., 14, 14) map from the coefficients of one component (``QUINTIC_TERMS``) to the element's 14 nodal
+    scalars of that component (node-major r, r_x, r_xx, r_y, r_yx, r_z, r_zx at x = 0, then at x = l): each
+    nodal vector is the derivative of its column's polynomial at the node."""
+    from .element import QUINTIC
+    l = _length(l)
+    B = np.zeros(l.shape + (14, 14))
+    for a in range(2):
+        x = 0.0 * l if a == 0 else l
+        for k, (col, der) in enumerate(zip(QUINTIC.columns, QUINTIC.derivatives)):
+            for j, (tcol, p) in enumerate(_QUINTIC_TERM_KIND):
+                if tcol == col and p >= der:
+                    B[..., 7 * a + k, j] = float(np.prod(np.arange(p - der + 1, p + 1))) * x ** (p - der)
+    return B
+
+
+def quintic_coefficients_from_nodal(e, l) -> np.ndarray:
+    """Coefficients C (..., 14, 3) (rows ``QUINTIC_TERMS``, columns the components) from the 42 nodal
+    coordinates e (..., 42) of quintic elements of length l: the solve of ``quintic_nodal_map``."""
+    e = np.asarray(e, dtype=float)
+    if e.shape[-1:] != (42,):
+        raise ValueError(f"e must hold 42 nodal coordinates per quintic element, got shape {e.shape}")
+    v = e.reshape(e.shape[:-1] + (14, 3))
+    B = np.broadcast_to(quintic_nodal_map(l), v.shape[:-2] + (14, 14))
+    return np.linalg.solve(B, v)
+
+
+def quintic_nodal_from_coefficients(C, l) -> np.ndarray:
+    """The 42 nodal coordinates (..., 42) of quintic elements of length l from their coefficients C (..., 14, 3)."""
+    C = np.asarray(C, dtype=float)
+    if C.shape[-2:] != (14, 3):
+        raise ValueError(f"C must have shape (..., 14, 3) (QUINTIC_TERMS x components), got {C.shape}")
+    v = quintic_nodal_map(l) @ C
+    return v.reshape(v.shape[:-2] + (42,))
+
+
+def evaluate_quintic(C, x, y=0.0, z=0.0) -> PolynomialField:
+    """r and its gradients r_x, r_y, r_z at (x, y, z) from quintic coefficients C (..., 14, 3)."""
+    C = np.asarray(C, dtype=float)
+    x, y, z = (np.asarray(v, dtype=float)[..., None] for v in (x, y, z))
+    weight = {0: 1.0, 1: y, 2: z}
+    r = r_x = r_y = r_z = 0.0
+    for j, (col, p) in enumerate(_QUINTIC_TERM_KIND):
+        cj = C[..., j, :]
+        r = r + cj * weight[col] * x**p
+        if p:
+            r_x = r_x + cj * weight[col] * p * x ** (p - 1)
+        if col == 1:
+            r_y = r_y + cj * x**p
+        if col == 2:
+            r_z = r_z + cj * x**p
+    r, r_x, r_y, r_z = np.broadcast_arrays(r, r_x, r_y, r_z)
+    return PolynomialField(r, r_x, r_y, r_z)

@@ -119,3 +119,26 @@ def test_coefficients_of_a_rigid_rotation_are_the_rotated_axes():
     t_s, n_s, b_s = polynomial_triad(a[:, None, :], b[:, None, :], c[:, None, :], rng.uniform(0, 0.5, (4, 7)))
     for v, col in zip((t_s, n_s, b_s), R.T):
         assert np.abs(v - col).max() <= 1e-14
+
+
+def test_quintic_polynomial_view_round_trips_and_equals_the_element_field():
+    # the quintic member: eq. 1 with n = 9 plus the x^2, x^3 section terms of its cubic section gradients
+    from ancf_fem.polynomial import (QUINTIC_TERMS, beam_coefficients as coefficients, evaluate_quintic,
+                                     quintic_coefficients_from_nodal, quintic_nodal_from_coefficients)
+    rng = np.random.default_rng(11)
+    e, l = rng.standard_normal((6, 42)), rng.uniform(0.05, 5.0, 6)
+    C = quintic_coefficients_from_nodal(e, l)
+    assert C.shape == (6, len(QUINTIC_TERMS), 3)
+    assert np.abs(quintic_nodal_from_coefficients(C, l) - e).max() < 1e-12
+    mat = af.Material(E=1e9, nu=0.3, rho=1000.0)
+    beam = af.Beam.arc((0, 0, 0), 1.0, 0.0, 1.0, 3, af.Rectangle(width=0.02, height=0.01), mat, order=5)
+    model = af.Model([beam])
+    q = model.reference_state() + 1e-2 * rng.standard_normal(model.n)
+    C = np.stack(coefficients(model, q, beam), axis=-1)
+    s = rng.uniform(0, beam.length, 9)
+    el, xi, le = beam.locate(s)
+    f = evaluate_quintic(C[el], xi * le, 0.003, -0.002)
+    f0, f1 = (beam.field(model.beam_state(q, beam), s, k) for k in (0, 1))
+    assert np.abs(f.r - (f0["r"] + 0.003 * f0["r_y"] - 0.002 * f0["r_z"])).max() < 1e-13
+    assert np.abs(f.r_x - (f1["r"] + 0.003 * f1["r_y"] - 0.002 * f1["r_z"])).max() < 1e-12
+    assert np.abs(f.r_z - f0["r_z"]).max() < 1e-13
