@@ -105,7 +105,7 @@ class CholeskyCoordinates:
     Vectors are (nz,); stacks of them are (k, nz), one state per row (as ``DynamicResult.states``)."""
 
     def __init__(self, model, backend: str = "auto") -> None:
-        model.require_cubic("Cholesky coordinates")
+
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         t0 = time.perf_counter()

@@ -4,16 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import skfem
-from skfem import asm
-
-from forms.loads import gravity as gravity_form
 
 from .damping import KelvinVoigt, as_damping_list
-from .element import ElementBeam3243
 from .gram_energy import BlockAssembler, GramEnergy
 from .joints import _GAUSS3, BoundJoint, DrivenNode, joint_curvature
-from .model import gauss_line
 
 
 class MotionSystem:
@@ -155,17 +149,7 @@ class MotionSystem:
     def _gravity_force(self) -> np.ndarray:
         """The gravity part of the dead load, assembled with the model's own gravity form (so that the gravity
         potential -q . f_g is exact and the remaining external force can be booked as work)."""
-        f = np.zeros(self.n)
-        g = self.model._gravity
-        if g is None:
-            return f
-        X, W = gauss_line(self.model.axial_points)
-        for b in self.model.beams:
-            basis = skfem.CellBasis(b.mesh(), ElementBeam3243(), quadrature=(X[None, :], W), disable_doflocs=True)
-            o = self.model.offset(b)
-            f[o:o + b.ndofs] = asm(gravity_form(b.section, b.material.rho, g), basis,
-                                   q0=basis.interpolate(b.reference_state()))
-        return f
+        return self.model.gravity_force()
 
     def external(self, q: np.ndarray, jacobian: bool):
         """Total external force (n,), its non-gravity part, and dQ/dq (sparse, moments only) or None."""

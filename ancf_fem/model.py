@@ -448,16 +448,23 @@ class Model:
                 dofs, N = p.beam.shape_at(p.s)
                 w = point_force_weights(N, p.beam.family.scalar_columns(), p.y, p.z)[0]
                 np.add.at(f, self.offset(p.beam) + dofs[0], np.outer(w, p.vector).ravel())
+            f += self.gravity_force()
             for d in self._disc.values():
-                b = d.beam
-                q0i = d.basis.interpolate(b.reference_state())
-                if self._gravity is not None:
-                    f[d.offset:d.offset + b.ndofs] += asm(gravity_form(b.section, b.material.rho, self._gravity), d.basis, q0=q0i)
                 for lb, qv in self._line_loads:
-                    if lb is b:
-                        f[d.offset:d.offset + b.ndofs] += asm(line_load(qv), d.basis)
+                    if lb is d.beam:
+                        f[d.offset:d.offset + d.beam.ndofs] += asm(line_load(qv), d.basis)
             self._f_dead = f
         return self._f_dead
+
+    def gravity_force(self) -> np.ndarray:
+        """The gravity part of the dead load (n,): int rho S^T g dV (zero without gravity)."""
+        f = np.zeros(self.n)
+        if self._gravity is not None:
+            for d in self._disc.values():
+                b = d.beam
+                f[d.offset:d.offset + b.ndofs] = asm(gravity_form(b.section, b.material.rho, self._gravity), d.basis,
+                                                     q0=d.basis.interpolate(b.reference_state()))
+        return f
 
     def external_force(self, q, jacobian: bool = False):
         """Generalized external force Q_ext(q) (n,) and, if asked, dQ_ext/dq (sparse; moments only)."""
