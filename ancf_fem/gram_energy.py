@@ -6,13 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import skfem
 
-from forms.continuum import elasticity_sets
 
 from . import kernel
-from .element import ElementBeam3243
-from .model import gauss_line
 
 # Why this module exists: ``kernel.evaluate`` returns U, dU/dq and d2U/dq2 only. With Q (8, 3) the element
 # coordinates and g = Q Q^T, the energy is U = (g:X:g - 2 L:g + c0) / 8, so dU/dQ = Kg(g) Q with the geometric
@@ -116,13 +112,8 @@ class GramEnergy:
         model.require_cubic("GramEnergy")
         if model.elastic != "continuum":
             raise ValueError(f"GramEnergy needs the continuum energy (a quartic in q), got elastic={model.elastic!r}")
-        X, W = gauss_line(model.axial_points)
-        self.beams: list[_BeamTensors] = []
-        for b in model.beams:
-            basis = skfem.CellBasis(b.mesh(), ElementBeam3243(), quadrature=(X[None, :], W), disable_doflocs=True)
-            sets = elasticity_sets(b.material, b.section, model.poisson_remedy, model.shear_correction)
-            ref = kernel.reference_tensors(kernel.build_point_sets(basis, b.reference_state(), b.section, sets, W))
-            self.beams.append(_BeamTensors(basis.element_dofs.T + model.offset(b), ref))
+        # the model's own reference tensors (its quadrature, built once and shared with the statics)
+        self.beams = [_BeamTensors(d.element_dofs, model.reference_tensors(d.beam)) for d in model._disc.values()]
         self.assembler = BlockAssembler([bt.element_dofs for bt in self.beams], model.n)
 
     def _groups(self):

@@ -100,8 +100,7 @@ class Model:
         self._point_loads: list[_PointLoad] = []
         self._gravity: np.ndarray | None = None
         self._line_loads: list[tuple[Beam, np.ndarray]] = []
-        self._mass = None                  # the model's mass matrix once assembled (None: never built)
-        self._masses: dict = {}
+        self._masses: dict = {}            # mass matrices assembled so far, per (rotary, translational)
         self._f_dead = None
         self._pattern = None
         self._condensation = None
@@ -261,6 +260,14 @@ class Model:
             K = sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
         return U, R, K
 
+    def reference_tensors(self, beam) -> kernel.ReferenceTensors:
+        """The continuum kernel's reference tensors of a beam (built on first use, then kept)."""
+        if self.elastic != "continuum":
+            raise ValueError(f"reference tensors belong to the continuum energy, the model has elastic={self.elastic!r}")
+        d = self._disc[self.beam(beam).name]
+        self._energy(d)
+        return d.reference
+
     def stress_stiffness(self, q, u) -> sp.csr_matrix:
         """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q
         (continuum model; the classical geometric matrix of linear buckling). For the structural model
@@ -269,10 +276,8 @@ class Model:
         if self.elastic != "continuum":
             h = 1e-6 * max(1.0, float(np.max(np.abs(q)))) / max(float(np.max(np.abs(u))), 1e-300)
             return (self.tangent_stiffness(q + h * u) - self.tangent_stiffness(q - h * u)) / (2.0 * h)
-        Ks = []
-        for d in self._disc.values():
-            self._energy(d)
-            Ks.append(kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], d.reference).reshape(-1))
+        Ks = [kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam)).reshape(-1)
+              for d in self._disc.values()]
         indptr, indices, inverse = self._assemble_pattern()
         data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
         return sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
@@ -301,8 +306,6 @@ class Model:
                 m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
                 blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))
             self._masses[key] = sp.block_diag(blocks, format="csr")
-            if key == (self.rotary_inertia, True):
-                self._mass = self._masses[key]
         return self._masses[key]
 
     # ---- supports ---------------------------------------------------------------------------

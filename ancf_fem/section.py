@@ -115,8 +115,20 @@ def _rect_torsion(width: float, height: float) -> float:
     return b * h**3 / 3.0 * (1.0 - 192.0 / np.pi**5 * (h / b) * series)
 
 
+class _Symmetric:
+    """Sections symmetric about both axes: no product moment; the polar moment is Iy + Iz."""
+
+    @property
+    def Iyz(self) -> float:
+        return 0.0
+
+    @property
+    def Ip(self) -> float:
+        return self.Iy + self.Iz
+
+
 @dataclass(frozen=True)
-class Rectangle:
+class Rectangle(_Symmetric):
     """Solid rectangle, width along y and height along z, centred on the centroid."""
 
     width: float
@@ -137,14 +149,6 @@ class Rectangle:
     @property
     def Iz(self) -> float:
         return self.height * self.width**3 / 12.0
-
-    @property
-    def Iyz(self) -> float:
-        return 0.0
-
-    @property
-    def Ip(self) -> float:
-        return self.Iy + self.Iz
 
     @property
     def torsion_constant(self) -> float:
@@ -170,7 +174,7 @@ class Rectangle:
 
 
 @dataclass(frozen=True)
-class Circle:
+class Circle(_Symmetric):
     """Solid circle of the given diameter, centred on the origin."""
 
     diameter: float
@@ -193,14 +197,6 @@ class Circle:
     @property
     def Iz(self) -> float:
         return self.Iy
-
-    @property
-    def Iyz(self) -> float:
-        return 0.0
-
-    @property
-    def Ip(self) -> float:
-        return self.Iy + self.Iz
 
     @property
     def torsion_constant(self) -> float:

@@ -86,7 +86,7 @@ def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, l
             return z, True, norms
         try:
             dz = scaled_solve(K, -r)
-        except Exception:  # singular iteration matrix
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):  # singular iteration matrix
             return z, False, norms
         if not np.all(np.isfinite(dz)):
             return z, False, norms
@@ -95,13 +95,13 @@ def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, l
         step_norm = float(np.max(np.abs(alpha * dz)))
         if step_norm <= 1e-14 * qscale and rn <= 1e-4 * fscale:
             # increment at round-off: the residual is as small as the conditioning allows
-            norms.append(float(np.linalg.norm(_residual_light(model, cond, z, lam)[1])))
+            norms.append(float(np.linalg.norm(_residual_light(model, cond, z, lam))))
             return z, True, norms
     return z, False, norms
 
 
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
-                 line_search: bool = True, predictor: bool = False, min_step: float = 1e-5, verbose: bool = False,
+                 line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
                  q_start: np.ndarray | None = None, stream=None) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
@@ -123,16 +123,11 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         cond = cond.starting_from(q)
     z = cond.reduce(q).copy()
     lam, dlam = 0.0, 1.0 / load_steps
-    z_prev, lam_prev = None, 0.0
     res = StaticResult(model, q.copy())
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
-        zt = z.copy()
-        if predictor and z_prev is not None:
-            # secant predictor: extrapolate the last converged increment along the path
-            zt = z + (target - lam) / (lam - lam_prev) * (z - z_prev)
-        zt, ok, norms = _newton(model, cond, zt, target, tol, max_iter, line_search, qscale)
+        zt, ok, norms = _newton(model, cond, z.copy(), target, tol, max_iter, line_search, qscale)
         it = len(norms) - 1
         entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok}
         res.history.append(entry)
@@ -140,7 +135,6 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             print(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
                   f"{'' if ok else '  (not converged, cutting step)'}", file=out)
         if ok:
-            z_prev, lam_prev = z, lam
             z, lam = zt, target
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
@@ -163,19 +157,17 @@ def _line_search(model, cond, z, dz, r0, lam, max_tries: int = 8) -> float:
     rn = float(np.linalg.norm(r0))
     a = 1.0
     for _ in range(max_tries):
-        rt = float(np.linalg.norm(_residual_light(model, cond, z + a * dz, lam)[1]))
+        rt = float(np.linalg.norm(_residual_light(model, cond, z + a * dz, lam)))
         if np.isfinite(rt) and rt <= 1e8 * max(rn, 1e-300):
             return a
         a *= 0.5
     return a
 
 
-def _residual_light(model, cond, z, lam):
-    """Residual only (no tangent), for the line search."""
+def _residual_light(model, cond, z, lam) -> np.ndarray:
+    """Reduced residual only (no tangent), for the line search."""
     q = cond.expand(z, lam)
-    f = model.external_force(q)
-    _, dU, _ = model.internal(q, 1)
-    return q, cond.T.T @ (dU - lam * f), None, None
+    return cond.T.T @ (model.internal(q, 1)[1] - lam * model.external_force(q))
 
 
 def _check_iterations(max_iter) -> None:

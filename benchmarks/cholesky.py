@@ -15,20 +15,15 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import ancf_fem as af
+from ancf_fem.cases import soft_pendulum
 from ancf_fem.cholesky import CholeskyCoordinates, _cholmod_available, solve_explicit_p
 from timing import median_time
 
-L, A, I, RHO, E = 1.2, 0.0018, 1.215e-8, 5540.0, 0.7e6
 T_END = 0.05
 
 
 def pendulum(elements: int):
-    sec = af.GeneralSection(area=A, Iy=I, Iz=I)
-    beam = af.Beam.straight((0, 0, 0), (L, 0, 0), elements, sec, af.Material(E=E, nu=0.0, rho=RHO), name="p")
-    model = af.Model([beam])
-    model.pin(beam, "start")
-    model.gravity((0, -9.81, 0))
-    return model
+    return soft_pendulum(elements)
 
 
 def library(model, dt):

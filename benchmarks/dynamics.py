@@ -6,17 +6,12 @@ import time
 import numpy as np
 
 import ancf_fem as af
+from ancf_fem.cases import soft_pendulum
 
-L, A, I, RHO, E = 1.2, 0.0018, 1.215e-8, 5540.0, 0.7e6
 
 
 def pendulum(elements: int):
-    sec = af.GeneralSection(area=A, Iy=I, Iz=I)
-    beam = af.Beam.straight((0, 0, 0), (L, 0, 0), elements, sec, af.Material(E=E, nu=0.0, rho=RHO), name="p")
-    model = af.Model([beam])
-    model.pin(beam, "start")
-    model.gravity((0, -9.81, 0))
-    return model
+    return soft_pendulum(elements)
 
 
 def time_steps(model, integrator: str, steps: int, dt: float):

@@ -6,22 +6,16 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
+from ancf_fem.cases import soft_pendulum
 from ancf_fem.cholesky import CholeskyCoordinates, _cholmod_available, solve_explicit_p
 
-# the soft pendulum of Berzeri & Shabana
-PL, PA, PI, PRHO, PE = 1.2, 0.0018, 1.215e-8, 5540.0, 0.7e6
 BACKENDS = [pytest.param("cholmod", marks=pytest.mark.skipif(not _cholmod_available(), reason="no scikit-sparse")),
             "superlu", "dense"]
 
 
 @functools.lru_cache(maxsize=None)
 def pendulum(elements: int = 8):
-    sec = af.GeneralSection(area=PA, Iy=PI, Iz=PI)
-    beam = af.Beam.straight((0, 0, 0), (PL, 0, 0), elements, sec, af.Material(E=PE, nu=0.0, rho=PRHO), name="p")
-    model = af.Model([beam])
-    model.pin(beam, "start")
-    model.gravity((0, -9.81, 0))
-    return model
+    return soft_pendulum(elements)
 
 
 @functools.lru_cache(maxsize=None)
@@ -130,13 +124,7 @@ def test_explicit_run_from_a_rigid_swing_matches_the_library():
 
 
 def test_cholesky_coordinates_of_the_quintic_element_give_the_identity_and_the_explicit_trajectory():
-    from ancf_fem.cholesky import CholeskyCoordinates, solve_explicit_p
-    mat = af.Material(E=0.7e6, nu=0.0, rho=5540.0)
-    beam = af.Beam.straight((0, 0, 0), (1.2, 0, 0), 3, af.GeneralSection(area=0.0018, Iy=1.215e-8, Iz=1.215e-8),
-                            mat, order=5)
-    model = af.Model([beam])
-    model.pin(beam, "start")
-    model.gravity((0, -9.81, 0))
+    model = soft_pendulum(3, order=5)
     I = CholeskyCoordinates(model).mass_in_p()
     I = I.toarray() if hasattr(I, "toarray") else np.asarray(I)
     assert np.abs(I - np.eye(I.shape[0])).max() < 1e-12
