@@ -9,7 +9,8 @@ from .section import Circle, GeneralSection, Rectangle
 from .damping import KelvinVoigt, Rayleigh
 from .dynamics import DynamicResult, critical_time_step, rigid_state, solve_dynamic
 from .joints import DrivenNode, Revolute, Spherical
-from .static import SolverError, StaticResult, solve_arclength, solve_linear, solve_static
+from .errors import SolverError
+from .static import StaticResult, solve_arclength, solve_linear, solve_static
 
 __all__ = ["Beam", "Circle", "ElementBeam3243", "ElementBeam5", "element_family", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
            "Rectangle", "SolverError", "StaticResult", "solve_arclength", "solve_linear", "solve_static", "vector_index"]

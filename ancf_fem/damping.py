@@ -2,21 +2,12 @@
 strain-rate damping (viscous stress eta D E_dot, objective); each returns its force and exact Jacobians."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
-
-def _nonnegative(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = math.nan
-    if not (math.isfinite(v) and v >= 0.0):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return v
+from .validate import nonnegative as _nonnegative
 
 
 @dataclass

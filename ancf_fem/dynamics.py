@@ -16,7 +16,8 @@ from .equations_of_motion import MotionSystem
 from .integrators import (INTEGRATORS, CentralDifference, EnergyMomentum, NewmarkFamily, NewtonSettings, State,
                           initial_state, new_timing)
 from .rotations import as_finite
-from .static import SolverError
+from .errors import SolverError
+from .validate import finite_positive, integer_at_least
 from .stream import ENERGY_FIELDS, ArrayReader, RunStore
 
 
@@ -67,14 +68,7 @@ class DynamicResult:
         return np.einsum("s,tsc->tc", w, cols.reshape(cols.shape[0], -1, 3))
 
 
-def _positive(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = math.nan
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
-    return v
+_positive = finite_positive
 
 
 # ---- rigid-body initial conditions ------------------------------------------------------------------------------
@@ -162,8 +156,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
     for name, val in (("tol", tol), ("rtol", rtol), ("energy_growth", energy_growth)):
         _positive(name, val)
-    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
-        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    integer_at_least("chunk", chunk, 1)
     if integrator == "explicit" and adaptive:
         raise ValueError("adaptive stepping is for the implicit integrators; the explicit step is fixed by stability")
     h_min = dt / 1024.0 if min_dt is None else _positive("min_dt", min_dt)

@@ -7,7 +7,8 @@ import scipy.sparse as sp
 
 from .damping import KelvinVoigt, as_damping_list
 from .gram_energy import BlockAssembler, GramEnergy
-from .joints import _GAUSS3, BoundJoint, DrivenNode, joint_curvature
+from .joints import BoundJoint, DrivenNode, joint_curvature
+from .quadrature import gauss3
 
 
 class MotionSystem:
@@ -217,7 +218,7 @@ class MotionSystem:
             return self.constraints(q1)[1], None
         dq = q1 - q0
         Gs, Hs = None, None
-        for s, w in zip(*_GAUSS3):
+        for s, w in zip(*gauss3()):
             qs = q0 + s * dq
             G = self.constraints(qs)[1] * w
             H = self.constraint_hessian(qs, lam) * (w * s)

@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .joints import _GAUSS3
+from .quadrature import gauss3
 
 INTEGRATORS = ("generalized-alpha", "hht", "newmark", "explicit", "energy-momentum")
 
@@ -293,7 +293,7 @@ class EnergyMomentum:
             return self.sys.gram.discrete_gradient(q0, q1, tangent)
         dq = q1 - q0
         dU, J = np.zeros_like(q0), None
-        for s, w in zip(*_GAUSS3):
+        for s, w in zip(*gauss3()):
             _, g, K = self.sys.model.internal(q0 + s * dq, 2 if tangent else 1)
             dU += w * g
             if tangent:

@@ -10,8 +10,6 @@ import numpy as np
 
 from .rotations import as_finite, skew
 
-_GAUSS3 = (np.array([0.5 - math.sqrt(0.15), 0.5, 0.5 + math.sqrt(0.15)]), np.array([5.0, 8.0, 5.0]) / 18.0)
-
 
 def _node_vectors(model, beam, where, name: str) -> dict[str, np.ndarray]:
     b = model.beam(beam)

@@ -6,16 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-def finite_positive(name: str, value: float) -> float:
-    """Return ``value`` as float, or raise a ValueError naming the field."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite positive number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
-    return v
+from .validate import finite_positive  # noqa: F401  (also re-exported: ancf_fem.material.finite_positive)
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,10 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .static import SolverError, StaticResult
+from .errors import SolverError
+from .quadrature import gauss_legendre
+from .static import StaticResult
+from .validate import count as _count
 
 #: kinetic-energy channels used to name a mode, in the order of ``Modes.shares``
 CHANNELS = ("axial", "bending-y", "bending-z", "torsion", "section")
@@ -21,18 +24,11 @@ DENSE_LIMIT = 150   # measured: shift-invert eigsh is faster from about 100 free
 _DENSE_MAX = 8000
 #: a mode whose M-norm lies to this fraction in the rigid-body motions of its state is "rigid"
 _RIGID_SHARE = 1.0 - 1e-4
-_GAUSS = np.polynomial.legendre.leggauss(4)
 #: a buckling factor whose linearized-path tangent keeps more than this share of the stiffness is suspect
 _RETAINED_LIMIT = 0.1
 
 
 # ---- shared helpers -------------------------------------------------------------------------
-def _count(name: str, value, upper: int, what: str = "the number of free coordinates") -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= upper:
-        raise ValueError(f"{name} must be an integer in 1..{upper} ({what}), got {value!r}")
-    return int(value)
-
-
 def _resolve_state(model, state, load_factor) -> tuple[np.ndarray, float]:
     """The state q to linearize about and the load factor its loads carry: the reference state
     (unloaded, factor 0), a StaticResult (its final state is at factor 1) or an array (factor 1,
@@ -313,7 +309,7 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
 
     k = shapes.shape[1]
     energy = np.zeros((k, len(CHANNELS)))
-    gp, gw = 0.5 * (_GAUSS[0] + 1.0), 0.5 * _GAUSS[1]
+    gp, gw = gauss_legendre(4)
     for b in model.beams:
         le = np.diff(b.s_nodes)
         s = (b.s_nodes[:-1, None] + le[:, None] * gp[None, :]).ravel()

@@ -17,14 +17,10 @@ from . import kernel
 from .constraints import Condensation, condense
 from .element import NODAL_VECTORS, element_for
 from .geometry import Beam, _vector
+from .quadrature import gauss_line
+from .validate import integer_in
 
 ELASTIC_MODELS = ("continuum", "structural")
-
-
-def gauss_line(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss-Legendre rule with n points on the reference line [0, 1]."""
-    x, w = np.polynomial.legendre.leggauss(int(n))
-    return 0.5 * (x + 1.0), 0.5 * w
 
 
 @dataclass
@@ -73,11 +69,9 @@ class Model:
             raise ValueError(f"beam names must be unique, got {names}")
         if elastic not in ELASTIC_MODELS:
             raise ValueError(f"elastic must be one of {ELASTIC_MODELS}, got {elastic!r}")
-        if isinstance(axial_points, bool) or not isinstance(axial_points, (int, np.integer)) or not 3 <= axial_points <= 20:
-            # fewer than 3 Gauss points leave zero-energy modes in the element (a singular tangent)
-            raise ValueError(f"axial_points must be an integer in 3..20, got {axial_points!r}")
-        if isinstance(section_degree, bool) or not isinstance(section_degree, (int, np.integer)) or not 0 <= section_degree <= 12:
-            raise ValueError(f"section_degree must be an integer in 0..12, got {section_degree!r}")
+        # fewer than 3 Gauss points leave zero-energy modes in the element (a singular tangent)
+        integer_in("axial_points", axial_points, 3, 20)
+        integer_in("section_degree", section_degree, 0, 12)
         self.beams = beams
         self.section_degree = int(section_degree)
         self.elastic = elastic

@@ -20,15 +20,13 @@ import warnings
 
 import numpy as np
 
+from .errors import PeerUnavailable  # noqa: F401  (also importable from ancf_fem.peers)
+
 #: peer element name -> (coordinates per node, what it is)
 PEER_ELEMENTS = {
     "exudyn-cable": (6, "Exudyn ObjectANCFCable (r, r_x; 12 coordinates per element)"),
     "exudyn-beam": (9, "Exudyn ObjectANCFBeam (r, r_y, r_z; 18 coordinates per element)"),
 }
-
-
-class PeerUnavailable(RuntimeError):
-    """The peer cannot run this case (not installed, or the case needs what the peer's element lacks)."""
 
 
 def exudyn_available() -> bool:

@@ -23,7 +23,7 @@ from .model import Model
 from .output import picture, write_json, write_series, write_state
 from .reference import elastica_tip
 from .section import Circle, GeneralSection, Rectangle
-from .static import SolverError
+from .errors import AnalysisUnavailable, SceneError, SolverError  # noqa: F401  (scene's names for them)
 
 ELEMENT_NAME = "ANCF3243 (Shabana-Yakoub)"
 INTEGRATORS = ("generalized-alpha", "hht", "newmark", "explicit", "energy-momentum")
@@ -45,14 +45,6 @@ CONTINUUM_EFFECTS = ("poisson",)
 
 Vector = tuple[float, float, float]
 Where = str | float
-
-
-class SceneError(ValueError):
-    """A scene that cannot be run; the message names the key path and the offending value."""
-
-
-class AnalysisUnavailable(RuntimeError):
-    """The scene asks for an analysis that this installation of ancf_fem does not provide."""
 
 
 # ---- checked values: each names its key path and the value ----------------------------------

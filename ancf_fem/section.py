@@ -10,6 +10,8 @@ from typing import Callable, Protocol
 import numpy as np
 from scipy.special import zeta
 
+from .validate import finite_positive
+
 __all__ = ["Section", "Rectangle", "Circle", "GeneralSection"]
 
 Rule = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -39,15 +41,7 @@ class Section(Protocol):
     def outline(self, n: int = 32) -> np.ndarray: ...
 
 
-def _positive(name: str, value: object) -> float:
-    """Return value as float, or raise ValueError naming the field and the offending value."""
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        x = math.nan
-    if not (math.isfinite(x) and x > 0.0):
-        raise ValueError(f"{name} must be a finite positive number, got {value!r}")
-    return x
+_positive = finite_positive
 
 
 def _exponents(m: int, n: int) -> tuple[int, int]:

@@ -11,13 +11,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 
-class SolverError(RuntimeError):
-    """A solver did not converge; ``history`` holds what it did (load steps, iterations, residuals)."""
-
-    def __init__(self, message: str, history: list | None = None, state: np.ndarray | None = None):
-        super().__init__(message)
-        self.history = history or []
-        self.state = state
+from .errors import SolverError  # noqa: F401  (re-exported: ancf_fem.static.SolverError)
+from .validate import finite_positive, integer_at_least
 
 
 @dataclass
@@ -107,10 +102,8 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
     SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
     the first residual of the step) together with a small increment."""
-    if isinstance(load_steps, bool) or not isinstance(load_steps, (int, np.integer)) or load_steps < 1:
-        raise ValueError(f"load_steps must be an integer >= 1, got {load_steps!r}")
-    if not (math.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a finite positive number, got {tol!r}")
+    integer_at_least("load_steps", load_steps, 1)
+    finite_positive("tol", tol)
     _check_iterations(max_iter)
     model.check_supported()
     out = stream if stream is not None else sys.stdout
@@ -171,8 +164,7 @@ def _residual_light(model, cond, z, lam) -> np.ndarray:
 
 
 def _check_iterations(max_iter) -> None:
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    integer_at_least("max_iter", max_iter, 1)
 
 
 def solve_linear(model) -> StaticResult:

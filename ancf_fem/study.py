@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import StudyError  # noqa: F401  (also importable from ancf_fem.study)
 from .output import write_json
 from .scene import Effects, Scene
 
@@ -55,10 +56,6 @@ SMALL_LOAD = 1e-3
 CSV_COLUMNS = ("series", "case", "parameter", "value", "element", "elastic", "coordinates", "quantity", "result",
                "reference", "reference_source", "error", "mode_errors", "wall_time_s", "repeats", "iterations",
                "status", "note")
-
-
-class StudyError(ValueError):
-    """A study that cannot be set up; the message names the offending text or setting."""
 
 
 # ---- variations ------------------------------------------------------------------------------------------------
