@@ -14,6 +14,7 @@ from forms.loads import gravity as gravity_form, line_load, point_force_weights,
 from forms.mass import mass as mass_form, section_inertia
 
 from . import kernel
+from .assembly import LinearSolver, Pattern, Reduction
 from .constraints import Condensation, condense
 from .element import NODAL_VECTORS, element_for
 from .geometry import Beam, _vector
@@ -98,6 +99,8 @@ class Model:
         self._f_dead = None
         self._pattern = None
         self._condensation = None
+        self._reduction = None
+        self._solver = None
 
     # ---- bookkeeping ------------------------------------------------------------------------
     def beam(self, beam) -> Beam:
@@ -135,6 +138,17 @@ class Model:
     def reference_state(self) -> np.ndarray:
         """Reference nodal coordinates of all beams, (n,)."""
         return np.concatenate([b.reference_state() for b in self.beams])
+
+    def check_state(self, q, name: str = "q") -> np.ndarray:
+        """q as a float array of shape (n,), or ValueError naming ``name`` and the first bad coordinate."""
+        return self._check_state(q, name)
+
+    def linear_solver(self):
+        """The factorization of the reduced matrices (banded LAPACK or SuperLU, chosen once by bandwidth)."""
+        red = self.reduction()
+        if self._solver is None or self._solver[0] is not red:
+            self._solver = (red, LinearSolver(red.indptr, red.indices, red.nz))
+        return self._solver[1]
 
     def _check_state(self, q, name: str = "q") -> np.ndarray:
         q = np.asarray(q, dtype=float)
@@ -221,38 +235,70 @@ class Model:
                                                 self.shear_correction)
         return d.energy
 
-    def _assemble_pattern(self):
+    def pattern(self) -> Pattern:
+        """The sparsity pattern and scatter map of the element blocks (built once; ``ancf_fem.assembly``)."""
         if self._pattern is None:
-            rows = np.concatenate([np.repeat(d.element_dofs, d.element_dofs.shape[1], axis=1).ravel()
-                                   for d in self._disc.values()])
-            cols = np.concatenate([np.tile(d.element_dofs, (1, d.element_dofs.shape[1])).ravel()
-                                   for d in self._disc.values()])
-            key = rows.astype(np.int64) * self.n + cols
-            uniq, inverse = np.unique(key, return_inverse=True)
-            r, c = np.divmod(uniq, self.n)
-            indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=self.n))])
-            self._pattern = (indptr, c.astype(np.int32), inverse.reshape(-1))
+            self._pattern = Pattern([d.element_dofs for d in self._disc.values()], self.n)
         return self._pattern
 
-    def internal(self, q, order: int = 2):
-        """Strain energy U, its gradient dU/dq (n,) and Hessian (scipy.sparse CSR) at state q."""
+    def reduction(self) -> Reduction:
+        """The model's condensation applied to the pattern: T^T A T as data (built once per set of supports)."""
+        cond = self.condensation()
+        if self._reduction is None or self._reduction[0] is not cond:
+            self._reduction = (cond, Reduction(self.pattern(), cond.T, cond.free))
+        return self._reduction[1]
+
+    def internal_data(self, q, order: int = 2):
+        """U, dU/dq (n,) and the Hessian as CSR data on ``pattern()`` (no matrix object built)."""
         q = self._check_state(q)
         U = 0.0
-        R = np.zeros(self.n) if order >= 1 else None
-        Ks = []
+        R, Ks = [], []
         for d in self._disc.values():
             Ue, Re, Ke = self._energy(d)(q[d.element_dofs], order)
             U += float(np.sum(Ue))
             if order >= 1:
-                np.add.at(R, d.element_dofs, Re)
+                R.append(Re)
             if order >= 2:
-                Ks.append(Ke.reshape(-1))
-        K = None
-        if order >= 2:
-            indptr, indices, inverse = self._assemble_pattern()
-            data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
-            K = sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
-        return U, R, K
+                Ks.append(Ke)
+        pattern = self.pattern()
+        return U, (pattern.vector(R) if order >= 1 else None), (pattern.data(Ks) if order >= 2 else None)
+
+    def internal(self, q, order: int = 2):
+        """Strain energy U, its gradient dU/dq (n,) and Hessian (scipy.sparse CSR) at state q."""
+        U, R, data = self.internal_data(q, order)
+        return U, R, (self.pattern().csr(data) if data is not None else None)
+
+    def mixed_correction(self, dq, q=None) -> np.ndarray | None:
+        """Pattern data of the change of the tangent by the mixed-integration-point Newton step (Magisano,
+        Leonetti & Garcea 2017, CMAME 313:986) after the increment dq, or None where the elastic model has none.
+
+        Newton on the mixed form (displacements and the stresses at the integration points as independent
+        unknowns, the stresses condensed point by point) has the right-hand side of the displacement method but
+        the geometric stiffness of the stress C (E(q_k) + dE[dq]) extrapolated with the *linearized* strain
+        increment, not of the stress C E(q_k + dq). With the Green strain quadratic in q, E(q + dq) = E(q) +
+        dE[dq] + E2(dq) with E2(dq) = dE_dq[dq] / 2, so the change is -1/2 of the initial-stress matrix of dq's
+        linearized strain about dq itself: ``-stress_matrix(dq, dq) / 2``. A rotation increment, whose linearized
+        strain is zero and quadratic strain is the spurious stretch that makes the displacement iterations
+        zig-zag through axial residuals, then carries no axial stress into the next tangent."""
+        dq = np.asarray(dq, dtype=float)
+        if self.elastic == "continuum":
+            blocks = [kernel.stress_matrix(dq[d.element_dofs], dq[d.element_dofs], self.reference_tensors(d.beam))
+                      for d in self._disc.values()]
+            return -0.5 * self.pattern().data(blocks)
+        if q is None:
+            return None
+        # any evaluator with the initial-stress matrix S(q, u) = sum_k w_k (grad e_k(q) . u) d2e_k(q): the MIP
+        # change sum_k (sigma_lin - sigma(q))_k d2e_k(q), sigma_lin - sigma(q) = -w (e(q) - e(q-dq) - grad e(q-dq) dq),
+        # to second order -(S(q, dq) - S(q - dq, dq)) / 2 (exact for strains quadratic in q, as above)
+        q = np.asarray(q, dtype=float)
+        blocks = []
+        for d in self._disc.values():
+            ev = self._energy(d)
+            if not hasattr(ev, "stress_matrix"):
+                return None
+            qe, de = q[d.element_dofs], dq[d.element_dofs]
+            blocks.append(ev.stress_matrix(qe, de) - ev.stress_matrix(qe - de, de))
+        return -0.5 * self.pattern().data(blocks)
 
     def reference_tensors(self, beam) -> kernel.ReferenceTensors:
         """The continuum kernel's reference tensors of a beam (built on first use, then kept)."""
@@ -270,11 +316,9 @@ class Model:
         if self.elastic != "continuum":
             h = 1e-6 * max(1.0, float(np.max(np.abs(q)))) / max(float(np.max(np.abs(u))), 1e-300)
             return (self.tangent_stiffness(q + h * u) - self.tangent_stiffness(q - h * u)) / (2.0 * h)
-        Ks = [kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam)).reshape(-1)
+        Ks = [kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam))
               for d in self._disc.values()]
-        indptr, indices, inverse = self._assemble_pattern()
-        data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
-        return sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
+        return self.pattern().matrix(Ks)
 
     def strain_energy(self, q) -> float:
         return self.internal(q, 0)[0]

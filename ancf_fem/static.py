@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 
+from .assembly import Factorization, SingularMatrix
 from .errors import SolverError  # noqa: F401  (re-exported: ancf_fem.static.SolverError)
+from .newton import Evaluation, NewtonSettings, Problem, newton
 from .validate import finite_positive, integer_at_least
 
 
@@ -36,19 +38,35 @@ class StaticResult:
     def iterations(self) -> int:
         return sum(h["iterations"] for h in self.history if h["converged"])
 
+    @property
+    def iterations_per_step(self) -> list[int]:
+        """Newton iterations (linear solves) of every converged load step, in order."""
+        return [int(h["iterations"]) for h in self.history if h["converged"]]
 
-def _residual(model, cond, z, lam):
-    q = cond.expand(z, lam)
-    if model.has_moments:
-        f, dF = model.external_force(q, jacobian=True)
-    else:
-        f, dF = model.external_force(q), None
-    _, dU, K = model.internal(q, 2)
-    r = dU - lam * f
-    if dF is not None:
-        K = K - lam * dF
-    T = cond.T
-    return q, T.T @ r, T.T @ f, (T.T @ K @ T).tocsc()
+    @property
+    def mean_iterations(self) -> float:
+        """Mean Newton iterations per converged load step (0 without steps)."""
+        its = self.iterations_per_step
+        return float(np.mean(its)) if its else 0.0
+
+
+@dataclass(frozen=True)
+class LoadStepping:
+    """Load-step control of ``solve_static``. A step that fails is cut by ``cut`` (down to ``min_step``, then
+    SolverError); after a step converged in at most ``grow_below`` iterations the step grows by ``growth``, up to
+    ``max_step`` (None: 1 / load_steps, the user's step; a larger value lets easy paths take fewer, longer steps).
+
+    ``stay_on_branch``: a step whose converged tangent has a determinant of the other sign than the last converged
+    state's is refused and cut like a failed one. Under load control the path cannot pass a critical point (the
+    tangent would be singular there), so a sign change means Newton jumped to another, unstable branch (e.g. the
+    near-straight equilibrium of an imperfect column above its buckling load) rather than following the path."""
+
+    cut: float = 0.5
+    growth: float = 2.0
+    grow_below: int = 4
+    min_step: float = 1e-5
+    max_step: float | None = None
+    stay_on_branch: bool = True
 
 
 def scaled_solve(K: sp.spmatrix, b: np.ndarray) -> np.ndarray:
@@ -61,106 +79,161 @@ def scaled_solve(K: sp.spmatrix, b: np.ndarray) -> np.ndarray:
     return d * spla.spsolve((D @ K @ D).tocsc(), d * b)
 
 
-def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, line_search: bool,
-            qscale: float) -> tuple[np.ndarray, bool, list[float]]:
-    """Newton iterations at a fixed load factor from z; returns (z, converged, residual norms)."""
-    norms: list[float] = []
-    step_norm = np.inf
-    for it in range(max_iter):
-        q, r, fr, K = _residual(model, cond, z, lam)
-        rn = float(np.linalg.norm(r))
-        norms.append(rn)
-        if not np.isfinite(rn):
-            return z, False, norms
-        fscale = max(lam * float(np.linalg.norm(fr)), norms[0], 1e-300)
-        if it == 0:
-            # round-off floor of the residual: eps |K| |q| (slender beams cannot go below it)
-            floor = 10.0 * np.finfo(float).eps * float(abs(K).sum(axis=1).max()) * \
-                float(np.max(np.abs(q))) * math.sqrt(K.shape[0])
-        if it > 0 and rn <= max(tol * fscale, floor) and step_norm <= 1e-8 * qscale:
-            return z, True, norms
+class _Equilibrium:
+    """The reduced equilibrium of a model, T^T (dU/dq - lam Q_ext(q)) with q = cond.expand(z, lam), and its
+    tangent T^T (K - lam dQ_ext/dq (+ the mixed correction)) T, factorized by the model's linear solver."""
+
+    def __init__(self, model, cond, settings: NewtonSettings) -> None:
+        self.model, self.cond, self.settings = model, cond, settings
+        self.red = model.reduction()
+        self.solver = model.linear_solver()
+
+    def residual(self, z, lam, tangent: bool, step=None):
+        """(q, reduced residual r, reduced load T^T Q_ext, reduced tangent data or None)."""
+        m, cond, red = self.model, self.cond, self.red
+        q = cond.expand(z, lam)
+        _, dU, data = m.internal_data(q, 2 if tangent else 1)
+        J = None
+        if tangent and m.has_moments:
+            f, J = m.external_force(q, jacobian=True)
+        else:
+            f = m.external_force(q)
+        r, fr = red.vector(dU - lam * f), red.vector(f)
+        if not tangent:
+            return q, r, fr, None
+        if self.settings.mixed and step is not None:
+            c = m.mixed_correction(cond.T @ step, q)
+            if c is not None:
+                data = data + c
+        rd = red.data_with(data, None if J is None else -lam * J)
+        return q, r, fr, rd
+
+    def factor(self, q, data):
+        rowsum = np.bincount(self.red.rows, weights=np.abs(data), minlength=self.red.nz)
+        scale = float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
         try:
-            dz = scaled_solve(K, -r)
-        except (RuntimeError, ValueError, np.linalg.LinAlgError):  # singular iteration matrix
-            return z, False, norms
-        if not np.all(np.isfinite(dz)):
-            return z, False, norms
-        alpha = _line_search(model, cond, z, dz, r, lam) if line_search and it > 0 else 1.0
-        z = z + alpha * dz
-        step_norm = float(np.max(np.abs(alpha * dz)))
-        if step_norm <= 1e-14 * qscale and rn <= 1e-4 * fscale:
-            # increment at round-off: the residual is as small as the conditioning allows
-            norms.append(float(np.linalg.norm(_residual_light(model, cond, z, lam))))
-            return z, True, norms
-    return z, False, norms
+            return self.solver.factor(data), scale
+        except SingularMatrix as exc:
+            return _Singular(str(exc)), scale
+
+
+class _Singular:
+    """A factorization that failed: solving with it raises (Newton reports a singular iteration matrix)."""
+
+    def __init__(self, message: str) -> None:
+        self.message = message
+
+    def solve(self, b):
+        raise SingularMatrix(self.message)
+
+
+class _LoadStep(Problem):
+    """Newton at a fixed load factor: x = z."""
+
+    def __init__(self, eq: _Equilibrium, lam: float) -> None:
+        self.eq, self.lam = eq, lam
+        self.first = None
+
+    def evaluate(self, z, tangent, step):
+        q, r, fr, data = self.eq.residual(z, self.lam, tangent, step)
+        rn = float(np.linalg.norm(r))
+        if self.first is None:
+            self.first = rn
+        scale = max(self.lam * float(np.linalg.norm(fr)), self.first, 1e-300)
+        F, fs = self.eq.factor(q, data) if tangent else (None, 0.0)
+        return Evaluation(r, rn, scale, F, fs)
+
+    def residual_norm(self, z):
+        return float(np.linalg.norm(self.eq.residual(z, self.lam, False)[1]))
+
+
+def _newton(eq: _Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
+    """Newton iterations at a fixed load factor from z; returns (z, converged, residual norms)."""
+    res = _solve_step(eq, z, lam, settings, qscale)
+    return res.x, res.converged, res.residuals
+
+
+def _solve_step(eq: _Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
+    return newton(_LoadStep(eq, lam), z, settings, qscale)
+
+
+def _det_sign(F) -> int:
+    return F.det_sign() if isinstance(F, Factorization) else 0
 
 
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
                  line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
-                 q_start: np.ndarray | None = None, stream=None) -> StaticResult:
+                 q_start: np.ndarray | None = None, stream=None, xtol: float = 1e-8,
+                 settings: NewtonSettings | None = None, stepping: LoadStepping | None = None) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
     SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
-    the first residual of the step) together with a small increment."""
+    the first residual of the step) together with a small increment (max |dz| <= xtol, or the energy test of
+    ``NewtonSettings``). ``settings`` (NewtonSettings) and ``stepping`` (LoadStepping) replace the policy
+    wholesale; the keywords above are shortcuts for their common fields. Each load step starts from the last
+    converged state (the tangent predictor: the first correction solves K dz = dlam Q_ext) and iterates with the
+    mixed-integration-point tangent where the elastic model has it (``Model.mixed_correction``)."""
     integer_at_least("load_steps", load_steps, 1)
     finite_positive("tol", tol)
     _check_iterations(max_iter)
+    finite_positive("min_step", min_step)
     model.check_supported()
+    if settings is None:
+        settings = NewtonSettings(tol=float(tol), xtol=float(xtol), max_iter=int(max_iter), line_search=bool(line_search))
+    if stepping is None:
+        stepping = LoadStepping(min_step=float(min_step))
     out = stream if stream is not None else sys.stdout
     cond = model.condensation()
     if q_start is None:
         q = model.reference_state()
     else:
-        q = model._check_state(q_start, "q_start").copy()
+        q = model.check_state(q_start, "q_start").copy()
         # prescribed coordinates ramp from the start state's values, not from the reference
         cond = cond.starting_from(q)
+    eq = _Equilibrium(model, cond, settings)
     z = cond.reduce(q).copy()
-    lam, dlam = 0.0, 1.0 / load_steps
+    base = 1.0 / load_steps
+    top = base if stepping.max_step is None else max(float(stepping.max_step), base)
+    lam, dlam = 0.0, base
     res = StaticResult(model, q.copy())
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if stepping.stay_on_branch else 0
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
-        zt, ok, norms = _newton(model, cond, z.copy(), target, tol, max_iter, line_search, qscale)
+        step = _solve_step(eq, z.copy(), target, settings, qscale)
+        zt, ok, norms = step.x, step.converged, step.residuals
         it = len(norms) - 1
         entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok}
+        jumped = False
+        if ok and sign:
+            s_new = _det_sign(step.factorization)
+            jumped = s_new != 0 and s_new != sign
+            if jumped:
+                ok = entry["converged"] = False
+                entry["note"] = "converged on another branch (the tangent's determinant changed sign): step cut"
         res.history.append(entry)
         if verbose:
             print(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
-                  f"{'' if ok else '  (not converged, cutting step)'}", file=out)
+                  f"{'' if ok else ('  (jumped to another branch, cutting step)' if jumped else '  (not converged, cutting step)')}",
+                  file=out)
         if ok:
             z, lam = zt, target
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
-            if it <= 4 and dlam < 1.0 / load_steps:
-                dlam = min(2.0 * dlam, 1.0 / load_steps)
+            if it <= stepping.grow_below and dlam < top:
+                dlam = min(stepping.growth * dlam, top)
         else:
-            dlam *= 0.5
-            if dlam < min_step:
+            dlam *= stepping.cut
+            if dlam < stepping.min_step:
                 raise SolverError(
-                    f"static solve failed at load factor {target:.6g} (step {dlam * 2:.3g} after cut-backs): "
-                    f"{len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history, cond.expand(z, lam))
+                    f"static solve failed at load factor {target:.6g} (step {dlam / stepping.cut:.3g} after "
+                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history,
+                    cond.expand(z, lam))
     res.state = cond.expand(z, 1.0)
+    if verbose and res.history:
+        its = res.iterations_per_step
+        print(f"  iterations per load step: {' '.join(map(str, its))} (mean {res.mean_iterations:.2f})", file=out)
     return res
-
-
-def _line_search(model, cond, z, dz, r0, lam, max_tries: int = 8) -> float:
-    """Safeguard of the Newton step: halve it while the trial residual is not finite (an inverted
-    section) or exceeds 1e8 times the current one; ANCF iterations legitimately pass through large
-    axial residuals, so a norm-decrease rule would stall them."""
-    rn = float(np.linalg.norm(r0))
-    a = 1.0
-    for _ in range(max_tries):
-        rt = float(np.linalg.norm(_residual_light(model, cond, z + a * dz, lam)))
-        if np.isfinite(rt) and rt <= 1e8 * max(rn, 1e-300):
-            return a
-        a *= 0.5
-    return a
-
-
-def _residual_light(model, cond, z, lam) -> np.ndarray:
-    """Reduced residual only (no tangent), for the line search."""
-    q = cond.expand(z, lam)
-    return cond.T.T @ (model.internal(q, 1)[1] - lam * model.external_force(q))
 
 
 def _check_iterations(max_iter) -> None:
@@ -171,39 +244,86 @@ def solve_linear(model) -> StaticResult:
     """Linear static solve about the reference configuration: K0 dq = Q_ext (small loads)."""
     model.check_supported()
     cond = model.condensation()
+    eq = _Equilibrium(model, cond, NewtonSettings())
     q0 = model.reference_state()
     z0 = cond.reduce(q0)
-    q, r, _, K = _residual(model, cond, z0, 1.0)
-    dz = scaled_solve(K, -r)
+    q, r, _, data = eq.residual(z0, 1.0, True)
+    dz = eq.factor(q, data)[0].solve(-r)
     res = StaticResult(model, cond.expand(z0 + dz, 1.0), [1.0])
     res.states.append(res.state)
     res.history.append({"load_factor": 1.0, "iterations": 1, "residuals": [float(np.linalg.norm(r))], "converged": True})
     return res
 
 
+class _NoRoot(ValueError):
+    """The arc-length constraint has no real root along the corrections (the step is too long)."""
+
+
+class _ArcCorrector(Problem):
+    """Crisfield's cylindrical arc-length corrector from the converged (z, lam): x = (Dz, Dlam); each correction
+    solves K dr = -r, K df = Q_ext with one factorization and picks the root x of |Dz + dr + x df|^2 = ds^2 that
+    keeps the increment closest to the previous one."""
+
+    def __init__(self, eq: _Equilibrium, z, lam, ds) -> None:
+        self.eq, self.z, self.lam, self.ds = eq, z, lam, ds
+
+    def evaluate(self, x, tangent, step):
+        Dz, Dlam = x[:-1], float(x[-1])
+        q, r, fr, data = self.eq.residual(self.z + Dz, self.lam + Dlam, tangent)
+        scale = max(abs(self.lam + Dlam) * float(np.linalg.norm(fr)), 1e-300)
+        F, fs = self.eq.factor(q, data) if tangent else (None, 0.0)
+        return Evaluation(r, float(np.linalg.norm(r)), scale, F, fs, extra=fr)
+
+    def correction(self, x, ev, F):
+        Dz = x[:-1]
+        dr, df = F.solve(-ev.r), F.solve(ev.extra)
+        a = df @ df
+        b = 2.0 * df @ (Dz + dr)
+        c = (Dz + dr) @ (Dz + dr) - self.ds * self.ds
+        disc = b * b - 4.0 * a * c
+        if disc < 0.0:
+            raise _NoRoot("no real root of the arc-length constraint")
+        roots = [(-b + sgn * math.sqrt(disc)) / (2.0 * a) for sgn in (1.0, -1.0)]
+        t = max(roots, key=lambda t: (Dz + dr + t * df) @ Dz)
+        return np.concatenate([dr + t * df, [t]])
+
+    def size(self, dx):
+        return 0.0                      # the corrector stops on the residual alone
+
+
+def _arc_newton(eq, z, lam, Dz, Dlam, ds, settings, qscale):
+    res = newton(_ArcCorrector(eq, z, lam, ds), np.concatenate([Dz, [Dlam]]), settings, qscale)
+    return res.x[:-1], float(res.x[-1]), res.converged, res.residuals
+
+
 def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
                     tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
-                    stream=None) -> StaticResult:
+                    stream=None, settings: NewtonSettings | None = None) -> StaticResult:
     """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
     unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
     limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
     step length adapts to the iteration count. Prescribed coordinates must be at their reference values
-    (the path parameter is the load factor of the model's loads)."""
+    (the path parameter is the load factor of the model's loads). The corrector runs in the library's Newton
+    loop (``ancf_fem.newton``) and converges on the residual alone; ``settings`` replaces its policy."""
     _check_iterations(max_iter)
     model.check_supported()
     cond = model.condensation()
     if np.any(cond.target != cond.base):
         raise ValueError("solve_arclength follows load paths: prescribed coordinates must equal their reference values")
     out = stream if stream is not None else sys.stdout
+    if settings is None:
+        settings = NewtonSettings(tol=float(tol), max_iter=int(max_iter))
+    corrector = replace(settings, xtol=math.inf, probe=False, line_search=False, mixed=False)
+    eq = _Equilibrium(model, cond, settings)
     q = model.reference_state()
     z = cond.reduce(q).copy()
     lam = 0.0
     res = StaticResult(model, q.copy())
-    _, _, fr, K = _residual(model, cond, z, 0.0)
+    q0, _, fr, data = eq.residual(z, 0.0, True)
     if not np.any(fr):
         raise ValueError("solve_arclength follows the path of the model's loads, and the model has none "
                          "(add force, moment, gravity or line_load)")
-    dz_f = scaled_solve(K, fr)
+    dz_f = eq.factor(q0, data)[0].solve(fr)
     ds = float(arc_length) if arc_length is not None else float(np.linalg.norm(dz_f)) * lam_max / 10.0
     if not (math.isfinite(ds) and ds > 0):
         raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
@@ -211,38 +331,11 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     ds_min = ds * 1e-4
     qscale = max(1.0, float(np.max(np.abs(q))))
     for step in range(max_steps):
-        _, r, fr, K = _residual(model, cond, z, lam)
-        dz_f = scaled_solve(K, fr)
+        qs, _, fr, data = eq.residual(z, lam, True)
+        dz_f = eq.factor(qs, data)[0].solve(fr)
         sign = 1.0 if dz_f @ prev >= 0.0 else -1.0
         dlam = sign * ds / np.linalg.norm(dz_f)
-        Dz, Dlam = dlam * dz_f, dlam
-        ok, norms = False, []
-        for it in range(max_iter):
-            q, r, fr, K = _residual(model, cond, z + Dz, lam + Dlam)
-            rn = float(np.linalg.norm(r))
-            norms.append(rn)
-            if not np.isfinite(rn):
-                break
-            fscale = max(abs(lam + Dlam) * float(np.linalg.norm(fr)), 1e-300)
-            if it == 0:
-                floor = 10.0 * np.finfo(float).eps * float(abs(K).sum(axis=1).max()) * \
-                    float(np.max(np.abs(q))) * math.sqrt(K.shape[0])
-            elif rn <= max(tol * fscale, floor):
-                ok = True
-                break
-            lu = spla.splu(K.tocsc())
-            dr, df = lu.solve(-r), lu.solve(fr)
-            # |Dz + dr + x df|^2 = ds^2
-            a = df @ df
-            b = 2.0 * df @ (Dz + dr)
-            c = (Dz + dr) @ (Dz + dr) - ds * ds
-            disc = b * b - 4.0 * a * c
-            if disc < 0.0:
-                break
-            roots = [(-b + sgn * math.sqrt(disc)) / (2.0 * a) for sgn in (1.0, -1.0)]
-            # the root that keeps the increment closest to the previous one
-            x = max(roots, key=lambda t: (Dz + dr + t * df) @ Dz)
-            Dz, Dlam = Dz + dr + x * df, Dlam + x
+        Dz, Dlam, ok, norms = _arc_newton(eq, z, lam, dlam * dz_f, dlam, ds, corrector, qscale)
         entry = {"load_factor": lam + Dlam, "iterations": len(norms) - 1, "residuals": norms,
                  "converged": ok, "arc_length": ds}
         res.history.append(entry)
@@ -259,7 +352,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
         if lam + Dlam > lam_max and lam < lam_max:
             # land exactly on lam_max: Newton at fixed load from the interpolated state
             t = (lam_max - lam) / Dlam
-            zl, okl, nl = _newton(model, cond, z + t * Dz, lam_max, tol, max_iter, True, qscale)
+            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, replace(settings, line_search=True), qscale)
             if okl:
                 z, lam = zl, lam_max
                 res.load_factors.append(lam)

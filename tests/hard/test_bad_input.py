@@ -283,7 +283,7 @@ def test_newton_failure_past_a_limit_point_reports_step_iterations_residuals_and
     err = info.value
     last = err.history[-1]
     assert not last["converged"] and last["load_factor"] == pytest.approx(0.7)
-    assert last["iterations"] == len(last["residuals"]) - 1 == 7
+    assert last["iterations"] == len(last["residuals"]) - 1 == 8        # max_iter corrections, each one evaluated
     # the message states the failed load factor, the step, the iterations and the residual of the history
     m = re.match(r"static solve failed at load factor ([0-9.e+-]+) \(step ([0-9.e+-]+) after cut-backs\): "
                  r"(\d+) iterations, residual ([0-9.e+-]+)$", str(err))

@@ -1,0 +1,275 @@
+"""One assembler for every analysis: the sparsity pattern of a model's element blocks and its scatter map (built
+once per model), the condensation q = base + T z applied to that pattern (built once per T), and the linear
+solver of the reduced matrix (banded LAPACK for chains of beams, sparse LU otherwise), chosen by bandwidth.
+
+Data flow of one Newton iteration: element blocks (nel, nd, nd) -> ``Pattern.data`` (one ``np.bincount`` into
+the CSR data of the full pattern, exact zeros kept so the pattern never changes) -> ``Reduction.data`` (T^T A T
+as one sparse mat-vec on that data) -> ``LinearSolver.factor`` (the reduced data written into band storage or a
+CSC matrix whose structure was fixed at set-up). No COO to CSR conversion, no sparse matrix product per
+iteration."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.linalg import lapack
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Concatenation of arange(s, s + c) for each (s, c), vectorized."""
+    counts = np.asarray(counts, dtype=np.int64)
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.repeat(np.cumsum(counts) - counts, counts)
+    return np.repeat(np.asarray(starts, dtype=np.int64), counts) + (np.arange(total) - offsets)
+
+
+class Pattern:
+    """Scatter element blocks (nel, m, m) and vectors (nel, m) into a global CSR pattern / dense vector (n,). Beams
+    may differ in m (element order); their blocks then come concatenated flat in the same beam order."""
+
+    def __init__(self, element_dofs: list[np.ndarray], n: int) -> None:
+        self.n = int(n)
+        self.flat = np.concatenate([d.reshape(-1) for d in element_dofs]).astype(np.int64)
+        rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in element_dofs]).astype(np.int64)
+        cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in element_dofs]).astype(np.int64)
+        uniq, inverse = np.unique(rows * self.n + cols, return_inverse=True)
+        self.rows, self.cols = np.divmod(uniq, self.n)
+        self.inverse = inverse.reshape(-1)
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=self.n))]).astype(np.int32)
+        self.indices = self.cols.astype(np.int32)
+        self._keys = uniq
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indices.size)
+
+    def rows_cols(self) -> tuple[np.ndarray, np.ndarray]:
+        """Row and column of every stored entry, in CSR order."""
+        return self.rows, self.cols
+
+    def data(self, blocks) -> np.ndarray:
+        """CSR data (nnz,) of the sum of element blocks (flat, concatenated over beams, or a list of arrays)."""
+        w = np.concatenate([np.ravel(b) for b in blocks]) if isinstance(blocks, (list, tuple)) else np.ravel(blocks)
+        return np.bincount(self.inverse, weights=w, minlength=self.nnz)
+
+    def csr(self, data: np.ndarray) -> sp.csr_matrix:
+        """The (n, n) CSR matrix with this pattern and ``data``."""
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+    def matrix(self, blocks) -> sp.csr_matrix:
+        return self.csr(self.data(blocks))
+
+    def vector(self, local) -> np.ndarray:
+        """The (n,) sum of element vectors (nel, m) (flat, concatenated over beams, or a list)."""
+        w = np.concatenate([np.ravel(b) for b in local]) if isinstance(local, (list, tuple)) else np.ravel(local)
+        return np.bincount(self.flat, weights=w, minlength=self.n)
+
+    def data_of(self, A) -> np.ndarray | None:
+        """The entries of A in this pattern's CSR order, or None when A has entries outside the pattern."""
+        if A is None:
+            return None
+        A = sp.csr_matrix(A)
+        if A.shape != (self.n, self.n):
+            return None
+        if A.nnz == self.nnz and np.array_equal(A.indptr, self.indptr) and np.array_equal(A.indices, self.indices):
+            return A.data                       # same pattern (assembled here)
+        C = A.tocoo()
+        key = C.row.astype(np.int64) * self.n + C.col
+        if self._keys.size == 0:
+            return None
+        pos = np.minimum(np.searchsorted(self._keys, key), self._keys.size - 1)
+        if np.any(self._keys[pos] != key):
+            return None
+        return np.bincount(pos, weights=C.data, minlength=self.nnz)
+
+
+class Reduction:
+    """The condensation applied to a pattern: the pattern of T^T A T (CSR, nz x nz) and the sparse map P with
+    data(T^T A T) = P @ data(A), built once. Vectors reduce as T^T f (a slice when T selects columns)."""
+
+    def __init__(self, pattern: Pattern, T: sp.spmatrix, free: np.ndarray | None = None) -> None:
+        T = sp.csr_matrix(T)
+        T.sum_duplicates()
+        self.n, self.nz = T.shape
+        self.T = T
+        self.TT = T.T.tocsr()
+        self.selection = bool(free is not None and T.nnz == self.nz and free.size == self.nz)
+        self.free = free
+        # every pattern entry (i, j) contributes T_ia T_jb to the reduced entry (a, b)
+        rows, cols = pattern.rows_cols()
+        cnt = np.diff(T.indptr).astype(np.int64)
+        k1 = np.repeat(np.arange(pattern.nnz), cnt[rows])
+        p1 = _ranges(T.indptr[rows], cnt[rows])                   # positions in T of the row-i entries
+        k2 = np.repeat(np.arange(k1.size), cnt[cols[k1]])
+        p2 = _ranges(T.indptr[cols[k1]], cnt[cols[k1]])
+        k = k1[k2]
+        a, b = T.indices[p1[k2]].astype(np.int64), T.indices[p2].astype(np.int64)
+        w = T.data[p1[k2]] * T.data[p2]
+        uniq, red = np.unique(a * self.nz + b, return_inverse=True)
+        ra, rb = np.divmod(uniq, self.nz)
+        self.rows, self.cols = ra, rb
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(ra, minlength=self.nz))]).astype(np.int32)
+        self.indices = rb.astype(np.int32)
+        self.P = sp.csr_matrix((w, (red.reshape(-1), k)), shape=(uniq.size, pattern.nnz))
+        self.pattern = pattern
+        self.diagonal_positions = np.full(self.nz, -1, dtype=np.int64)
+        on_diag = np.flatnonzero(ra == rb)
+        self.diagonal_positions[ra[on_diag]] = on_diag
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indices.size)
+
+    def data(self, full_data: np.ndarray) -> np.ndarray:
+        """Data of T^T A T (reduced CSR order) for A given by its pattern data."""
+        return self.P @ full_data
+
+    def csr(self, data: np.ndarray) -> sp.csr_matrix:
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nz, self.nz))
+
+    def vector(self, f: np.ndarray) -> np.ndarray:
+        """T^T f."""
+        return f[self.free] if self.selection else self.TT @ f
+
+    def matrix(self, A) -> sp.csr_matrix:
+        """T^T A T of any sparse (n, n) matrix (for terms off the element pattern)."""
+        A = sp.csr_matrix(A)
+        if self.selection:
+            return A[self.free][:, self.free].tocsr()
+        return (self.TT @ A @ self.T).tocsr()
+
+    def data_with(self, full_data: np.ndarray, extra=None) -> np.ndarray:
+        """Reduced data of A (pattern data) + extra (sparse, on or off the pattern: off-pattern raises)."""
+        data = self.data(full_data)
+        if extra is None:
+            return data
+        d = self.pattern.data_of(extra)
+        if d is not None:
+            return data + self.data(d)
+        E = self.matrix(extra).tocoo()
+        key = E.row.astype(np.int64) * self.nz + E.col
+        rkey = self.rows * self.nz + self.cols
+        pos = np.minimum(np.searchsorted(rkey, key), rkey.size - 1)
+        if rkey.size == 0 or np.any(rkey[pos] != key):
+            raise ValueError("a matrix term has entries outside the element coupling pattern")
+        return data + np.bincount(pos, weights=E.data, minlength=self.nnz)
+
+
+def _permutation_parity(p: np.ndarray) -> int:
+    """+1 for an even permutation, -1 for an odd one (n minus the number of cycles)."""
+    p = np.asarray(p, dtype=np.int64)
+    seen = np.zeros(p.size, bool)
+    cycles = 0
+    for i in range(p.size):
+        if not seen[i]:
+            cycles += 1
+            j = i
+            while not seen[j]:
+                seen[j] = True
+                j = p[j]
+    return -1 if (p.size - cycles) % 2 else 1
+
+
+class Factorization:
+    """A factorized reduced matrix: ``solve(b)`` solves A x = b (with the Jacobi scaling undone);
+    ``det_sign()`` the sign of det A (+1, -1; 0 for a zero pivot): for a symmetric tangent it changes where an
+    odd number of eigenvalues crossed zero, the classical test for a passed critical point (Crisfield 1991, 9.4)."""
+
+    def __init__(self, kind: str, solve, scale: np.ndarray | None, det_sign=None) -> None:
+        self.kind, self._solve, self.scale = kind, solve, scale
+        self._det_sign = det_sign
+
+    def det_sign(self) -> int:
+        return int(self._det_sign()) if self._det_sign is not None else 0
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self.scale is None:
+            return self._solve(b)
+        return self.scale * self._solve(self.scale * b)
+
+
+class SingularMatrix(RuntimeError):
+    """The reduced matrix has an exactly zero pivot."""
+
+
+@dataclass(frozen=True)
+class SolverChoice:
+    """How the reduced matrix is factorized. ``banded`` when the band storage of LAPACK's general banded LU,
+    (2 kl + ku + 1) n, is at most ``band_fill`` times the stored entries: chains of beams numbered node after node
+    have kl = ku = 2 x coordinates per node - 1 (23 for the paper's element), and their band storage is about twice
+    the entries; a mesh with long-range coupling (beams joined far apart in the numbering) goes to SuperLU."""
+
+    band_fill: float = 16.0
+    jacobi: bool = True          # symmetric Jacobi scaling D A D, D = |diag A|^-1/2 (see ``static.scaled_solve``)
+
+
+class LinearSolver:
+    """Factorizes matrices on one reduced pattern: LAPACK dgbtrf/dgbtrs (banded LU with partial pivoting; the
+    tangent may be indefinite or, in dynamics, non-symmetric) or SuperLU, decided once from the bandwidth."""
+
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray, n: int, choice: SolverChoice = SolverChoice()) -> None:
+        self.n = int(n)
+        self.choice = choice
+        rows = np.repeat(np.arange(self.n), np.diff(indptr))
+        cols = np.asarray(indices, dtype=np.int64)
+        self.rows, self.cols = rows, cols
+        nnz = max(int(cols.size), 1)
+        self.kl = int(np.max(rows - cols)) if cols.size else 0
+        self.ku = int(np.max(cols - rows)) if cols.size else 0
+        self.kl, self.ku = max(self.kl, 0), max(self.ku, 0)
+        band = (2 * self.kl + self.ku + 1) * self.n
+        self.kind = "banded" if self.n > 0 and band <= choice.band_fill * nnz else "sparse"
+        self.indptr, self.indices = indptr, indices
+        on = rows == cols
+        self._diag = np.full(self.n, -1, dtype=np.int64)
+        self._diag[rows[on]] = np.flatnonzero(on)
+        if self.kind == "banded":
+            self._ab_shape = (2 * self.kl + self.ku + 1, self.n)
+            self._ab_index = (self.kl + self.ku + rows - cols) * self.n + cols
+
+    def diagonal(self, data: np.ndarray) -> np.ndarray:
+        d = np.zeros(self.n)
+        has = self._diag >= 0
+        d[has] = data[self._diag[has]]
+        return d
+
+    def factor(self, data: np.ndarray, jacobi: bool | None = None) -> Factorization:
+        """Factorize the matrix with this pattern and ``data``; raises SingularMatrix on a zero pivot."""
+        jacobi = self.choice.jacobi if jacobi is None else jacobi
+        scale = None
+        if jacobi:
+            d = np.abs(self.diagonal(data))
+            scale = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+            data = data * (scale[self.rows] * scale[self.cols])
+        if self.kind == "banded":
+            ab = np.zeros(self._ab_shape)
+            ab.ravel()[self._ab_index] = data
+            lu, piv, info = lapack.dgbtrf(ab, self.kl, self.ku, overwrite_ab=True)
+            if info != 0:
+                raise SingularMatrix(f"banded LU: zero pivot at {info} (singular iteration matrix)")
+            kl, ku = self.kl, self.ku
+
+            def solve(b):
+                x, inf = lapack.dgbtrs(lu, kl, ku, b, piv)
+                if inf != 0:
+                    raise SingularMatrix(f"banded solve failed (info {inf})")
+                return x
+
+            def det_sign():
+                # A = P L U with unit-diagonal L: sign(det) = sign(prod U_ii) x (-1)^(row interchanges)
+                swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
+                return np.prod(np.sign(lu[kl + ku])) * (-1) ** swaps
+            return Factorization("banded", solve, scale, det_sign)
+        A = sp.csc_matrix(sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n)))
+        try:
+            lu = spla.splu(A)
+        except RuntimeError as exc:              # "Factor is exactly singular"
+            raise SingularMatrix(str(exc)) from exc
+
+        def det_sign():
+            return np.prod(np.sign(lu.U.diagonal())) * _permutation_parity(lu.perm_r) * _permutation_parity(lu.perm_c)
+        return Factorization("sparse", lu.solve, scale, det_sign)
