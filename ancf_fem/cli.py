@@ -67,6 +67,9 @@ def summary(run: SceneRun) -> str:
     if conv is not None:
         rows.append(f"  iterations   {conv['iterations']} in {conv['steps']} steps"
                     + (f" ({conv['attempts'] - conv['steps']} cut back)" if conv["attempts"] > conv["steps"] else ""))
+        per_step = conv.get("iterations_per_step") or []
+        if per_step:
+            rows.append(f"  per step     {' '.join(map(str, per_step))} (mean {sum(per_step) / len(per_step):.2f})")
     t = d["wall_time_s"]
     rows.append(f"  wall time    {t['total']:.3f} s (solve {t['solve']:.3f} s)")
     rows.append(f"  written      {', '.join(str(p) for p in run.files.values())}")

@@ -13,8 +13,9 @@ import scipy.sparse.linalg as spla
 
 
 from .equations_of_motion import MotionSystem
-from .integrators import (INTEGRATORS, CentralDifference, EnergyMomentum, NewmarkFamily, NewtonSettings, State,
+from .integrators import (INTEGRATORS, CentralDifference, EnergyMomentum, NewmarkFamily, State, dynamic_settings,
                           initial_state, new_timing)
+from .newton import NewtonSettings
 from .rotations import as_finite
 from .errors import SolverError
 from .validate import finite_positive, integer_at_least
@@ -132,10 +133,11 @@ def critical_time_step(model) -> float:
 def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str = "generalized-alpha",
                   rho_inf: float = 0.8, q0=None, v0=None, out=None, damping=None, adaptive: bool = False,
                   verbose: bool = False, *, beta: float | None = None, gamma: float | None = None,
-                  prescribed=None, joints=(), discrete_gradient: str | None = None, tol: float = 1e-10,
-                  rtol: float = 1e-8, max_iter: int = 25, min_dt: float | None = None, max_dt: float | None = None,
+                  prescribed=None, joints=(), discrete_gradient: str | None = None, tol: float | None = None,
+                  rtol: float | None = None, max_iter: int = 25, min_dt: float | None = None, max_dt: float | None = None,
                   energy_growth: float = 0.1, chunk: int = 100, resume: bool = False, callback=None,
-                  max_steps: int | None = None, stream=None) -> DynamicResult:
+                  max_steps: int | None = None, stream=None, xtol: float | None = None, reuse: bool = False,
+                  settings: NewtonSettings | None = None, step_control: "StepControl | None" = None) -> DynamicResult:
     """Integrate M q_dd + f_damp + dU/dq + G^T lam = Q_ext, g(q) = 0 from t = 0 to ``t_end``.
 
     integrator: "generalized-alpha" (Chung-Hulbert, spectral radius ``rho_inf``; 1 is the trapezoidal rule),
@@ -146,7 +148,17 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     drives nodes by elimination; ``joints`` (Spherical, Revolute) are index-3 constraints with multipliers;
     ``damping``: Rayleigh and/or KelvinVoigt. Each implicit step is Newton with the exact tangent; a failed step is
     halved down to ``min_dt`` (default dt / 1024), then SolverError. ``adaptive``: Newton-iteration-count control
-    (grow x1.5 after two steps of <= 3 iterations, halve at >= 8; up to ``max_dt``, default 10 dt). The total
+    (``StepControl``: grow x1.5 after two steps of <= 3 iterations, halve at >= 8; up to ``max_dt``, default 10 dt).
+    Newton (``ancf_fem.newton``): ``tol`` the residual tolerance relative to the step's force scale (default
+    1e-8), ``xtol`` the increment tolerance relative to the coordinate scale (default 1e-10); the former call
+    ``tol=<increment>, rtol=<residual>`` still works (with ``rtol`` given, ``tol`` keeps its old meaning).
+    ``reuse=True`` (modified Newton, opt-in): the factorized iteration matrix is kept across steps of equal size
+    and refreshed when an iteration cuts the residual by less than a factor 4 (NewtonSettings.contraction); the
+    step solves the same equations to the same tolerance, only the path is cheaper. Off by default: a run resumed
+    from a restart point is bitwise the uninterrupted run only if no factorization is carried across steps;
+    adaptive steps are controlled by full-Newton iteration counts; and the energy-momentum scheme is exact up to
+    the residual left at the end of each step, which full Newton's quadratic last step leaves at round-off while
+    modified Newton stops just below ``tol``. ``settings`` replaces the Newton policy wholesale. The total
     energy is watched: non-finite, or grown by more than ``energy_growth`` times the energy scale of the run,
     raises SolverError. ``out``: a directory to stream chunks of ``chunk`` steps to; ``resume=True`` continues the
     run stored there. ``callback(step, t, q, v)`` runs after every accepted step; ``max_steps`` stops early
@@ -154,8 +166,16 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     t_end, dt = _positive("t_end", t_end), _positive("dt", dt)
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
-    for name, val in (("tol", tol), ("rtol", rtol), ("energy_growth", energy_growth)):
-        _positive(name, val)
+    if rtol is not None:              # the former signature: tol = increment, rtol = residual tolerance
+        res_tol, inc_tol = _positive("rtol", rtol), _positive("tol", 1e-10 if tol is None else tol)
+        if xtol is not None:
+            raise ValueError("give either tol (residual) and xtol (increment), or the former tol (increment) and "
+                             f"rtol (residual), not rtol together with xtol (got rtol={rtol!r}, xtol={xtol!r})")
+    else:
+        res_tol = _positive("tol", 1e-8 if tol is None else tol)
+        inc_tol = _positive("xtol", 1e-10 if xtol is None else xtol)
+    _positive("energy_growth", energy_growth)
+    control = StepControl() if step_control is None else step_control
     integer_at_least("chunk", chunk, 1)
     if integrator == "explicit" and adaptive:
         raise ValueError("adaptive stepping is for the implicit integrators; the explicit step is fixed by stability")
@@ -181,7 +201,9 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         scheme = EnergyMomentum(system, discrete_gradient)
     else:
         scheme = NewmarkFamily(system, integrator, rho_inf, beta, gamma)
-    settings = NewtonSettings(float(tol), float(rtol), int(max_iter))
+    integer_at_least("max_iter", max_iter, 1)
+    if settings is None:
+        settings = dynamic_settings(res_tol, inc_tol, int(max_iter), bool(reuse))
     q_ref = model.reference_state()
     qscale = max(1.0, float(np.max(np.abs(q_ref))))
     timing = new_timing()
@@ -262,7 +284,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
             ctrl["W_ext"], ctrl["W_diss"] = rec["external_work"], rec["dissipated"]
             entry = {"time": new.t, "dt": h_try, "iterations": info.iterations, "residuals": info.residuals,
                      "failed_attempts": failed}
-            h = _control(h, info.iterations, adaptive, dt, h_max, ctrl)
+            h = _control(h, info.iterations, adaptive, dt, h_max, ctrl, control)
             ctrl["h"] = h
             # one list append commits the step with its restart point (a blown-up state never gets here)
             _remember(rec, entry, mem, history, buffer, store is not None, (new, dict(ctrl)))
@@ -271,6 +293,9 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
             steps_this_call += 1
             if store is not None and len(buffer) >= chunk:
                 flush()
+                # a restart point starts without a kept factorization: the run resumed from it then takes the
+                # very same iterates as the uninterrupted run (modified Newton is path dependent)
+                getattr(scheme, "_kept", {}).clear()
             if callback is not None:
                 callback(int(ctrl["step"]), state.t, state.q, state.v)
             if verbose and _time.perf_counter() - last_print > 0.25:
@@ -286,23 +311,40 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     return _result(model, integrator, mem, history, store, timing, complete)
 
 
-def _control(h: float, iterations: int, adaptive: bool, dt: float, h_max: float, ctrl: dict) -> float:
+@dataclass(frozen=True)
+class StepControl:
+    """Time-step control of ``solve_dynamic``. Adaptive: halve (``cut``) after a step of >= ``hard`` Newton
+    iterations, grow by ``growth`` after ``streak`` steps in a row of <= ``easy`` iterations (up to max_dt). Fixed
+    steps: after cut-backs, return to dt by ``recover`` once ``streak`` steps in a row took <= ``recover_below``
+    iterations. The iterations are Newton's corrections (with modified Newton: with the kept factorization)."""
+
+    hard: int = 8
+    easy: int = 3
+    growth: float = 1.5
+    cut: float = 0.5
+    streak: int = 2
+    recover_below: int = 4
+    recover: float = 2.0
+
+
+def _control(h: float, iterations: int, adaptive: bool, dt: float, h_max: float, ctrl: dict,
+             c: StepControl = StepControl()) -> float:
     """Next step size: Newton-iteration-count control when adaptive; otherwise return to dt after cut-backs."""
     if adaptive:
-        if iterations >= 8:
+        if iterations >= c.hard:
             ctrl["easy"] = 0.0
-            return 0.5 * h
-        if iterations <= 3:
+            return c.cut * h
+        if iterations <= c.easy:
             ctrl["easy"] += 1
-            if ctrl["easy"] >= 2:
+            if ctrl["easy"] >= c.streak:
                 ctrl["easy"] = 0.0
-                return min(1.5 * h, h_max)
+                return min(c.growth * h, h_max)
         return h
-    if h < dt and iterations <= 4:
+    if h < dt and iterations <= c.recover_below:
         ctrl["easy"] += 1
-        if ctrl["easy"] >= 2:
+        if ctrl["easy"] >= c.streak:
             ctrl["easy"] = 0.0
-            return min(2.0 * h, dt)
+            return min(c.recover * h, dt)
     return h
 
 

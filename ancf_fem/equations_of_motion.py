@@ -6,7 +6,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .damping import KelvinVoigt, as_damping_list
-from .gram_energy import BlockAssembler, GramEnergy
+from .assembly import LinearSolver, Pattern, Reduction
+from .gram_energy import GramEnergy
 from .joints import BoundJoint, DrivenNode, joint_curvature
 from .quadrature import gauss3
 
@@ -50,8 +51,16 @@ class MotionSystem:
         self.free = cond.free[keep]
         # without linear constraints T is a selection of columns of the identity: reduce by slicing (cheaper)
         self.selection = bool(self.T.nnz == self.nz)
-        self.pattern = BlockAssembler([d.element_dofs for d in model._disc.values()], self.n)
-        self._build_reducer()
+        self.joints: list[BoundJoint] = []
+        for j in joints or ():
+            if not hasattr(j, "bind"):
+                raise ValueError(f"joints must be Spherical or Revolute objects, got {j!r}")
+            self.joints.append(j.bind(model))
+        # the model's element pattern; joints add their coordinate blocks (constraint Hessians live there)
+        dofs = [d.element_dofs for d in model._disc.values()] + [j.idx[None, :] for j in self.joints]
+        self.pattern = Pattern(dofs, self.n) if self.joints else model.pattern()
+        self.reduction = Reduction(self.pattern, self.T, self.free)
+        self.solver = LinearSolver(self.reduction.indptr, self.reduction.indices, self.nz)
         self.M = model.mass_matrix()
         self.M_data = self._data_or_fail(self.M, "mass matrix")
         self.Mz = self.reduce_matrix(self.M)
@@ -65,11 +74,6 @@ class MotionSystem:
         # a constant damping matrix (Rayleigh) enters the iteration matrix as pattern data, summed once
         consts = [d.force(np.zeros(self.n), np.zeros(self.n))[2] for d in self.damping if d.constant]
         self.C_data = sum(self._data_or_fail(C, "damping matrix") for C in consts) if consts else None
-        self.joints: list[BoundJoint] = []
-        for j in joints or ():
-            if not hasattr(j, "bind"):
-                raise ValueError(f"joints must be Spherical or Revolute objects, got {j!r}")
-            self.joints.append(j.bind(model))
         self.m = sum(j.m for j in self.joints)
         self.joints_linear = all(j.linear for j in self.joints)
 
@@ -97,25 +101,7 @@ class MotionSystem:
         return f[self.free] if self.selection else self.TT @ f
 
     def reduce_matrix(self, A) -> sp.csc_matrix:
-        A = sp.csr_matrix(A)
-        if self.selection:
-            return A[self.free][:, self.free].tocsc()
-        return (self.TT @ A @ self.T).tocsc()
-
-    def _build_reducer(self) -> None:
-        """Positions, in the element pattern's CSR data, of the entries of T^T A T and its CSC structure, for the
-        selection case: reducing a matrix is then one gather."""
-        self._reducer = None
-        if not self.selection:
-            return
-        col = -np.ones(self.n, dtype=np.int64)
-        col[self.free] = np.arange(self.nz)
-        r, c = self.pattern.rows_cols()
-        ri, ci = col[r], col[c]
-        keep = np.flatnonzero((ri >= 0) & (ci >= 0))
-        order = keep[np.lexsort((ri[keep], ci[keep]))]        # CSC: by column, then row
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(ci[order], minlength=self.nz))])
-        self._reducer = (order, ri[order].astype(np.int32), indptr.astype(np.int32))
+        return self.reduction.matrix(A).tocsc()
 
     def _data_or_fail(self, A, name: str) -> np.ndarray:
         d = self.pattern.data_of(A)
@@ -123,17 +109,14 @@ class MotionSystem:
             raise ValueError(f"the {name} has entries outside the element coupling pattern")
         return d
 
+    def iteration_data(self, data: np.ndarray, extra=None) -> np.ndarray:
+        """Data of T^T (A + extra) T on the reduced pattern for A given by its element-pattern data and an optional
+        sparse ``extra`` (load Jacobians, joint Hessians; on the element pattern)."""
+        return self.reduction.data_with(data, extra)
+
     def iteration_matrix(self, data: np.ndarray, extra=None) -> sp.csc_matrix:
-        """T^T (A + extra) T for A given by its element-pattern data (n,) and an optional sparse ``extra``."""
-        if self._reducer is not None:
-            order, indices, indptr = self._reducer
-            R = sp.csc_matrix((data[order], indices, indptr), shape=(self.nz, self.nz))
-        else:
-            R = self.reduce_matrix(sp.csr_matrix((data, self.pattern._indices, self.pattern._indptr),
-                                                 shape=(self.n, self.n)))
-        if extra is not None:
-            R = (R + self.reduce_matrix(extra)).tocsc()
-        return R
+        """T^T (A + extra) T as a CSC matrix (see ``iteration_data``)."""
+        return self.reduction.csr(self.iteration_data(data, extra)).tocsc()
 
     def pattern_data(self, A) -> tuple[np.ndarray | None, object]:
         """(pattern data, None) for a matrix on the element pattern (the tangent, gram Jacobians), else (None, A)."""

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 
 from . import kernel
@@ -56,55 +55,6 @@ def _kron_eye3(A: np.ndarray) -> np.ndarray:
     return out.reshape(n, 24, 24)
 
 
-class BlockAssembler:
-    """Scatter element blocks (nel, m, m) and vectors (nel, m) into global CSR / dense arrays with a fixed
-    sparsity pattern (built once; exact zeros are kept so the pattern never changes). Beams may differ in m
-    (element order); blocks and vectors then come concatenated flat in the same beam order."""
-
-    def __init__(self, element_dofs: list[np.ndarray], n: int) -> None:
-        self.n = n
-        self._flat = np.concatenate([d.reshape(-1) for d in element_dofs])
-        rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in element_dofs]).astype(np.int64)
-        cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in element_dofs]).astype(np.int64)
-        uniq, self._inverse = np.unique(rows * n + cols, return_inverse=True)
-        r, c = np.divmod(uniq, n)
-        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(r, minlength=n))])
-        self._indices = c.astype(np.int32)
-
-    @property
-    def nnz(self) -> int:
-        return self._indices.size
-
-    def rows_cols(self) -> tuple[np.ndarray, np.ndarray]:
-        """Row and column of every stored entry, in CSR order."""
-        return np.repeat(np.arange(self.n), np.diff(self._indptr)), self._indices
-
-    def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
-        data = np.bincount(self._inverse.reshape(-1), weights=blocks.reshape(-1), minlength=self._indices.size)
-        return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n, self.n))
-
-    def data_of(self, A) -> np.ndarray | None:
-        """The entries of A in this pattern's CSR order, or None when A has entries outside the pattern."""
-        A = sp.csr_matrix(A)
-        if A.shape != (self.n, self.n):
-            return None
-        if A.nnz == self._indices.size and np.array_equal(A.indptr, self._indptr) and \
-                np.array_equal(A.indices, self._indices):
-            return A.data                       # same pattern (the model's tangent is assembled alike)
-        C = A.tocoo()
-        key = C.row.astype(np.int64) * self.n + C.col
-        r, c = self.rows_cols()
-        pkey = r.astype(np.int64) * self.n + c
-        pos = np.searchsorted(pkey, key)
-        pos = np.minimum(pos, pkey.size - 1)
-        if pkey.size == 0 or np.any(pkey[pos] != key):
-            return None
-        return np.bincount(pos, weights=C.data, minlength=pkey.size)
-
-    def vector(self, local: np.ndarray) -> np.ndarray:
-        return np.bincount(self._flat, weights=local.reshape(-1), minlength=self.n)
-
-
 class GramEnergy:
     """Element-level contractions of the continuum energy of a model (elastic="continuum" only)."""
 
@@ -114,7 +64,7 @@ class GramEnergy:
             raise ValueError(f"GramEnergy needs the continuum energy (a quartic in q), got elastic={model.elastic!r}")
         # the model's own reference tensors (its quadrature, built once and shared with the statics)
         self.beams = [_BeamTensors(d.element_dofs, model.reference_tensors(d.beam)) for d in model._disc.values()]
-        self.assembler = BlockAssembler([bt.element_dofs for bt in self.beams], model.n)
+        self.assembler = model.pattern()            # the model's one element pattern (ancf_fem.assembly)
 
     def _groups(self):
         """(beam tensors, element slice, X, L, c0 per element, shared) per chunk of elements of one kind."""

@@ -10,6 +10,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .assembly import SingularMatrix
+from .newton import Evaluation, NewtonSettings, Problem, newton
 from .quadrature import gauss3
 
 INTEGRATORS = ("generalized-alpha", "hht", "newmark", "explicit", "energy-momentum")
@@ -56,11 +58,14 @@ class StepInfo:
     dW_diss: float = 0.0
 
 
-@dataclass
-class NewtonSettings:
-    tol: float = 1e-10       # increment tolerance, relative to the coordinate scale
-    rtol: float = 1e-8       # residual tolerance, relative to the force scale of the step
-    max_iter: int = 25
+def dynamic_settings(tol: float = 1e-8, xtol: float = 1e-10, max_iter: int = 25, reuse: bool = True,
+                     contraction: float = 0.25) -> NewtonSettings:
+    """The Newton policy of an implicit time step: residual tolerance ``tol`` (relative to the force scale of the
+    step), increment tolerance ``xtol`` (relative to the coordinate scale), no line search (a time step is cut
+    instead), no energy test, and modified Newton across steps (``reuse``: the iteration matrix of the last
+    refresh is kept while every iteration cuts the residual by ``contraction`` or better; see ``step_newton``)."""
+    return NewtonSettings(tol=tol, xtol=xtol, max_iter=max_iter, line_search=False, energy_tol=0.0, mixed=False,
+                          reuse=reuse, contraction=contraction)
 
 
 def alpha_parameters(integrator: str, rho_inf: float, beta: float | None = None,
@@ -101,63 +106,101 @@ class _Timer:
 
 
 def new_timing() -> dict:
-    return {"assembly": 0.0, "factorization": 0.0, "solve": 0.0}
+    return {"assembly": 0.0, "factorization": 0.0, "solve": 0.0, "factorizations": 0}
 
 
-def _saddle(A: sp.spmatrix, Bl, Gz, kappa: float) -> sp.csc_matrix:
-    if Gz is None or Gz.shape[0] == 0:
-        return A.tocsc()
-    return sp.bmat([[A, kappa * Bl], [kappa * Gz, None]], format="csc")
+class _Saddle:
+    """Factorization of the saddle-point matrix [[A, kappa B], [kappa G, 0]] of a step with joints (SuperLU)."""
+
+    kind = "saddle"
+
+    def __init__(self, S: sp.csc_matrix) -> None:
+        self.lu = spla.splu(S)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self.lu.solve(b)
 
 
-def newton(assemble, z: np.ndarray, lam: np.ndarray, settings: NewtonSettings, qscale: float, timing: dict):
-    """Newton's method on r(z, lam) = 0, g(z) = 0 with the exact tangent. ``assemble(z, lam, tangent)`` returns
-    (r, g, A, B_lam, G_z, force scale, extra). Multipliers are scaled by kappa (the mean iteration-matrix
-    diagonal) so that the saddle-point system stays well conditioned. Returns (z, lam, extra, ok, residuals)."""
-    nz = z.size
-    norms: list[float] = []
-    step = math.inf
-    floor = 0.0
-    kappa = 1.0
-    z, lam = z.copy(), lam.copy()
-    for it in range(settings.max_iter + 1):
-        probe = it > 0 and step <= settings.tol * qscale
-        with _Timer(timing, "assembly"):
-            r, g, A, Bl, Gz, fscale, extra = assemble(z, lam, not probe)
+class _StepProblem(Problem):
+    """One implicit time step for ``ancf_fem.newton``: x = (z, lam), r(z, lam) = 0 and g(z) = 0. ``assemble(z, lam,
+    tangent)`` returns (r, g, A, B_lam, G_z, force scale, extra) with A the reduced iteration-matrix data. The
+    multipliers are scaled by kappa (the mean iteration-matrix diagonal, fixed with each factorization) so that
+    the saddle-point system stays well conditioned."""
+
+    def __init__(self, sys, assemble, qscale: float, timing: dict, settings: NewtonSettings) -> None:
+        self.sys, self.assemble, self.qscale, self.timing, self.settings = sys, assemble, qscale, timing, settings
+        self.nz = sys.nz
+
+    def evaluate(self, x, tangent, step):
+        nz, sys = self.nz, self.sys
+        with _Timer(self.timing, "assembly"):
+            r, g, A, Bl, Gz, fscale, extra = self.assemble(x[:nz], x[nz:], tangent)
         rn = float(np.linalg.norm(r))
         gn = float(np.max(np.abs(g))) if g.size else 0.0
-        norms.append(rn)
-        if not (math.isfinite(rn) and math.isfinite(gn)):
-            return z, lam, extra, False, norms
-        if probe and rn <= max(settings.rtol * fscale, floor) and gn <= settings.tol * qscale:
-            return z, lam, extra, True, norms
-        if it == settings.max_iter:
-            break
-        if probe:                                     # small step but the residual is not there yet: need A
-            with _Timer(timing, "assembly"):
-                r, g, A, Bl, Gz, fscale, extra = assemble(z, lam, True)
-        if it == 0:
-            # round-off floor of the residual, eps |A| |q| (stiff slender beams cannot go below it)
-            rowsum = float(abs(A).sum(axis=1).max()) if A.nnz else 0.0
-            floor = 10.0 * np.finfo(float).eps * rowsum * qscale * math.sqrt(max(nz, 1))
-            diag = np.abs(A.diagonal())
-            kappa = float(np.mean(diag)) if diag.size and np.mean(diag) > 0 else 1.0
-        S = _saddle(A, Bl, Gz, kappa)
-        rhs = np.concatenate([-r, -kappa * g]) if g.size else -r
+        side_ok = gn <= self.settings.xtol * self.qscale
+        F, floor_scale = None, 0.0
+        if tangent and math.isfinite(rn) and math.isfinite(gn):
+            with _Timer(self.timing, "factorization"):
+                F = self._factor(A, Bl, Gz)
+            self.timing["factorizations"] += 1
+            rowsum = np.bincount(sys.reduction.rows, weights=np.abs(A), minlength=nz) if A.size else np.zeros(1)
+            floor_scale = float(rowsum.max()) * self.qscale
+        kappa = getattr(F, "kappa", 1.0) if F is not None else 1.0
+        self.g = g
+        norm = rn if math.isfinite(gn) else math.nan
+        return Evaluation(np.concatenate([r, g]) if g.size else r, norm, fscale, F, floor_scale, side_ok, extra)
+
+    def _factor(self, A, Bl, Gz):
+        sys = self.sys
+        diag = np.abs(sys.solver.diagonal(A))
+        kappa = float(np.mean(diag)) if diag.size and np.mean(diag) > 0 else 1.0
         try:
-            with _Timer(timing, "factorization"):
-                lu = spla.splu(S)
-            with _Timer(timing, "solve"):
-                dx = lu.solve(rhs)
-        except RuntimeError:                          # singular iteration matrix
-            return z, lam, extra, False, norms
-        if not np.all(np.isfinite(dx)):
-            return z, lam, extra, False, norms
-        z = z + dx[:nz]
-        if g.size:
-            lam = lam + kappa * dx[nz:]
-        step = float(np.max(np.abs(dx[:nz]))) if nz else 0.0
-    return z, lam, extra, False, norms
+            if Gz is None or Gz.shape[0] == 0:
+                F = sys.solver.factor(A)
+            else:
+                K = sys.reduction.csr(A)
+                F = _Saddle(sp.bmat([[K, kappa * Bl], [kappa * Gz, None]], format="csc"))
+        except (SingularMatrix, RuntimeError) as exc:
+            F = _FailedFactor(str(exc))
+        F.kappa = kappa
+        return F
+
+    def correction(self, x, ev, F):
+        nz = self.nz
+        kappa = getattr(F, "kappa", 1.0)
+        rhs = -ev.r.copy()
+        if rhs.size > nz:
+            rhs[nz:] *= kappa
+        with _Timer(self.timing, "solve"):
+            dx = F.solve(rhs)
+        if dx.size > nz:
+            dx[nz:] *= kappa
+        return dx
+
+    def size(self, dx):
+        return float(np.max(np.abs(dx[:self.nz]))) if self.nz else 0.0
+
+
+class _FailedFactor:
+    def __init__(self, message: str) -> None:
+        self.message = message
+
+    def solve(self, b):
+        raise SingularMatrix(self.message)
+
+
+def step_newton(sys, assemble, z, lam, settings: NewtonSettings, qscale: float, timing: dict, kept=None):
+    """Newton on one time step (``ancf_fem.newton``) from (z, lam). With ``settings.reuse`` (modified Newton) the
+    factorization ``kept`` of an earlier step with the same step size serves until an iteration contracts the
+    residual by less than ``settings.contraction``, which refreshes it at the current iterate; a step that fails on
+    a kept factorization is retried once with a fresh one. Returns (z, lam, extra, ok, residuals, factorization)."""
+    prob = _StepProblem(sys, assemble, qscale, timing, settings)
+    x0 = np.concatenate([z, lam])
+    res = newton(prob, x0, settings, qscale, kept)
+    if not res.converged and kept is not None:
+        res = newton(prob, x0, settings, qscale, None)
+    nz = sys.nz
+    return res.x[:nz], res.x[nz:], res.extra, res.converged, res.residuals, res.factorization
 
 
 # ---- initial state ----------------------------------------------------------------------------------------------
@@ -216,6 +259,7 @@ class NewmarkFamily:
     def __init__(self, sys, integrator: str, rho_inf: float, beta=None, gamma=None) -> None:
         self.sys = sys
         self.am, self.af, self.beta, self.gamma = alpha_parameters(integrator, rho_inf, beta, gamma)
+        self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
 
     def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
         sys, am, af, b, gm = self.sys, self.am, self.af, self.beta, self.gamma
@@ -230,7 +274,7 @@ class NewmarkFamily:
             zdd1 = (z1 - base) / (b * h * h)
             zd1 = s.zd + h * ((1.0 - gm) * s.zdd + gm * zdd1)
             q1, v1, acc1 = sys.expand(z1, c1), sys.expand(zd1, cd1), sys.expand(zdd1, cdd1)
-            U1, dU1, K1 = sys.model.internal(q1, 2 if tangent else 1)
+            U1, dU1, Kd = sys.model.internal_data(q1, 2 if tangent else 1)
             Q1, Qo1, dQ1 = sys.external(q1, tangent)
             fd1, Jq, Jv = sys.damping_force(q1, v1, tangent)
             g1, G1 = sys.constraints(q1)
@@ -242,8 +286,8 @@ class NewmarkFamily:
                            np.linalg.norm(sys.reduce_vector(Q1)) + np.linalg.norm(s.F) + np.linalg.norm(s.inertia))
             A = Bl = Gz = None
             if tangent:
-                Kd, extra_m = sys.pattern_data(K1)
-                data = cm * sys.M_data + (Kd if Kd is not None else 0.0)
+                extra_m = None
+                data = cm * sys.M_data + Kd
                 if Jq is not None:
                     data = data + Jq
                 if Jv is not None:
@@ -251,7 +295,7 @@ class NewmarkFamily:
                 for E in (None if dQ1 is None else -dQ1, sys.constraint_hessian(q1, lam1)):
                     if E is not None:
                         extra_m = E if extra_m is None else extra_m + E
-                A = sys.iteration_matrix(data, extra_m)
+                A = sys.iteration_data(data, extra_m)
                 if sys.m:
                     Gz = (G1 @ sys.T).tocsr()
                     Bl = Gz.T
@@ -259,7 +303,9 @@ class NewmarkFamily:
             return r, g1, A, Bl, Gz, fscale, extra
 
         z1 = s.z + h * s.zd + 0.5 * h * h * s.zdd        # constant-acceleration predictor
-        z1, lam1, extra, ok, norms = newton(assemble, z1, s.lam, settings, qscale, timing)
+        z1, lam1, extra, ok, norms, F = step_newton(sys, assemble, z1, s.lam, settings, qscale, timing,
+                                                    self._kept.get(h))
+        self._kept = {h: F} if ok and F is not None else {}
         info = StepInfo(len(norms) - 1, norms)
         if not ok:
             return None, info
@@ -287,6 +333,7 @@ class EnergyMomentum:
         if discrete_gradient == "gram" and sys.gram is None:
             raise ValueError("discrete_gradient='gram' needs the continuum energy; use 'average'")
         self.sys, self.kind = sys, discrete_gradient
+        self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
 
     def _gradient(self, q0, q1, tangent):
         if self.kind == "gram":
@@ -294,7 +341,7 @@ class EnergyMomentum:
         dq = q1 - q0
         dU, J = np.zeros_like(q0), None
         for s, w in zip(*gauss3()):
-            _, g, K = self.sys.model.internal(q0 + s * dq, 2 if tangent else 1)
+            _, g, K = self.sys.model.internal_data(q0 + s * dq, 2 if tangent else 1)
             dU += w * g
             if tangent:
                 J = (w * s) * K if J is None else J + (w * s) * K
@@ -322,7 +369,7 @@ class EnergyMomentum:
                            np.linalg.norm(sys.reduce_vector(0.5 * (s.Q + Q1))))
             A = Bl = Gz = None
             if tangent:
-                Jd, extra_m = sys.pattern_data(J)
+                Jd, extra_m = sys.pattern_data(J) if self.kind == "gram" else (J, None)
                 data = (2.0 / (h * h)) * sys.M_data + (Jd if Jd is not None else 0.0)
                 if Jq is not None:
                     data = data + 0.5 * Jq
@@ -331,14 +378,16 @@ class EnergyMomentum:
                 for E in (None if dQ1 is None else -0.5 * dQ1, Ha):
                     if E is not None:
                         extra_m = E if extra_m is None else extra_m + E
-                A = sys.iteration_matrix(data, extra_m)
+                A = sys.iteration_data(data, extra_m)
                 if sys.m:
                     Gz = (G1 @ sys.T).tocsr()
                     Bl = (Ga @ sys.T).tocsr().T
             return r, g1, A, Bl, Gz, fscale, (zd1, q1, v1, U1, Ff, Q1, Qo1, fd)
 
         z1 = s.z + h * s.zd + 0.5 * h * h * s.zdd
-        z1, lam1, extra, ok, norms = newton(assemble, z1, s.lam, settings, qscale, timing)
+        z1, lam1, extra, ok, norms, F = step_newton(sys, assemble, z1, s.lam, settings, qscale, timing,
+                                                    self._kept.get(h))
+        self._kept = {h: F} if ok and F is not None else {}
         info = StepInfo(len(norms) - 1, norms)
         if not ok:
             return None, info

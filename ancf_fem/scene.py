@@ -1061,8 +1061,9 @@ class _Outcome:
 
 def _convergence(history: list[dict]) -> dict:
     done = [h for h in history if h.get("converged")]
-    return {"steps": len(done), "attempts": len(history),
-            "iterations": int(sum(h.get("iterations", 0) for h in done)), "history": history}
+    per_step = [int(h.get("iterations", 0)) for h in done]
+    return {"steps": len(done), "attempts": len(history), "iterations": int(sum(per_step)),
+            "iterations_per_step": per_step, "history": history}
 
 
 def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str) -> dict[str, Path]:

@@ -56,8 +56,8 @@ def conservation(steps: int = 10_000, dt: float = 2e-3) -> None:
     nodes[:, 1] = np.stack([np.cos(th), 0 * th, np.sin(th)], 1)
     nodes[:, 3] = np.stack([-np.sin(th), 0 * th, np.cos(th)], 1)
     t0 = time.perf_counter()
-    sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator="energy-momentum", q0=q, v0=v, tol=1e-8,
-                           rtol=1e-6)
+    sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator="energy-momentum", q0=q, v0=v, tol=1e-6,
+                           xtol=1e-8)
     wall = time.perf_counter() - t0
     e, Lm, p = sim.energy["total"], sim.momentum["angular"], sim.momentum["linear"]
     print()

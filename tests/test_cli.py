@@ -63,6 +63,7 @@ def test_demo_prints_a_summary_against_the_elastica(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "[static] load" in out and "elastica" in out and "iterations" in out and "wall time" in out
+    assert "per step" in out and "(mean " in out                  # iterations per load step (issue 13)
 
 
 def test_check_passes_on_the_demo(capsys):

@@ -56,7 +56,7 @@ def free_beam_runs():
     for key, integrator, rho in (("em", "energy-momentum", 1.0), ("ga1", "generalized-alpha", 1.0),
                                  ("ga08", "generalized-alpha", 0.8)):
         runs[key] = af.solve_dynamic(model, t_end=2.0, dt=2e-3, integrator=integrator, rho_inf=rho, q0=q0, v0=v0,
-                                     tol=1e-8, rtol=1e-6)
+                                     tol=1e-6, xtol=1e-8)
     return runs
 
 

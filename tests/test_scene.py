@@ -399,6 +399,9 @@ def test_a_static_scene_never_builds_a_mass_matrix(tmp_path):
     assert not run.model.mass_assembled
     data = json.loads((tmp_path / "result.json").read_text())
     assert data["mass_matrix_assembled"] is False and "rotary_inertia" not in data["effects"]
+    conv = data["convergence"]                                   # iterations per load step (issue 13)
+    assert conv["iterations_per_step"] == [h["iterations"] for h in conv["history"] if h["converged"]]
+    assert len(conv["iterations_per_step"]) == conv["steps"] and sum(conv["iterations_per_step"]) == conv["iterations"]
 
 
 # ---- the elastica reference and progress --------------------------------------------------

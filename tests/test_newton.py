@@ -1,0 +1,130 @@
+"""The shared machinery: one assembler (pattern, condensation map, banded or sparse factorization), one Newton loop
+(settings, result, mixed-integration-point tangent, modified Newton) and the iteration counts it reaches."""
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import ancf_fem as af
+from ancf_fem.assembly import LinearSolver, Pattern, Reduction, SolverChoice
+from ancf_fem.newton import NewtonSettings
+
+STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+SECTION = af.Rectangle(width=0.01, height=0.01)
+EI = STEEL.E * SECTION.Iy
+
+
+def _cantilever(elastic="continuum", elements=16):
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), elements, SECTION, STEEL, name="arm")
+    model = af.Model([beam], elastic=elastic)
+    model.clamp(beam, "start")
+    return beam, model
+
+
+def test_reduction_equals_the_sparse_product_with_linear_constraints_at_an_angle():
+    # two beams joined rigidly at 90 degrees: the condensation T has coupled (non-selection) rows
+    a = af.Beam.straight((0, 0, 0), (1, 0, 0), 3, SECTION, STEEL, name="a")
+    b = af.Beam.straight((1, 0, 0), (1, 1, 0), 3, SECTION, STEEL, name="b")
+    model = af.Model([a, b])
+    model.clamp(a, "start")
+    model.connect(a, "end", b, "start")
+    cond = model.condensation()
+    red = model.reduction()
+    assert not red.selection
+    q = model.reference_state() + 1e-3 * np.random.default_rng(0).standard_normal(model.n)
+    K = model.tangent_stiffness(q)
+    exact = (cond.T.T @ K @ cond.T).toarray()
+    got = red.csr(red.data(model.pattern().data_of(K))).toarray()
+    assert np.abs(got - exact).max() <= 1e-12 * np.abs(exact).max()
+    f = np.arange(model.n, dtype=float)
+    assert np.allclose(red.vector(f), cond.T.T @ f)
+
+
+@pytest.mark.parametrize("kind", ["banded", "sparse"])
+def test_linear_solver_solves_and_reports_the_determinant_sign(kind):
+    rng = np.random.default_rng(3)
+    n = 40
+    A = sp.diags([rng.standard_normal(n - abs(k)) for k in range(-4, 5)], list(range(-4, 5))).tocsr()
+    solver = LinearSolver(A.indptr, A.indices, n, SolverChoice(band_fill=1e9 if kind == "banded" else 0.0))
+    assert solver.kind == kind and (kind == "sparse" or solver.kl == solver.ku == 4)
+    F = solver.factor(A.data.copy())
+    b = rng.standard_normal(n)
+    assert np.abs(A @ F.solve(b) - b).max() < 1e-10 * np.abs(b).max() * np.linalg.cond(A.toarray())
+    assert F.det_sign() == np.sign(np.linalg.det(A.toarray()))
+
+
+def test_a_chain_of_beams_is_factorized_banded_with_the_element_bandwidth():
+    _, model = _cantilever(elements=8)
+    solver = model.linear_solver()
+    assert solver.kind == "banded" and solver.kl == solver.ku == 23      # 24 coordinates per element - 1
+
+
+def test_pattern_scatters_blocks_like_a_dense_sum():
+    dofs = [np.array([[0, 1, 2], [2, 3, 4]])]
+    P = Pattern(dofs, 5)
+    blocks = np.arange(18.0).reshape(2, 3, 3)
+    dense = np.zeros((5, 5))
+    for e in range(2):
+        dense[np.ix_(dofs[0][e], dofs[0][e])] += blocks[e]
+    assert np.array_equal(P.matrix(blocks).toarray(), dense)
+    assert np.array_equal(P.vector(np.ones((2, 3))), [1, 1, 2, 1, 1])
+    assert P.data_of(sp.csr_matrix(np.eye(5))) is not None and P.data_of(sp.csr_matrix(np.ones((5, 5)))) is None
+
+
+def test_settings_validate_and_name_the_field():
+    with pytest.raises(ValueError, match="tol must be a finite positive number"):
+        NewtonSettings(tol=0.0)
+    with pytest.raises(ValueError, match="max_iter must be an integer >= 1"):
+        NewtonSettings(max_iter=0)
+    with pytest.raises(ValueError, match="xtol must be a positive number"):
+        NewtonSettings(xtol=-1.0)
+
+
+# ---- iterations per load step (issue 13): measured at 16 elements ---------------------------------------------------
+def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up_continuum():
+    # the mixed-integration-point tangent takes the zig-zag through axial residuals out of the iterations:
+    # measured 4.0 (elastica, 10 steps; 7.5 with the displacement tangent) and 5.0 (roll-up, 20 steps of 18 degrees;
+    # 6.0 at 10 steps, 11.6 with the displacement tangent)
+    beam, model = _cantilever()
+    model.force(beam, "end", (0, 0, -3.0 * EI))
+    res = af.solve_static(model, load_steps=10)
+    assert res.mean_iterations <= 5 and len(res.iterations_per_step) == 10
+    tip = res.position(beam, "end")
+    # REFERENCE.md section 2; 16 continuum elements are 5e-3 L off (the convergence study in RESULTS.md)
+    assert tip[0] == pytest.approx(1 - 0.2544202, abs=1e-2) and -tip[2] == pytest.approx(0.6032534, abs=1e-2)
+    plain = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed=False))
+    assert plain.mean_iterations >= res.mean_iterations + 2                   # measured 7.5
+    assert np.abs(plain.state - res.state).max() < 1e-9                        # the same solution
+
+    beam, model = _cantilever()
+    model.moment(beam, "end", (0, -2.0 * math.pi * EI, 0))
+    res = af.solve_static(model, load_steps=20)
+    assert res.mean_iterations <= 5 and len(res.iterations_per_step) == 20
+    assert np.linalg.norm(res.position(beam, "end")) < 0.2                     # closing into a circle (16 elements)
+
+
+def test_iterations_per_load_step_structural_elastica():
+    # the structural evaluator of this tree has no initial-stress matrix, so it iterates with the displacement
+    # tangent (measured 7.4 per step); with one (``stress_matrix``) the mixed correction applies (measured 5.5)
+    beam, model = _cantilever("structural")
+    model.force(beam, "end", (0, 0, -3.0 * EI))
+    res = af.solve_static(model, load_steps=10)
+    assert res.mean_iterations <= 8
+    assert res.position(beam, "end")[0] == pytest.approx(1 - 0.2544202, abs=2e-3)
+
+
+# ---- modified Newton in dynamics -------------------------------------------------------------------------------------
+def test_modified_newton_reaches_the_full_newton_states_with_fewer_factorizations():
+    beam = af.Beam.straight((0, 0, 0), (1.2, 0, 0), 8, af.GeneralSection(area=0.0018, Iy=1.215e-8, Iz=1.215e-8),
+                            af.Material(E=0.7e6, nu=0.0, rho=5540.0), name="rod")
+    model = af.Model([beam])
+    model.pin(beam, "start")
+    model.gravity((0, 0, -9.81))
+    kw = dict(t_end=0.05, dt=1e-3, integrator="generalized-alpha", tol=1e-10)
+    full = af.solve_dynamic(model, **kw)
+    kept = af.solve_dynamic(model, reuse=True, **kw)
+    assert kept.steps == full.steps == 50
+    tip = np.abs(kept.position("rod", "end") - full.position("rod", "end")).max()
+    assert tip < 1e-8 * 1.2
+    assert kept.timing["factorizations"] < 0.5 * full.timing["factorizations"]
