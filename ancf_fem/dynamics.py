@@ -48,6 +48,17 @@ class DynamicResult:
     def final_state(self) -> np.ndarray:
         return np.asarray(self.states[-1])
 
+    def section_forces(self, beam, s=None, step: int = -1, method: str = "stress"):
+        """Section forces of a beam at a recorded step (default: the last; ``ancf_fem.resultants``): the
+        elastic part only, without inertia or damping forces (``method`` 'nodal' is then not a balance)."""
+        from .resultants import section_forces
+        return section_forces(self.model, np.asarray(self.states[step]), beam, s, method)
+
+    def stress(self, beam, s=None, step: int = -1, points: int = 32):
+        """Fibre stresses on the surface of a beam at a recorded step (``ancf_fem.fibre_stress``)."""
+        from .fibre_stress import fibre_stresses
+        return fibre_stresses(self.section_forces(beam, s, step), self.model.beam(beam).section, points)
+
     def _columns(self, data, idx: np.ndarray) -> np.ndarray:
         return data.columns(idx) if isinstance(data, ArrayReader) else np.asarray(data)[:, idx]
 

@@ -15,6 +15,7 @@ from forms.mass import mass as mass_form, section_inertia
 
 from . import kernel
 from .constraints import Condensation, condense
+from .continuum_evaluator import ContinuumEvaluator
 from .element import NODAL_VECTORS, element_for
 from .geometry import Beam, _vector
 
@@ -220,7 +221,7 @@ class Model:
                 ref.positions = b.family.positions
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T], b.family.positions)
                 d.reference = ref
-                d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)
+                d.energy = ContinuumEvaluator(ref, b, sets, self.section_degree)
             else:
                 from .structural import structural_evaluator
                 d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms,

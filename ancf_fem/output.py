@@ -19,10 +19,12 @@ def stations(beam, per_element: int = 8) -> np.ndarray:
     return np.append(inner, s[-1])
 
 
-def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int = 32) -> BeamSamples:
+def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int = 32,
+           resultants: bool = True) -> BeamSamples:
     """The ANCF field of one beam at its stations, with point data for ParaView: displacement, section
     triad [t_s | n_s | b_s], shear measure v (eq. 18), axial stretch |r_x| - 1, Frenet curvature and
-    the objective twist rate relative to the reference."""
+    the objective twist rate relative to the reference; with ``resultants`` also the section forces and,
+    on the tube surface, the fibre stresses (``ancf_fem.resultants.sample_fields``)."""
     b = model.beam(beam)
     s = stations(b, per_element)
     qb, q0b = model.beam_state(q, b), b.reference_state()
@@ -40,9 +42,16 @@ def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int
         "curvature": np.nan_to_num(frenet.curvature),
         "twist_rate": twist,
     }
+    surface = {}
+    if resultants:
+        from .resultants import sample_fields
+        extra = sample_fields(model, q, b, s, outline_points)
+        if extra is not None:
+            data.update(extra[0])
+            surface = extra[1]
     return BeamSamples(name=b.name, s=s, r=f0["r"], r_y=f0["r_y"], r_z=f0["r_z"],
                        outline=b.section.outline(outline_points), point_data=data,
-                       displacement=f0["r"] - g0["r"])
+                       displacement=f0["r"] - g0["r"], surface_data=surface)
 
 
 def write_state(model, q: np.ndarray, directory, stem: str = "beam", per_element: int = 8) -> dict[str, Path]:

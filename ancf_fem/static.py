@@ -41,6 +41,16 @@ class StaticResult:
     def iterations(self) -> int:
         return sum(h["iterations"] for h in self.history if h["converged"])
 
+    def section_forces(self, beam, s=None, method: str = "stress"):
+        """Section forces N, Q2, Q3, T, M2, M3 of a beam in the final state (``ancf_fem.resultants``)."""
+        from .resultants import section_forces
+        return section_forces(self.model, self.state, beam, s, method)
+
+    def stress(self, beam, s=None, points: int = 32, method: str = "stress"):
+        """Fibre stresses on the surface of a beam in the final state (``ancf_fem.fibre_stress``)."""
+        from .fibre_stress import fibre_stresses
+        return fibre_stresses(self.section_forces(beam, s, method), self.model.beam(beam).section, points)
+
 
 def _residual(model, cond, z, lam):
     q = cond.expand(z, lam)

@@ -41,6 +41,7 @@ class BeamSamples:
     outline: np.ndarray  # (m, 2) section boundary (y, z), counter-clockwise
     point_data: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (n,), (n, k) or (n, a, b)
     displacement: np.ndarray | None = None  # (n, 3) centre-line displacement
+    surface_data: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (n, m): per outline point (tubes)
 
     def __post_init__(self) -> None:
         self.s = np.asarray(self.s, dtype=float)
@@ -78,6 +79,17 @@ class BeamSamples:
                 )
             checked[key] = arr
         self.point_data = checked
+
+        surface: dict[str, np.ndarray] = {}
+        for key, value in self.surface_data.items():
+            if key in _RESERVED_FIELDS or key in checked:
+                raise ValueError(f"{self.name}: surface_data name {key!r} is reserved or already point data")
+            arr = np.asarray(value, dtype=float)
+            if arr.shape != (n, self.outline.shape[0]):
+                raise ValueError(f"{self.name}: surface_data[{key!r}] must have shape (n, m) = "
+                                 f"({n}, {self.outline.shape[0]}), got {arr.shape}")
+            surface[key] = arr
+        self.surface_data = surface
 
         arrays = [self.s, self.r, self.r_y, self.r_z, self.outline]
         if self.displacement is not None:
@@ -156,6 +168,9 @@ def tube_mesh(samples: BeamSamples) -> meshio.Mesh:
         key: np.ascontiguousarray(np.concatenate([np.repeat(value, m, axis=0), value[[0, -1]]], axis=0))
         for key, value in _station_fields(samples).items()
     }
+    # fields on the surface: one value per outline point; a cap centre takes the mean of its station's outline
+    for key, value in samples.surface_data.items():
+        point_data[key] = np.ascontiguousarray(np.concatenate([value.reshape(-1), value[[0, -1]].mean(axis=1)]))
     return meshio.Mesh(
         points,
         [("quad", quads.astype(np.int64)), ("triangle", triangles.astype(np.int64))],

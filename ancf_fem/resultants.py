@@ -1,0 +1,226 @@
+"""Section forces along a beam from the energy that ran: N, Q2, Q3, T, M2, M3 on the current section triad
+(t_s, n_s, b_s), from each element evaluator's ``section_forces`` (``ancf_fem.continuum_evaluator`` for
+the continuum model, the structural and cable evaluators for theirs).
+
+Sign convention: the force and moment that the part of the beam at larger s exerts on the part at smaller s,
+the moment about the current centre-line point. So N > 0 is tension, and at a cut of a structure in
+equilibrium (f, m) equal the loads on the part beyond the cut, sum F_k and sum (x_k - r(s)) x F_k + M_k.
+Q2, M2 act along / about n_s (the section y axis), Q3, M3 along / about b_s (z), T about t_s.
+
+Units are those of the model's input: force and force x length (``UNITS``); a scene with a declared unit
+system names them (``unit_names``)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: the six resultants in the order of the evaluator interface
+NAMES = ("N", "Q2", "Q3", "T", "M2", "M3")
+UNITS = {"s": "length", "N": "force", "Q2": "force", "Q3": "force", "T": "force*length",
+         "M2": "force*length", "M3": "force*length", "force": "force", "moment": "force*length"}
+_SYSTEMS = {"SI": {"length": "m", "force": "N", "force*length": "N m", "stress": "Pa"},
+            "mm-N-t-s": {"length": "mm", "force": "N", "force*length": "N mm", "stress": "MPa"}}
+
+
+def unit_names(system: str | None, units: dict[str, str]) -> dict[str, str]:
+    """The units dict with the names of a declared unit system ('SI', 'mm-N-t-s'); unchanged for None."""
+    names = _SYSTEMS.get(system or "", {})
+    return {k: names.get(v, v) for k, v in units.items()}
+
+
+@dataclass
+class SectionForces:
+    """Resultants of one beam at reference arc lengths ``s`` (m,): N, Q2, Q3, T, M2, M3 (m,) each, the
+    section triad ``frame`` (m, 3, 3) (columns t_s, n_s, b_s in global axes) and the same force and moment
+    as global vectors ``force``, ``moment`` (m, 3). ``units`` names the unit of every array."""
+
+    beam: str
+    s: np.ndarray
+    N: np.ndarray
+    Q2: np.ndarray
+    Q3: np.ndarray
+    T: np.ndarray
+    M2: np.ndarray
+    M3: np.ndarray
+    frame: np.ndarray
+    elastic: str = ""
+
+    @property
+    def units(self) -> dict[str, str]:
+        return dict(UNITS)
+
+    @property
+    def values(self) -> np.ndarray:
+        """(m, 6) in the order N, Q2, Q3, T, M2, M3."""
+        return np.stack([getattr(self, k) for k in NAMES], axis=-1)
+
+    @property
+    def force(self) -> np.ndarray:
+        return np.einsum("mij,mj->mi", self.frame, self.values[:, :3])
+
+    @property
+    def moment(self) -> np.ndarray:
+        return np.einsum("mij,mj->mi", self.frame, self.values[:, 3:])
+
+    @property
+    def shear_force(self) -> np.ndarray:
+        """|Q| = sqrt(Q2^2 + Q3^2)."""
+        return np.hypot(self.Q2, self.Q3)
+
+    @property
+    def bending_moment(self) -> np.ndarray:
+        """|M_b| = sqrt(M2^2 + M3^2)."""
+        return np.hypot(self.M2, self.M3)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in NAMES + ("s", "force", "moment"):
+            raise KeyError(f"section forces hold {NAMES + ('s', 'force', 'moment')}, not {name!r}")
+        return getattr(self, name)
+
+    def as_dict(self) -> dict:
+        """Plain arrays by name (result.json)."""
+        return {"s": self.s, **{k: getattr(self, k) for k in NAMES}, "units": self.units}
+
+
+def evaluator_section_forces(model, beam, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
+    """The beam's evaluator's ``section_forces(qe, xi)``; NotImplementedError naming the model if it has none."""
+    d = model._disc[model.beam(beam).name]
+    ev = model._energy(d)
+    fn = getattr(ev, "section_forces", None)
+    if fn is None:
+        raise NotImplementedError(f"section forces: the element evaluator of elastic model {model.elastic!r} "
+                                  f"(beam {d.beam.name!r}) has no section_forces")
+    return fn(qe, xi)
+
+
+def default_stations(beam, per_element: int = 2) -> np.ndarray:
+    """Default arc lengths: the nodes and ``per_element - 1`` equally spaced points inside each element."""
+    s = beam.s_nodes
+    inner = (s[:-1, None] + np.outer(np.diff(s), np.arange(per_element) / per_element)).ravel()
+    return np.append(inner, s[-1])
+
+
+METHODS = ("stress", "nodal")
+
+
+def section_forces(model, q: np.ndarray, beam, s=None, method: str = "stress") -> SectionForces:
+    """Section forces of a beam in state q.
+
+    ``method`` "stress" (constitutive): the element evaluator's ``section_forces`` at reference arc lengths
+    ``s`` ('start', 'end' or numbers; None: the nodes and the element midpoints); a point on a node takes the
+    element that starts there (the last element at the end), as these are element-wise fields, not continuous
+    across nodes. "nodal" (equilibrium): ``nodal_section_forces`` at the nodes (``s`` must be None)."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "nodal":
+        if s is not None:
+            raise ValueError("method='nodal' gives the section forces at the nodes: pass s=None")
+        return nodal_section_forces(model, q, beam)
+    b = model.beam(beam)
+    if s is None:
+        s_arr = default_stations(b)
+    else:
+        s_arr = np.array([b.arc_length(v, "s") for v in np.atleast_1d(np.asarray(s, dtype=object))], dtype=float)
+    q = model._check_state(q)
+    d = model._disc[b.name]
+    e, xi, _ = b.locate(s_arr)
+    qe = np.asarray(q)[d.element_dofs]
+    # one evaluator call per distinct local coordinate (a uniform sampling has a few)
+    keys, inverse = np.unique(np.round(xi, 14), return_inverse=True)
+    F6, A = evaluator_section_forces(model, b, qe, keys)
+    F = F6[e, inverse.reshape(-1)]
+    frame = A[e, inverse.reshape(-1)]
+    return SectionForces(b.name, s_arr, *(F[:, k].copy() for k in range(6)), frame=frame, elastic=model.elastic)
+
+
+def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The model's external generalized loads of each element of a beam, (nel, nd): distributed (gravity and
+    line loads, the consistent vectors of ``forms.loads``) plus the point forces and moments, each in the
+    element ``Beam.shape_at`` assigns it to; and, separately, the point loads sitting on the beam's end node
+    (their part of the first array), (nd,)."""
+    from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
+
+    b = model.beam(beam)
+    d = model._disc[b.name]
+    fam = b.family
+    nel = b.elements
+    f = np.zeros((nel, fam.element_dofs))
+    if model._gravity is not None:
+        f += gravity_form(b.section, b.material.rho, model._gravity).elemental(
+            d.basis, q0=d.basis.interpolate(b.reference_state())).tolocal()
+    for lb, qv in model._line_loads:
+        if lb is b:
+            f += line_load(qv).elemental(d.basis).tolocal()
+    at_end = np.zeros(fam.element_dofs)
+    qb = model.beam_state(q, b)
+    for p in model._point_loads:
+        if p.beam is not b:
+            continue
+        dofs, N = b.shape_at(p.s, 0)
+        e = int(dofs[0, 0] // fam.per_node)
+        if p.moment:
+            _, dN = b.shape_at(p.s, 1)
+            Qm, _ = point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), qb[dofs[0]].reshape(fam.ns, 3))
+            fe = Qm.ravel()
+        else:
+            w = point_force_weights(N, fam.scalar_columns(), p.y, p.z)[0]
+            fe = np.outer(w, p.vector).ravel()
+        f[e] += fe
+        if abs(p.s - b.s_nodes[-1]) <= 1e-12 * b.length:
+            at_end += fe
+    return f, at_end
+
+
+def _moment_of(v: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Moment sum_k v_k x g_k of generalized forces g on the gradient vectors v (their virtual work under a
+    rigid rotation), (..., nvec, 3) without the position vector."""
+    return np.sum(np.cross(v[..., 1:, :], g[..., 1:, :]), axis=-2)
+
+
+def nodal_section_forces(model, q: np.ndarray, beam) -> SectionForces:
+    """Section forces at the nodes of a beam by equilibrium of the elements (member end forces): the force
+    and moment (about the node) that the part beyond node i exerts through the node, from the generalized
+    internal force of the element starting there minus its own external load, -(dU_e/dq_A - f_e,A); at the
+    end node, the element ending there, dU_e/dq_B - f_e,B plus the point loads on the end. Loads at a node
+    count as beyond the cut. This is exact statics of the discrete model for any element energy (its
+    translation and rotation invariance): at every node the values balance the loads beyond, in the
+    deformed configuration, to the solver's tolerance."""
+    b = model.beam(beam)
+    q = model._check_state(q)
+    d = model._disc[b.name]
+    fam = b.family
+    qe = np.asarray(q)[d.element_dofs]
+    _, R, _ = model._energy(d)(qe, 1)
+    f, at_end = element_loads(model, b, q)
+    g = (R - f).reshape(b.elements, 2, fam.nvec, 3)           # (element, node A/B, vector, component)
+    v = qe.reshape(b.elements, 2, fam.nvec, 3)
+    end = g[-1, 1] + at_end.reshape(2, fam.nvec, 3)[1]
+    force = np.concatenate([-g[:, 0, 0], end[None, 0]])
+    moment = np.concatenate([-_moment_of(v[:, 0], g[:, 0]), _moment_of(v[-1, 1], end)[None]])
+    from .continuum_evaluator import frame_matrix
+    nodes = np.asarray(q)[d.offset:d.offset + b.ndofs].reshape(b.nodes, fam.nvec, 3)
+    frame = frame_matrix(nodes[:, fam.index("r_y")], nodes[:, fam.index("r_z")])
+    F = np.concatenate([np.einsum("mki,mk->mi", frame, force), np.einsum("mki,mk->mi", frame, moment)], axis=1)
+    return SectionForces(b.name, b.s_nodes.copy(), *(F[:, k].copy() for k in range(6)), frame=frame,
+                         elastic=model.elastic)
+
+
+def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int = 32):
+    """VTK fields at stations s of a beam: (line fields (n,) or (n, 3), surface fields (n, outline_points)),
+    or None where the elastic model's evaluator has no section forces. Line: axial_force, shear_force (|Q|)
+    with shear_force_n, shear_force_b (Q2, Q3), torque, bending_moment (|M_b|) with bending_moment_n,
+    bending_moment_b (M2, M3), section_force and section_moment (global vectors), von_mises_max; surface:
+    axial_stress, shear_stress, von_mises."""
+    from .fibre_stress import fibre_stresses
+
+    try:
+        sf = section_forces(model, q, beam, s)
+    except NotImplementedError:
+        return None
+    st = fibre_stresses(sf, model.beam(beam).section, outline_points)
+    line = {"axial_force": sf.N, "shear_force": sf.shear_force, "shear_force_n": sf.Q2, "shear_force_b": sf.Q3,
+            "torque": sf.T, "bending_moment": sf.bending_moment, "bending_moment_n": sf.M2,
+            "bending_moment_b": sf.M3, "section_force": sf.force, "section_moment": sf.moment,
+            "von_mises_max": st.von_mises_max}
+    return line, {"axial_stress": st.axial, "shear_stress": st.shear, "von_mises": st.von_mises}
