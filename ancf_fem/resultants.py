@@ -12,6 +12,7 @@ system names them (``unit_names``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -224,3 +225,67 @@ def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int
             "bending_moment_b": sf.M3, "section_force": sf.force, "section_moment": sf.moment,
             "von_mises_max": st.von_mises_max}
     return line, {"axial_stress": st.axial, "shear_stress": st.shear, "von_mises": st.von_mises}
+
+
+def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | None = None) -> dict | None:
+    """The section forces and peak fibre stresses of a beam for result.json: arrays at the nodes and element
+    midpoints (method 'stress'), with their units, and the nodal equilibrium values (method 'nodal', same
+    units); None where the elastic model's evaluator has no section forces."""
+    from .fibre_stress import fibre_stresses
+
+    b = model.beam(beam)
+    try:
+        sf = section_forces(model, q, b, default_stations(b, per_element))
+    except NotImplementedError:
+        return None
+    st = fibre_stresses(sf, b.section)
+    stress_units = unit_names(units, {"axial_max": "stress", "shear_max": "stress", "von_mises_max": "stress"})
+    return {"section_forces": {**{k: v for k, v in sf.as_dict().items() if k != "units"},
+                               "units": unit_names(units, {k: UNITS[k] for k in ("s",) + NAMES})},
+            "section_forces_nodal": {k: v for k, v in nodal_section_forces(model, q, b).as_dict().items() if k != "units"},
+            "stress": {"s": sf.s, "axial_max": st.axial_max, "shear_max": st.shear_max,
+                       "von_mises_max": st.von_mises_max, "units": stress_units}}
+
+
+def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None = None, per_element: int = 8):
+    """PNG of the section forces of every beam against s (matplotlib, off-screen, written whole): one panel
+    for the forces N, Q2, Q3 and one for the moments T, M2, M3; None where no beam has section forces."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .atomic import atomic_path
+
+    data = []
+    for b in model.beams:
+        try:
+            data.append((b.name, section_forces(model, q, b, default_stations(b, per_element))))
+        except NotImplementedError:
+            continue
+    if not data:
+        return None
+    u = unit_names(units, UNITS)
+    fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
+    styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
+    for name, sf in data:
+        label = f"{name}: " if len(data) > 1 else ""
+        nodal = nodal_section_forces(model, q, name)
+        for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
+            for k in keys:
+                (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")
+                ax.plot(nodal.s, nodal[k], "o", ms=3, color=line.get_color())
+    ax_f.set_ylabel(f"force [{u['N']}]")
+    ax_m.set_ylabel(f"moment [{u['M2']}]")
+    ax_m.set_xlabel(f"s [{u['s']}]")
+    for ax in (ax_f, ax_m):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=3)
+    fig.suptitle(f"{title or 'section forces'}\nlines: from the stresses; dots: nodal equilibrium (member end forces)",
+                 fontsize=10)
+    target = Path(path)
+    try:
+        with atomic_path(target, suffix=".tmp.png") as tmp:
+            fig.savefig(tmp, dpi=100, format="png")
+    finally:
+        plt.close(fig)
+    return target

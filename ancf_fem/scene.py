@@ -824,7 +824,7 @@ class Scene:
                         wall_time_s={"solve": time.perf_counter() - t0, "total": time.perf_counter() - t0})
             if exc.state is not None and np.all(np.isfinite(exc.state)):
                 # keep what was computed: the last converged state, its load factor, and its tubes
-                data["beams"] = _beam_entries(model, exc.state)
+                data["beams"] = _beam_entries(model, exc.state, self.units)
                 data["load_factors"] = [h["load_factor"] for h in exc.history if h.get("converged")]
                 if self.output.vtk:
                     data["files"] = {k: str(v) for k, v in
@@ -838,7 +838,7 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = _beam_entries(model, outcome.state)
+        data["beams"] = _beam_entries(model, outcome.state, self.units)
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -959,11 +959,14 @@ def _connect(model: Model, s: Support, path: str) -> None:
         _fail(f"{path}.{key}", getattr(s, key), str(err))
 
 
-def _beam_entries(model: Model, q: np.ndarray) -> dict:
-    """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends."""
+def _beam_entries(model: Model, q: np.ndarray, units: str | None = None) -> dict:
+    """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends, and
+    (where the elastic model provides them) the section forces and peak fibre stresses along it."""
+    from .resultants import json_entry
     return {b.name: {"elements": b.elements, "length": b.length,
                      "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
-                     "start": model.position(q, b, "start"), "end": model.position(q, b, "end")}
+                     "start": model.position(q, b, "start"), "end": model.position(q, b, "end"),
+                     **(json_entry(model, q, b, units=units) or {})}
             for b in model.beams}
 
 
@@ -1094,8 +1097,17 @@ def _run_static(scene: Scene, model: Model, solver, params: dict, progress: Prog
                 verbose=progress.active, stream=progress)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
-    return _Outcome(res, res.state, data, res.history,
-                    lambda s, m, d: _state_files(s, m, res.state, d, title))
+
+    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+        files = _state_files(s, m, res.state, d, title)
+        if s.output.png:
+            from .resultants import plot as plot_resultants
+            p = plot_resultants(m, res.state, d / f"{s.output.stem}_section_forces.png", title, s.units)
+            if p is not None:
+                files["section_forces_png"] = p
+        return files
+
+    return _Outcome(res, res.state, data, res.history, write)
 
 
 def _run_arclength(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:

@@ -1,0 +1,295 @@
+"""Section forces and fibre stresses (ancf_fem.resultants, ancf_fem.fibre_stress, the evaluators'
+section_forces) against closed forms of small-load statics and exact statics of the deformed configuration.
+
+Closed forms (small loads, reference geometry; the part beyond a cut carries the loads F_k at x_k, so the
+section force is sum F_k and the moment about the centre-line point r(s) is sum (x_k - r(s)) x F_k):
+- cantilever along +x with a tip force P along y: Q2 = P, M3 = P (L - s); along z: Q3 = P, M2 = -P (L - s);
+- tip torque M_t about x: T = M_t; axial tip force P: N = P;
+- quarter ring of radius R, clamped at phi = 0, free at phi = pi/2 (centre at the origin, in the xy plane,
+  r(phi) = R (cos phi, sin phi, 0), t = (-sin phi, cos phi, 0), b = z): an end force H along +x gives about
+  b the moment ((0, R) - r(phi)) x (H, 0) = -H R (1 - sin phi); a force V along -y gives -V R cos phi... with
+  (x_end - x) = -R cos phi, (y_end - y) = R (1 - sin phi): M_b = -R cos phi F_y - R (1 - sin phi) F_x.
+"""
+import numpy as np
+import pytest
+
+import ancf_fem as af
+from ancf_fem.fibre_stress import fibre_stresses, shear_stress
+from ancf_fem.resultants import nodal_section_forces, section_forces
+
+STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+SEC = af.Rectangle(0.02, 0.03)          # width along y, height along z: the two planes differ
+L = 1.0
+NE = 16
+ELASTIC = ("continuum", "structural")
+
+
+def stress_forces(model, q, beam, s):
+    """Section forces by the evaluator; skipped, naming why, while the structural evaluator on main has none."""
+    try:
+        return section_forces(model, q, beam, s)
+    except NotImplementedError as exc:
+        pytest.skip(f"not on main yet: {exc}")
+
+
+def cantilever(elastic, load, value, ne=NE, steps=1):
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], ne, SEC, STEEL)
+    m = af.Model(b, elastic=elastic)
+    m.clamp(b, "start")
+    if load == "force":
+        m.force(b, "end", value)
+    else:
+        m.moment(b, "end", value)
+    return b, m, af.solve_static(m, steps)
+
+
+def midpoints(b):
+    return b.s_nodes[:-1] + 0.5 * np.diff(b.s_nodes)
+
+
+@pytest.mark.parametrize("elastic", ELASTIC)
+@pytest.mark.parametrize("plane", ("y", "z"))
+def test_cantilever_tip_force_shear_and_moment(elastic, plane):
+    # small load: tip rotation P L^2 / (2 E I) about 1e-6, so the frame turns by less than 1e-5
+    P = 0.01
+    F = np.array([0.0, P, 0.0]) if plane == "y" else np.array([0.0, 0.0, P])
+    b, m, res = cantilever(elastic, "force", F)
+    s = midpoints(b)
+    sf = stress_forces(m, res.state, b, s)
+    Q, M = (sf.Q2, sf.M3) if plane == "y" else (sf.Q3, -sf.M2)
+    assert np.max(np.abs(Q - P)) < 1e-3 * P
+    assert np.max(np.abs(M - P * (L - s))) < 1e-3 * P * L
+    assert np.max(np.abs(sf.N)) < 1e-3 * P
+    # the other plane and the torque carry nothing
+    other = (sf.Q3, sf.M2) if plane == "y" else (sf.Q2, sf.M3)
+    assert np.max(np.abs(other[0])) < 1e-6 * P and np.max(np.abs(other[1])) < 1e-6 * P * L
+    assert np.max(np.abs(sf.T)) < 1e-6 * P * L
+    # the nodal (equilibrium) values hold at every node, for any element energy
+    nd = res.section_forces(b, method="nodal")
+    Qn, Mn = (nd.Q2, nd.M3) if plane == "y" else (nd.Q3, -nd.M2)
+    assert np.max(np.abs(Qn - P)) < 1e-6 * P
+    assert np.max(np.abs(Mn - P * (L - nd.s))) < 1e-6 * P * L
+
+
+@pytest.mark.parametrize("elastic", ELASTIC)
+def test_tip_torque(elastic):
+    Mt = 0.01
+    b, m, res = cantilever(elastic, "moment", [Mt, 0.0, 0.0])
+    sf = stress_forces(m, res.state, b, midpoints(b))
+    assert np.max(np.abs(sf.T - Mt)) < 1e-3 * Mt
+    assert np.max(np.abs(sf.values[:, [0, 1, 2, 4, 5]])) < 1e-6 * Mt / SEC.width
+    nd = res.section_forces(b, method="nodal")
+    assert np.max(np.abs(nd.T - Mt)) < 1e-9 * Mt
+
+
+@pytest.mark.parametrize("elastic", ELASTIC)
+def test_axial_force(elastic):
+    P = 1000.0
+    b, m, res = cantilever(elastic, "force", [P, 0.0, 0.0])
+    sf = stress_forces(m, res.state, b, None)      # the nodes and midpoints
+    assert np.max(np.abs(sf.N - P)) < 1e-3 * P
+    assert np.max(np.abs(sf.values[:, 1:])) < 1e-6 * P
+    st = res.stress(b)
+    # N / A everywhere on the surface, no shear
+    assert np.max(np.abs(st.axial - P / SEC.area)) < 1e-3 * P / SEC.area
+    assert np.max(st.shear) < 1e-6 * P / SEC.area
+    assert np.allclose(st.von_mises, np.abs(st.axial))
+
+
+def quarter_ring(elastic, F, ne):
+    b = af.Beam.arc([0, 0, 0], 1.0, 0.0, np.pi / 2, ne, SEC, STEEL)
+    m = af.Model(b, elastic=elastic)
+    m.clamp(b, "start")
+    m.force(b, "end", F)
+    return b, m, af.solve_static(m, 1)
+
+
+def ring_closed_form(F, s, R=1.0):
+    """M_b, N, Q2 at arc lengths s of the quarter ring (module docstring), t = (-sin, cos, 0), n = (-cos, -sin, 0)."""
+    phi = s / R
+    Mb = -R * np.cos(phi) * F[1] - R * (1.0 - np.sin(phi)) * F[0]
+    return Mb, -np.sin(phi) * F[0] + np.cos(phi) * F[1], -np.cos(phi) * F[0] - np.sin(phi) * F[1]
+
+
+@pytest.mark.parametrize("elastic", ELASTIC)
+@pytest.mark.parametrize("F", ([1.0, 0.0, 0.0], [0.0, -1.0, 0.0]), ids=("horizontal", "vertical"))
+def test_quarter_ring_end_load_nodal(elastic, F):
+    F = 0.01 * np.array(F)
+    b, m, res = quarter_ring(elastic, F, NE)
+    nd = res.section_forces(b, method="nodal")
+    Mb, N, Q2 = ring_closed_form(F, nd.s)
+    assert np.max(np.abs(nd.M3 - Mb)) < 1e-3 * 0.01
+    assert np.max(np.abs(nd.N - N)) < 1e-3 * 0.01
+    assert np.max(np.abs(nd.Q2 - Q2)) < 1e-3 * 0.01
+
+
+@pytest.mark.parametrize("elastic", ELASTIC)
+def test_quarter_ring_end_load_stresses(elastic):
+    """The constitutive resultants of the curved elements at their midpoints converge fast but from far:
+    continuum, largest moment error / (F R) measured 1.5e-2 (16 elements), 1.3e-3 (32), 1.2e-4 (64); the
+    first element, next to the continuum clamp (r_x free), carries a boundary layer (N: 2.5e-3 at 64)."""
+    F = np.array([0.01, 0.0, 0.0])
+    b, m, res = quarter_ring(elastic, F, 64)
+    s = midpoints(b)
+    sf = stress_forces(m, res.state, b, s)
+    Mb, N, Q2 = ring_closed_form(F, s)
+    for got, want in ((sf.M3, Mb), (sf.N, N), (sf.Q2, Q2)):
+        assert np.max(np.abs(got - want)[1:]) < 1e-3 * 0.01
+        assert abs(got[0] - want[0]) < 5e-3 * 0.01
+
+
+def loads_beyond(model, q, b, s, loads, line=None):
+    """Force and moment about r(s) of the loads on the part beyond s (s_k >= s), in the deformed state:
+    loads (s_k, F_k, M_k, y_k, z_k); line = constant q on the whole beam (straight), integrated by Gauss."""
+    r = model.position(q, b, s)
+    f, mom = np.zeros(3), np.zeros(3)
+    for sk, Fk, Mk, yk, zk in loads:
+        if sk >= s - 1e-12:
+            x = model.position(q, b, sk, yk, zk)
+            f += Fk
+            mom += np.cross(x - r, Fk) + Mk
+    if line is not None and s < b.length:
+        x, w = np.polynomial.legendre.leggauss(40)
+        for xi, wi in zip(0.5 * (x + 1.0), 0.5 * w):
+            si = s + (b.length - s) * xi
+            f += wi * (b.length - s) * line
+            mom += wi * (b.length - s) * np.cross(model.position(q, b, si) - r, line)
+    return f, mom
+
+
+@pytest.mark.parametrize("elastic", ELASTIC)
+def test_cuts_balance_the_loads_beyond_in_large_deflection(elastic):
+    """Exact statics of the part beyond every nodal cut, in the deformed configuration, with forces at the
+    tip and inside (with an offset from the centre line), a dead tip moment and a line load; large rotation
+    (tip load alpha = P L^2 / EI = 2 about y and a comparable out-of-plane part)."""
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], 8, SEC, STEEL)
+    m = af.Model(b, elastic=elastic)
+    m.clamp(b, "start")
+    EI = STEEL.E * SEC.Iz
+    P = 2.0 * EI / L**2
+    Ft, Mt, Fi, qline = np.array([0.0, P, 0.3 * P]), np.array([0.1 * P * L, 0.0, 0.0]), \
+        np.array([0.2 * P, -0.2 * P, 0.1 * P]), np.array([0.0, 0.0, -0.5 * P / L])
+    m.force(b, "end", Ft)
+    m.moment(b, "end", Mt)
+    m.force(b, 0.625, Fi, y=0.005, z=-0.01)     # a node: s = 5 L / 8
+    m.line_load(b, qline)
+    res = af.solve_static(m, 20)
+    q = res.state
+    assert np.linalg.norm(res.displacement(b, "end")) > 0.3 * L          # large deflection indeed
+    loads = [(L, Ft, Mt, 0.0, 0.0), (0.625, Fi, np.zeros(3), 0.005, -0.01)]
+    nd = nodal_section_forces(m, q, b)
+    scale = np.linalg.norm(Ft)
+    for i, s in enumerate(nd.s):
+        f, mom = loads_beyond(m, q, b, s, loads, qline)
+        assert np.linalg.norm(nd.force[i] - f) < 1e-6 * scale, i
+        assert np.linalg.norm(nd.moment[i] - mom) < 1e-6 * scale * L, i
+        # the components are those vectors on the section triad
+        assert np.allclose(nd.frame[i].T @ f, nd.values[i, :3], atol=1e-6 * scale)
+
+
+def test_continuum_stresses_balance_a_cut_to_the_discretization_error():
+    """The constitutive resultants of the continuum model at the element midpoints balance the loads beyond,
+    in the deformed configuration, to the discretization error: measured 4e-2 (force) at 16 elements for
+    alpha = 2 near the clamp and 1.6e-2 at 32 -> this is what the nodal values are for; within 1e-3 with
+    a small load."""
+    P = 0.01
+    b, m, res = cantilever("continuum", "force", [0.0, P, P])
+    s = midpoints(b)
+    sf = section_forces(m, res.state, b, s)
+    for i, si in enumerate(s):
+        f, mom = loads_beyond(m, res.state, b, si, [(L, np.array([0.0, P, P]), np.zeros(3), 0.0, 0.0)])
+        assert np.linalg.norm(sf.force[i] - f) < 1e-3 * P
+        assert np.linalg.norm(sf.moment[i] - mom) < 1e-3 * P * L
+
+
+@pytest.mark.parametrize("elastic", ELASTIC)
+def test_fibre_stresses_match_navier(elastic):
+    P = 0.01
+    b, m, res = cantilever(elastic, "force", [0.0, P, P])
+    s = midpoints(b)
+    try:
+        st = res.stress(b, s, points=64)
+    except NotImplementedError as exc:
+        pytest.skip(f"not on main yet: {exc}")
+    # sigma = M2 z / Iy - M3 y / Iz with M3 = P (L - s), M2 = -P (L - s): the corners carry the peak
+    expected = P * (L - s) * (0.5 * SEC.height / SEC.Iy + 0.5 * SEC.width / SEC.Iz)
+    assert np.max(np.abs(st.axial_max - expected)) < 1e-3 * expected.max()
+    # every outline point: sigma = M2 z / Iy - M3 y / Iz
+    navier = -P * (L - s)[:, None] * (st.z[None, :] / SEC.Iy + st.y[None, :] / SEC.Iz)
+    assert np.max(np.abs(st.axial - navier)) < 1e-3 * expected.max()
+
+
+def test_shear_stress_formulas():
+    # torsion of a rectangle: the maximum T / (k2 b h^2), Timoshenko & Goodier's k2 (b/h = 1, 2, 3)
+    for (w, h), k2 in (((1.0, 1.0), 0.208), ((2.0, 1.0), 0.246), ((1.0, 3.0), 0.267)):
+        sec = af.Rectangle(w, h)
+        yz = sec.outline(400)
+        tau = np.linalg.norm(shear_stress(sec, [0.0], [0.0], [1.0], yz[:, 0], yz[:, 1]), axis=-1)
+        assert abs(1.0 / (tau.max() * max(w, h) * min(w, h) ** 2) - k2) < 1e-3
+        assert tau.min() < 1e-9                                 # the corners are free of shear
+    # circle: T R / J on the rim; Jourawski 4 Q / 3 A at the neutral axis, 0 where the rim is normal to Q
+    c = af.Circle(2.0)
+    yz = c.outline(8)
+    tau = np.linalg.norm(shear_stress(c, [0.0], [0.0], [1.0], yz[:, 0], yz[:, 1]), axis=-1)
+    assert np.allclose(tau, 1.0 * c.radius / c.torsion_constant)
+    tau = np.linalg.norm(shear_stress(c, [1.0], [0.0], [0.0], yz[:, 0], yz[:, 1]), axis=-1)
+    assert np.isclose(tau.max(), 4.0 / (3.0 * c.area)) and tau[0, 0] < 1e-12
+    # rectangle, transverse shear: 3 Q / 2 A at the middle of the faces parallel to Q
+    tau = np.linalg.norm(shear_stress(SEC, [1.0], [0.0], [0.0], np.array([0.0]), np.array([0.5 * SEC.height])), axis=-1)
+    assert np.isclose(tau[0, 0], 1.5 / SEC.area)
+
+
+def test_continuum_evaluator_interface_and_energy_consistency():
+    """Form-level checks of ContinuumEvaluator.section_forces: shapes and an orthonormal frame; zero in any
+    rigid placement of the reference; and N = (1/L) dU/dlambda for a uniform stretch r_x -> lambda r_x0 (the
+    traction integral is the derivative of the energy per length with respect to r_x)."""
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], 3, SEC, STEEL)
+    m = af.Model(b)
+    d = m._disc[b.name]
+    ev = m._energy(d)
+    q0 = m.reference_state()
+    xi = np.array([0.0, 0.3, 1.0])
+    F, A = ev.section_forces(q0[d.element_dofs], xi)
+    assert F.shape == (3, 3, 6) and A.shape == (3, 3, 3, 3)
+    assert np.allclose(np.einsum("emki,emkj->emij", A, A), np.eye(3))
+    # rigid placement: rotate every vector, translate the positions
+    c, s_ = np.cos(0.7), np.sin(0.7)
+    Rm = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
+    qr = (q0.reshape(-1, 4, 3) @ Rm.T)
+    qr[:, 0] += [0.3, -1.0, 2.0]
+    Fr, Ar = ev.section_forces(qr.reshape(-1)[d.element_dofs], xi)
+    assert np.max(np.abs(Fr)) < 1e-6 * STEEL.E * SEC.area * 1e-9
+    assert np.allclose(Ar, np.einsum("ij,emjk->emik", Rm, A))
+
+    def stretched(lam):
+        q = q0.reshape(-1, 4, 3).copy()
+        q[:, 0, 0] *= lam
+        q[:, 1] *= lam
+        return q.reshape(-1)
+
+    lam, h = 1.01, 1e-6
+    dU = (m.strain_energy(stretched(lam + h)) - m.strain_energy(stretched(lam - h))) / (2 * h)
+    F, _ = ev.section_forces(stretched(lam)[d.element_dofs], xi)
+    assert np.allclose(F[..., 0], dU / L, rtol=1e-6)
+
+
+def test_result_api_vtk_and_units(tmp_path):
+    import meshio
+
+    from ancf_fem.output import write_state
+    b, m, res = cantilever("continuum", "force", [0.0, 0.01, 0.0], ne=4)
+    sf = res.section_forces(b)
+    assert np.allclose(sf.s, np.linspace(0.0, L, 9))       # nodes and midpoints
+    assert sf.units["M2"] == "force*length" and sf["N"] is sf.N
+    files = write_state(m, res.state, tmp_path)
+    line, tube = meshio.read(files["line"]), meshio.read(files["tube"])
+    for name in ("axial_force", "shear_force", "torque", "bending_moment", "bending_moment_n", "bending_moment_b"):
+        assert line.point_data[name].shape[0] == line.points.shape[0]
+    for name in ("axial_stress", "shear_stress", "von_mises"):
+        assert tube.point_data[name].shape == (tube.points.shape[0],)
+    # the tube's stress varies around the section (bending): not a station value repeated
+    assert np.ptp(tube.point_data["axial_stress"][:32]) > 0.0
+    with pytest.raises(ValueError, match="method"):
+        res.section_forces(b, method="bogus")
+    with pytest.raises(ValueError, match="s=None"):
+        res.section_forces(b, [0.5], method="nodal")
