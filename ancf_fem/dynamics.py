@@ -170,7 +170,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     h_max = (10.0 * dt if adaptive else dt) if max_dt is None else _positive("max_dt", max_dt)
     if discrete_gradient is None:
         # the Gram form (exact in energy and angular momentum) is built on the cubic element's kernel
-        cubic = all(b.order == 3 for b in model.beams)
+        cubic = all(b.element == "cubic" for b in model.beams)
         discrete_gradient = "gram" if model.elastic == "continuum" and cubic else "average"
     out_stream = stream if stream is not None else _sys.stderr
     system = MotionSystem(model, prescribed, joints, damping,

@@ -122,15 +122,22 @@ _CUBIC = np.array([[1, 0, -3, 2], [0, 1, -2, 1], [0, 0, 3, -2], [0, 0, -1, 1]], 
 
 
 class Family:
-    """One member of the element family: the nodal vectors, the column of [r0 | r_y | r_z] each feeds, its
-    derivative order at the node and the scalar shape functions (s = nvec a + k, local DOF 3 s + c).
+    """One member of the element family and the facts every layer asks of it: the nodal vectors, the column of
+    [r0 | r_y | r_z] each feeds, its derivative order at the node, the scalar shape functions (s = nvec a + k, local
+    DOF 3 s + c), the position functions (the scalar functions whose coefficients are positions: a rigid
+    translation moves only those) and the reduced axial rules of the structural energy's shear and section terms.
 
     ``order`` 3: the paper's element (r, r_x, r_y, r_z; cubic r0, linear r_y, r_z; 12 coordinates per node).
     ``order`` 5: quintic Hermite r0 from r, r_x, r_xx and cubic Hermite r_y, r_z from r_y, r_yx, r_z, r_zx
-    (21 coordinates per node, 14 scalar functions)."""
+    (21 coordinates per node, 14 scalar functions).
+    ``name`` 'cable': the gradient-deficient cable (r, r_x; cubic Hermite r0 only, 6 coordinates per node; Gerstmayr
+    & Shabana 2006): no section vectors, so no shear, torsion or section deformation (``has_section`` False)."""
 
-    def __init__(self, order: int, vectors, columns, derivatives) -> None:
+    def __init__(self, order: int, vectors, columns, derivatives, name: str, label: str,
+                 shear_rules=None, section_rule=None) -> None:
         self.order = order
+        self.name = name
+        self.label = label                     # what result files call the element
         self.nodal_vectors = tuple(vectors)
         self.columns = tuple(columns)
         self.derivatives = tuple(derivatives)
@@ -139,17 +146,35 @@ class Family:
         self.per_node = 3 * self.nvec
         self.element_dofs = 2 * self.per_node
         self.positions = (0, self.nvec)        # the two position functions (translation: they sum to 1)
+        self.has_section = "r_y" in self.nodal_vectors
+        # reduced axial rules (kind, points) of the structural energy: shear (main, stabilizing share) and the
+        # section penalty; one polynomial degree more in the section vectors (quintic) takes two more points
+        self.shear_rules = shear_rules
+        self.section_rule = section_rule
+
+    def __repr__(self) -> str:
+        return f"Family({self.name!r}, order={self.order}, nodal_vectors={self.nodal_vectors})"
 
     def index(self, vector: str) -> int:
+        if vector not in self.nodal_vectors:
+            raise ValueError(f"the {self.name} element has no nodal vector {vector!r} (its vectors: "
+                             f"{', '.join(self.nodal_vectors)})")
         return self.nodal_vectors.index(vector)
 
     def scalar_columns(self) -> np.ndarray:
         return np.array([self.columns[s % self.nvec] for s in range(self.ns)])
 
+    def position_rows(self, nodes: int) -> np.ndarray:
+        """Indices of the position coordinates' scalar rows (one per node) in a beam's coordinates taken three at a
+        time (the rows of Mhat in M = Mhat x I3): node a's position is row nvec a."""
+        return self.nvec * np.arange(int(nodes))
+
     def scalar_shape(self, xi, length, order: int = 0) -> np.ndarray:
         """The ns scalar shape functions (or their ``order``-th x-derivative), shape (ns,) + broadcast shape."""
-        if self.order == 3:
+        if self.name == "cubic":
             return scalar_shape(xi, length, order)
+        if self.name == "cable":
+            return scalar_shape(xi, length, order)[[0, 1, 4, 5]]   # the Hermite part of the paper's element
         xi, l = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(length, dtype=float))
         return np.stack([self.shape_function(s, xi, l, order) for s in range(self.ns)])
 
@@ -162,17 +187,23 @@ class Family:
         return np.polynomial.polynomial.polyval(xi, dcoef) * l ** (self.derivatives[k] - order)
 
 
-CUBIC = Family(3, NODAL_VECTORS, _COLUMN, (0, 1, 0, 0))
-QUINTIC = Family(5, ("r", "r_x", "r_xx", "r_y", "r_yx", "r_z", "r_zx"), (0, 0, 0, 1, 1, 2, 2), (0, 1, 2, 0, 1, 0, 1))
-FAMILIES = {3: CUBIC, 5: QUINTIC}
-ELEMENT_NAMES = {"cubic": 3, "quintic": 5}
+CUBIC = Family(3, NODAL_VECTORS, _COLUMN, (0, 1, 0, 0), "cubic", "ANCF3243 (Shabana-Yakoub)",
+               shear_rules=(("gauss", 1), ("gauss", 2)), section_rule=("nodes", 2))
+QUINTIC = Family(5, ("r", "r_x", "r_xx", "r_y", "r_yx", "r_z", "r_zx"), (0, 0, 0, 1, 1, 2, 2), (0, 1, 2, 0, 1, 0, 1),
+                 "quintic", "ANCF quintic (r, r_x, r_xx, r_y, r_yx, r_z, r_zx)",
+                 shear_rules=(("gauss", 3), ("gauss", 4)), section_rule=("lobatto", 4))
+CABLE = Family(3, ("r", "r_x"), (0, 0), (0, 1), "cable", "ANCF cable (Gerstmayr-Shabana 2006: r, r_x)")
+FAMILIES = {3: CUBIC, 5: QUINTIC, "cable": CABLE}
+ELEMENT_NAMES = {"cubic": 3, "quintic": 5, "cable": "cable"}
 
 
 def family(order) -> Family:
-    """The family member of ``order`` (3 or 5, or 'cubic' / 'quintic')."""
+    """The family member of ``order``: 3 or 'cubic' (the paper's element), 5 or 'quintic', 'cable' (r, r_x)."""
+    if isinstance(order, Family):
+        return order
     key = ELEMENT_NAMES.get(order, order) if isinstance(order, str) else order
     if isinstance(key, bool) or key not in FAMILIES:
-        raise ValueError(f"element order must be 3 ('cubic') or 5 ('quintic'), got {order!r}")
+        raise ValueError(f"element order must be 3 ('cubic') or 5 ('quintic'), or the element 'cable', got {order!r}")
     return FAMILIES[key]
 
 
@@ -204,6 +235,36 @@ class ElementBeam5(Element):
 ElementBeam3243.family = CUBIC
 
 
+class ElementCable(Element):
+    """Gradient-deficient ANCF cable (Gerstmayr & Shabana 2006): nodal r, r_x (6 coordinates per node), the cubic
+    Hermite centre line of the paper's element without its section vectors. The value of a basis function is the
+    position vector r0 (3,), ``grad`` its x-derivative (3, 1), ``hess`` the second (3, 1, 1); slopes stay physical
+    gradients on any element length (the signed length from ``mapping.DF``, as for the other members)."""
+
+    family = CABLE
+    nodal_dofs = CABLE.per_node
+    maxdeg = 3
+    refdom = RefLine
+    dofnames = [f"{v}^{c}" for v in CABLE.nodal_vectors for c in (1, 2, 3)]
+    doflocs = np.array([[0.0]] * CABLE.per_node + [[1.0]] * CABLE.per_node)
+
+    def gbasis(self, mapping, X, i, tind=None):
+        if i < 0 or i >= CABLE.element_dofs:
+            self._index_error()
+        a, rem = divmod(i, CABLE.per_node)
+        kind, comp = divmod(rem, 3)
+        s = CABLE.nvec * a + kind
+        xi = X[0][None, :] if X.ndim == 2 else X[0]
+        length = mapping.DF(X, tind)[0, 0]
+        phi = [CABLE.scalar_shape(xi, length, k)[s] for k in range(3)]
+        value = np.zeros((3,) + phi[0].shape)
+        grad = np.zeros((3, 1) + phi[0].shape)
+        hess = np.zeros((3, 1, 1) + phi[0].shape)
+        value[comp], grad[comp, 0], hess[comp, 0, 0] = phi
+        return (DiscreteField(value=value, grad=grad, hess=hess),)
+
+
 def element_for(order) -> Element:
-    """A scikit-fem element instance of the family member ``order``."""
-    return ElementBeam5() if family(order).order == 5 else ElementBeam3243()
+    """A scikit-fem element instance of the family member ``order`` (3, 5, 'cable' or a Family)."""
+    fam = family(order)
+    return {"cubic": ElementBeam3243, "quintic": ElementBeam5, "cable": ElementCable}[fam.name]()

@@ -242,8 +242,10 @@ class MotionSystem:
         if err > 1e-12 * abs(M).max():
             raise NotImplementedError(f"the mass matrix is not block x I3 (deviation {err:.3e}); angular momentum "
                                       "bookkeeping assumes it")
-        # scalar functions that carry a position (r), not a gradient: the rigid translations
-        self.position_rows = np.flatnonzero((np.arange(self.n // 3) % 4) == 0)
+        # scalar functions that carry a position (r), not a gradient: the rigid translations (the element
+        # family knows which: every nvec-th row of a beam, nvec = 4 cubic, 7 quintic, 2 cable)
+        self.position_rows = np.concatenate([self.model.offset(b) // 3 + b.family.position_rows(b.nodes)
+                                             for b in self.model.beams])
 
     def kinetic(self, v: np.ndarray) -> float:
         return 0.5 * float(v @ (self.M @ v))

@@ -82,6 +82,18 @@ def _finite_derivatives(position: Callable, frame: Callable, s: float, h: float)
     return r_xx, r_yx, r_zx
 
 
+def _member(order, element) -> Family:
+    """The family member from ``order`` (3, 5, 'cubic', 'quintic') and/or ``element`` ('cubic', 'quintic', 'cable')."""
+    if element is None:
+        return element_family(order)
+    if not isinstance(element, str) or element not in ("cubic", "quintic", "cable"):
+        raise ValueError(f"element must be 'cubic', 'quintic' or 'cable', got {element!r}")
+    fam = element_family(element)
+    if order not in (3, fam.order, fam.name):          # 3 is the default of every constructor
+        raise ValueError(f"order = {order!r} contradicts element = {element!r} (order {fam.order})")
+    return fam
+
+
 @dataclass
 class Beam:
     """One beam: a MeshLine1 in the reference arc length s in [0, L], its section and material, and
@@ -95,10 +107,11 @@ class Beam:
     material: Material
     meta: dict = field(default_factory=dict)
     order: int = 3                      # element family member: 3 (the paper's element) or 5 (quintic)
+    element: str | None = None          # the member by name: 'cubic', 'quintic' or 'cable' (None: from order)
 
     def __post_init__(self) -> None:
-        self.family: Family = element_family(self.order)
-        self.order = self.family.order
+        self.family: Family = _member(self.order, self.element)
+        self.order, self.element = self.family.order, self.family.name
         per = self.family.per_node
         if not isinstance(self.material, Material):
             raise ValueError(f"material must be an ancf_fem.Material, got {self.material!r}")
@@ -116,6 +129,9 @@ class Beam:
             raise ValueError(f"beam {self.name!r}: nodes (arc lengths) must be at least 2 finite numbers, got {self.s_nodes.tolist()}")
         if np.any(np.diff(self.s_nodes) <= 0.0):
             raise ValueError(f"beam {self.name!r}: nodes must be distinct and ordered along the beam")
+        if not self.family.has_section:
+            self._check_cable()
+            return
         # the nodal frames [r_x, r_y, r_z] of the reference must be right-handed and non-degenerate
         F = self.reference.reshape(-1, self.family.nvec, 3)[:, [self.family.index(v) for v in ("r_x", "r_y", "r_z")], :]
         det = np.linalg.det(F)
@@ -127,14 +143,34 @@ class Beam:
                              f"[r_x, r_y, r_z] (det = {det[i]:.3g}); r_y and r_z must span the section and "
                              "r_x leave it on the right-handed side")
 
+    def _check_cable(self) -> None:
+        """The cable's own conditions: an isotropic section (one bending stiffness: the cable has no section frame
+        to tell two bending planes apart), a straight stress-free reference (its curvature vector cannot be
+        compared with a curved reference's without a material frame) and nonzero slopes."""
+        sec = self.section
+        if abs(sec.Iy - sec.Iz) > 1e-9 * max(sec.Iy, sec.Iz):
+            raise ValueError(f"beam {self.name!r}: the cable element needs an isotropic section bending stiffness "
+                             f"(I_y == I_z), got I_y = {sec.Iy:.6g}, I_z = {sec.Iz:.6g} ({sec!r}); it has no section "
+                             "frame to carry two bending planes: use the beam element (order 3 or 5)")
+        r, rx = self.reference[:, 0:3], self.reference[:, 3:6]
+        L = float(np.linalg.norm(r[-1] - r[0]))
+        t = (r[-1] - r[0]) / L if L > 0.0 else np.zeros(3)
+        off = np.linalg.norm((r - r[0]) - np.outer((r - r[0]) @ t, t), axis=1).max() if L > 0.0 else np.inf
+        if not (off <= 1e-9 * max(L, 1e-300) and np.allclose(rx, t, atol=1e-9)):
+            raise ValueError(f"beam {self.name!r}: the cable element takes a straight reference only (nodes on one "
+                             "line, r_x the unit axis); curved cables need a section frame for their reference "
+                             "curvature: use the beam element (order 3 or 5)")
+
     # ---- construction -----------------------------------------------------------------------
     @classmethod
     def straight(cls, start, end, elements: int, section, material: Material, name: str = "beam",
-                 y_axis=None, nodes: Sequence[float] | None = None, order=3) -> "Beam":
+                 y_axis=None, nodes: Sequence[float] | None = None, order=3, element: str | None = None) -> "Beam":
         """A straight beam from ``start`` to ``end``; the section y axis is ``y_axis`` projected on the
         normal plane (default: Z x t, so a beam along +X has y = +Y and z = +Z). ``order`` 3 (the paper's
-        element) or 5 / 'quintic' (r_xx, r_yx, r_zx are zero on a straight beam)."""
-        fam = element_family(order)
+        element) or 5 / 'quintic' (r_xx, r_yx, r_zx are zero on a straight beam); ``element`` 'cable': the
+        gradient-deficient cable (r, r_x per node; isotropic sections only), whose section y axis only orients
+        the tubes of the output (``meta['y_axis']``)."""
+        fam = _member(order, element)
         a, b = _vector("start", start), _vector("end", end)
         L = float(np.linalg.norm(b - a))
         if not L > 0.0:
@@ -146,8 +182,11 @@ class Beam:
         z = np.cross(t, y)
         ref = np.zeros((n + 1, fam.nvec, 3))
         ref[:, fam.index("r")] = a + np.outer(f * L, t)
-        ref[:, fam.index("r_x")], ref[:, fam.index("r_y")], ref[:, fam.index("r_z")] = t, y, z
-        return cls(name, f * L, ref.reshape(n + 1, -1), section, material, {"kind": "straight"}, fam.order)
+        ref[:, fam.index("r_x")] = t
+        if fam.has_section:
+            ref[:, fam.index("r_y")], ref[:, fam.index("r_z")] = y, z
+        return cls(name, f * L, ref.reshape(n + 1, -1), section, material, {"kind": "straight", "y_axis": y},
+                   fam.order, fam.name)
 
     @classmethod
     def curve(cls, position: Callable, frame: Callable, length: float, elements: int, section,
@@ -167,6 +206,9 @@ class Beam:
         n = _elements(elements)
         s = _node_fractions(n, nodes) * L
         fam = element_family(order)
+        if not fam.has_section:
+            raise ValueError("the cable element takes a straight reference only (Beam.straight): a curved cable "
+                             "needs a section frame for its reference curvature; use order 3 or 5")
         ix = [fam.index(v) for v in ("r", "r_x", "r_y", "r_z")]
         ref = np.zeros((n + 1, fam.nvec, 3))
         for i, si in enumerate(s):
@@ -333,6 +375,9 @@ class Beam:
         return out
 
     def __repr__(self) -> str:
+        if self.element == "cable":
+            return (f"Beam({self.name!r}, {self.meta.get('kind', 'curve')}, L={self.length:g}, elements={self.elements}, "
+                    f"section={self.section!r}, element='cable')")
         if self.order != 3:
             return (f"Beam({self.name!r}, {self.meta.get('kind', 'curve')}, L={self.length:g}, elements={self.elements}, "
                     f"section={self.section!r}, order={self.order})")

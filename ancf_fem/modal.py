@@ -98,6 +98,9 @@ def _amplitude(model, shapes: np.ndarray) -> np.ndarray:
         fam = b.family
         X = model.beam_state(shapes, b).reshape(b.nodes, fam.nvec, 3, -1)
         norms = np.linalg.norm(X, axis=2)                     # (nodes, vectors, k)
+        if not fam.has_section:                               # the cable: its section turns with r_x
+            amp = np.maximum(amp, np.max(norms[:, 0] + c * norms[:, fam.index("r_x")], axis=0))
+            continue
         iy, iz = fam.index("r_y"), fam.index("r_z")
         amp = np.maximum(amp, np.max(norms[:, 0] + c * (norms[:, iy] + norms[:, iz]), axis=0))
     return amp
@@ -308,7 +311,9 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
     axial rho A (dr0.t)^2; bending about y (deflection along b) rho A (dr0.b)^2 + rho I_y (dr_z.t)^2;
     bending about z rho A (dr0.n)^2 + rho I_z (dr_y.t)^2; torsion rho I_p theta^2 and section
     rho (I_z (dr_y.n)^2 + I_y (dr_z.b)^2 + I_p gamma^2), theta and gamma the antisymmetric and
-    symmetric parts of (dr_y.b, -dr_z.n): the in-plane spin and shear of the section."""
+    symmetric parts of (dr_y.b, -dr_z.n): the in-plane spin and shear of the section.
+    On a cable (no section vectors, no rotary inertia) only the centre-line terms count, resolved in its
+    display frame (rotation-minimizing, ``ancf_fem.cable.frames_along``): axial, bending-y, bending-z."""
     from .kinematics import section_triad
 
     k = shapes.shape[1]
@@ -319,9 +324,14 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
         s = (b.s_nodes[:-1, None] + le[:, None] * gp[None, :]).ravel()
         w = (le[:, None] * gw[None, :]).ravel()
         qb = model.beam_state(q, b)[:, None]
-        _, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s))
+        r00, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s))
         rx0 = _batch_field(b, qb, s, 1)[0][..., 0]
-        _, n, bn = section_triad(ry0, rz0)
+        if b.family.has_section:
+            _, n, bn = section_triad(ry0, rz0)
+        else:
+            from .cable import frames_along
+            frame = frames_along(b, r00, rx0)
+            n, bn = frame[..., 1], frame[..., 2]
         t = rx0 / np.linalg.norm(rx0, axis=1, keepdims=True)
         d0, dy, dz = _batch_field(b, model.beam_state(shapes, b), s)
 

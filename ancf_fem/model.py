@@ -9,11 +9,13 @@ import scipy.sparse as sp
 import skfem
 from skfem import asm
 
+from forms import cable as cable_forms
 from forms.continuum import elasticity_sets
 from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
 from forms.mass import mass as mass_form, section_inertia
 
 from . import kernel
+from .cable import CableEnergy
 from .constraints import Condensation, condense
 from .element import NODAL_VECTORS, element_for
 from .geometry import Beam, _vector
@@ -91,7 +93,7 @@ class Model:
         self._disc: dict[str, _Discretization] = {}
         offset = 0
         for b in beams:
-            basis = skfem.CellBasis(b.mesh(), element_for(b.order), quadrature=(X[None, :], W), disable_doflocs=True)
+            basis = skfem.CellBasis(b.mesh(), element_for(b.family), quadrature=(X[None, :], W), disable_doflocs=True)
             self._disc[b.name] = _Discretization(b, offset, basis, W, basis.element_dofs.T + offset)
             offset += b.ndofs
         self.n = offset
@@ -185,6 +187,9 @@ class Model:
         """Rigid-body motions that the supports and constraints leave free (an unsupported static model
         is singular): empty for a supported model, else one description per free mode."""
         R, names = self.rigid_modes()
+        # a straight cable's spin about its own axis moves no coordinate: not a motion to support
+        moves = np.linalg.norm(R, axis=0) > 1e-12 * max(float(np.abs(R).max()), 1e-300)
+        R, names = R[:, moves], [nm for nm, k in zip(names, moves) if k]
         rows = [R[sorted(self._fixed)]] if self._fixed else []
         for idx, coef, _ in self._linear:
             rows.append((coef @ R[idx])[None, :])
@@ -213,7 +218,10 @@ class Model:
         if d.energy is None:
             b = d.beam
             q0 = b.reference_state()
-            if self.elastic == "continuum":
+            if not b.family.has_section:
+                # the cable carries axial strain and bending only, whichever energy the beams with a section use
+                d.energy = CableEnergy(b, *gauss_line(self.axial_points))
+            elif self.elastic == "continuum":
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights,
                                                                           self.section_degree))
@@ -273,10 +281,12 @@ class Model:
         (continuum model; the classical geometric matrix of linear buckling). For the structural model
         it falls back to the directional derivative of the tangent along u (central difference)."""
         q, u = self._check_state(q), self._check_state(u)
-        if self.elastic != "continuum":
+        if self.elastic != "continuum" and any(b.family.has_section for b in self.beams):
             h = 1e-6 * max(1.0, float(np.max(np.abs(q)))) / max(float(np.max(np.abs(u))), 1e-300)
             return (self.tangent_stiffness(q + h * u) - self.tangent_stiffness(q - h * u)) / (2.0 * h)
-        Ks = [kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam)).reshape(-1)
+        Ks = [(kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam))
+               if d.beam.family.has_section else
+               self._energy(d).stress_matrix(q[d.element_dofs], u[d.element_dofs])).reshape(-1)
               for d in self._disc.values()]
         indptr, indices, inverse = self._assemble_pattern()
         data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
@@ -303,6 +313,10 @@ class Model:
             blocks = []
             for d in self._disc.values():
                 b = d.beam
+                if not b.family.has_section:       # the cable: centre-line inertia only (no rotary inertia)
+                    rho_a = b.material.rho * b.section.area if key[1] else 0.0
+                    blocks.append(asm(cable_forms.mass(rho_a), d.basis))
+                    continue
                 m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
                 blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))
             self._masses[key] = sp.block_diag(blocks, format="csr")
@@ -321,8 +335,20 @@ class Model:
         strain and shear at the root are not suppressed (continuum model). With the structural model
         the direction of r_x is held too (its length stays free): bending is measured on the centre line.
         The quintic element needs nothing more: r, r_y, r_z remove the six rigid motions, and r_xx, r_yx,
-        r_zx (root curvature, twist rate and section stretch rates) are free at a clamped root."""
+        r_zx (root curvature, twist rate and section stretch rates) are free at a clamped root.
+        The cable (no section vectors) is clamped by r and the direction of r_x (two linear constraints
+        perpendicular to the reference axis; its length, the root's axial strain, stays free)."""
         d = self.dofs(beam, where, "where")
+        if not self.beam(beam).family.has_section:
+            q0 = self.reference_state()
+            self._fix(d["r"])
+            t = q0[d["r_x"]] / np.linalg.norm(q0[d["r_x"]])
+            p = np.eye(3)[int(np.argmin(np.abs(t)))]
+            n = np.cross(t, p)
+            n /= np.linalg.norm(n)
+            for v in (n, np.cross(t, n)):
+                self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
+            return
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
         if self.elastic == "structural":
             # the structural model bends the centre line (eq. 27): a clamp must also hold the
@@ -336,7 +362,7 @@ class Model:
 
     def fix_all(self, beam, where="start") -> None:
         """Fix all 12 coordinates of a node (also r_x: over-constrains axial strain at the root); all 21
-        of a quintic node."""
+        of a quintic node, all 6 (r, r_x) of a cable node."""
         d = self.dofs(beam, where, "where")
         self._fix(np.concatenate(list(d.values())))
 
@@ -345,8 +371,8 @@ class Model:
         self._fix(self.dofs(beam, where, "where")["r"])
 
     def prescribe(self, beam, where, vector: str, value) -> None:
-        """Prescribe nodal vector ``vector`` ('r', 'r_x', 'r_y', 'r_z'; quintic also 'r_xx', 'r_yx', 'r_zx') of a
-        node; static solves ramp it from its reference value with the load factor."""
+        """Prescribe nodal vector ``vector`` ('r', 'r_x', 'r_y', 'r_z'; quintic also 'r_xx', 'r_yx', 'r_zx'; the
+        cable only 'r', 'r_x') of a node; static solves ramp it from its reference value with the load factor."""
         names = self.beam(beam).family.nodal_vectors
         if vector not in names:
             raise ValueError(f"vector must be one of {names}, got {vector!r}")
@@ -375,6 +401,13 @@ class Model:
         not the curvature), so quintic and cubic beams can be joined."""
         da, db = self.dofs(beam_a, where_a, "where_a"), self.dofs(beam_b, where_b, "where_b")
         vectors = tuple(vectors)
+        sectionless = [n for n in (beam_a, beam_b) if not self.beam(n).family.has_section]
+        if sectionless:
+            # a cable node has r and r_x only: it joins through those (r alone: a spherical joint)
+            if vectors == NODAL_VECTORS:
+                vectors = ("r", "r_x")
+            if not set(vectors) <= {"r", "r_x"}:
+                raise ValueError(f"vectors = {vectors!r}: a cable node has only r and r_x to connect")
         for v in vectors:
             if v not in NODAL_VECTORS:
                 raise ValueError(f"vectors must be a subset of {NODAL_VECTORS}, got {vectors!r}")
@@ -418,6 +451,9 @@ class Model:
         y, z = float(y), float(z)
         if not (math.isfinite(y) and math.isfinite(z)):
             raise ValueError(f"y and z must be finite, got y={y!r}, z={z!r}")
+        if (y or z) and not b.family.has_section:
+            raise ValueError(f"beam {b.name!r} is a cable (no section): a force acts on its centre line only, "
+                             f"got y={y!r}, z={z!r}")
         self._point_loads.append(_PointLoad(b, s, _vector("F", F), y, z))
         self._f_dead = None
 
@@ -455,7 +491,8 @@ class Model:
             for d in self._disc.values():
                 for lb, qv in self._line_loads:
                     if lb is d.beam:
-                        f[d.offset:d.offset + d.beam.ndofs] += asm(line_load(qv), d.basis)
+                        form = line_load(qv) if d.beam.family.has_section else cable_forms.body_load(qv)
+                        f[d.offset:d.offset + d.beam.ndofs] += asm(form, d.basis)
             self._f_dead = f
         return self._f_dead
 
@@ -465,6 +502,10 @@ class Model:
         if self._gravity is not None:
             for d in self._disc.values():
                 b = d.beam
+                if not b.family.has_section:
+                    f[d.offset:d.offset + b.ndofs] = asm(cable_forms.body_load(b.material.rho * b.section.area
+                                                                               * self._gravity), d.basis)
+                    continue
                 f[d.offset:d.offset + b.ndofs] = asm(gravity_form(b.section, b.material.rho, self._gravity), d.basis,
                                                      q0=d.basis.interpolate(b.reference_state()))
         return f
@@ -480,7 +521,11 @@ class Model:
             _, dN = p.beam.shape_at(p.s, 1)
             gd = self.offset(p.beam) + dofs[0]
             fam = p.beam.family
-            Qm, dQ = point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), np.asarray(q)[gd].reshape(fam.ns, 3))
+            qe = np.asarray(q)[gd].reshape(fam.ns, 3)
+            if fam.has_section:
+                Qm, dQ = point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), qe)
+            else:
+                Qm, dQ = cable_forms.point_moment(p.vector, dN[0], qe)
             np.add.at(f, gd, Qm.ravel())
             if jacobian:
                 rows.append(np.repeat(gd, gd.size))
@@ -501,11 +546,13 @@ class Model:
         return f["r"][0] + y * f["r_y"][0] + z * f["r_z"][0]
 
     def require_cubic(self, what: str) -> None:
-        """Raise ValueError if a beam uses the quintic element where ``what`` supports only the paper's element."""
-        other = [b.name for b in self.beams if b.order != 3]
+        """Raise ValueError if a beam uses another element where ``what`` supports only the paper's element."""
+        other = [b for b in self.beams if b.element != "cubic"]
         if other:
-            raise ValueError(f"{what} supports only the paper's element (order 3); beam(s) {other} use the quintic "
-                             "element (order 5): use static, modal or mass-matrix analyses for them")
+            names = ", ".join(f"{b.name!r} ({b.element})" for b in other)
+            raise ValueError(f"{what} supports only the paper's element (order 3); beam(s) {names} use another "
+                             "member of the element family (the quintic element, order 5, or the cable): use static, "
+                             "modal or mass-matrix analyses, or the Newmark-family and explicit integrators for them")
 
     def __repr__(self) -> str:
         return f"Model({len(self.beams)} beams, n={self.n}, elastic={self.elastic!r})"

@@ -29,6 +29,8 @@ def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int
     f0, f1, f2, f3 = (b.field(qb, s, k) for k in range(4))
     g0, g1 = b.field(q0b, s, 0), b.field(q0b, s, 1)
     r_x = f1["r"]
+    if not b.family.has_section:
+        return _cable_sample(b, s, f0, f1, f2, f3, g0, g1, outline_points)
     t, n, bb = kinematics.section_triad(f0["r_y"], f0["r_z"])
     frenet = kinematics.frenet_frame(r_x, f2["r"], f3["r"])
     twist = kinematics.torsion_rate(f0["r_y"], f0["r_z"], f1["r_y"], f1["r_z"]) - \
@@ -43,6 +45,25 @@ def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int
     return BeamSamples(name=b.name, s=s, r=f0["r"], r_y=f0["r_y"], r_z=f0["r_z"],
                        outline=b.section.outline(outline_points), point_data=data,
                        displacement=f0["r"] - g0["r"])
+
+
+def _cable_sample(b, s, f0, f1, f2, f3, g0, g1, outline_points: int) -> BeamSamples:
+    """A cable's samples: it has no section vectors, so its tubes carry a display frame, rotation-minimizing along
+    the deformed centre line (``ancf_fem.cable.frames_along``: the section neither twists nor deforms); the shear
+    measure is 1 and the twist rate 0 by construction, the curvature is the Frenet curvature of the centre line."""
+    from .cable import frames_along
+
+    frame = frames_along(b, f0["r"], f1["r"])
+    frenet = kinematics.frenet_frame(f1["r"], f2["r"], f3["r"])
+    data = {
+        "section_triad": frame,
+        "shear_measure": np.ones(s.size),
+        "axial_stretch": np.linalg.norm(f1["r"], axis=1) / np.linalg.norm(g1["r"], axis=1) - 1.0,
+        "curvature": np.nan_to_num(frenet.curvature),
+        "twist_rate": np.zeros(s.size),
+    }
+    return BeamSamples(name=b.name, s=s, r=f0["r"], r_y=frame[..., 1], r_z=frame[..., 2],
+                       outline=b.section.outline(outline_points), point_data=data, displacement=f0["r"] - g0["r"])
 
 
 def write_state(model, q: np.ndarray, directory, stem: str = "beam", per_element: int = 8) -> dict[str, Path]:

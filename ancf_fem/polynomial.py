@@ -130,6 +130,9 @@ def beam_coefficients(model, q, beam) -> tuple[np.ndarray, np.ndarray, np.ndarra
     ``QUINTIC_TERMS``), of every element of a beam of a model in state q, with x the reference arc length
     measured from each element's first node (l the element's reference length)."""
     b = model.beam(beam)
+    if not b.family.has_section:
+        raise ValueError(f"beam {b.name!r} is a cable: the polynomial view (eq. 1) covers the beam elements with "
+                         "section terms (order 3 or 5)")
     qb = np.asarray(model.beam_state(q, b), dtype=float)
     m = b.family.per_node
     dofs = m * np.arange(b.elements)[:, None] + np.arange(2 * m)[None, :]

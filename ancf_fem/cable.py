@@ -1,0 +1,290 @@
+"""Vectorized hot path of the cable element (``forms.cable``, eqs. K and W there): energy, residual, exact tangent,
+initial-stress matrix and section forces of all elements at once, and the display frame of the tubes.
+
+At an axial point the field gives X = (a, b) = (r_x, r_xx) = (S x I3) Q, S (2, 4) the slope and curvature rows of
+the four Hermite functions, Q (4, 3) the element coordinates. With the strains e = (eps, kappa) (4,) and their
+derivatives B = de/dX (4, 6),
+
+    U = sum_p w_p (EA eps^2 + EI kappa.kappa) / 2,       dU/dX = B^T D e,       D = diag(EA, EI, EI, EI),
+    d2U/dX2 = B^T D B + G(D e),                           G(s) = s_0 d2eps/dX2 + s_1..3 . d2kappa/dX2,
+
+and the initial-stress matrix of the stress that the linearized strain of an increment u carries is G(D B u)
+(the classical matrix of linear buckling, REMEDIES.md section 3). In the notation of ``forms.cable`` (c = a x b,
+A = a . a, P x . y = m . (x x y), i.e. P = -[m]x):
+
+    B_eps   = [a / |a|, 0],      B_kappa = [-[b]x / A - 2 kappa a^T / A,  [a]x / A],
+    G(N, m) = N [(I - a a^T / A) / |a|, 0; 0, 0] + [P_aa, P / A; P^T / A, 0] - (h g^T + g h^T) / A^2,
+    P_aa    = -2 (m.c) I / A^2 + 8 (m.c) a a^T / A^3,   g = (P b, P^T a),  h = (2 a, 0).
+
+Everything is batched over elements and points (no loop over elements); element matrices are two batched matrix
+products per point. Integration: the model's axial Gauss rule (5 points by default: exact to degree 9, which covers
+the degree-8 polynomial (r_x . r_x)^2 of the Green-strain part of eps^2 and the degree-6 numerator |r_x x r_xx|^2
+of kappa^2; a cubic Hermite element needs no reduced rule for rank: the free element's tangent has exactly the
+five zero eigenvalues of its rigid motions, see tests/test_cable.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices [v]x (..., 3, 3) with [v]x u = v x u."""
+    z = np.zeros(v.shape[:-1])
+    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1),
+                     np.stack([v[..., 2], z, -v[..., 0]], -1),
+                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
+
+
+class CableEnergy:
+    """Element evaluator of the cable energy of one beam (the evaluator interface of the element family):
+    ``ev(qe, order)``, ``ev.section_forces(qe, xi)``, ``ev.stress_matrix(qe, ue)``; qe (nel, 12).
+
+    The hot path (``__call__``) writes W of eq. W in the three invariants A = a.a, B = b.b, C = a.b,
+
+        W = EA/2 (sqrt(A) - 1)^2 + EI/2 (B/A - C^2/A^2)          (|a x b|^2 = A B - C^2),
+
+    so that dW/dX = sum_i W_i dI_i and d2W/dX2 = V^T [W_ij] V + 2 W_A I_aa + 2 W_B I_bb + W_C (I_ab + I_ba), V the
+    rows dA = (2a, 0), dB = (0, 2b), dC = (b, a): one 3x3 matrix per point instead of B and G (the strain-measure
+    form above, used by ``stress_matrix`` and ``section_forces``, and by the tests as a second derivation).
+
+    The Hermite rows factor as S[e, p, k, s] = Shat[p, k, s] l_e^(d_s - k - 1) (d_s = 0 for position, 1 for slope
+    functions; k = 0 slope, 1 curvature row), so every element shares Shat and the element sums are three plain
+    matrix products over all elements at once."""
+
+    def __init__(self, beam, points: np.ndarray, weights: np.ndarray) -> None:
+        fam = beam.family
+        self.beam = beam
+        self.EA = beam.material.E * beam.section.area
+        self.EI = beam.material.E * beam.section.Iy          # isotropic: Iy == Iz (checked by Beam)
+        self.D = np.array([self.EA, self.EI, self.EI, self.EI])
+        l = np.diff(beam.s_nodes)
+        self.l = l
+        self.ns = fam.ns
+        xi, wq = np.asarray(points, float), np.asarray(weights, float)
+        self.S = self._rows(xi)                                                  # (nel, nq, 2, 4)
+        self.w = np.abs(l)[:, None] * wq[None, :]                                # (nel, nq)
+        nq = xi.size
+        self.nq = nq
+        unit = np.ones(1)
+        d1, d2 = (fam.scalar_shape(xi, unit[0], k) for k in (1, 2))            # (4, nq) on l = 1
+        self.Shat = np.stack([d1.T, d2.T], axis=1).reshape(nq * 2, 4)          # rows (p, k)
+        self.Z = (self.Shat.reshape(nq, 2, 1, 4, 1) * self.Shat.reshape(nq, 1, 2, 1, 4)).reshape(nq * 4, 16)
+        dv = np.array(fam.derivatives * 2, dtype=float)                          # d_s per scalar function
+        self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
+        self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)
+        self.lst = self.ls[:, :, None] * self.ls[:, None, :]                      # (nel, 4, 4)
+
+    def _rows(self, xi: np.ndarray) -> np.ndarray:
+        fam = self.beam.family
+        d1 = fam.scalar_shape(xi[None, :], self.l[:, None], 1)                   # (4, nel, m)
+        d2 = fam.scalar_shape(xi[None, :], self.l[:, None], 2)
+        return np.ascontiguousarray(np.stack([d1, d2], axis=0).transpose(2, 3, 0, 1))   # (nel, m, 2, 4)
+
+    def __call__(self, qe: np.ndarray, order: int = 2):
+        """Energy (nel,), dU/dqe (nel, 12) and d2U/dqe2 (nel, 12, 12) (``order`` 0, 1, 2: what is computed)."""
+        nel, nq = qe.shape[0], self.nq
+        Ql = qe.reshape(nel, 4, 3) * self.ls[:, :, None]
+        # X[e, p, k, c] = l^-(k+1) sum_s Shat[p, k, s] Ql[e, s, c]
+        X = (self.Shat @ Ql.transpose(1, 0, 2).reshape(4, nel * 3)).reshape(nq, 2, nel, 3).transpose(2, 0, 1, 3)
+        X = X * self.lk[:, None, :, None]
+        a, b = X[:, :, 0], X[:, :, 1]                                            # (nel, nq, 3)
+        A = np.einsum("epi,epi->ep", a, a)
+        Bb = np.einsum("epi,epi->ep", b, b)
+        C = np.einsum("epi,epi->ep", a, b)
+        la = np.sqrt(A)
+        EA, EI, w = self.EA, self.EI, self.w
+        cr = np.cross(a, b)
+        U = 0.5 * np.einsum("ep,ep->e", w, EA * (la - 1.0)**2 + EI * np.einsum("epi,epi->ep", cr, cr) / A**2)
+        if order < 1:
+            return U, None, None
+        iA = 1.0 / A
+        WA = w * (0.5 * EA * (1.0 - 1.0 / la) + 0.5 * EI * (-Bb * iA**2 + 2.0 * C**2 * iA**3))
+        WB = w * 0.5 * EI * iA
+        WC = -w * EI * C * iA**2
+        ga = 2.0 * WA[..., None] * a + WC[..., None] * b
+        gb = 2.0 * WB[..., None] * b + WC[..., None] * a
+        g = np.stack([ga * self.lk[:, None, 0, None], gb * self.lk[:, None, 1, None]], axis=2)   # (nel, nq, 2, 3)
+        R = (self.Shat.T @ g.transpose(1, 2, 0, 3).reshape(nq * 2, nel * 3)).reshape(4, nel, 3).transpose(1, 0, 2)
+        R = (R * self.ls[:, :, None]).reshape(nel, 12)
+        if order < 2:
+            return U, R, None
+        WAA = w * (0.25 * EA * iA / la + 0.5 * EI * (2.0 * Bb * iA**3 - 6.0 * C**2 * iA**4))
+        WAB = -w * 0.5 * EI * iA**2
+        WAC = w * 2.0 * EI * C * iA**3
+        WCC = -w * EI * iA**2
+        # H = sum_ij W_ij u_i u_j^T + identity blocks, u_A = (2a, 0), u_B = (0, 2b), u_C = (b, a)
+        H = np.empty((nel, nq, 2, 3, 2, 3))
+        aa = a[..., :, None] * a[..., None, :]
+        ab = a[..., :, None] * b[..., None, :]
+        bb = b[..., :, None] * b[..., None, :]
+        ba = np.swapaxes(ab, -1, -2)
+        s = lambda x: x[..., None, None]
+        I3 = np.eye(3)
+        H[:, :, 0, :, 0] = s(4.0 * WAA) * aa + s(2.0 * WAC) * (ab + ba) + s(WCC) * bb + s(2.0 * WA) * I3
+        H[:, :, 0, :, 1] = s(4.0 * WAB) * ab + s(2.0 * WAC) * aa + s(WCC) * ba + s(WC) * I3
+        H[:, :, 1, :, 0] = np.swapaxes(H[:, :, 0, :, 1], -1, -2)
+        H[:, :, 1, :, 1] = s(WCC) * aa + s(2.0 * WB) * I3
+        # fold l^-(k+1) l^-(l+1), then K[e, s, c, t, d] = l^(d_s + d_t) sum_(p,k,l) Z[(p,k,l), (s,t)] H[e, p, k, c, l, d]
+        H *= (self.lk[:, None, :, None, None, None] * self.lk[:, None, None, None, :, None])
+        Hm = H.transpose(1, 2, 4, 0, 3, 5).reshape(nq * 4, nel * 9)
+        K = (self.Z.T @ Hm).reshape(4, 4, nel, 3, 3) * self.lst.transpose(1, 2, 0)[:, :, :, None, None]
+        return U, R, K.transpose(2, 0, 3, 1, 4).reshape(nel, 12, 12)
+
+    # ---- pointwise --------------------------------------------------------------------------------------------
+    @staticmethod
+    def strains(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """eps (P,) and kappa (P, 3) from X = (a, b) (P, 2, 3)."""
+        a, b = X[:, 0], X[:, 1]
+        A = np.einsum("pi,pi->p", a, a)
+        return np.sqrt(A) - 1.0, np.cross(a, b) / A[:, None]
+
+    @staticmethod
+    def _B(X, eps, kappa) -> np.ndarray:
+        """de/dX (P, 4, 6)."""
+        a, b = X[:, 0], X[:, 1]
+        A = np.einsum("pi,pi->p", a, a)
+        B = np.zeros((X.shape[0], 4, 6))
+        B[:, 0, 0:3] = a / (eps + 1.0)[:, None]
+        B[:, 1:, 0:3] = -_skew(b) / A[:, None, None] - 2.0 * kappa[:, :, None] * a[:, None, :] / A[:, None, None]
+        B[:, 1:, 3:6] = _skew(a) / A[:, None, None]
+        return B
+
+    @staticmethod
+    def _G(X, N, m) -> np.ndarray:
+        """N d2eps/dX2 + m . d2kappa/dX2 (P, 6, 6)."""
+        a, b = X[:, 0], X[:, 1]
+        A = np.einsum("pi,pi->p", a, a)
+        la = np.sqrt(A)
+        c = np.cross(a, b)
+        mc = np.einsum("pi,pi->p", m, c)
+        I3 = np.eye(3)
+        aa = a[:, :, None] * a[:, None, :]
+        P = -_skew(m)
+        G = np.zeros((X.shape[0], 6, 6))
+        G[:, :3, :3] = (N / la)[:, None, None] * (I3 - aa / A[:, None, None]) \
+            + (-2.0 * mc / A**2)[:, None, None] * I3 + (8.0 * mc / A**3)[:, None, None] * aa
+        G[:, :3, 3:] = P / A[:, None, None]
+        G[:, 3:, :3] = np.swapaxes(P, 1, 2) / A[:, None, None]
+        g = np.concatenate([np.einsum("pij,pj->pi", P, b), np.einsum("pji,pj->pi", P, a)], axis=1)
+        h = np.concatenate([2.0 * a, np.zeros_like(a)], axis=1)
+        G -= (h[:, :, None] * g[:, None, :] + g[:, :, None] * h[:, None, :]) / (A**2)[:, None, None]
+        return G
+
+    # ---- element level ----------------------------------------------------------------------------------------
+    def _points(self, qe: np.ndarray, S: np.ndarray) -> np.ndarray:
+        """X (nel * m, 2, 3) at the points of S (nel, m, 2, 4)."""
+        Q = qe.reshape(qe.shape[0], self.ns, 3)
+        return np.matmul(S, Q[:, None]).reshape(-1, 2, 3)
+
+    def _assemble(self, H: np.ndarray, nel: int) -> np.ndarray:
+        """sum_p w_p (S_p x I3)^T H_p (S_p x I3): (nel, 12, 12) from H (nel * nq, 6, 6) (weights folded in)."""
+        S = self.S.reshape(-1, 2, 4)
+        P = S.shape[0]
+        H4 = H.reshape(P, 2, 3, 2, 3)
+        # T1[p, s, c, l, d] = sum_k S[p, k, s] H[p, k, c, l, d]
+        T1 = np.matmul(S.transpose(0, 2, 1), H4.reshape(P, 2, 18)).reshape(P, 4, 3, 2, 3)
+        # K[p, s, c, d, t] = sum_l T1[p, s, c, l, d] S[p, l, t]
+        K = np.matmul(T1.transpose(0, 1, 2, 4, 3).reshape(P, 36, 2), S).reshape(P, 4, 3, 3, 4)
+        K = K.reshape(nel, -1, 4, 3, 3, 4).sum(axis=1).transpose(0, 1, 2, 4, 3)
+        return K.reshape(nel, 12, 12)
+
+    def stress_matrix(self, qe: np.ndarray, ue: np.ndarray) -> np.ndarray:
+        """Initial-stress matrix (nel, 12, 12) at qe of the stress D B u carried by the linearized strain of ue."""
+        nel = qe.shape[0]
+        X = self._points(qe, self.S)
+        eps, kappa = self.strains(X)
+        B = self._B(X, eps, kappa)
+        de = np.einsum("pkx,px->pk", B, self._points(ue, self.S).reshape(-1, 6))
+        s = de * self.D[None, :] * self.w.reshape(-1)[:, None]
+        return self._assemble(self._G(X, s[:, 0], s[:, 1:]), nel)
+
+    def section_forces(self, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
+        """(F, A): F (nel, m, 6) = (N, Q2, Q3, T, M2, M3) at local points xi (m,) in [0, 1], A (nel, m, 3, 3) the
+        display frame (t, n, b) there. N = EA eps and the bending moment m = EI kappa resolved on n and b (M2, M3);
+        Q2 = Q3 = T = 0: the cable's energy has no shear strain and no torsion (equilibrium shear forces
+        -t x dm/ds are not part of its constitutive law). The frame is rotation-minimizing (``transport_frame``),
+        for display and for naming the two bending components only: the cable has no material section frame."""
+        xi = np.atleast_1d(np.asarray(xi, dtype=float))
+        nel, m = qe.shape[0], xi.size
+        X = self._points(qe, self._rows_for(xi, nel)).reshape(nel, m, 2, 3)
+        eps, kappa = self.strains(X.reshape(-1, 2, 3))
+        r = self._positions(qe, xi)
+        if nel == self.beam.elements:
+            order = np.argsort(xi, kind="stable")
+            A = frames_along(self.beam, r[:, order].reshape(-1, 3), X[:, order, 0].reshape(-1, 3))
+            A = A.reshape(nel, m, 3, 3)[:, np.argsort(order)]
+        else:      # elements out of their chain: each from the minimal rotation of the reference frame
+            A = np.stack([frames_along(self.beam, r[e], X[e, :, 0]) for e in range(nel)])
+        mvec = self.EI * kappa.reshape(nel, m, 3)
+        F = np.zeros((nel, m, 6))
+        F[..., 0] = self.EA * eps.reshape(nel, m)
+        F[..., 4] = np.einsum("emi,emi->em", mvec, A[..., 1])
+        F[..., 5] = np.einsum("emi,emi->em", mvec, A[..., 2])
+        return F, A
+
+    def _rows_for(self, xi: np.ndarray, nel: int) -> np.ndarray:
+        S = self._rows(xi)
+        return S if S.shape[0] == nel else S[:nel]
+
+    def _positions(self, qe: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        fam = self.beam.family
+        N = fam.scalar_shape(xi[None, :], self.l[:qe.shape[0], None], 0)          # (4, nel, m)
+        return np.einsum("sem,esc->emc", N, qe.reshape(qe.shape[0], 4, 3))
+
+
+# ---- the display frame ---------------------------------------------------------------------------------------------
+def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation-minimizing frame along stations r (m, 3) with unit tangents t (m, 3), starting from the normal n0
+    (3,) (perpendicular to t[0]): the double-reflection method of Wang, Juettler, Zheng & Liu (2008, ACM Trans.
+    Graph. 27(1):2), a fourth-order approximation of parallel transport (the Bishop frame). Returns n, b (m, 3)
+    with b = t x n. For display only: the cable has no material section frame to rotate."""
+    m = r.shape[0]
+    n = np.empty((m, 3))
+    n[0] = n0
+    for i in range(m - 1):
+        v1 = r[i + 1] - r[i]
+        c1 = v1 @ v1
+        if c1 > 0.0:
+            rl = n[i] - (2.0 / c1) * (v1 @ n[i]) * v1
+            tl = t[i] - (2.0 / c1) * (v1 @ t[i]) * v1
+        else:
+            rl, tl = n[i], t[i]
+        v2 = t[i + 1] - tl
+        c2 = v2 @ v2
+        ni = rl - (2.0 / c2) * (v2 @ rl) * v2 if c2 > 0.0 else rl
+        ni = ni - (ni @ t[i + 1]) * t[i + 1]          # keep it exactly normal (round-off)
+        n[i + 1] = ni / np.linalg.norm(ni)
+    return n, np.cross(t, n)
+
+
+def _minimal_rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The rotation by the smallest angle that takes unit u to unit v (3, 3) (a half-turn about a normal of u if
+    v = -u)."""
+    w = np.cross(u, v)
+    c = float(u @ v)
+    if c < -1.0 + 1e-12:
+        p = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
+        p /= np.linalg.norm(p)
+        return 2.0 * np.outer(p, p) - np.eye(3)
+    K = _skew(w)
+    return np.eye(3) + K + K @ K / (1.0 + c)
+
+
+def frames_along(beam, r: np.ndarray, r_x: np.ndarray) -> np.ndarray:
+    """Display frames (m, 3, 3), columns (t, n, b), at stations r (m, 3) ordered along a cable with slopes r_x:
+    the reference section y axis (``beam.meta['y_axis']``), turned with the first station's tangent by the minimal
+    rotation, then transported (``transport_frame``)."""
+    t = r_x / np.linalg.norm(r_x, axis=1, keepdims=True)
+    t0 = beam.reference[0, 3:6] / np.linalg.norm(beam.reference[0, 3:6])
+    y0 = np.asarray(beam.meta.get("y_axis", _normal_of(t0)), dtype=float)
+    n0 = _minimal_rotation(t0, t[0]) @ y0
+    n0 = n0 - (n0 @ t[0]) * t[0]
+    n, b = transport_frame(r, t, n0 / np.linalg.norm(n0))
+    return np.stack([t, n, b], axis=-1)
+
+
+def _normal_of(t: np.ndarray) -> np.ndarray:
+    p = np.cross(np.array([0.0, 0.0, 1.0]), t)
+    if np.linalg.norm(p) < 1e-8:
+        p = np.cross(np.array([0.0, -1.0, 0.0]), t)
+    return p / np.linalg.norm(p)
