@@ -198,8 +198,13 @@ class Model:
         A = A / scale
         _, sv, Vt = np.linalg.svd(A) if A.shape[0] else (None, np.zeros(0), np.eye(R.shape[1]))
         rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
+        free = Vt[rank:]
+        if free.shape[0] and any(not b.family.has_section for b in self.beams):
+            # ... nor does a combination that amounts to that spin (a cable off the origin's axes)
+            _, s2, V2 = np.linalg.svd((R / scale) @ free.T, full_matrices=False)
+            free = V2[s2 > 1e-9 * max(float(s2.max()), 1e-300)] @ free
         out = []
-        for v in Vt[rank:]:
+        for v in free:
             big = np.argsort(-np.abs(v))
             main = [j for j in big if abs(v[j]) > 0.1 * abs(v[big[0]])]
             out.append(names[main[0]] if len(main) == 1 else

@@ -306,3 +306,13 @@ def test_output_sampling_and_mixed_cubic_quintic_joint():
     assert -res.position(b, "end")[2] == pytest.approx(expected, rel=0.01)
     s = output.sample(model, res.state, b)
     assert s.r.shape == (9, 3) and np.all(np.isfinite(s.point_data["curvature"]))
+
+
+def test_quintic_linear_momentum_counts_the_position_functions_of_the_family():
+    """A 2-element quintic beam translating at 1 m/s carries rho A L = 7850 x 2e-4 x 1 = 1.57 kg m/s; the position
+    rows come from the element family (every 7th scalar row), not from the cubic element's layout."""
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 2, SEC, MAT, order=5)
+    model = af.Model([beam])
+    q, v = af.rigid_state(model, velocity=(1.0, 0, 0))
+    run = af.solve_dynamic(model, t_end=2e-4, dt=1e-4, q0=q, v0=v, integrator="newmark")
+    np.testing.assert_allclose(run.momentum["linear"][-1], [1.57, 0, 0], rtol=1e-12, atol=1e-12)
