@@ -1,14 +1,16 @@
-"""Scenes: one run described whole (materials to output), read from TOML, built into a Model, solved and written."""
+"""Scenes: one run described whole (materials to output), read from TOML, built into a Model, solved and written.
+
+The format (every key, its type, range and default; the checks and their messages) is ``ancf_fem.scene_schema``;
+this module holds a scene's Python objects and the runner."""
 from __future__ import annotations
 
-import difflib
 import importlib
 import inspect
 import math
 import sys
 import time
 import tomllib
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -22,141 +24,23 @@ from .material import Material
 from .model import Model
 from .output import picture, write_json, write_series, write_state
 from .reference import elastica_tip
+from .scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
+                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneError, SceneTable, parse)
+from .scene_schema import refuse as _fail
 from .section import Circle, GeneralSection, Rectangle
 from .static import SolverError
 
 ELEMENT_NAME = "ANCF3243 (Shabana-Yakoub)"
-INTEGRATORS = ("generalized-alpha", "hht", "newmark", "explicit", "energy-momentum")
 #: the function of ``ancf_fem`` that runs each analysis; modal, buckling and dynamic may be absent
 SOLVERS = {"static": "solve_static", "arclength": "solve_arclength", "modal": "solve_modes",
            "buckling": "solve_buckling", "dynamic": "solve_dynamic"}
-_REQUIRED = object()
-#: parameters of each analysis kind and their defaults (_REQUIRED: no default)
-ANALYSIS_PARAMETERS: dict[str, dict[str, Any]] = {
-    "static": {"load_steps": 10, "tol": 1e-8, "max_iter": 30},
-    "arclength": {"arc_length": None, "max_steps": 100, "lam_max": 1.0, "tol": 1e-8, "max_iter": 25},
-    "modal": {"k": 10, "prestressed": False, "load_steps": 10},
-    "buckling": {"k": 3, "prestressed": False, "load_steps": 10},
-    "dynamic": {"t_end": _REQUIRED, "dt": _REQUIRED, "integrator": "generalized-alpha", "rho_inf": 0.8},
-}
-#: effect switches that only the structural energy (eq. 27) has, and those only the continuum energy has
-STRUCTURAL_EFFECTS = ("axial", "bending", "torsion", "section_deformation")
-CONTINUUM_EFFECTS = ("poisson",)
 
 Vector = tuple[float, float, float]
 Where = str | float
 
 
-class SceneError(ValueError):
-    """A scene that cannot be run; the message names the key path and the offending value."""
-
-
 class AnalysisUnavailable(RuntimeError):
     """The scene asks for an analysis that this installation of ancf_fem does not provide."""
-
-
-# ---- checked values: each names its key path and the value ----------------------------------
-def _show(value) -> str:
-    if isinstance(value, tuple):
-        value = list(value)
-    return repr(value)
-
-
-def _fail(path: str, value, problem: str):
-    raise SceneError(f"{path} = {_show(value)}: {problem}")
-
-
-def _number(path: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        _fail(path, value, "must be a number")
-    x = float(value)
-    if not math.isfinite(x):
-        _fail(path, value, "must be finite")
-    if positive and not x > 0.0:
-        _fail(path, value, "must be positive")
-    if nonnegative and x < 0.0:
-        _fail(path, value, "must not be negative")
-    return x
-
-
-def _integer(path: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        _fail(path, value, f"must be an integer >= {minimum}")
-    if value < minimum:
-        _fail(path, value, f"must be an integer >= {minimum}")
-    return int(value)
-
-
-def _boolean(path: str, value) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        _fail(path, value, "must be true or false")
-    return bool(value)
-
-
-def _text(path: str, value) -> str:
-    if not isinstance(value, str) or not value.strip():
-        _fail(path, value, "must be a non-empty string")
-    return value
-
-
-def _choice(path: str, value, options) -> str:
-    if not isinstance(value, str) or value not in options:
-        _fail(path, value, f"must be one of {', '.join(map(repr, options))}{_did_you_mean(value, options)}")
-    return value
-
-
-def _vector(path: str, value, nonzero: bool = False) -> Vector:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
-        _fail(path, value, "must be a list of 3 numbers")
-    v = tuple(_number(f"{path}[{i}]", c) for i, c in enumerate(value))
-    if nonzero and not any(v):
-        _fail(path, value, "must be a nonzero vector")
-    return v  # type: ignore[return-value]
-
-
-def _where(path: str, value) -> Where:
-    """'start', 'end' or a reference arc length (a number, never a node index)."""
-    if isinstance(value, str):
-        return _choice(path, value, ("start", "end"))
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        _fail(path, value, "must be 'start', 'end' or an arc length from the start of the beam")
-    return _number(path, value, nonnegative=True)
-
-
-def _did_you_mean(value, options) -> str:
-    close = difflib.get_close_matches(str(value), list(options), n=1)
-    return f"; did you mean {close[0]!r}?" if close else ""
-
-
-class _Table:
-    """One table of the input, with its key path; refuses unknown keys before any value is read, so a
-    misspelling is reported as such and not as the missing key it was meant to be."""
-
-    def __init__(self, data, path: str) -> None:
-        if not isinstance(data, dict):
-            _fail(path or "scene", data, "must be a table (key = value pairs)")
-        self.data, self.path = data, path
-
-    def key(self, name: str) -> str:
-        return f"{self.path}.{name}" if self.path else name
-
-    def has(self, name: str) -> bool:
-        return name in self.data
-
-    def get(self, name: str, default=None):
-        return self.data.get(name, default)
-
-    def require(self, name: str, why: str = ""):
-        if name not in self.data:
-            raise SceneError(f"{self.key(name)}: missing{why}")
-        return self.get(name)
-
-    def only(self, known) -> None:
-        known = list(known)
-        for k in self.data:
-            if k not in known:
-                raise SceneError(f"{self.key(k)} = {_show(self.data[k])}: unknown key{_did_you_mean(k, known)} "
-                                 f"(known keys here: {', '.join(known)})")
 
 
 # ---- the parts of a scene --------------------------------------------------------------------
@@ -172,23 +56,6 @@ class BeamSpec:
     nodes: list[float] | None = None
     order: int = 3                      # 3: the cubic 24-coordinate element; 5: the quintic family
     kind: ClassVar[str] = ""
-
-    def validate(self, path: str) -> None:
-        self.name = _text(f"{path}.name", self.name)
-        self.elements = _integer(f"{path}.elements", self.elements, 1)
-        self.order = _integer(f"{path}.order", self.order, 3)
-        if self.order not in (3, 5):
-            _fail(f"{path}.order", self.order, "must be 3 (cubic element) or 5 (quintic element)")
-        self.section = _text(f"{path}.section", self.section)
-        self.material = _text(f"{path}.material", self.material)
-        if self.nodes is not None:
-            if isinstance(self.nodes, (str, bytes)) or not hasattr(self.nodes, "__len__") \
-                    or len(self.nodes) != self.elements + 1:
-                _fail(f"{path}.nodes", self.nodes, f"must hold elements + 1 = {self.elements + 1} fractions")
-            f = [_number(f"{path}.nodes[{i}]", x) for i, x in enumerate(self.nodes)]
-            if f[0] != 0.0 or f[-1] != 1.0 or any(b <= a for a, b in zip(f, f[1:])):
-                _fail(f"{path}.nodes", self.nodes, "must increase strictly from 0 to 1")
-            self.nodes = f
 
     def build(self, section, material: Material) -> Beam:
         raise NotImplementedError
@@ -209,19 +76,6 @@ class Straight(BeamSpec):
     y_axis: Vector | None = None
     kind: ClassVar[str] = "straight"
 
-    def validate(self, path: str) -> None:
-        super().validate(path)
-        raw_end, raw_y = self.end, self.y_axis  # shown as given in the messages
-        self.start = _vector(f"{path}.start", self.start)
-        self.end = _vector(f"{path}.end", self.end)
-        if self.start == self.end:
-            _fail(f"{path}.end", raw_end, "must differ from start (a beam of zero length)")
-        if self.y_axis is not None:
-            self.y_axis = _vector(f"{path}.y_axis", self.y_axis, nonzero=True)
-            t = np.subtract(self.end, self.start)
-            if np.linalg.norm(np.cross(t, self.y_axis)) <= 1e-8 * np.linalg.norm(t) * np.linalg.norm(self.y_axis):
-                _fail(f"{path}.y_axis", raw_y, "must not be parallel to the beam axis")
-
     def build(self, section, material: Material) -> Beam:
         return Beam.straight(self.start, self.end, self.elements, section, material, self.name,
                              y_axis=self.y_axis, nodes=self.nodes, order=self.order)
@@ -238,16 +92,6 @@ class Arc(BeamSpec):
     start_angle_deg: float = 0.0
     normal: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "arc"
-
-    def validate(self, path: str) -> None:
-        super().validate(path)
-        self.center = _vector(f"{path}.center", self.center)
-        self.radius = _number(f"{path}.radius", self.radius, positive=True)
-        self.angle_deg = _number(f"{path}.angle_deg", self.angle_deg)
-        if self.angle_deg == 0.0:
-            _fail(f"{path}.angle_deg", self.angle_deg, "must be nonzero")
-        self.start_angle_deg = _number(f"{path}.start_angle_deg", self.start_angle_deg)
-        self.normal = _vector(f"{path}.normal", self.normal, nonzero=True)
 
     def build(self, section, material: Material) -> Beam:
         return Beam.arc(self.center, self.radius, math.radians(self.start_angle_deg), math.radians(self.angle_deg),
@@ -266,37 +110,12 @@ class Helix(BeamSpec):
     axis: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "helix"
 
-    def validate(self, path: str) -> None:
-        super().validate(path)
-        self.center = _vector(f"{path}.center", self.center)
-        self.radius = _number(f"{path}.radius", self.radius, positive=True)
-        self.pitch = _number(f"{path}.pitch", self.pitch)
-        self.turns = _number(f"{path}.turns", self.turns, positive=True)
-        self.axis = _vector(f"{path}.axis", self.axis, nonzero=True)
-
     def build(self, section, material: Material) -> Beam:
         return Beam.helix(self.center, self.radius, self.pitch, self.turns, self.elements, section, material,
                           axis=self.axis, name=self.name, nodes=self.nodes, order=self.order)
 
 
-#: declared unit systems and the range of material values that solids have in them (a units hint).
-#: Densities separate the systems by eight orders of magnitude; moduli overlap between 1e4 and 1e7
-#: (a soft rubber in Pa, a metal in MPa), so E is caught only outside the overlap.
-UNIT_SYSTEMS: dict[str, dict[str, tuple[float, float, str]]] = {
-    "SI": {"E": (1e4, 1e13, "Pa"), "rho": (1.0, 1e5, "kg/m^3")},
-    "mm-N-t-s": {"E": (1e-2, 1e7, "MPa"), "rho": (1e-12, 1e-7, "t/mm^3")},
-}
-
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}
-
-#: fields of each support kind: (required, optional)
-SUPPORT_FIELDS = {
-    "clamp": (("beam", "at"), ()),
-    "pin": (("beam", "at"), ()),
-    "fix_all": (("beam", "at"), ()),
-    "prescribe": (("beam", "at", "vector", "value"), ()),
-    "connect": (("beam", "at", "to", "to_at"), ("vectors",)),
-}
 
 
 @dataclass(kw_only=True)
@@ -314,32 +133,6 @@ class Support:
     to_at: Where | None = None
     vectors: tuple[str, ...] | None = None
 
-    def validate(self, path: str) -> None:
-        self.kind = _choice(f"{path}.kind", self.kind, tuple(SUPPORT_FIELDS))
-        _only_fields(self, path, SUPPORT_FIELDS[self.kind])
-        self.beam = _text(f"{path}.beam", self.beam)
-        self.at = _where(f"{path}.at", self.at)
-        if self.kind == "prescribe":
-            self.vector = _choice(f"{path}.vector", self.vector, NODAL_VECTORS)
-            self.value = _vector(f"{path}.value", self.value)
-        if self.kind == "connect":
-            self.to = _text(f"{path}.to", self.to)
-            self.to_at = _where(f"{path}.to_at", self.to_at)
-            if self.vectors is not None:
-                if isinstance(self.vectors, str) or not hasattr(self.vectors, "__len__") or not self.vectors:
-                    _fail(f"{path}.vectors", self.vectors, f"must be a non-empty list of {', '.join(NODAL_VECTORS)}")
-                v = tuple(_choice(f"{path}.vectors[{i}]", x, NODAL_VECTORS) for i, x in enumerate(self.vectors))
-                if len(set(v)) != len(v):
-                    _fail(f"{path}.vectors", self.vectors, "must not repeat a vector")
-                self.vectors = v
-
-
-LOAD_FIELDS = {
-    "force": (("beam", "at", "vector"), ("y", "z")),
-    "moment": (("beam", "at", "vector"), ()),
-    "line_load": (("beam", "vector"), ()),
-}
-
 
 @dataclass(kw_only=True)
 class Load:
@@ -352,31 +145,6 @@ class Load:
     at: Where | None = None
     y: float | None = None
     z: float | None = None
-
-    def validate(self, path: str) -> None:
-        self.kind = _choice(f"{path}.kind", self.kind, tuple(LOAD_FIELDS))
-        _only_fields(self, path, LOAD_FIELDS[self.kind])
-        self.beam = _text(f"{path}.beam", self.beam)
-        self.vector = _vector(f"{path}.vector", self.vector)
-        if self.at is not None:
-            self.at = _where(f"{path}.at", self.at)
-        for name in ("y", "z"):
-            if getattr(self, name) is not None:
-                setattr(self, name, _number(f"{path}.{name}", getattr(self, name)))
-
-
-def _only_fields(obj, path: str, spec: tuple[tuple[str, ...], tuple[str, ...]]) -> None:
-    """Fields of another kind must stay unset; fields of this kind that are required must be set."""
-    required, optional = spec
-    for f in fields(obj):
-        if f.name == "kind":
-            continue
-        value = getattr(obj, f.name)
-        if f.name in required and value is None:
-            raise SceneError(f"{path}.{f.name}: missing (required for kind {obj.kind!r})")
-        if f.name not in required + optional and value is not None:
-            _fail(f"{path}.{f.name}", value, f"is not a field of kind {obj.kind!r} "
-                  f"(its fields: {', '.join(('kind',) + required + optional)})")
 
 
 @dataclass(kw_only=True)
@@ -396,23 +164,8 @@ class Effects:
     rotary_inertia: bool | None = None
     gravity: Vector | None = None
 
-    def validate(self, path: str = "effects") -> None:
-        self.elastic = _choice(f"{path}.elastic", self.elastic, ("continuum", "structural"))
-        foreign = CONTINUUM_EFFECTS if self.elastic == "structural" else STRUCTURAL_EFFECTS
-        for name in ("axial", "bending", "shear", "torsion", "section_deformation", "poisson", "rotary_inertia"):
-            value = getattr(self, name)
-            if value is None:
-                continue
-            setattr(self, name, _boolean(f"{path}.{name}", value))
-            if name in foreign:
-                _fail(f"{path}.{name}", value, f"has no form in the {self.elastic} energy (elastic = {self.elastic!r}; "
-                      f"its switches: {', '.join(self._own())})")
-        if self.gravity is not None:
-            self.gravity = _vector(f"{path}.gravity", self.gravity)
-
     def _own(self) -> tuple[str, ...]:
-        return (("axial", "shear", "bending", "torsion", "section_deformation") if self.elastic == "structural"
-                else ("poisson", "shear"))
+        return OWN_EFFECTS[self.elastic]
 
     def switches(self) -> dict[str, bool]:
         """The elastic switches in force (defaults filled in), and rotary_inertia."""
@@ -452,42 +205,6 @@ class Analysis:
     integrator: str | None = None
     rho_inf: float | None = None
 
-    def validate(self, path: str = "analysis") -> None:
-        self.kind = _choice(f"{path}.kind", self.kind, tuple(ANALYSIS_PARAMETERS))
-        own = ANALYSIS_PARAMETERS[self.kind]
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "kind":
-                continue
-            if f.name not in own:
-                if value is not None:
-                    _fail(f"{path}.{f.name}", value, f"is not a parameter of kind {self.kind!r} "
-                          f"(its parameters: {', '.join(own)})")
-                continue
-            if value is None:
-                if own[f.name] is _REQUIRED:
-                    raise SceneError(f"{path}.{f.name}: missing (required for kind {self.kind!r})")
-                continue
-            key = f"{path}.{f.name}"
-            if f.name in ("load_steps", "max_iter", "max_steps", "k"):
-                setattr(self, f.name, _integer(key, value, 1))
-            elif f.name in ("tol", "arc_length", "lam_max", "t_end", "dt"):
-                setattr(self, f.name, _number(key, value, positive=True))
-            elif f.name == "prestressed":
-                self.prestressed = _boolean(key, value)
-            elif f.name == "integrator":
-                self.integrator = _choice(key, value, INTEGRATORS)
-            elif f.name == "rho_inf":
-                self.rho_inf = _number(key, value)
-                if not 0.0 <= self.rho_inf <= 1.0:
-                    _fail(key, value, "must lie in [0, 1]")
-        if self.kind in ("modal", "buckling") and self.load_steps is not None and not self.prestressed:
-            _fail(f"{path}.load_steps", self.load_steps, "is only used with prestressed = true")
-        if self.kind == "dynamic" and self.integrator == "hht" and self.rho_inf is not None and self.rho_inf < 0.5:
-            _fail(f"{path}.rho_inf", self.rho_inf, "must lie in [0.5, 1] for the HHT integrator")
-        if self.kind == "dynamic" and self.dt > self.t_end:
-            _fail(f"{path}.dt", self.dt, f"must not exceed t_end = {self.t_end!r}")
-
     def parameters(self) -> dict[str, Any]:
         """The parameters of this kind with the defaults filled in."""
         own = ANALYSIS_PARAMETERS[self.kind]
@@ -507,115 +224,6 @@ class Output:
     per_element: int = 8
     every: int = 10
     stem: str = "model"
-
-    def validate(self, path: str = "output") -> None:
-        self.directory = _text(f"{path}.directory", str(self.directory) if isinstance(self.directory, Path)
-                               else self.directory)
-        self.vtk = _boolean(f"{path}.vtk", self.vtk)
-        self.png = _boolean(f"{path}.png", self.png)
-        self.per_element = _integer(f"{path}.per_element", self.per_element, 1)
-        self.every = _integer(f"{path}.every", self.every, 1)
-        self.stem = _text(f"{path}.stem", self.stem)
-        if any(c in self.stem for c in "/\\"):
-            _fail(f"{path}.stem", self.stem, "must be a file name stem, not a path")
-
-
-# ---- reading -----------------------------------------------------------------------------------
-def _read_material(t: _Table) -> Material:
-    t.only(("E", "nu", "G", "rho"))
-    E = _number(t.key("E"), t.require("E"), positive=True)
-    rho = _number(t.key("rho"), t.require("rho"), positive=True)
-    nu, G = t.get("nu"), t.get("G")
-    if nu is None and G is None:
-        raise SceneError(f"{t.key('nu')}: missing (give nu or G)")
-    if nu is not None:
-        nu = _number(t.key("nu"), nu)
-        if not -1.0 < nu < 0.5:
-            _fail(t.key("nu"), nu, "must lie in (-1, 0.5)")
-    if G is not None:
-        G = _number(t.key("G"), G, positive=True)
-        if nu is None and not -1.0 < E / (2.0 * G) - 1.0 < 0.5:
-            _fail(t.key("G"), G, f"gives nu = E / (2 G) - 1 = {E / (2.0 * G) - 1.0:.6g}, outside (-1, 0.5)")
-    try:
-        return Material(E=E, nu=nu, G=G, rho=rho)
-    except ValueError as exc:
-        raise SceneError(f"{t.path}: {exc}") from None
-
-
-#: keys of each section kind: (required, optional)
-SECTION_FIELDS = {"rectangle": (("width", "height"), ()), "circle": (("diameter",), ()),
-                  "general": (("area", "Iy", "Iz"), ("Iyz", "J", "shear_factor"))}
-
-
-def _read_section(t: _Table):
-    kind = _choice(t.key("kind"), t.require("kind"), tuple(SECTION_FIELDS))
-    required, optional = SECTION_FIELDS[kind]
-    t.only(("kind",) + required + optional)
-    args = {k: _number(t.key(k), t.require(k, f" (required for kind {kind!r})"), positive=True) for k in required}
-    if kind == "rectangle":
-        return Rectangle(**args)
-    if kind == "circle":
-        return Circle(**args)
-    if t.has("Iyz"):
-        args["Iyz"] = _number(t.key("Iyz"), t.get("Iyz"))   # a product moment may be negative
-    for k in ("J", "shear_factor"):
-        if t.has(k):
-            args[k] = _number(t.key(k), t.get(k), positive=True)
-    try:
-        return GeneralSection(**args, name=t.path.rsplit(".", 1)[-1])
-    except ValueError as exc:
-        raise SceneError(f"{t.path}: {exc}") from None
-
-
-def _read_dataclass(cls, t: _Table):
-    """Fill a dataclass from a table whose keys must be its fields; the dataclass validates the values."""
-    names = [f.name for f in fields(cls)]
-    t.only(names)
-    return cls(**{n: t.get(n) for n in names if t.has(n)})
-
-
-def _read_analysis(t: _Table) -> Analysis:
-    """The analysis table: its kind first, so that an unknown key is told the parameters of that kind."""
-    kind = _choice(t.key("kind"), t.get("kind", "static"), tuple(ANALYSIS_PARAMETERS))
-    own = tuple(ANALYSIS_PARAMETERS[kind])
-    others = {f.name for f in fields(Analysis)} - set(own) - {"kind"}
-    for k in t.data:
-        if k in others:
-            _fail(t.key(k), t.data[k], f"is not a parameter of kind {kind!r} (its parameters: {', '.join(own)})")
-    t.only(("kind",) + own)
-    return Analysis(kind=kind, **{n: t.get(n) for n in own if t.has(n)})
-
-
-def _read_list(data, path: str) -> list:
-    if data is None:
-        return []
-    if not isinstance(data, list):
-        _fail(path, data, f"must be an array of tables ([[{path}]])")
-    return data
-
-
-def _read_beam(t: _Table) -> BeamSpec:
-    kind = _choice(t.key("kind"), t.require("kind"), tuple(BEAM_KINDS))
-    cls = BEAM_KINDS[kind]
-    names = [f.name for f in fields(cls)]
-    t.only(["kind"] + names)
-    for n in names:
-        f = next(f for f in fields(cls) if f.name == n)
-        if f.default is MISSING and f.default_factory is MISSING:
-            t.require(n, f" (required for kind {kind!r})")
-    return cls(**{n: t.get(n) for n in names if t.has(n)})
-
-
-def _read_tagged(cls, t: _Table, spec: dict) -> Any:
-    """A support or a load: its kind decides which keys it has."""
-    if cls is Load and t.data.get("kind") == "gravity":
-        _fail(t.key("kind"), "gravity", "gravity is an effect, not a load: write gravity = [gx, gy, gz] in [effects]")
-    kind = _choice(t.key("kind"), t.require("kind"), tuple(spec))
-    required, optional = spec[kind]
-    t.only(("kind",) + required + optional)
-    for n in required:
-        t.require(n, f" (required for kind {kind!r})")
-    return cls(kind=kind, **{n: t.get(n) for n in required + optional if t.has(n)})
 
 
 # ---- the scene ---------------------------------------------------------------------------------
@@ -658,30 +266,16 @@ class Scene:
     @classmethod
     def from_dict(cls, data: dict) -> "Scene":
         """A scene from plain data (the TOML layout); refuses unknown keys and bad values, naming the key
-        path and the value."""
-        top = _Table(data, "")
-        top.only(cls.TOP_KEYS)
-        title = top.get("title", "")
-        if not isinstance(title, str):
-            _fail("title", title, "must be a string")
-        materials_t = _Table(top.get("materials", {}), "materials")
-        materials = {name: _read_material(_Table(materials_t.get(name), f"materials.{name}"))
-                     for name in list(materials_t.data)}
-        sections_t = _Table(top.get("sections", {}), "sections")
-        sections = {name: _read_section(_Table(sections_t.get(name), f"sections.{name}"))
-                    for name in list(sections_t.data)}
-        beams = [_read_beam(_Table(b, f"beams[{i}]")) for i, b in enumerate(_read_list(top.get("beams"), "beams"))]
-        supports = [_read_tagged(Support, _Table(s, f"supports[{i}]"), SUPPORT_FIELDS)
-                    for i, s in enumerate(_read_list(top.get("supports"), "supports"))]
-        loads = [_read_tagged(Load, _Table(s, f"loads[{i}]"), LOAD_FIELDS)
-                 for i, s in enumerate(_read_list(top.get("loads"), "loads"))]
-        effects = _read_dataclass(Effects, _Table(top.get("effects", {}), "effects"))
-        analysis = _read_analysis(_Table(top.get("analysis", {}), "analysis"))
-        output = _read_dataclass(Output, _Table(top.get("output", {}), "output"))
-        scene = cls(materials=materials, sections=sections, beams=beams, supports=supports, loads=loads,
-                    effects=effects, analysis=analysis, output=output, title=title, units=top.get("units"))
-        scene.validate()
-        return scene
+        path and the value (the checks are those of ``scene_schema.SceneTable``)."""
+        return cls.from_table(parse(data))
+
+    @classmethod
+    def from_table(cls, table: SceneTable) -> "Scene":
+        """The scene of a checked ``SceneTable`` (its Python objects: Material, sections, beam specs, ...)."""
+        parts = _parts(table)
+        return cls(materials={n: m.build() for n, m in table.materials.items()},
+                   sections={n: s.build(n) for n, s in table.sections.items()}, title=table.title,
+                   units=table.units, **parts)
 
     def to_dict(self) -> dict:
         """The scene in the TOML layout (``from_dict(to_dict())`` gives it back)."""
@@ -691,72 +285,44 @@ class Scene:
         materials = {n: {"E": m.E, "nu": m.nu, "G": m.G, "rho": m.rho} for n, m in self.materials.items()}
         sections = {n: _section_dict(s) for n, s in self.sections.items()}
         beams = [clean({"kind": b.kind, "name": b.name, "elements": b.elements, "section": b.section,
-                        "material": b.material, "nodes": b.nodes, **b.geometry()}) for b in self.beams]
+                        "material": b.material, "nodes": b.nodes, "order": None if b.order == 3 else b.order,
+                        **b.geometry()}) for b in self.beams]
         supports = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.supports]
         loads = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.loads]
-        return {"title": self.title, **({"units": self.units} if self.units else {}), "materials": materials, "sections": sections, "beams": beams,
-                "supports": supports, "loads": loads,
+        return {"title": self.title, **({"units": self.units} if self.units else {}), "materials": materials,
+                "sections": sections, "beams": beams, "supports": supports, "loads": loads,
                 "effects": clean({f.name: getattr(self.effects, f.name) for f in fields(Effects)}),
                 "analysis": clean({f.name: getattr(self.analysis, f.name) for f in fields(Analysis)}),
-                "output": clean({f.name: getattr(self.output, f.name) for f in fields(Output)})}
+                "output": clean({f.name: (str(v) if isinstance(v := getattr(self.output, f.name), Path) else v)
+                                 for f in fields(Output)})}
 
     # ---- checking --------------------------------------------------------------------------
     def validate(self) -> None:
-        """Check every field (normalizing values), naming the key path and the value of the first bad one."""
-        if not isinstance(self.title, str):
-            _fail("title", self.title, "must be a string")
-        if self.units is not None and self.units not in UNIT_SYSTEMS:
-            _fail("units", self.units, f"must be one of {sorted(UNIT_SYSTEMS)}")
+        """Check every field through the format (``scene_schema``) as ``to_dict`` writes it, naming the key
+        path and the value of the first bad one; values are normalized in place (vectors as float tuples)."""
         for name, m in self.materials.items():
             if not isinstance(m, Material):
                 _fail(f"materials.{name}", m, "must be an ancf_fem.Material")
-            if self.units is not None:
-                for key, (lo, hi, unit) in UNIT_SYSTEMS[self.units].items():
-                    v = getattr(m, key)
-                    if not lo <= v <= hi:
-                        _fail(f"materials.{name}.{key}", v, f"is implausible for units = {self.units!r} ({key} in "
-                              f"{unit}: solids lie between {lo:g} and {hi:g}); is it given in another unit system?")
         for name, s in self.sections.items():
-            if not hasattr(s, "rule") or not hasattr(s, "outline"):
+            if not isinstance(s, (Rectangle, Circle, GeneralSection)):
                 _fail(f"sections.{name}", s, "must be a section (Rectangle, Circle, GeneralSection)")
         if not isinstance(self.beams, list) or not self.beams:
             _fail("beams", self.beams, "must hold at least one beam")
-        seen: dict[str, int] = {}
-        for i, b in enumerate(self.beams):
-            path = f"beams[{i}]"
-            if not isinstance(b, BeamSpec):
-                _fail(path, b, "must be a Straight, Arc or Helix beam")
-            b.validate(path)
-            if b.name in seen:
-                _fail(f"{path}.name", b.name, f"is already the name of beams[{seen[b.name]}]")
-            seen[b.name] = i
-            if b.section not in self.sections:
-                _fail(f"{path}.section", b.section, f"no such section (sections: {', '.join(self.sections) or 'none'})"
-                      f"{_did_you_mean(b.section, self.sections)}")
-            if b.material not in self.materials:
-                _fail(f"{path}.material", b.material, f"no such material (materials: "
-                      f"{', '.join(self.materials) or 'none'}){_did_you_mean(b.material, self.materials)}")
-        for group, items, cls in (("supports", self.supports, Support), ("loads", self.loads, Load)):
+        for group, items, classes in (("beams", self.beams, (BeamSpec,)), ("supports", self.supports, (Support,)),
+                                      ("loads", self.loads, (Load,))):
             for i, s in enumerate(items):
-                path = f"{group}[{i}]"
-                if not isinstance(s, cls):
-                    _fail(path, s, f"must be an ancf_fem.scene.{cls.__name__}")
-                s.validate(path)
-                for key in ("beam", "to"):
-                    name = getattr(s, key, None)
-                    if name is not None and name not in seen:
-                        _fail(f"{path}.{key}", name, f"no such beam (beams: {', '.join(seen)})"
-                              f"{_did_you_mean(name, seen)}")
+                if not isinstance(s, classes):
+                    _fail(f"{group}[{i}]", s, f"must be an ancf_fem.scene.{classes[0].__name__}")
         for name, obj, cls in (("effects", self.effects, Effects), ("analysis", self.analysis, Analysis),
                                ("output", self.output, Output)):
             if not isinstance(obj, cls):
                 _fail(name, obj, f"must be an ancf_fem.scene.{cls.__name__}")
-            obj.validate(name)
-        if self.analysis.kind == "arclength" and any(s.kind == "prescribe" for s in self.supports):
-            i = next(i for i, s in enumerate(self.supports) if s.kind == "prescribe")
-            _fail(f"supports[{i}].kind", "prescribe", "arclength follows a load path: prescribed motion is not allowed")
-        if self.analysis.kind == "buckling" and not self.loads and self.effects.gravity is None:
-            _fail("analysis.kind", "buckling", "needs loads (or gravity) whose critical factor it finds")
+        checked = _parts(parse(self.to_dict()))
+        for name in ("effects", "analysis", "output"):
+            _update(getattr(self, name), checked[name])
+        for name in ("beams", "supports", "loads"):
+            for mine, good in zip(getattr(self, name), checked[name]):
+                _update(mine, good)
 
     # ---- the model -------------------------------------------------------------------------
     def build_model(self) -> Model:
@@ -916,6 +482,24 @@ class Scene:
         tip = a + L * ((1.0 - u) * t + w * e2)
         return {"model": "Euler elastica (inextensible, unshearable)", "alpha": alpha, "beta": beta,
                 "tip": tip, "u_over_L": u, "w_over_L": w, "theta_L": theta}
+
+
+def _parts(table: SceneTable) -> dict:
+    """The Python objects of a checked scene's beams, supports, loads, effects, analysis and output: the keys
+    given in the table (the rest keep their defaults: None, "use the default")."""
+    def given(t) -> dict:
+        return t.model_dump(exclude_unset=True)
+
+    return {"beams": [BEAM_KINDS[b.kind](**{k: v for k, v in given(b).items() if k != "kind"}) for b in table.beams],
+            "supports": [Support(**given(s)) for s in table.supports], "loads": [Load(**given(ld)) for ld in table.loads],
+            "effects": Effects(**given(table.effects)), "analysis": Analysis(**given(table.analysis)),
+            "output": Output(**given(table.output))}
+
+
+def _update(mine, checked) -> None:
+    """Normalize a scene object in place (keeping its class) from its checked twin."""
+    for f in fields(checked):
+        setattr(mine, f.name, getattr(checked, f.name))
 
 
 def _section_dict(s) -> dict:
