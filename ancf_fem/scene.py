@@ -25,10 +25,10 @@ from .model import Model
 from .output import picture, write_json, write_series, write_state
 from .reference import elastica_tip
 from .scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
-                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneError, SceneTable, parse)
+                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse)
 from .scene_schema import refuse as _fail
+from .errors import AnalysisUnavailable, SceneError, SolverError  # noqa: F401  (scene's names for them)
 from .section import Circle, GeneralSection, Rectangle
-from .static import SolverError
 
 ELEMENT_NAME = "ANCF3243 (Shabana-Yakoub)"
 #: the function of ``ancf_fem`` that runs each analysis; modal, buckling and dynamic may be absent
@@ -37,10 +37,6 @@ SOLVERS = {"static": "solve_static", "arclength": "solve_arclength", "modal": "s
 
 Vector = tuple[float, float, float]
 Where = str | float
-
-
-class AnalysisUnavailable(RuntimeError):
-    """The scene asks for an analysis that this installation of ancf_fem does not provide."""
 
 
 # ---- the parts of a scene --------------------------------------------------------------------

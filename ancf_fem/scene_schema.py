@@ -25,12 +25,9 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from pydantic_core import PydanticCustomError
 
 from .element import NODAL_VECTORS
+from .errors import SceneError
 from .material import Material
 from .section import Circle, GeneralSection, Rectangle
-
-
-class SceneError(ValueError):
-    """A scene that cannot be run; the message names the key path and the offending value."""
 
 
 # ---- messages ----------------------------------------------------------------------------------
