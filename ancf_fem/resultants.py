@@ -199,9 +199,13 @@ def nodal_section_forces(model, q: np.ndarray, beam) -> SectionForces:
     end = g[-1, 1] + at_end.reshape(2, fam.nvec, 3)[1]
     force = np.concatenate([-g[:, 0, 0], end[None, 0]])
     moment = np.concatenate([-_moment_of(v[:, 0], g[:, 0]), _moment_of(v[-1, 1], end)[None]])
-    from .continuum_evaluator import frame_matrix
-    nodes = np.asarray(q)[d.offset:d.offset + b.ndofs].reshape(b.nodes, fam.nvec, 3)
-    frame = frame_matrix(nodes[:, fam.index("r_y")], nodes[:, fam.index("r_z")])
+    try:       # the evaluator's own section frame (a cable has only a display frame)
+        _, A = evaluator_section_forces(model, b, qe, np.array([0.0, 1.0]))
+        frame = np.concatenate([A[:, 0], A[-1:, 1]])
+    except NotImplementedError:      # the section triad of the nodal r_y, r_z (eqs. 5-7)
+        from .continuum_evaluator import frame_matrix
+        nodes = np.asarray(q)[d.offset:d.offset + b.ndofs].reshape(b.nodes, fam.nvec, 3)
+        frame = frame_matrix(nodes[:, fam.index("r_y")], nodes[:, fam.index("r_z")])
     F = np.concatenate([np.einsum("mki,mk->mi", frame, force), np.einsum("mki,mk->mi", frame, moment)], axis=1)
     return SectionForces(b.name, b.s_nodes.copy(), *(F[:, k].copy() for k in range(6)), frame=frame,
                          elastic=model.elastic)

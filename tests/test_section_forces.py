@@ -293,3 +293,24 @@ def test_result_api_vtk_and_units(tmp_path):
         res.section_forces(b, method="bogus")
     with pytest.raises(ValueError, match="s=None"):
         res.section_forces(b, [0.5], method="nodal")
+
+
+def test_cable_element():
+    """The cable evaluator's constitutive resultants (N = EA eps, bending moment EI kappa; no shear or torsion
+    in its energy) and the nodal equilibrium values (which do carry the shear force) under a tip force."""
+    sec = af.Circle(0.02)
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], NE, sec, STEEL, element="cable")
+    m = af.Model(b)
+    m.clamp(b, "start")
+    P = 0.01
+    m.force(b, "end", [0.0, 0.0, P])
+    res = af.solve_static(m, 1)
+    s = midpoints(b)
+    sf = res.section_forces(b, s)
+    Mb = np.linalg.norm(sf.moment, axis=1)
+    assert np.max(np.abs(Mb - P * (L - s))) < 1e-3 * P * L
+    assert np.max(np.abs(sf.N)) < 1e-3 * P
+    nd = res.section_forces(b, method="nodal")
+    assert np.allclose(nd.force, [0.0, 0.0, P], atol=1e-5 * P)          # the solver tolerance
+    assert np.allclose(np.linalg.norm(nd.moment, axis=1), P * (L - nd.s), atol=1e-5 * P * L)
+    assert np.allclose(np.einsum("mki,mk->mi", nd.frame, nd.force), nd.values[:, :3])
