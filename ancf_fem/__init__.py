@@ -10,6 +10,7 @@ from .damping import KelvinVoigt, Rayleigh
 from .dynamics import DynamicResult, critical_time_step, rigid_state, solve_dynamic
 from .joints import DrivenNode, Revolute, Spherical
 from .errors import SolverError
+from .scene import Scene, SceneError
 from .static import StaticResult, solve_arclength, solve_linear, solve_static
 
 __all__ = ["Beam", "Circle", "ElementBeam3243", "ElementBeam5", "element_family", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
@@ -23,7 +24,4 @@ from .cholesky import CholeskyCoordinates, CholeskyRun, solve_explicit_p  # noqa
 __all__ += ["beam_coefficients", "coefficients_from_nodal", "evaluate_polynomial", "nodal_from_coefficients",
             "CholeskyCoordinates", "CholeskyRun", "solve_explicit_p"]
 __version__ = "0.1.0"
-
-from .scene import Scene, SceneError  # noqa: E402  (the top layer: after the solvers it runs)
-
 __all__ += ["Scene", "SceneError"]

@@ -3,6 +3,7 @@ self-checks."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -121,6 +122,17 @@ def _cmd_study(args) -> int:
     return 0
 
 
+def schema_text() -> str:
+    """The JSON Schema of the scene format as ``ancf schema`` prints it (docs/scene.schema.json holds it)."""
+    from .scene_schema import json_schema
+    return json.dumps(json_schema(), indent=2) + "\n"
+
+
+def _cmd_schema(args) -> int:
+    sys.stdout.write(schema_text())
+    return 0
+
+
 def _progress_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--quiet", action="store_true", help="print nothing (errors still go to stderr)")
@@ -130,7 +142,7 @@ def _progress_flags(p: argparse.ArgumentParser) -> None:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ancf", description="Large-deformation 3D beams with the ANCF 24-coordinate "
                                 "element of Shabana & Yakoub (2000).")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,study,demo,check}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,study,demo,check,schema}")
     run = sub.add_parser("run", help="solve a scene file and write result.json, VTK files and a PNG")
     run.add_argument("scene", type=Path, help="scene file (TOML, see docs/scene.md)")
     run.add_argument("--out", type=Path, default=None, help="output directory (default: the scene's output.directory)")
@@ -168,6 +180,9 @@ def parser() -> argparse.ArgumentParser:
     check.add_argument("scene", type=Path, nargs="?", default=None, help="scene file (TOML)")
     check.add_argument("--seed", type=int, default=0, help="seed of the random motions and states (default 0)")
     check.set_defaults(handler=_cmd_check)
+    schema = sub.add_parser("schema", help="print the JSON Schema of scene files (docs/scene.schema.json; TOML "
+                            "editors read it from a '#:schema' line)")
+    schema.set_defaults(handler=_cmd_schema)
     return p
 
 

@@ -4,8 +4,6 @@ The format (every key, its type, range and default; the checks and their message
 this module holds a scene's Python objects and the runner."""
 from __future__ import annotations
 
-import importlib
-import inspect
 import math
 import sys
 import time
@@ -25,15 +23,15 @@ from .model import Model
 from .output import picture, write_json, write_series, write_state
 from .reference import elastica_tip
 from .scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
-                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse)
+                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis)
 from .scene_schema import refuse as _fail
+from .dynamics import solve_dynamic
 from .errors import AnalysisUnavailable, SceneError, SolverError  # noqa: F401  (scene's names for them)
+from .modal import solve_buckling, solve_modes
 from .section import Circle, GeneralSection, Rectangle
+from .static import solve_arclength, solve_static
 
 ELEMENT_NAME = "ANCF3243 (Shabana-Yakoub)"
-#: the function of ``ancf_fem`` that runs each analysis; modal, buckling and dynamic may be absent
-SOLVERS = {"static": "solve_static", "arclength": "solve_arclength", "modal": "solve_modes",
-           "buckling": "solve_buckling", "dynamic": "solve_dynamic"}
 
 Vector = tuple[float, float, float]
 Where = str | float
@@ -202,10 +200,9 @@ class Analysis:
     rho_inf: float | None = None
 
     def parameters(self) -> dict[str, Any]:
-        """The parameters of this kind with the defaults filled in."""
-        own = ANALYSIS_PARAMETERS[self.kind]
-        return {name: (getattr(self, name) if getattr(self, name) is not None else default)
-                for name, default in own.items()}
+        """The parameters of this kind with the defaults of the format filled in."""
+        given = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+        return parse_analysis(given).model_dump(exclude={"kind"})
 
 
 @dataclass(kw_only=True)
@@ -369,8 +366,6 @@ class Scene:
         ``output.directory``). Progress goes to ``stream`` (stdout) as one line per step (overwritten
         in place on a terminal); ``verbose`` adds every Newton residual norm, ``quiet`` prints nothing.
         A solver failure still writes result.json (status "failed", with the history) and re-raises."""
-        self.validate()
-        solver = analysis_function(self.analysis.kind)
         model = self.build_model()
         directory = Path(out) if out is not None else Path(self.output.directory)
         progress = Progress(stream if stream is not None else sys.stdout, quiet=quiet, verbose=verbose,
@@ -379,7 +374,7 @@ class Scene:
         t0 = time.perf_counter()
         data = self._header(model)
         try:
-            outcome = _RUNNERS[self.analysis.kind](self, model, solver, params, progress)
+            outcome = _RUNNERS[self.analysis.kind](self, model, params=params, progress=progress)
         except SolverError as exc:
             progress.done()
             data.update(status="failed", error=str(exc), convergence=_convergence(exc.history),
@@ -547,26 +542,6 @@ def _beam_entries(model: Model, q: np.ndarray) -> dict:
             for b in model.beams}
 
 
-def analysis_function(kind: str):
-    """The function of ancf_fem that runs an analysis kind, or AnalysisUnavailable naming it."""
-    name = SOLVERS[kind]
-    package = importlib.import_module("ancf_fem")
-    fn = getattr(package, name, None)
-    if fn is None:
-        raise AnalysisUnavailable(f"analysis.kind = {kind!r} needs ancf_fem.{name}, which this installation "
-                                  f"does not provide (yet)")
-    return fn
-
-
-def _call(fn, *args, **kwargs):
-    """Call an analysis function with the keywords it accepts (progress options are optional extras
-    that not every solver takes)."""
-    sig = inspect.signature(fn)
-    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.parameters.values()):
-        kwargs = {k: v for k, v in kwargs.items() if k in sig.parameters}
-    return fn(*args, **kwargs)
-
-
 # ---- progress ----------------------------------------------------------------------------------
 class Progress:
     """A file-like sink for the solvers' step lines: one progress line overwritten in place on a
@@ -664,23 +639,23 @@ def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, tit
 
 
 def _static_solve(scene: Scene, model: Model, params: dict, progress: Progress, load_steps: int | None = None):
-    from .static import solve_static
     return solve_static(model, load_steps=load_steps or params["load_steps"], tol=params.get("tol", 1e-8),
                         max_iter=params.get("max_iter", 30), verbose=progress.active, stream=progress)
 
 
-def _run_static(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
-    res = _call(solver, model, load_steps=params["load_steps"], tol=params["tol"], max_iter=params["max_iter"],
-                verbose=progress.active, stream=progress)
+def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
+    res = solve_static(model, load_steps=params["load_steps"], tol=params["tol"], max_iter=params["max_iter"],
+                       verbose=progress.active, stream=progress)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
     return _Outcome(res, res.state, data, res.history,
                     lambda s, m, d: _state_files(s, m, res.state, d, title))
 
 
-def _run_arclength(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
-    res = _call(solver, model, params["arc_length"], max_steps=params["max_steps"], lam_max=params["lam_max"],
-                tol=params["tol"], max_iter=params["max_iter"], verbose=progress.active, stream=progress)
+def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
+    res = solve_arclength(model, arc_length=params["arc_length"], max_steps=params["max_steps"],
+                          lam_max=params["lam_max"], tol=params["tol"], max_iter=params["max_iter"],
+                          verbose=progress.active, stream=progress)
     # the path of every beam end and every load point, against the load factor
     path = {"ends": {b.name: {w: [model.position(q, b, w) for q in res.states] for w in ("start", "end")}
                      for b in model.beams},
@@ -719,9 +694,9 @@ def _shape_columns(shapes, n: int) -> np.ndarray:
     return S if S.shape[0] == n else S.T
 
 
-def _run_modal(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
+def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     pre = _prestress(scene, model, params, progress)
-    res = _call(solver, model, k=params["k"], state=pre)
+    res = solve_modes(model, k=params["k"], state=pre)
     q = pre.state if pre is not None else model.reference_state()
     S = _shape_columns(res.shapes, model.n)
     kinds = list(getattr(res, "kind", [""] * S.shape[1]))
@@ -751,9 +726,9 @@ def _run_modal(scene: Scene, model: Model, solver, params: dict, progress: Progr
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
 
 
-def _run_buckling(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
+def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     pre = _prestress(scene, model, params, progress)
-    res = _call(solver, model, k=params["k"], state=pre)
+    res = solve_buckling(model, k=params["k"], state=pre)
     q = pre.state if pre is not None else model.reference_state()
     factors = np.asarray(res.load_factors, dtype=float)
     data = {"buckling": {"load_factors": factors}}
@@ -779,9 +754,9 @@ def _run_buckling(scene: Scene, model: Model, solver, params: dict, progress: Pr
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
 
 
-def _run_dynamic(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
-    res = _call(solver, model, params["t_end"], params["dt"], integrator=params["integrator"],
-                rho_inf=params["rho_inf"], verbose=progress.active, stream=progress)
+def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
+    res = solve_dynamic(model, t_end=params["t_end"], dt=params["dt"], integrator=params["integrator"],
+                        rho_inf=params["rho_inf"], verbose=progress.active, stream=progress)
     times = np.asarray(res.time, dtype=float)
     states = list(res.states)
     ends = {b.name: {"start": [model.position(q, b, "start") for q in states],
@@ -803,6 +778,7 @@ def _run_dynamic(scene: Scene, model: Model, solver, params: dict, progress: Pro
     return _Outcome(res, states[-1], data, [], write)
 
 
+#: the runner of each analysis kind: (scene, model, *, params, progress) -> _Outcome; each calls its solver
 _RUNNERS = {"static": _run_static, "arclength": _run_arclength, "modal": _run_modal,
             "buckling": _run_buckling, "dynamic": _run_dynamic}
 

@@ -21,7 +21,8 @@ from typing import Annotated, Any, ClassVar, Literal, NoReturn, Union
 
 import numpy as np
 from annotated_types import Ge, Gt, Le, Lt, MinLen
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic.json_schema import GenerateJsonSchema
 from pydantic_core import PydanticCustomError
 
 from .element import NODAL_VECTORS
@@ -98,9 +99,10 @@ def _message(error: dict, data) -> str:
     return f"{path or 'scene'} = {show(value)}: {ctx['problem']}"
 
 
-def scene_error(exc: ValidationError, data) -> SceneError:
-    """The SceneError of a ValidationError of ``data``: the first problem as its message, all in ``problems``."""
-    problems = [_message(e, data) for e in exc.errors(include_url=False)]
+def scene_error(exc: ValidationError, data, prefix: tuple = ()) -> SceneError:
+    """The SceneError of a ValidationError of ``data``: the first problem as its message, all in ``problems``
+    (``prefix``: the location of the validated part in ``data``)."""
+    problems = [_message({**e, "loc": prefix + tuple(e["loc"])}, data) for e in exc.errors(include_url=False)]
     err = SceneError(problems[0])
     err.problems = problems
     return err
@@ -196,7 +198,8 @@ def _table(value):
 
 
 def _number_type(*constraints, **check):
-    return Annotated[float, BeforeValidator(lambda v: _number(v, **check)), *constraints]
+    # the constraints first: on the float itself they become JSON Schema keywords (minimum, exclusiveMinimum, ...)
+    return Annotated[float, *constraints, BeforeValidator(lambda v: _number(v, **check))]
 
 
 #: the value types of the format: each checks its value in a "before" validator (the project's messages);
@@ -204,9 +207,9 @@ def _number_type(*constraints, **check):
 Number = _number_type()
 Positive = _number_type(Gt(0), positive=True)
 NonNegative = _number_type(Ge(0), nonnegative=True)
-Count = Annotated[int, BeforeValidator(_integer), Ge(1)]
+Count = Annotated[int, Ge(1), BeforeValidator(_integer)]
 Flag = Annotated[bool, BeforeValidator(_boolean)]
-Text = Annotated[str, BeforeValidator(_text), MinLen(1)]
+Text = Annotated[str, MinLen(1), BeforeValidator(_text)]
 Vector = Annotated[tuple[Number, Number, Number], BeforeValidator(_three)]
 Direction = Annotated[tuple[Number, Number, Number], BeforeValidator(_nonzero)]
 Where = Annotated[Union[Literal["start", "end"], NonNegative], BeforeValidator(_where)]
@@ -282,7 +285,7 @@ class MaterialTable(Table):
 
     E: Positive
     """Young's modulus (> 0) [force/area: Pa in SI, MPa in mm-N-t-s]"""
-    nu: Annotated[float, BeforeValidator(lambda v: _number(v, -1.0, 0.5)), Gt(-1), Lt(0.5)] | None = None
+    nu: _number_type(Gt(-1), Lt(0.5), lo=-1.0, hi=0.5) | None = None
     """Poisson's ratio, in (-1, 0.5); give nu or G"""
     G: Positive | None = None
     """shear modulus (> 0) [force/area]; default E / (2 (1 + nu))"""
@@ -510,7 +513,7 @@ class ConnectTable(SupportTable):
     to_at: Where
     """node of the other beam: 'start', 'end' or an arc length [length]"""
     vectors: Annotated[tuple[OneOf(*NODAL_VECTORS), ...],
-                       BeforeValidator(_vectors), MinLen(1)] | None = None
+                       MinLen(1), BeforeValidator(_vectors)] | None = None
     """nodal vectors joined (default all four; ["r"] is a spherical joint)"""
 
     @model_validator(mode="wrap")
@@ -639,11 +642,17 @@ class ArclengthAnalysis(AnalysisTable):
     """corrector iterations per step (>= 1)"""
 
 
+#: load steps to the prestressed state of a modal or buckling analysis, unless given
+PRESTRESS_STEPS = 10
+
+
 class _Prestressable(AnalysisTable):
     @model_validator(mode="after")
     def _prestress_steps(self):
-        if "load_steps" in self.model_fields_set and not self.prestressed:
+        if self.load_steps is not None and not self.prestressed:
             raise _problem("is only used with prestressed = true", key="load_steps", value=self.load_steps)
+        if self.prestressed and self.load_steps is None:
+            self.load_steps = PRESTRESS_STEPS
         return self
 
 
@@ -655,8 +664,8 @@ class ModalAnalysis(_Prestressable):
     """number of modes (>= 1)"""
     prestressed: Flag = False
     """about the static state under the loads instead of the unloaded reference"""
-    load_steps: Count = 10
-    """load steps to the prestressed state (only with prestressed = true)"""
+    load_steps: Count | None = None
+    """load steps to the prestressed state (only with prestressed = true) [default 10]"""
 
 
 class BucklingAnalysis(_Prestressable):
@@ -667,8 +676,8 @@ class BucklingAnalysis(_Prestressable):
     """number of buckling modes (>= 1)"""
     prestressed: Flag = False
     """about the static state under the loads instead of the unloaded reference"""
-    load_steps: Count = 10
-    """load steps to the prestressed state (only with prestressed = true)"""
+    load_steps: Count | None = None
+    """load steps to the prestressed state (only with prestressed = true) [default 10]"""
 
 
 INTEGRATORS = ("generalized-alpha", "hht", "newmark", "explicit", "energy-momentum")
@@ -684,8 +693,7 @@ class DynamicAnalysis(AnalysisTable):
     """time step (> 0, at most t_end) [time]"""
     integrator: OneOf(*INTEGRATORS) = "generalized-alpha"
     """the time integrator"""
-    rho_inf: Annotated[float, BeforeValidator(lambda v: _number(v, 0.0, 1.0, open_lo=False, open_hi=False)),
-                       Ge(0), Le(1)] = 0.8
+    rho_inf: _number_type(Ge(0), Le(1), lo=0.0, hi=1.0, open_lo=False, open_hi=False) = 0.8
     """spectral radius at infinite frequency, in [0, 1] ([0.5, 1] for hht): the numerical damping"""
 
     @model_validator(mode="after")
@@ -773,17 +781,17 @@ class SceneTable(Table):
     """[materials.NAME]: E, nu or G, rho"""
     sections: Annotated[dict[str, Section], BeforeValidator(_table)] = {}
     """[sections.NAME]: kind and its sizes"""
-    beams: Annotated[list[Beam], BeforeValidator(_beams), MinLen(1)]
+    beams: Annotated[list[Beam], MinLen(1), BeforeValidator(_beams)]
     """[[beams]], in order: beams[0], beams[1], ..."""
     supports: Annotated[list[Support], BeforeValidator(_array("an array of tables ([[supports]])"))] = []
     """[[supports]]: kind, beam, at (a node)"""
     loads: Annotated[list[Load], BeforeValidator(_array("an array of tables ([[loads]])"))] = []
     """[[loads]]: dead loads in global axes"""
-    effects: EffectsTable = EffectsTable()
+    effects: EffectsTable = Field(default_factory=EffectsTable)
     """[effects]: named switches, each mapped to one form"""
-    analysis: Analysis = StaticAnalysis()
+    analysis: Analysis = Field(default_factory=StaticAnalysis)
     """[analysis]: kind and its own parameters"""
-    output: OutputTable = OutputTable()
+    output: OutputTable = Field(default_factory=OutputTable)
     """[output]: where the results go and which files"""
 
     @model_validator(mode="after")
@@ -834,7 +842,31 @@ def parse(data) -> SceneTable:
         raise scene_error(exc, data) from None
 
 
+_ANALYSIS = TypeAdapter(Analysis)
+
+
+def parse_analysis(data) -> AnalysisTable:
+    """The [analysis] table alone, checked (its defaults filled in: ``.model_dump()`` gives the parameters)."""
+    try:
+        return _ANALYSIS.validate_python(data)
+    except ValidationError as exc:
+        raise scene_error(exc, {"analysis": data}, prefix=("analysis",)) from None
+
+
+class _TomlSchema(GenerateJsonSchema):
+    """JSON Schema of a TOML layout: TOML has no null, so an optional key is simply absent (no ``null``
+    alternative, no ``default: null``)."""
+
+    def nullable_schema(self, schema):
+        return self.generate_inner(schema["schema"])
+
+    def default_schema(self, schema):
+        if schema.get("default", _NOTHING) is None:
+            return self.generate_inner(schema["schema"])
+        return super().default_schema(schema)
+
+
 def json_schema() -> dict:
     """The JSON Schema of the scene format (for editors: Taplo / Even Better TOML read a ``#:schema`` line)."""
-    schema = SceneTable.model_json_schema()
-    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}
+    schema = SceneTable.model_json_schema(schema_generator=_TomlSchema)
+    return {"$schema": _TomlSchema.schema_dialect, **schema}

@@ -12,7 +12,6 @@ from ancf_fem.cli import main
 from ancf_fem.scene import Scene
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
-NEEDS = {"modal": "solve_modes", "buckling": "solve_buckling", "dynamic": "solve_dynamic"}
 
 
 @pytest.fixture(scope="module")
@@ -93,8 +92,6 @@ def test_check_skips_the_eigenvalue_test_when_terms_are_off(tmp_path, capsys):
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.stem)
 def test_example_scene_runs(path, tmp_path):
     kind = Scene.from_toml(path).analysis.kind
-    if kind in NEEDS and not hasattr(af, NEEDS[kind]):
-        pytest.skip(f"{path.name} needs ancf_fem.{NEEDS[kind]}, which is not available yet")
     assert main(["run", str(path), "--out", str(tmp_path), "--quiet"]) == 0
     data = json.loads((tmp_path / "result.json").read_text())
     assert data["status"] == "converged" and data["analysis"]["kind"] == kind
@@ -121,10 +118,15 @@ def test_run_refuses_a_bad_scene_naming_key_and_value(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def test_run_names_a_missing_analysis(tmp_path, monkeypatch, capsys):
-    monkeypatch.delattr(af, "solve_dynamic", raising=False)
+def test_run_names_an_unavailable_analysis_with_exit_code_3(tmp_path, monkeypatch, capsys):
+    from ancf_fem import scene as scene_module
+
+    def unavailable(model, **kw):
+        raise af.errors.AnalysisUnavailable("solve_dynamic is not available here")
+
+    monkeypatch.setattr(scene_module, "solve_dynamic", unavailable)
     assert main(["run", str(EXAMPLES / "pendulum_dynamic.toml"), "--out", str(tmp_path)]) == 3
-    assert "solve_dynamic" in capsys.readouterr().err
+    assert "solve_dynamic is not available here" in capsys.readouterr().err
 
 
 def test_run_verbose_prints_residual_norms(tmp_path, capsys):

@@ -10,7 +10,8 @@ import pytest
 
 import ancf_fem as af
 from ancf_fem.reference import elastica_tip
-from ancf_fem.scene import AnalysisUnavailable, Load, Progress, Scene, SceneError, analysis_function
+from ancf_fem import scene as scene_module
+from ancf_fem.scene import Load, Progress, Scene, SceneError
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
 
@@ -170,7 +171,7 @@ def test_analysis_reaches_the_solver(monkeypatch, tmp_path):
         seen.update(kw)
         return real(model, **kw)
 
-    monkeypatch.setattr(af, "solve_static", spy)
+    monkeypatch.setattr(scene_module, "solve_static", spy)
     run = Scene.from_dict(scene_dict(analysis={"load_steps": 3, "tol": 1e-9, "max_iter": 12})).run(
         out=tmp_path, quiet=True)
     assert (seen["load_steps"], seen["tol"], seen["max_iter"]) == (3, 1e-9, 12)
@@ -183,7 +184,7 @@ def test_analysis_reaches_the_solver(monkeypatch, tmp_path):
         seen.update(kw, arc_length=arc_length)
         return real(model, load_steps=1)
 
-    monkeypatch.setattr(af, "solve_arclength", arclength)
+    monkeypatch.setattr(scene_module, "solve_arclength", arclength)
     Scene.from_dict(scene_dict(analysis={"kind": "arclength", "arc_length": 0.01, "max_steps": 7, "lam_max": 0.5,
                                          "tol": 1e-7, "max_iter": 9})).run(out=tmp_path, quiet=True)
     assert {k: seen[k] for k in ("arc_length", "max_steps", "lam_max", "tol", "max_iter")} == {
@@ -200,11 +201,11 @@ class _FakeDynamic:
 def test_dynamic_parameters_reach_the_solver(monkeypatch, tmp_path):
     seen = {}
 
-    def solve_dynamic(model, t_end, dt, integrator="generalized-alpha", rho_inf=0.8, verbose=False):
+    def solve_dynamic(model, *, t_end, dt, integrator, rho_inf, verbose, stream):
         seen.update(t_end=t_end, dt=dt, integrator=integrator, rho_inf=rho_inf)
         return _FakeDynamic(model, t_end, dt)
 
-    monkeypatch.setattr(af, "solve_dynamic", solve_dynamic, raising=False)
+    monkeypatch.setattr(scene_module, "solve_dynamic", solve_dynamic)
     d = scene_dict(analysis={"kind": "dynamic", "t_end": 0.1, "dt": 0.01, "integrator": "hht", "rho_inf": 0.6},
                    output={"vtk": True, "every": 3})
     run = Scene.from_dict(d).run(out=tmp_path, quiet=True)
@@ -298,7 +299,8 @@ def test_bad_input_fails_before_any_work_naming_key_and_value(path, value, key, 
     def no_solve(*a, **k):
         raise AssertionError("a solver ran on a bad scene")
 
-    monkeypatch.setattr(af, "solve_static", no_solve)
+    for name in ("solve_static", "solve_arclength", "solve_modes", "solve_buckling", "solve_dynamic"):
+        monkeypatch.setattr(scene_module, name, no_solve)
     d = scene_dict(output={"directory": str(tmp_path / "out")})
     _set(d, path, value)
     with pytest.raises(SceneError) as err:
@@ -330,17 +332,32 @@ def test_a_python_scene_is_checked_the_same_way():
         scene.build_model()
 
 
-def test_a_missing_analysis_fails_at_run_time_naming_it(monkeypatch, tmp_path):
-    d = scene_dict(analysis={"kind": "dynamic", "t_end": 1.0, "dt": 0.01})
-    scene = Scene.from_dict(d)                                    # the reader accepts the section
-    monkeypatch.delattr(af, "solve_dynamic", raising=False)
-    with pytest.raises(AnalysisUnavailable, match=r"'dynamic' needs ancf_fem\.solve_dynamic"):
-        scene.run(out=tmp_path / "x", quiet=True)
-    assert not (tmp_path / "x").exists()
-    for kind in ("modal", "buckling"):
-        monkeypatch.delattr(af, {"modal": "solve_modes", "buckling": "solve_buckling"}[kind], raising=False)
-        with pytest.raises(AnalysisUnavailable, match=kind):
-            analysis_function(kind)
+def test_the_runner_calls_every_solver_directly_with_keywords(monkeypatch, tmp_path):
+    """One runner per analysis kind of the format; each calls its solver by name, model first and the rest
+    by keyword (no dispatch through importlib or inspect.signature)."""
+    from ancf_fem.scene_schema import ANALYSIS_PARAMETERS
+    assert set(scene_module._RUNNERS) == set(ANALYSIS_PARAMETERS)
+    source = Path(scene_module.__file__).read_text()
+    assert "importlib" not in source and "inspect" not in source
+    calls = []
+
+    def spy(name):
+        def solver(model, *args, **kw):
+            calls.append((name, args, sorted(kw)))
+            raise af.SolverError(f"{name} spied")
+        return solver
+
+    for name in ("solve_static", "solve_arclength", "solve_modes", "solve_buckling", "solve_dynamic"):
+        monkeypatch.setattr(scene_module, name, spy(name))
+    analyses = {"static": {}, "arclength": {"kind": "arclength"}, "modal": {"kind": "modal"},
+                "buckling": {"kind": "buckling"}, "dynamic": {"kind": "dynamic", "t_end": 0.1, "dt": 0.01}}
+    for kind, analysis in analyses.items():
+        with pytest.raises(af.SolverError, match="spied"):
+            Scene.from_dict(scene_dict(analysis=analysis)).run(out=tmp_path / kind, quiet=True)
+    assert [c[0] for c in calls] == ["solve_static", "solve_arclength", "solve_modes", "solve_buckling",
+                                     "solve_dynamic"]
+    assert all(args == () for _, args, _ in calls)
+    assert calls[4][2] == ["dt", "integrator", "rho_inf", "stream", "t_end", "verbose"]
 
 
 # ---- effects: only the forms of named effects are assembled ---------------------------------
