@@ -59,11 +59,14 @@ class ContinuumEvaluator:
     """Evaluator of one beam's continuum energy: ``ev(qe, order)`` -> (U, dU/dqe, d2U/dqe2) (``kernel.evaluate``),
     ``ev.stress_matrix(qe, ue)`` (``kernel.stress_matrix``) and ``ev.section_forces(qe, xi)`` (module docstring)."""
 
-    def __init__(self, ref: kernel.ReferenceTensors, beam, sets, section_degree: int) -> None:
+    def __init__(self, ref: kernel.ReferenceTensors, beam, sets, section_degree: int,
+                 torsion_coefficients: np.ndarray | None = None) -> None:
         self.ref = ref
         self.beam = beam
         self.sets = [(kind, np.asarray(D, dtype=float)) for kind, D in sets]
         self.section_degree = int(section_degree)
+        # A (4, 4) of the St. Venant torsion correction (T1) of forms.continuum, None when it is off
+        self.torsion_coefficients = None if torsion_coefficients is None else np.asarray(torsion_coefficients, float)
         fam = beam.family
         e = np.arange(beam.elements)
         self._q0e = beam.reference_state()[fam.per_node * e[:, None] + np.arange(fam.element_dofs)[None, :]]
@@ -99,7 +102,47 @@ class ContinuumEvaluator:
             traction = w * np.einsum("...iK,...KL,...L->...i", F, S, normal)
             force += traction
             moment += np.cross(y * cur["r_y"] + z * cur["r_z"], traction)
+        if self.torsion_coefficients is not None:
+            f_c, m_c = self._torsion_flux(cur, ref, R0)
+            force += f_c
+            moment += m_c
         A = frame_matrix(cur["r_y"], cur["r_z"])
         F6 = np.concatenate([np.einsum("...ki,...k->...i", A, force), np.einsum("...ki,...k->...i", A, moment)],
                             axis=-1)
         return F6, A
+
+    def _torsion_flux(self, cur: dict, ref: dict, R0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Force and moment through the cut of the torsion correction (T1) of ``forms.continuum``, a density
+        per unit length w = 1/2 det J0 h^T A h of the centre-line shear gradient h_(K, j) = d/dp_j C_0K
+        (K = 1, 2; p = y, z; order (1, y), (1, z), (2, y), (2, z)), with C = F^T F and, at the centre line,
+        F = J T, dF/dp_j = (dJ/dp_j) T + J dT_j, dJ/dp_j = [r_px, 0, 0] (r_px = r_yx, r_zx) and
+        dT_j = -J0^-1 (dJ0/dp_j) T. It is not a section integral, so its share of the resultants is its flux:
+        integrating dw by parts along x leaves at the cut dw/dr_x . dr + dw/dr_yx . dr_y + dw/dr_zx . dr_z,
+        i.e. the force dw/dr_x and, by the work of a rigid rotation, the moment r_y x dw/dr_yx + r_z x dw/dr_zx
+        about r. (The same flux of the section integral is the traction integral above.) With eta = dw/dh,
+            dh_Kj/dr_x  = dT_j[0, 0] F_K + T[0, K] dF_j,0 + T[0, 0] dF_j,K + dT_j[0, K] F_0,
+            dh_Kj/dr_px = delta_jp (T[0, 0] F_K + T[0, K] F_0)."""
+        J = np.stack([cur["r_x"], cur["r_y"], cur["r_z"]], axis=-1)
+        J0 = np.stack([ref["r_x"], ref["r_y"], ref["r_z"]], axis=-1)
+        T = np.linalg.solve(J0, R0)
+        F = J @ T
+        zero = np.zeros_like(cur["r_x"])
+        dF, dT = [], []
+        for rate, rate0 in (("r_yx", "r_yx"), ("r_zx", "r_zx")):
+            dJ0 = np.stack([ref[rate0], zero, zero], axis=-1)
+            dTj = -np.linalg.solve(J0, dJ0 @ T)
+            dF.append(np.stack([cur[rate], zero, zero], axis=-1) @ T + J @ dTj)
+            dT.append(dTj)
+        h = np.stack([np.einsum("...i,...i->...", dF[j][..., 0], F[..., K]) +
+                      np.einsum("...i,...i->...", F[..., 0], dF[j][..., K]) for K in (1, 2) for j in (0, 1)], axis=-1)
+        eta = np.linalg.det(J0)[..., None] * (h @ self.torsion_coefficients)       # A symmetric
+        force = np.zeros_like(zero)
+        rates = [np.zeros_like(zero), np.zeros_like(zero)]
+        for a, (K, j) in enumerate(((1, 0), (1, 1), (2, 0), (2, 1))):
+            e = eta[..., a, None]
+            T0K, T00 = T[..., 0, K, None], T[..., 0, 0, None]
+            force += e * (dT[j][..., 0, 0, None] * F[..., K] + T0K * dF[j][..., 0] + T00 * dF[j][..., K]
+                          + dT[j][..., 0, K, None] * F[..., 0])
+            rates[j] += e * (T00 * F[..., K] + T0K * F[..., 0])
+        moment = np.cross(cur["r_y"], rates[0]) + np.cross(cur["r_z"], rates[1])
+        return force, moment

@@ -76,8 +76,13 @@ def test_tip_torque(elastic):
     Mt = 0.01
     b, m, res = cantilever(elastic, "moment", [Mt, 0.0, 0.0])
     sf = stress_forces(m, res.state, b, midpoints(b))
-    assert np.max(np.abs(sf.T - Mt)) < 1e-3 * Mt
-    assert np.max(np.abs(sf.values[:, [0, 1, 2, 4, 5]])) < 1e-6 * Mt / SEC.width
+    # the continuum model's torque includes the flux of its St. Venant torsion correction (once it runs):
+    # the section integral of the stress alone carries about k G I_p / G J = 1.18 times the torque
+    assert np.max(np.abs(sf.T - Mt)) < 1e-3 * Mt, (
+        "the torque must follow the energy that ran: with the St. Venant torsion correction on, Model._energy "
+        "passes its coefficients A to ContinuumEvaluator(..., torsion_coefficients=A)")
+    assert np.max(np.abs(sf.values[:, [1, 2, 4, 5]])) < 1e-6 * Mt / SEC.width
+    assert np.max(np.abs(sf.N)) < 1e-4 * Mt / SEC.width          # second order in the twist
     nd = res.section_forces(b, method="nodal")
     assert np.max(np.abs(nd.T - Mt)) < 1e-9 * Mt
 
