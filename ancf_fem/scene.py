@@ -237,8 +237,7 @@ class Scene:
     title: str = ""
     units: str | None = None            # a declared unit system: material values are checked against it
 
-    TOP_KEYS: ClassVar[tuple[str, ...]] = ("title", "units", "materials", "sections", "beams", "supports", "loads",
-                                           "effects", "analysis", "output")
+    TOP_KEYS: ClassVar[tuple[str, ...]] = tuple(SceneTable.model_fields)
 
     # ---- reading ---------------------------------------------------------------------------
     @classmethod

@@ -52,11 +52,12 @@ def did_you_mean(value, options) -> str:
 _NOTHING = object()
 
 
-def _problem(problem: str, *, key: str | None = None, value: Any = _NOTHING) -> PydanticCustomError:
+def _problem(problem: str, *, key: str | None = None, value: Any = _NOTHING,
+             bare: bool = False) -> PydanticCustomError:
     """The error of a check: ``problem`` about the value being validated, or about ``key`` (a key of the table
-    being validated, or a key path from the top for checks across tables) and its ``value``; a ``value`` of
-    None with ``key`` given means the message shows no value (``path: problem``)."""
-    ctx: dict[str, Any] = {"problem": problem}
+    being validated, "" for the table itself, or a key path from the top for checks across tables) and its
+    ``value``; ``bare``: the message shows no value (``path: problem``)."""
+    ctx: dict[str, Any] = {"problem": problem, "bare": bare}
     if key is not None:
         ctx["key"] = key
     if value is not _NOTHING:
@@ -93,8 +94,8 @@ def _message(error: dict, data) -> str:
         return f"{path or 'scene'} = {show(error.get('input'))}: {error['msg']}"
     if "key" in ctx:
         path = _join(path, ctx["key"])
-        if ctx.get("value", _NOTHING) is None and "value" in ctx:
-            return f"{path}: {ctx['problem']}"
+    if ctx.get("bare"):
+        return f"{path or 'scene'}: {ctx['problem']}"
     value = ctx["value"] if "value" in ctx else error.get("input")
     return f"{path or 'scene'} = {show(value)}: {ctx['problem']}"
 
@@ -124,7 +125,7 @@ def _number(value, lo: float | None = None, hi: float | None = None, *, open_lo:
         raise _problem("must be positive")
     if nonnegative and x < 0.0:
         raise _problem("must not be negative")
-    if lo is not None and (x <= lo if open_lo else x < lo) or hi is not None and (x >= hi if open_hi else x > hi):
+    if lo is not None and hi is not None and ((x <= lo if open_lo else x < lo) or (x >= hi if open_hi else x > hi)):
         raise _problem(f"must lie in {'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}")
     return x
 
@@ -226,9 +227,9 @@ class Table(BaseModel):
     ``diameter`` on a rectangle) is told so, with the keys of this kind."""
 
     model_config = ConfigDict(extra="forbid", validate_default=False, use_attribute_docstrings=True)
-    #: the other kinds of a kind-tagged table, and what their keys are called in messages
+    #: the other kinds of a kind-tagged table, and what one of its keys is called in messages
     group: ClassVar[tuple[type["Table"], ...]] = ()
-    keys_are: ClassVar[str] = "fields"
+    key_word: ClassVar[str] = "field"
 
     @model_validator(mode="before")
     @classmethod
@@ -239,10 +240,9 @@ class Table(BaseModel):
         for key, value in data.items():
             if key in known:
                 continue
-            if any(key in other.model_fields for other in cls.group):
-                kind = cls.model_fields["kind"].default if "kind" not in data else data["kind"]
-                own = [k for k in known if k != "kind"] if cls.keys_are == "parameters" else known
-                raise _problem(f"is not a {cls.keys_are[:-1]} of kind {kind!r} (its {cls.keys_are}: "
+            if any(key in other.model_fields for other in cls.group):      # a key of another kind
+                own = [k for k in known if k != "kind"] if cls.key_word == "parameter" else known
+                raise _problem(f"is not a {cls.key_word} of kind {data['kind']!r} (its {cls.key_word}s: "
                                f"{', '.join(own)})", key=key, value=value)
             raise _problem(f"unknown key{did_you_mean(key, known)} (known keys here: {', '.join(known)})",
                            key=key, value=value)
@@ -255,7 +255,7 @@ def _tagged(kinds: tuple[str, ...], default: str | None = None, refusals: dict[s
         data = _table(data)
         if "kind" not in data:
             if default is None:
-                raise _problem("missing", key="kind", value=None)
+                raise _problem("missing", key="kind", bare=True)
             data = {"kind": default, **data}
         kind = data["kind"]
         if refusals and isinstance(kind, str) and kind in refusals:
@@ -295,14 +295,14 @@ class MaterialTable(Table):
     @model_validator(mode="after")
     def _consistent(self):
         if self.nu is None and self.G is None:
-            raise _problem("missing (give nu or G)", key="nu", value=None)
+            raise _problem("missing (give nu or G)", key="nu", bare=True)
         if self.nu is None and not -1.0 < self.E / (2.0 * self.G) - 1.0 < 0.5:
             raise _problem(f"gives nu = E / (2 G) - 1 = {self.E / (2.0 * self.G) - 1.0:.6g}, outside (-1, 0.5)",
                            key="G", value=self.G)
         try:
             self.build()
         except ValueError as exc:
-            raise _problem(str(exc), key="", value=None) from None
+            raise _problem(str(exc), key="", bare=True) from None
         return self
 
     def build(self) -> Material:
@@ -355,7 +355,7 @@ class GeneralTable(Table):
         try:
             self.build()
         except ValueError as exc:
-            raise _problem(str(exc), key="", value=None) from None
+            raise _problem(str(exc), key="", bare=True) from None
         return self
 
     def build(self, name: str = ""):
@@ -611,7 +611,7 @@ class EffectsTable(Table):
 
 
 class AnalysisTable(Table):
-    keys_are: ClassVar[str] = "parameters"
+    key_word: ClassVar[str] = "parameter"
 
 
 class StaticAnalysis(AnalysisTable):
