@@ -162,3 +162,43 @@ def test_the_python_objects_have_exactly_the_keys_of_the_format():
               (scene_module.Effects, (schema.EffectsTable,)), (scene_module.Output, (schema.OutputTable,))]
     for obj, tables in groups:
         assert {f.name for f in fields(obj)} == set().union(*(t.model_fields for t in tables)), obj.__name__
+
+
+def _leaves(d, path=()):
+    """Key paths of the values of a scene (tables and arrays of tables walked into)."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _leaves(v, path + (k,))
+    elif isinstance(d, list) and d and isinstance(d[0], dict):
+        for i, v in enumerate(d):
+            yield from _leaves(v, path + (i,))
+    else:
+        yield path
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_every_refused_value_of_an_example_is_named_by_its_key_path(path):
+    """Each value of an example replaced by a wrong one (of another type, negative, NaN, empty): the refusal
+    starts with that key path (a renamed beam: with the key that refers to the old name), and no pydantic
+    wording leaks through."""
+    base = _data(path)
+    refused = 0
+    for where in _leaves(base):
+        key = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in where).lstrip(".")
+        for bad in ("x", -1, [], {}, float("nan"), True):
+            d = copy.deepcopy(base)
+            table = d
+            for p in where[:-1]:
+                table = table[p]
+            table[where[-1]] = bad
+            try:
+                schema.parse(d)
+            except SceneError as err:
+                refused += 1
+                message = str(err)
+                if where[0] == "beams" and where[-1] == "name" and bad == "x":
+                    assert "no such beam" in message, message
+                else:
+                    assert message.startswith(f"{key} = ") or message.startswith(f"{key}."), message
+                assert "Input should" not in message and "validation error" not in message, message
+    assert refused > 100
