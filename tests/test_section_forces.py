@@ -319,3 +319,57 @@ def test_cable_element():
     assert np.allclose(nd.force, [0.0, 0.0, P], atol=1e-5 * P)          # the solver tolerance
     assert np.allclose(np.linalg.norm(nd.moment, axis=1), P * (L - nd.s), atol=1e-5 * P * L)
     assert np.allclose(np.einsum("mki,mk->mi", nd.frame, nd.force), nd.values[:, :3])
+
+
+SCENE = """
+title = "cantilever, tip force"
+units = "SI"
+[materials.steel]
+E = 2.1e11
+nu = 0.3
+rho = 7850.0
+[sections.bar]
+kind = "rectangle"
+width = 0.02
+height = 0.03
+[[beams]]
+name = "arm"
+kind = "straight"
+start = [0.0, 0.0, 0.0]
+end = [1.0, 0.0, 0.0]
+elements = 4
+section = "bar"
+material = "steel"
+[[supports]]
+kind = "clamp"
+beam = "arm"
+at = "start"
+[[loads]]
+kind = "force"
+beam = "arm"
+at = "end"
+vector = [0.0, 0.01, 0.0]
+[analysis]
+kind = "static"
+load_steps = 1
+[output]
+stem = "arm"
+"""
+
+
+def test_static_scene_writes_section_forces(tmp_path):
+    import json
+
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    run = af.Scene.from_toml(path).run(tmp_path / "out", quiet=True)
+    png = run.files["section_forces_png"]
+    assert png.is_file() and png.stat().st_size > 1000
+    data = json.loads((tmp_path / "out" / "result.json").read_text())["beams"]["arm"]
+    sf, nd, st = data["section_forces"], data["section_forces_nodal"], data["stress"]
+    assert sf["units"]["M3"] == "N m" and st["units"]["von_mises_max"] == "Pa"
+    s = np.asarray(sf["s"])
+    mid = np.arange(1, s.size, 2)                       # nodes and midpoints: the midpoints are exact here
+    assert np.allclose(np.asarray(sf["M3"])[mid], 0.01 * (1.0 - s[mid]), rtol=1e-3)
+    assert np.allclose(nd["Q2"], 0.01, rtol=1e-6)
+    assert np.allclose(np.asarray(st["axial_max"])[mid], 0.01 * (1.0 - s[mid]) * 0.01 / SEC.Iz, rtol=1e-3)
