@@ -183,8 +183,9 @@ def nodal_section_forces(model, q: np.ndarray, beam) -> SectionForces:
     """Section forces at the nodes of a beam by equilibrium of the elements (member end forces): the force
     and moment (about the node) that the part beyond node i exerts through the node, from the generalized
     internal force of the element starting there minus its own external load, -(dU_e/dq_A - f_e,A); at the
-    end node, the element ending there, dU_e/dq_B - f_e,B plus the point loads on the end. Loads at a node
-    count as beyond the cut. This is exact statics of the discrete model for any element energy (its
+    end node, the element ending there, dU_e/dq_B - f_e,B plus the point loads on the end. Point loads at a
+    node count as beyond the cut; support reactions and joint forces at an interior node as before it (they
+    act on the node, not on the element after it); at the end node everything there is beyond. This is exact statics of the discrete model for any element energy (its
     translation and rotation invariance): at every node the values balance the loads beyond, in the
     deformed configuration, to the solver's tolerance."""
     b = model.beam(beam)

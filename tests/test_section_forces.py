@@ -373,3 +373,29 @@ def test_static_scene_writes_section_forces(tmp_path):
     assert np.allclose(np.asarray(sf["M3"])[mid], 0.01 * (1.0 - s[mid]), rtol=1e-3)
     assert np.allclose(nd["Q2"], 0.01, rtol=1e-6)
     assert np.allclose(np.asarray(st["axial_max"])[mid], 0.01 * (1.0 - s[mid]) * 0.01 / SEC.Iz, rtol=1e-3)
+
+
+def test_dynamic_result_section_forces():
+    """A recorded step's resultants are those of its state (the elastic forces, without inertia)."""
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], 2, SEC, STEEL)
+    m = af.Model(b)
+    m.clamp(b, "start")
+    m.force(b, "end", [0.0, 1.0, 0.0])
+    res = af.solve_dynamic(m, t_end=2e-4, dt=1e-4)
+    sf = res.section_forces(b, [0.25, 0.75], step=1)
+    ref = section_forces(m, np.asarray(res.states[1]), b, [0.25, 0.75])
+    assert np.array_equal(sf.values, ref.values) and np.max(np.abs(sf.Q2)) > 0.0
+    assert res.stress(b, [0.25]).von_mises.shape == (1, 32)
+
+
+def test_quintic_continuum_is_exact_pointwise():
+    """With cubic section vectors (quintic element) the continuum bending moment is linear in each element, so
+    the tip-loaded cantilever's M = P (L - s) and Q = P hold at every point, nodes included, at 4 elements."""
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], 4, SEC, STEEL, order=5)
+    m = af.Model(b)
+    m.clamp(b, "start")
+    P = 0.01
+    m.force(b, "end", [0.0, P, 0.0])
+    sf = af.solve_static(m, 1).section_forces(b, np.linspace(0.0, L, 17))
+    assert np.max(np.abs(sf.M3 - P * (L - sf.s))) < 1e-6 * P * L
+    assert np.max(np.abs(sf.Q2 - P)) < 1e-6 * P
