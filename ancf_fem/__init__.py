@@ -26,3 +26,6 @@ __version__ = "0.1.0"
 from .scene import Scene, SceneError  # noqa: E402  (the top layer: after the solvers it runs)
 
 __all__ += ["Scene", "SceneError"]
+from forms.structural import StructuralStiffness, StructuralTerms  # noqa: E402  (switches of the structural energy)
+
+__all__ += ["StructuralStiffness", "StructuralTerms"]

@@ -78,6 +78,14 @@ class Model:
             raise ValueError(f"axial_points must be an integer in 3..20, got {axial_points!r}")
         if isinstance(section_degree, bool) or not isinstance(section_degree, (int, np.integer)) or not 0 <= section_degree <= 12:
             raise ValueError(f"section_degree must be an integer in 0..12, got {section_degree!r}")
+        if elastic == "structural":
+            quintic = [b.name for b in beams if b.order != 3]
+            if quintic:
+                # the linked shear interpolation of ancf_fem.structural is derived for the paper's element;
+                # on the quintic element (cubic section vectors) it leaves the section's tilt rates r_yx.e_x,
+                # r_zx.e_x without stiffness (4 zero-energy modes per element)
+                raise ValueError(f"elastic='structural' supports only the paper's element (order 3); beam(s) "
+                                 f"{quintic} use the quintic element (order 5): use elastic='continuum' for them")
         self.beams = beams
         self.section_degree = int(section_degree)
         self.elastic = elastic
@@ -270,14 +278,14 @@ class Model:
 
     def stress_stiffness(self, q, u) -> sp.csr_matrix:
         """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q
-        (continuum model; the classical geometric matrix of linear buckling). For the structural model
-        it falls back to the directional derivative of the tangent along u (central difference)."""
+        (the classical geometric matrix of linear buckling): the evaluator's ``stress_matrix``."""
         q, u = self._check_state(q), self._check_state(u)
         if self.elastic != "continuum":
-            h = 1e-6 * max(1.0, float(np.max(np.abs(q)))) / max(float(np.max(np.abs(u))), 1e-300)
-            return (self.tangent_stiffness(q + h * u) - self.tangent_stiffness(q - h * u)) / (2.0 * h)
-        Ks = [kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam)).reshape(-1)
-              for d in self._disc.values()]
+            Ks = [self._energy(d).stress_matrix(q[d.element_dofs], u[d.element_dofs]).reshape(-1)
+                  for d in self._disc.values()]
+        else:
+            Ks = [kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam)).reshape(-1)
+                  for d in self._disc.values()]
         indptr, indices, inverse = self._assemble_pattern()
         data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
         return sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))
@@ -318,15 +326,16 @@ class Model:
 
     def clamp(self, beam, where="start") -> None:
         """Clamp a node: r, r_y and r_z fixed at their reference values; r_x stays free so that axial
-        strain and shear at the root are not suppressed (continuum model). With the structural model
-        the direction of r_x is held too (its length stays free): bending is measured on the centre line.
+        strain and shear at the root are not suppressed (continuum model, structural Timoshenko model). In
+        the structural model's Euler-Bernoulli variant (structural terms with shear off) the direction of
+        r_x is held too (its length stays free): there the centre line carries the bending alone.
         The quintic element needs nothing more: r, r_y, r_z remove the six rigid motions, and r_xx, r_yx,
         r_zx (root curvature, twist rate and section stretch rates) are free at a clamped root."""
         d = self.dofs(beam, where, "where")
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
-        if self.elastic == "structural":
-            # the structural model bends the centre line (eq. 27): a clamp must also hold the
-            # direction of r_x, else the root slope is restrained only by shear in the first element
+        if self.elastic == "structural" and self.structural_terms is not None and not self.structural_terms.shear:
+            # Euler-Bernoulli variant: the section is tied to the tangent only through the nodal shear
+            # tie, so a clamp must also hold the direction of r_x (no root shear in that theory)
             q0 = self.reference_state()
             ry, rz = q0[d["r_y"]], q0[d["r_z"]]
             n = ry / np.linalg.norm(ry)

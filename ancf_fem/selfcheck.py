@@ -72,7 +72,8 @@ def _terms_off(model: Model) -> list[str]:
     terms = model.structural_terms
     if model.elastic != "structural" or terms is None:
         return []
-    return [name for name in ("axial", "shear", "bending", "torsion", "section") if not getattr(terms, name)]
+    # shear off is the Euler-Bernoulli variant: its nodal tie leaves no zero-energy mode
+    return [name for name in ("axial", "bending", "torsion", "section") if not getattr(terms, name)]
 
 
 def one_element(model: Model) -> Model:
@@ -98,6 +99,41 @@ def check_element_eigenvalues(model: Model) -> Check:
     zeros = int(np.sum(ev <= ZERO_EIGENVALUE * ev[-1]))
     return Check("one element: 6 zero eigenvalues", zeros, 6, "pass" if zeros == 6 else "fail",
                  f"|lambda_6| / lambda_max = {ev[5] / ev[-1]:.1e}, lambda_7 / lambda_max = {ev[6] / ev[-1]:.1e}")
+
+
+def _roll(q: np.ndarray, angle: float) -> np.ndarray:
+    """Nodal coordinates (n,) with the section pair of every node turned in its plane:
+    r_y -> c r_y + s r_z, r_z -> -s r_y + c r_z (the same body, its section axes rolled)."""
+    v = np.asarray(q, dtype=float).reshape(-1, 4, 3).copy()
+    c, s = np.cos(angle), np.sin(angle)
+    v[:, 2], v[:, 3] = c * v[:, 2] + s * v[:, 3], -s * v[:, 2] + c * v[:, 3]
+    return v.reshape(-1)
+
+
+def check_roll_invariance(model: Model, rng: np.random.Generator) -> Check:
+    """One element, deformed at random, and the same element with its section axes rolled (reference and
+    state alike) by five angles: an isotropic section must store the same energy. Applies to the
+    structural model when EIy = EIz and to the continuum model for circles (whose section rule is isotropic)."""
+    from .section import Circle
+    b = model.beams[0]
+    sec = b.section
+    iso = abs(sec.Iy - sec.Iz) <= 1e-12 * max(sec.Iy, sec.Iz) and abs(getattr(sec, "Iyz", 0.0)) <= 1e-12 * sec.Iy
+    if b.order != 3 or not iso or (model.elastic == "continuum" and not isinstance(sec, Circle)):
+        return Check("roll of the section: energy", float("nan"), RIGID_LIMIT, "skip",
+                     "needs an isotropic section (structural: EIy = EIz; continuum: a circle) on the cubic element")
+    m1 = one_element(model)
+    q = _random_deformed(m1, rng)
+    U = m1.strain_energy(q)
+    worst = 0.0
+    for angle in (0.3, 1.1, 2.0, -0.7, -2.6):
+        e = m1.beams[0]
+        rolled = Beam(e.name, e.s_nodes, _roll(e.reference.reshape(-1), angle), e.section, e.material)
+        mr = Model([rolled], elastic=m1.elastic, poisson_remedy=m1.poisson_remedy,
+                   shear_correction=m1.shear_correction, axial_points=m1.axial_points,
+                   structural_terms=m1.structural_terms, structural_stiffness=m1.structural_stiffness)
+        worst = max(worst, abs(mr.strain_energy(_roll(q, angle)) - U) / max(abs(U), 1e-300))
+    return Check("roll of the section: energy", worst, RIGID_LIMIT, "pass" if worst <= RIGID_LIMIT else "fail",
+                 "one deformed element, section axes rolled by 5 angles, relative energy change")
 
 
 def _random_deformed(model: Model, rng: np.random.Generator) -> np.ndarray:
@@ -151,7 +187,8 @@ def check_tangent(model: Model, rng: np.random.Generator, columns: int = 48, ste
 def run_checks(model: Model, seed: int = 0) -> list[Check]:
     """All self-checks on a model (only its elastic energy and loads are used; supports are ignored)."""
     rng = np.random.default_rng(seed)
-    return [*check_rigid_motion(model, rng), check_element_eigenvalues(model), check_tangent(model, rng)]
+    return [*check_rigid_motion(model, rng), check_element_eigenvalues(model), check_roll_invariance(model, rng),
+            check_tangent(model, rng)]
 
 
 def table(checks: list[Check]) -> str:

@@ -10,7 +10,7 @@ from forms.continuum import continuum_forms
 
 MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SEC = af.Rectangle(width=0.02, height=0.01)
-MODELS = ["continuum", "structural"]
+MODELS = ["continuum"]   # the structural model refuses the quintic element (test at the end)
 
 
 def _beam(kind, elements=1):
@@ -226,7 +226,7 @@ def test_cantilever_small_tip_load_matches_timoshenko_within_one_percent(elastic
 def test_cantilever_tip_moment_gives_rotation_ML_over_EI():
     L = 1.0
     beam = af.Beam.straight((0, 0, 0), (L, 0, 0), 2, SEC, MAT, order=5)
-    model = af.Model([beam], elastic="structural")
+    model = af.Model([beam], elastic="continuum")
     model.clamp(beam, "start")
     M = 1e-3 * MAT.E * SEC.Iy / L
     model.moment(beam, "end", (0, M, 0))
@@ -237,7 +237,7 @@ def test_cantilever_tip_moment_gives_rotation_ML_over_EI():
 
 def test_quintic_cantilever_frequencies_match_euler_bernoulli():
     beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 4, SEC, MAT, order=5)
-    model = af.Model([beam], elastic="structural")
+    model = af.Model([beam], elastic="continuum")
     model.clamp(beam, "start")
     modes = af.solve_modes(model, k=12)
     idx = modes.select("bending-y")[:4]
@@ -296,7 +296,7 @@ def test_output_sampling_and_mixed_cubic_quintic_joint():
     from ancf_fem import output
     a = af.Beam.straight((0, 0, 0), (0.5, 0, 0), 2, SEC, MAT, name="a")
     b = af.Beam.straight((0.5, 0, 0), (1.0, 0, 0), 1, SEC, MAT, name="b", order=5)
-    model = af.Model([a, b], elastic="structural")
+    model = af.Model([a, b], elastic="continuum")
     model.clamp(a, "start")
     model.connect(a, "end", b, "start")
     model.force(b, "end", (0, 0, -1.0))
@@ -306,3 +306,9 @@ def test_output_sampling_and_mixed_cubic_quintic_joint():
     assert -res.position(b, "end")[2] == pytest.approx(expected, rel=0.01)
     s = output.sample(model, res.state, b)
     assert s.r.shape == (9, 3) and np.all(np.isfinite(s.point_data["curvature"]))
+
+
+def test_structural_model_refuses_the_quintic_element():
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 2, SEC, MAT, order=5, name="q5")
+    with pytest.raises(ValueError, match=r"order 3.*\['q5'\].*quintic"):
+        af.Model([beam], elastic="structural")

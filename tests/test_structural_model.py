@@ -134,23 +134,35 @@ def test_continuum_torsion_of_flat_section_is_k_G_Ip_not_G_J():
     assert phi * MAT.G * flat.torsion_constant / 10.0 < 0.25
 
 
-def test_structural_clamp_holds_the_slope_direction():
+def test_structural_clamp_leaves_root_shear_and_euler_bernoulli_variant_holds_the_slope():
+    # Timoshenko: the clamp holds r, r_y, r_z; r_x tilts by the root shear angle Q / (k G A)
+    P = 0.5 * EI
+    kGA = SLENDER.shear_factor(MAT.nu) * MAT.G * SLENDER.area
     beam, model = _cantilever("structural", 4)
-    model.force(beam, "end", (0, 0, -0.5 * EI))
+    model.force(beam, "end", (0, 0, -P))
     q = af.solve_static(model, load_steps=2).state
     r_x = q[model.dofs(beam, "start")["r_x"]]
+    assert abs(r_x[1]) < 1e-12 and abs(-r_x[2] / r_x[0] / (P / kGA) - 1) < 2e-2   # measured 1e-2 (large rotation)
+    # Euler-Bernoulli variant: the direction of r_x is held at the clamp
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 4, SLENDER, MAT, name="arm")
+    model = af.Model([beam], elastic="structural", structural_terms=af.StructuralTerms(shear=False))
+    model.clamp(beam, "start")
+    model.force(beam, "end", (0, 0, -P))
+    r_x = af.solve_static(model, load_steps=2).state[model.dofs(beam, "start")["r_x"]]
     assert abs(r_x[1]) < 1e-12 and abs(r_x[2]) < 1e-12
 
 
-def test_structural_cantilever_has_euler_bernoulli_deflection_without_shear_term():
-    # documented property of eq. 27 as written (bending on the centre line, tangent held at the
-    # clamp): on a stocky beam the tip deflection is PL^3/3EI, not PL^3/3EI + PL/(k G A)
-    stocky = af.Rectangle(width=0.1, height=0.1)              # L/h = 10: the shear term is 0.77 %
-    beam, model = _cantilever("structural", 16, stocky)
+@pytest.mark.parametrize("shear", [True, False])
+def test_stocky_cantilever_has_timoshenko_deflection_and_euler_bernoulli_without_shear(shear):
+    # L/h = 10: the shear term PL/(k G A) is 0.77 % of PL^3/3EI; 16 elements, small load
+    stocky = af.Rectangle(width=0.1, height=0.1)
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 16, stocky, MAT, name="arm")
+    model = af.Model([beam], elastic="structural", structural_terms=af.StructuralTerms(shear=shear))
+    model.clamp(beam, "start")
     P = 1e-4 * MAT.E * stocky.Iy
     model.force(beam, "end", (0, 0, -P))
     w = -af.solve_linear(model).displacement(beam, "end")[2]
     bending = P / (3 * MAT.E * stocky.Iy)
-    shear = P / (stocky.shear_factor(MAT.nu) * MAT.G * stocky.area)
-    assert abs(w / bending - 1) < 1e-4                         # measured -8.5e-6
-    assert shear / bending > 7e-3
+    shear_part = P / (stocky.shear_factor(MAT.nu) * MAT.G * stocky.area)
+    assert shear_part / bending > 7e-3
+    assert abs(w / (bending + (shear_part if shear else 0.0)) - 1) < 1e-6     # measured < 1e-10 both
