@@ -105,19 +105,21 @@ def default_stations(beam, per_element: int = 2) -> np.ndarray:
 METHODS = ("stress", "nodal")
 
 
-def section_forces(model, q: np.ndarray, beam, s=None, method: str = "stress") -> SectionForces:
+def section_forces(model, q: np.ndarray, beam, s=None, method: str = "stress",
+                   load_factor: float = 1.0) -> SectionForces:
     """Section forces of a beam in state q.
 
     ``method`` "stress" (constitutive): the element evaluator's ``section_forces`` at reference arc lengths
     ``s`` ('start', 'end' or numbers; None: the nodes and the element midpoints); a point on a node takes the
     element that starts there (the last element at the end), as these are element-wise fields, not continuous
-    across nodes. "nodal" (equilibrium): ``nodal_section_forces`` at the nodes (``s`` must be None)."""
+    across nodes. "nodal" (equilibrium): ``nodal_section_forces`` at the nodes (``s`` must be None), with the
+    model's loads times ``load_factor`` (the factor at which q is in equilibrium)."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if method == "nodal":
         if s is not None:
             raise ValueError("method='nodal' gives the section forces at the nodes: pass s=None")
-        return nodal_section_forces(model, q, beam)
+        return nodal_section_forces(model, q, beam, load_factor)
     b = model.beam(beam)
     if s is None:
         s_arr = default_stations(b)
@@ -179,7 +181,7 @@ def _moment_of(v: np.ndarray, g: np.ndarray) -> np.ndarray:
     return np.sum(np.cross(v[..., 1:, :], g[..., 1:, :]), axis=-2)
 
 
-def nodal_section_forces(model, q: np.ndarray, beam) -> SectionForces:
+def nodal_section_forces(model, q: np.ndarray, beam, load_factor: float = 1.0) -> SectionForces:
     """Section forces at the nodes of a beam by equilibrium of the elements (member end forces): the force
     and moment (about the node) that the part beyond node i exerts through the node, from the generalized
     internal force of the element starting there minus its own external load, -(dU_e/dq_A - f_e,A); at the
@@ -187,7 +189,9 @@ def nodal_section_forces(model, q: np.ndarray, beam) -> SectionForces:
     node count as beyond the cut; support reactions and joint forces at an interior node as before it (they
     act on the node, not on the element after it); at the end node everything there is beyond. This is exact statics of the discrete model for any element energy (its
     translation and rotation invariance): at every node the values balance the loads beyond, in the
-    deformed configuration, to the solver's tolerance."""
+    deformed configuration, to the solver's tolerance. The loads are the model's times ``load_factor``, the
+    factor at which q is an equilibrium state (1 for solve_static's result, the last path factor for
+    solve_arclength's)."""
     b = model.beam(beam)
     q = model._check_state(q)
     d = model._disc[b.name]
@@ -195,6 +199,7 @@ def nodal_section_forces(model, q: np.ndarray, beam) -> SectionForces:
     qe = np.asarray(q)[d.element_dofs]
     _, R, _ = model._energy(d)(qe, 1)
     f, at_end = element_loads(model, b, q)
+    f, at_end = load_factor * f, load_factor * at_end
     g = (R - f).reshape(b.elements, 2, fam.nvec, 3)           # (element, node A/B, vector, component)
     v = qe.reshape(b.elements, 2, fam.nvec, 3)
     end = g[-1, 1] + at_end.reshape(2, fam.nvec, 3)[1]
@@ -232,10 +237,12 @@ def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int
     return line, {"axial_stress": st.axial, "shear_stress": st.shear, "von_mises": st.von_mises}
 
 
-def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | None = None) -> dict | None:
+def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | None = None,
+               load_factor: float | None = None) -> dict | None:
     """The section forces and peak fibre stresses of a beam for result.json: arrays at the nodes and element
-    midpoints (method 'stress'), with their units, and the nodal equilibrium values (method 'nodal', same
-    units); None where the elastic model's evaluator has no section forces."""
+    midpoints (method 'stress'), with their units, and, for a state in equilibrium with the loads times
+    ``load_factor`` (not None), the nodal equilibrium values (method 'nodal', same units); None where the
+    elastic model's evaluator has no section forces."""
     from .fibre_stress import fibre_stresses
 
     b = model.beam(beam)
@@ -245,16 +252,22 @@ def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | No
         return None
     st = fibre_stresses(sf, b.section)
     stress_units = unit_names(units, {"axial_max": "stress", "shear_max": "stress", "von_mises_max": "stress"})
-    return {"section_forces": {**{k: v for k, v in sf.as_dict().items() if k != "units"},
-                               "units": unit_names(units, {k: UNITS[k] for k in ("s",) + NAMES})},
-            "section_forces_nodal": {k: v for k, v in nodal_section_forces(model, q, b).as_dict().items() if k != "units"},
-            "stress": {"s": sf.s, "axial_max": st.axial_max, "shear_max": st.shear_max,
-                       "von_mises_max": st.von_mises_max, "units": stress_units}}
+    out = {"section_forces": {**{k: v for k, v in sf.as_dict().items() if k != "units"},
+                              "units": unit_names(units, {k: UNITS[k] for k in ("s",) + NAMES})}}
+    if load_factor is not None:
+        nodal = nodal_section_forces(model, q, b, load_factor)
+        out["section_forces_nodal"] = {k: v for k, v in nodal.as_dict().items() if k != "units"}
+    out["stress"] = {"s": sf.s, "axial_max": st.axial_max, "shear_max": st.shear_max,
+                     "von_mises_max": st.von_mises_max, "units": stress_units}
+    return out
 
 
-def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None = None, per_element: int = 8):
+def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None = None, per_element: int = 8,
+         load_factor: float | None = 1.0):
     """PNG of the section forces of every beam against s (matplotlib, off-screen, written whole): one panel
-    for the forces N, Q2, Q3 and one for the moments T, M2, M3; None where no beam has section forces."""
+    for the forces N, Q2, Q3 and one for the moments T, M2, M3 (lines: method 'stress'; dots: the nodal
+    equilibrium values for the loads times ``load_factor``, none for None); None where no beam has section
+    forces."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -274,19 +287,20 @@ def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None
     styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
     for name, sf in data:
         label = f"{name}: " if len(data) > 1 else ""
-        nodal = nodal_section_forces(model, q, name)
+        nodal = None if load_factor is None else nodal_section_forces(model, q, name, load_factor)
         for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
             for k in keys:
                 (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")
-                ax.plot(nodal.s, nodal[k], "o", ms=3, color=line.get_color())
+                if nodal is not None:
+                    ax.plot(nodal.s, nodal[k], "o", ms=3, color=line.get_color())
     ax_f.set_ylabel(f"force [{u['N']}]")
     ax_m.set_ylabel(f"moment [{u['M2']}]")
     ax_m.set_xlabel(f"s [{u['s']}]")
     for ax in (ax_f, ax_m):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, ncol=3)
-    fig.suptitle(f"{title or 'section forces'}\nlines: from the stresses; dots: nodal equilibrium (member end forces)",
-                 fontsize=10)
+    note = "lines: from the stresses" + ("; dots: nodal equilibrium (member end forces)" if load_factor is not None else "")
+    fig.suptitle(f"{title or 'section forces'}\n{note}", fontsize=10)
     target = Path(path)
     try:
         with atomic_path(target, suffix=".tmp.png") as tmp:

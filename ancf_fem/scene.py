@@ -394,7 +394,7 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = _beam_entries(model, outcome.state, self.units)
+        data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome))
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -533,14 +533,14 @@ def _connect(model: Model, s: Support, path: str) -> None:
         _fail(f"{path}.{key}", getattr(s, key), str(err))
 
 
-def _beam_entries(model: Model, q: np.ndarray, units: str | None = None) -> dict:
+def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_factor: float | None = None) -> dict:
     """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends, and
     (where the elastic model provides them) the section forces and peak fibre stresses along it."""
     from .resultants import json_entry
     return {b.name: {"elements": b.elements, "length": b.length,
                      "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
                      "start": model.position(q, b, "start"), "end": model.position(q, b, "end"),
-                     **(json_entry(model, q, b, units=units) or {})}
+                     **(json_entry(model, q, b, units=units, load_factor=load_factor) or {})}
             for b in model.beams}
 
 
@@ -652,15 +652,32 @@ def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress)
     title = scene.title or "static"
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
-        files = _state_files(s, m, res.state, d, title)
-        if s.output.png:
-            from .resultants import plot as plot_resultants
-            p = plot_resultants(m, res.state, d / f"{s.output.stem}_section_forces.png", title, s.units)
-            if p is not None:
-                files["section_forces_png"] = p
-        return files
+        return _section_forces_png(s, m, res.state, d, title, 1.0, _state_files(s, m, res.state, d, title))
 
     return _Outcome(res, res.state, data, res.history, write)
+
+
+def _section_forces_png(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
+                        load_factor: float, files: dict[str, Path]) -> dict[str, Path]:
+    """Add the PNG of the section forces against s (static analyses, ``output.png``)."""
+    if scene.output.png:
+        from .resultants import plot as plot_resultants
+        p = plot_resultants(model, q, directory / f"{scene.output.stem}_section_forces.png", title, scene.units,
+                            load_factor=load_factor)
+        if p is not None:
+            files["section_forces_png"] = p
+    return files
+
+
+def _equilibrium_factor(scene: Scene, outcome) -> float | None:
+    """The load factor at which the shown state is in equilibrium (None: no static equilibrium, as in
+    dynamics or a modal analysis about the unloaded reference)."""
+    factors = outcome.data.get("load_factors")
+    if factors:
+        return float(factors[-1])
+    if scene.analysis.kind in ("modal", "buckling") and scene.analysis.parameters().get("prestressed"):
+        return 1.0
+    return None
 
 
 def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
@@ -676,7 +693,9 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
         last = f"arc length, load factor {res.load_factors[-1]:.4g}" if res.load_factors else "arc length"
-        files = _state_files(s, m, res.state, d, s.title or last)
+        lam = res.load_factors[-1] if res.load_factors else 0.0
+        files = _section_forces_png(s, m, res.state, d, s.title or last, lam,
+                                    _state_files(s, m, res.state, d, s.title or last))
         if s.output.vtk and res.states:
             files["series"] = write_series(m, res.states, res.load_factors, d, f"{s.output.stem}_path",
                                               per_element=s.output.per_element)

@@ -37,9 +37,11 @@ class StaticResult:
         return sum(h["iterations"] for h in self.history if h["converged"])
 
     def section_forces(self, beam, s=None, method: str = "stress"):
-        """Section forces N, Q2, Q3, T, M2, M3 of a beam in the final state (``ancf_fem.resultants``)."""
+        """Section forces N, Q2, Q3, T, M2, M3 of a beam in the final state (``ancf_fem.resultants``); the
+        nodal method balances the loads at the final load factor."""
         from .resultants import section_forces
-        return section_forces(self.model, self.state, beam, s, method)
+        lam = self.load_factors[-1] if self.load_factors else 0.0
+        return section_forces(self.model, self.state, beam, s, method, lam)
 
     def stress(self, beam, s=None, points: int = 32, method: str = "stress"):
         """Fibre stresses on the surface of a beam in the final state (``ancf_fem.fibre_stress``)."""

@@ -399,3 +399,17 @@ def test_quintic_continuum_is_exact_pointwise():
     sf = af.solve_static(m, 1).section_forces(b, np.linspace(0.0, L, 17))
     assert np.max(np.abs(sf.M3 - P * (L - sf.s))) < 1e-6 * P * L
     assert np.max(np.abs(sf.Q2 - P)) < 1e-6 * P
+
+
+def test_nodal_values_at_the_path_load_factor():
+    """An arc-length result ends at its last load factor: the nodal equilibrium values balance the loads times it."""
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], 4, SEC, STEEL)
+    m = af.Model(b)
+    m.clamp(b, "start")
+    P = 0.01
+    m.force(b, "end", [0.0, P, 0.0])
+    res = af.solve_arclength(m, lam_max=0.5)
+    lam = res.load_factors[-1]
+    assert abs(lam - 0.5) < 1e-12
+    nd = res.section_forces(b, method="nodal")
+    assert np.allclose(nd.Q2, lam * P, rtol=1e-6) and np.allclose(nd.M3, lam * P * (L - nd.s), atol=1e-6 * P * L)
