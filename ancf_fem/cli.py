@@ -113,7 +113,7 @@ def _cmd_study(args) -> int:
     out = args.out if args.out is not None else Path("out") / "study" / args.scene.stem
     res = study.run_study(scene, varies, repeats=args.repeats, jobs=args.jobs, scheduler=args.scheduler,
                           reference=args.reference, peers=tuple(dict.fromkeys(peers)), n_modes=args.modes,
-                          max_repeat_time=args.max_repeat_time, progress=None if args.quiet else sys.stderr)
+                          max_repeat_time=args.max_repeat_time, progress=not args.quiet, verbose=args.verbose)
     files = res.write(out)
     if not args.quiet:
         print(res.markdown())
@@ -123,8 +123,8 @@ def _cmd_study(args) -> int:
 
 def _progress_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--quiet", action="store_true", help="print nothing (errors still go to stderr)")
-    g.add_argument("--verbose", action="store_true", help="print every step and every Newton residual norm")
+    g.add_argument("--quiet", action="store_true", help="print nothing, no progress bar (errors still go to stderr)")
+    g.add_argument("--verbose", action="store_true", help="print every step (and every Newton residual norm)")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -158,7 +158,7 @@ def parser() -> argparse.ArgumentParser:
                     help="add Exudyn's ANCF cable and/or beam as series at equal coordinates (needs the 'peers' extra)")
     st.add_argument("--modes", type=int, default=4, help="modal: bending modes compared (default 4)")
     st.add_argument("--out", type=Path, default=None, help="output directory (default: out/study/<scene stem>)")
-    st.add_argument("--quiet", action="store_true", help="print nothing")
+    _progress_flags(st)
     st.set_defaults(handler=_cmd_study)
     demo = sub.add_parser("demo", help="run the built-in cantilever example (large tip load and tip moment)")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output directory (default: out/demo)")

@@ -15,6 +15,7 @@ import scipy.sparse.linalg as spla
 from .equations_of_motion import MotionSystem
 from .integrators import (INTEGRATORS, CentralDifference, EnergyMomentum, NewmarkFamily, NewtonSettings, State,
                           initial_state, new_timing)
+from .progress import Bar
 from .rotations import as_finite
 from .static import SolverError
 from .stream import ENERGY_FIELDS, ArrayReader, RunStore
@@ -141,7 +142,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
                   prescribed=None, joints=(), discrete_gradient: str | None = None, tol: float = 1e-10,
                   rtol: float = 1e-8, max_iter: int = 25, min_dt: float | None = None, max_dt: float | None = None,
                   energy_growth: float = 0.1, chunk: int = 100, resume: bool = False, callback=None,
-                  max_steps: int | None = None, stream=None) -> DynamicResult:
+                  max_steps: int | None = None, stream=None, progress=False) -> DynamicResult:
     """Integrate M q_dd + f_damp + dU/dq + G^T lam = Q_ext, g(q) = 0 from t = 0 to ``t_end``.
 
     integrator: "generalized-alpha" (Chung-Hulbert, spectral radius ``rho_inf``; 1 is the trapezoidal rule),
@@ -156,7 +157,8 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     energy is watched: non-finite, or grown by more than ``energy_growth`` times the energy scale of the run,
     raises SolverError. ``out``: a directory to stream chunks of ``chunk`` steps to; ``resume=True`` continues the
     run stored there. ``callback(step, t, q, v)`` runs after every accepted step; ``max_steps`` stops early
-    (``complete=False``)."""
+    (``complete=False``). ``progress``: a bar over the simulated time with rate and time estimate
+    (``progress.Bar``: True, or a stream); ``verbose``: a line per step to ``stream`` (stderr)."""
     t_end, dt = _positive("t_end", t_end), _positive("dt", dt)
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
@@ -236,7 +238,8 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         buffer.clear()
         store.append(packed, restart)
 
-    last_print = 0.0
+    bar = Bar(progress, t_end, "dynamic", "s")
+    bar.update_to(state.t)
     steps_this_call = 0
     complete = True
     loop_start = _time.perf_counter()
@@ -280,16 +283,16 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
                 flush()
             if callback is not None:
                 callback(int(ctrl["step"]), state.t, state.q, state.v)
-            if verbose and _time.perf_counter() - last_print > 0.25:
-                last_print = _time.perf_counter()
-                drift = rec["total"] - ctrl["total0"]
-                print(f"\r  t = {state.t:.6g} / {t_end:g} s  step {int(ctrl['step'])}  dt {h_try:.3g}  "
-                      f"Newton {info.iterations}  energy drift {drift:+.3e}   ", end="", file=out_stream, flush=True)
+            drift = rec["total"] - ctrl["total0"]
+            if bar.shown:
+                bar.update_to(state.t, f"step {int(ctrl['step'])}, energy drift {drift:+.2e} J")
+            if verbose:
+                bar.write(f"  t = {state.t:.6g} / {t_end:g} s  step {int(ctrl['step'])}  dt {h_try:.3g}  "
+                          f"Newton {info.iterations}  energy drift {drift:+.3e}", out_stream)
     finally:
         timing["stepping"] = _time.perf_counter() - loop_start
+        bar.close()
         flush()                                          # every completed step reaches the disk, also on Ctrl-C
-        if verbose:
-            print(file=out_stream)
     return _result(model, integrator, mem, history, store, timing, complete)
 
 

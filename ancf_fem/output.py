@@ -62,6 +62,26 @@ def write_series(model, states, times, directory, stem: str = "beam", per_elemen
     return pvd.pvd_path
 
 
+def write_path(model, states, load_factors, directory, stem: str = "beam", per_element: int = 8,
+               reference: bool = True) -> Path:
+    """A static load path as a .pvd series of deformed tubes: the reference state at load factor 0 (if
+    ``reference``), then one frame per converged step. Every frame carries the point array ``load_factor``.
+    The frame time is the load factor where it increases along the path (load stepping); where it does not
+    (an arc-length path through a limit point) it is the step number, since ParaView orders frames by time."""
+    states, lam = list(states), [float(x) for x in load_factors]
+    if len(states) != len(lam):
+        raise ValueError(f"got {len(states)} states but {len(lam)} load factors")
+    if reference:
+        states, lam = [model.reference_state()] + states, [0.0] + lam
+    increasing = all(b > a for a, b in zip(lam, lam[1:]))
+    with PvdWriter(directory, stem) as pvd:
+        for i, (q, f) in enumerate(zip(states, lam)):
+            mesh = merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams])
+            mesh.point_data["load_factor"] = np.full(len(mesh.points), f)
+            pvd.add(mesh, f if increasing else float(i))
+    return pvd.pvd_path
+
+
 def picture(model, q: np.ndarray, path, title: str | None = None, scalars: str | None = None) -> Path:
     """PNG snapshot of the deformed tubes (pyvista, off-screen)."""
     meshes = [tube_mesh(sample(model, q, b)) for b in model.beams]

@@ -20,7 +20,8 @@ from .element import NODAL_VECTORS
 from .geometry import Beam
 from .material import Material
 from .model import Model
-from .output import picture, write_json, write_series, write_state
+from . import pictures
+from .output import write_json, write_path, write_series, write_state
 from .reference import elastica_tip
 from .section import Circle, GeneralSection, Rectangle
 from .static import SolverError
@@ -806,13 +807,15 @@ class Scene:
         """Solve the scene and write result.json, VTK files and a PNG to ``out`` (default
         ``output.directory``). Progress goes to ``stream`` (stdout) as one line per step (overwritten
         in place on a terminal); ``verbose`` adds every Newton residual norm, ``quiet`` prints nothing.
+        On a terminal a progress bar (``progress.Bar``) goes to ``stream`` (stderr).
         A solver failure still writes result.json (status "failed", with the history) and re-raises."""
         self.validate()
         solver = analysis_function(self.analysis.kind)
         model = self.build_model()
         directory = Path(out) if out is not None else Path(self.output.directory)
+        bar = False if quiet else (stream if stream is not None else sys.stderr)
         progress = Progress(stream if stream is not None else sys.stdout, quiet=quiet, verbose=verbose,
-                            label=self.analysis.kind)
+                            label=self.analysis.kind, bar=bar)
         params = self.analysis.parameters()
         t0 = time.perf_counter()
         data = self._header(model)
@@ -992,8 +995,9 @@ class Progress:
     """A file-like sink for the solvers' step lines: one progress line overwritten in place on a
     terminal, one line per step otherwise, nothing when quiet."""
 
-    def __init__(self, stream, quiet: bool = False, verbose: bool = False, label: str = "") -> None:
+    def __init__(self, stream, quiet: bool = False, verbose: bool = False, label: str = "", bar=False) -> None:
         self.stream, self.quiet, self.verbose, self.label = stream, quiet, verbose, label
+        self.bar = bar  # the solvers' ``progress``: where their bar goes (shown on a terminal only)
         self.tty = bool(getattr(stream, "isatty", lambda: False)())
         self._buffer, self._width, self.lines = "", 0, 0
 
@@ -1073,34 +1077,56 @@ def _convergence(history: list[dict]) -> dict:
             "iterations": int(sum(h.get("iterations", 0) for h in done)), "history": history}
 
 
-def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str) -> dict[str, Path]:
+def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
+                 note: str | None = None) -> dict[str, Path]:
     out, files = scene.output, {}
     if out.vtk:
         for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element).items():
             files[k] = p
     if out.png:
-        files["png"] = picture(model, q, directory / f"{out.stem}.png", title=title)
+        files["png"] = pictures.state_picture(model, q, directory / f"{out.stem}.png", title=title, note=note,
+                                              per_element=out.per_element)
+    return files
+
+
+def _path_files(scene: Scene, model: Model, res, directory: Path, title: str) -> dict[str, Path]:
+    """A static path: its .pvd series and its load-displacement plot (beam ends and load points)."""
+    out, files = scene.output, {}
+    if out.vtk and res.states:
+        files["path"] = write_path(model, res.states, res.load_factors, directory, f"{out.stem}_path",
+                                   per_element=out.per_element)
+    if out.png and res.states:
+        points = [(f"load {i + 1} point", ld.beam, ld.at) for i, ld in enumerate(scene.loads) if ld.at is not None]
+        files["load_path_png"] = pictures.load_path_plot(model, res.states, res.load_factors,
+                                                         directory / f"{out.stem}_load_path.png", title=title,
+                                                         points=points)
     return files
 
 
 def _static_solve(scene: Scene, model: Model, params: dict, progress: Progress, load_steps: int | None = None):
     from .static import solve_static
     return solve_static(model, load_steps=load_steps or params["load_steps"], tol=params.get("tol", 1e-8),
-                        max_iter=params.get("max_iter", 30), verbose=progress.active, stream=progress)
+                        max_iter=params.get("max_iter", 30), verbose=progress.verbose, stream=progress,
+                        progress=progress.bar)
 
 
 def _run_static(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
     res = _call(solver, model, load_steps=params["load_steps"], tol=params["tol"], max_iter=params["max_iter"],
-                verbose=progress.active, stream=progress)
+                verbose=progress.verbose, stream=progress, progress=progress.bar)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
-    return _Outcome(res, res.state, data, res.history,
-                    lambda s, m, d: _state_files(s, m, res.state, d, title))
+
+    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+        files = _state_files(s, m, res.state, d, title, note="load factor 1")
+        return {**files, **_path_files(s, m, res, d, title)}
+
+    return _Outcome(res, res.state, data, res.history, write)
 
 
 def _run_arclength(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
     res = _call(solver, model, params["arc_length"], max_steps=params["max_steps"], lam_max=params["lam_max"],
-                tol=params["tol"], max_iter=params["max_iter"], verbose=progress.active, stream=progress)
+                tol=params["tol"], max_iter=params["max_iter"], verbose=progress.verbose, stream=progress,
+                progress=progress.bar)
     # the path of every beam end and every load point, against the load factor
     path = {"ends": {b.name: {w: [model.position(q, b, w) for q in res.states] for w in ("start", "end")}
                      for b in model.beams},
@@ -1109,12 +1135,9 @@ def _run_arclength(scene: Scene, model: Model, solver, params: dict, progress: P
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors), "path": path}
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
-        last = f"arc length, load factor {res.load_factors[-1]:.4g}" if res.load_factors else "arc length"
-        files = _state_files(s, m, res.state, d, s.title or last)
-        if s.output.vtk and res.states:
-            files["series"] = write_series(m, res.states, res.load_factors, d, f"{s.output.stem}_path",
-                                              per_element=s.output.per_element)
-        return files
+        last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
+        files = _state_files(s, m, res.state, d, s.title or "arc length", note=last)
+        return {**files, **_path_files(s, m, res, d, s.title or "arc length")}
 
     return _Outcome(res, res.state, data, res.history, write)
 
@@ -1162,10 +1185,10 @@ def _run_modal(scene: Scene, model: Model, solver, params: dict, progress: Progr
                                                  range(1, S.shape[1] + 1), d, f"{s.output.stem}_modes",
                                                  per_element=s.output.per_element)
         if s.output.png:
-            i = next((j for j, kind in enumerate(kinds) if kind != "rigid"), 0)
-            files["png"] = picture(m, _scaled(m, q, S[:, i]), d / f"{s.output.stem}.png",
-                                      title=f"mode {i + 1}: {float(np.asarray(res.frequency_hz)[i]):.4g} Hz "
-                                            f"({kinds[i]})")
+            f = np.asarray(res.frequency_hz, dtype=float)
+            files["png"] = pictures.modes_picture(m, q, S, [f"mode {i + 1}: {f[i]:.4g} Hz ({kinds[i]})"
+                                                            for i in range(S.shape[1])],
+                                                  d / f"{s.output.stem}.png")
         return files
 
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
@@ -1192,8 +1215,9 @@ def _run_buckling(scene: Scene, model: Model, solver, params: dict, progress: Pr
                                                       range(1, S.shape[1] + 1), d, f"{s.output.stem}_buckling",
                                                       per_element=s.output.per_element)
         if s.output.png:
-            files["png"] = picture(m, _scaled(m, q, S[:, 0]), d / f"{s.output.stem}.png",
-                                      title=f"buckling mode 1: load factor {factors[0]:.5g}")
+            files["png"] = pictures.modes_picture(m, q, S, [f"buckling mode {i + 1}: load factor {lf:.5g}"
+                                                            for i, lf in enumerate(factors)],
+                                                  d / f"{s.output.stem}.png")
         return files
 
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
@@ -1201,7 +1225,7 @@ def _run_buckling(scene: Scene, model: Model, solver, params: dict, progress: Pr
 
 def _run_dynamic(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
     res = _call(solver, model, params["t_end"], params["dt"], integrator=params["integrator"],
-                rho_inf=params["rho_inf"], verbose=progress.active, stream=progress)
+                rho_inf=params["rho_inf"], verbose=progress.verbose, stream=progress, progress=progress.bar)
     times = np.asarray(res.time, dtype=float)
     states = list(res.states)
     ends = {b.name: {"start": [model.position(q, b, "start") for q in states],
@@ -1216,8 +1240,13 @@ def _run_dynamic(scene: Scene, model: Model, solver, params: dict, progress: Pro
             files["series"] = write_series(m, [states[i] for i in keep], times[keep], d, s.output.stem,
                                               per_element=s.output.per_element)
         if s.output.png:
-            files["png"] = picture(m, states[-1], d / f"{s.output.stem}.png",
-                                      title=f"{s.title or 'dynamic'}: t = {times[-1]:.4g} s")
+            files["png"] = pictures.state_picture(m, states[-1], d / f"{s.output.stem}.png", title=s.title,
+                                                  note=f"t = {times[-1]:.4g} s", per_element=s.output.per_element)
+            files["motion_png"] = pictures.motion_plot(m, times, states, energy, d / f"{s.output.stem}_motion.png",
+                                                       title=s.title)
+            gif = pictures.animation_gif(m, states, times, d / f"{s.output.stem}.gif", title=s.title)
+            if gif is not None:
+                files["gif"] = gif
         return files
 
     return _Outcome(res, states[-1], data, [], write)

@@ -10,6 +10,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .progress import Bar
+
 
 class SolverError(RuntimeError):
     """A solver did not converge; ``history`` holds what it did (load steps, iterations, residuals)."""
@@ -36,6 +38,11 @@ class StaticResult:
 
     def displacement(self, beam, where) -> np.ndarray:
         return self.position(beam, where) - self.model.position(self.model.reference_state(), beam, where)
+
+    def write_path(self, directory, stem: str = "path", per_element: int = 8):
+        """The load path as ``stem.pvd`` with a .vtu frame per converged step (``output.write_path``)."""
+        from .output import write_path
+        return write_path(self.model, self.states, self.load_factors, directory, stem, per_element)
 
     @property
     def iterations(self) -> int:
@@ -102,11 +109,12 @@ def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, l
 
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
                  line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
-                 q_start: np.ndarray | None = None, stream=None) -> StaticResult:
+                 q_start: np.ndarray | None = None, stream=None, progress=False) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
     SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
-    the first residual of the step) together with a small increment."""
+    the first residual of the step) together with a small increment. ``verbose``: a line per step to
+    ``stream`` (stdout); ``progress``: a bar over the load factor (``progress.Bar``: True, or a stream)."""
     if isinstance(load_steps, bool) or not isinstance(load_steps, (int, np.integer)) or load_steps < 1:
         raise ValueError(f"load_steps must be an integer >= 1, got {load_steps!r}")
     if not (math.isfinite(tol) and tol > 0):
@@ -125,6 +133,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     lam, dlam = 0.0, 1.0 / load_steps
     res = StaticResult(model, q.copy())
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    bar = Bar(progress, 1.0, "static", "load")
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
         zt, ok, norms = _newton(model, cond, z.copy(), target, tol, max_iter, line_search, qscale)
@@ -132,10 +141,11 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok}
         res.history.append(entry)
         if verbose:
-            print(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
-                  f"{'' if ok else '  (not converged, cutting step)'}", file=out)
+            bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
+                      f"{'' if ok else '  (not converged, cutting step)'}", out)
         if ok:
             z, lam = zt, target
+            bar.update_to(lam, f"{entry['iterations']} iterations")
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
             if it <= 4 and dlam < 1.0 / load_steps:
@@ -143,9 +153,11 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         else:
             dlam *= 0.5
             if dlam < min_step:
+                bar.close()
                 raise SolverError(
                     f"static solve failed at load factor {target:.6g} (step {dlam * 2:.3g} after cut-backs): "
                     f"{len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history, cond.expand(z, lam))
+    bar.close()
     res.state = cond.expand(z, 1.0)
     return res
 
@@ -191,12 +203,13 @@ def solve_linear(model) -> StaticResult:
 
 def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
                     tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
-                    stream=None) -> StaticResult:
+                    stream=None, progress=False) -> StaticResult:
     """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
     unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
     limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
     step length adapts to the iteration count. Prescribed coordinates must be at their reference values
-    (the path parameter is the load factor of the model's loads)."""
+    (the path parameter is the load factor of the model's loads). ``verbose``: a line per step to ``stream``
+    (stdout); ``progress``: a bar over the steps (``progress.Bar``: True, or a stream)."""
     _check_iterations(max_iter)
     model.check_supported()
     cond = model.condensation()
@@ -218,6 +231,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     prev = dz_f / np.linalg.norm(dz_f)
     ds_min = ds * 1e-4
     qscale = max(1.0, float(np.max(np.abs(q))))
+    bar = Bar(progress, max_steps, "arc length", "steps")
     for step in range(max_steps):
         _, r, fr, K = _residual(model, cond, z, lam)
         dz_f = scaled_solve(K, fr)
@@ -255,11 +269,13 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
                  "converged": ok, "arc_length": ds}
         res.history.append(entry)
         if verbose:
-            print(f"  arc step {step:3d}  load {lam + Dlam:9.5f}  iterations {entry['iterations']:3d}  "
-                  f"|r| {norms[-1]:.3e}{'' if ok else '  (not converged, halving arc length)'}", file=out)
+            bar.write(f"  arc step {step:3d}  load {lam + Dlam:9.5f}  iterations {entry['iterations']:3d}  "
+                      f"|r| {norms[-1]:.3e}{'' if ok else '  (not converged, halving arc length)'}", out)
+        bar.update_to(step + 1, f"load factor {lam + Dlam:.4g}")
         if not ok:
             ds *= 0.5
             if ds < ds_min:
+                bar.close()
                 raise SolverError(f"arc-length solve failed at load factor {lam:.6g}: arc length {ds * 2:.3g} "
                                   f"did not converge ({len(norms) - 1} iterations, residual {norms[-1]:.3e})",
                                   res.history, cond.expand(z, lam))
@@ -281,5 +297,6 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
         ds *= min(2.0, max(0.5, math.sqrt(target_iter / max(entry["iterations"], 1))))
         if lam >= lam_max:
             break
+    bar.close()
     res.state = cond.expand(z, lam)
     return res

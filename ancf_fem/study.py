@@ -26,6 +26,7 @@ import math
 import os
 import re
 import shutil
+import sys
 import tempfile
 import time
 import uuid
@@ -36,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from .output import write_json
+from .progress import Bar
 from .scene import Effects, Scene
 
 #: what can be varied: refinements (one per study) and categorical settings (each value a series)
@@ -502,12 +504,13 @@ class StudyResult:
 
 def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, scheduler: str | None = None,
               reference: str | Reference = "auto", peers=(), n_modes: int = 4, max_repeat_time: float = math.inf,
-              equal_coordinates: bool = True, progress=None) -> StudyResult:
+              equal_coordinates: bool = True, progress=None, verbose: bool = False) -> StudyResult:
     """Run a study (see the module docstring). ``reference``: "auto" (closed form, elastica or Euler-Bernoulli
     where the scene allows, else the finest run), "finest", or a Reference. ``jobs``: parallel local processes
     (default: the number of cores; 1 runs in this process); ``scheduler``: a Dask scheduler address instead.
-    ``max_repeat_time``: stop repeating a case once its solves took this long (seconds). ``progress``: a stream
-    for one line per finished case."""
+    ``max_repeat_time``: stop repeating a case once its solves took this long (seconds). ``progress``: a bar over
+    the cases with rate and time estimate (True: on stderr, or a stream; shown on a terminal only);
+    ``verbose``: one line per finished case (to the ``progress`` stream, else stderr)."""
     if isinstance(reference, str) and reference not in ("auto", "finest"):
         raise StudyError(f"reference = {reference!r}: must be 'auto', 'finest' or a Reference")
     if isinstance(repeats, bool) or not isinstance(repeats, (int, np.integer)) or repeats < 1:
@@ -518,7 +521,7 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
     if jobs < 1:
         raise StudyError(f"jobs = {jobs}: must be >= 1")
     t0 = time.perf_counter()
-    raw = execute(cases, jobs=jobs, scheduler=scheduler, progress=progress)
+    raw = execute(cases, jobs=jobs, scheduler=scheduler, progress=progress, verbose=verbose)
     elapsed = time.perf_counter() - t0
     base = scene_dict(scene)
     rows = _evaluate(cases, raw, base, reference, n_modes)
@@ -535,14 +538,27 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
     return StudyResult(rows, fits, cheapest, meta)
 
 
-def execute(cases: list[Case], jobs: int = 1, scheduler: str | None = None, progress=None) -> list[dict]:
-    """Run the cases: one after another here (jobs = 1), in a local process pool, or on a Dask cluster."""
+def execute(cases: list[Case], jobs: int = 1, scheduler: str | None = None, progress=None,
+            verbose: bool = False) -> list[dict]:
+    """Run the cases: one after another here (jobs = 1), in a local process pool, or on a Dask cluster.
+    ``progress``/``verbose`` as in ``run_study``."""
+    bar = Bar(progress, len(cases), "study", "cases")
+    lines = progress if hasattr(progress, "write") else sys.stderr
+
     def report(r: dict) -> None:
-        if progress is not None:
+        bar.update(1, f"{r['series']}, {r['parameter']} = {r['value']}")
+        if verbose:
             t = r.get("wall_time_s")
-            progress.write(f"  [{r['index'] + 1}/{len(cases)}] {r['series']}, {r['parameter']} = {r['value']}: "
-                           f"{r['status']}{'' if t is None else f', {t:.4g} s'}\n")
-            progress.flush()
+            bar.write(f"  [{r['index'] + 1}/{len(cases)}] {r['series']}, {r['parameter']} = {r['value']}: "
+                      f"{r['status']}{'' if t is None else f', {t:.4g} s'}", lines)
+
+    try:
+        return _execute(cases, jobs, scheduler, report)
+    finally:
+        bar.close()
+
+
+def _execute(cases: list[Case], jobs: int, scheduler: str | None, report) -> list[dict]:
 
     if scheduler is not None:
         try:

@@ -59,10 +59,43 @@ def test_demo_writes_a_png(demo):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 1000
 
 
+def test_demo_png_shows_the_ghost_the_coloured_field_with_its_scale_and_the_axes(demo):
+    from PIL import Image
+
+    from ancf_fem.pictures import default_field
+
+    tube = meshio.read(demo / "cantilever_tube.vtu")
+    field = default_field(tube.point_data)                  # the colour field is one the tube file carries
+    assert field in ("von_mises", "bending_moment", "displacement") and np.ptp(tube.point_data[field]) > 0
+    p = np.asarray(Image.open(demo / "cantilever.png").convert("RGB")).astype(int)
+    h, w, _ = p.shape
+    assert len(np.unique(p.reshape(-1, 3), axis=0)) > 100   # not blank, not one colour
+    spread = np.ptp(p, axis=2)
+    body = p[int(0.12 * h):, :int(0.8 * w)]                 # below the title, left of the scalar bar
+    ghost = (np.ptp(body, axis=2) <= 6) & (body[..., 0] > 170) & (body[..., 0] < 230)
+    assert ghost.sum() > 3000                               # the faint grey reference shape
+    assert (spread[int(0.12 * h):, :int(0.8 * w)] > 60).sum() > 3000   # the tube in colour
+    bar = p[int(0.2 * h):int(0.8 * h), int(0.86 * w):int(0.92 * w)]
+    assert len(np.unique(bar.reshape(-1, 3), axis=0)) > 100  # the scalar bar: a colour ramp
+    r, g, b = (p[int(0.7 * h):, :int(0.22 * w), k] for k in range(3))   # the axes triad, lower left
+    assert ((r > 200) & (g < 150) & (b < 120)).sum() > 20 and ((g > r + 40) & (g > b + 20)).sum() > 20
+    assert ((b > 150) & (r < 100) & (g < 100)).sum() > 20
+
+
+def test_demo_writes_its_load_path_for_paraview_and_as_a_plot(demo):
+    import xml.etree.ElementTree as ET
+
+    data = json.loads((demo / "result.json").read_text())
+    frames = ET.parse(demo / "cantilever_path.pvd").getroot().findall("./Collection/DataSet")
+    assert [float(ds.get("timestep")) for ds in frames] == [0.0] + data["load_factors"]
+    assert len(frames) == 9 and (demo / "cantilever_load_path.png").stat().st_size > 1000
+
+
 def test_demo_prints_a_summary_against_the_elastica(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "[static] load" in out and "elastica" in out and "iterations" in out and "wall time" in out
+    assert "elastica" in out and "iterations" in out and "wall time" in out
+    assert "[static] load" not in out                       # step lines are for --verbose (or a terminal's bar)
 
 
 def test_check_passes_on_the_demo(capsys):
@@ -107,6 +140,9 @@ def test_example_scene_runs(path, tmp_path):
                                                                     rel=0.01)
     if kind == "dynamic":
         assert list(tmp_path.glob("*.pvd")) and data["dynamic"]["energy"]
+        assert list(tmp_path.glob("*_motion.png")) and list(tmp_path.glob("*.gif"))   # Pillow comes with matplotlib
+    if kind in ("static", "arclength"):
+        assert list(tmp_path.glob("*_path.pvd")) and list(tmp_path.glob("*_load_path.png"))
     if kind == "static":
         assert data["mass_matrix_assembled"] is False
     if kind == "arclength":

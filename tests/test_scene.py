@@ -222,7 +222,9 @@ def test_output_reaches_the_files(tmp_path):
     d = scene_dict(output={"directory": str(out), "vtk": True, "png": False, "per_element": 3, "stem": "bar"})
     run = Scene.from_dict(d).run(quiet=True)
     assert run.directory == out
-    assert sorted(p.name for p in out.iterdir()) == ["bar_line.vtu", "bar_tube.vtu", "result.json"]
+    path = [f"bar_path_{i:06d}.vtu" for i in range(len(run.result.states) + 1)]   # the load path from 0
+    assert sorted(p.name for p in out.iterdir()) == ["bar_line.vtu", "bar_path.pvd", *path, "bar_tube.vtu",
+                                                    "result.json"]
     import meshio
     assert meshio.read(out / "bar_line.vtu").points.shape[0] == 4 * 3 + 1
     d = scene_dict(output={"directory": str(tmp_path / "none"), "vtk": False, "png": False})
@@ -426,13 +428,14 @@ def test_the_elastica_reference_applies_only_to_the_planar_cantilever():
     assert Scene.from_dict(axial).elastica_reference() is None
 
 
-def test_progress_prints_a_line_per_step_or_nothing(tmp_path):
+def test_progress_prints_step_lines_only_when_verbose(tmp_path):
     scene = Scene.from_dict(scene_dict(analysis={"load_steps": 3}))
     text = io.StringIO()
     scene.run(out=tmp_path, stream=text)
-    assert text.getvalue().count("[static] load") == 3 and "\r" not in text.getvalue()
+    assert text.getvalue() == ""           # not a terminal: no bar, and the step lines are for --verbose
     text = io.StringIO()
     scene.run(out=tmp_path, stream=text, verbose=True)
+    assert text.getvalue().count("[static] load") == 3 and "\r" not in text.getvalue()
     assert "|r|: " in text.getvalue()
     text = io.StringIO()
     scene.run(out=tmp_path, stream=text, quiet=True)

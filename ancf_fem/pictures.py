@@ -1,0 +1,440 @@
+"""Pictures of results, all off-screen: the deformed tubes over a ghost of the reference shape, coloured by a
+field with its scale and units, an axes triad, supports and loads as glyphs and a title with the key numbers
+(pyvista); a grid of mode shapes; the load-displacement curve of a static path and the energies and end-point
+trajectories of a motion (matplotlib); an animated GIF of a motion (pyvista frames, written by Pillow).
+
+Every function writes its file whole or not at all (``atomic.py``) and returns its path."""
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import atomic_path
+from .output import sample
+from .vtk_output import merge_meshes, tube_mesh
+
+__all__ = ["FIELD_UNITS", "DEFAULT_FIELDS", "default_field", "state_picture", "modes_picture",
+           "load_path_plot", "motion_plot", "animation_gif", "supports", "point_loads"]
+
+#: units of the point-data arrays (vector and tensor fields are shown by their magnitude)
+FIELD_UNITS = {"displacement": "m", "s": "m", "curvature": "1/m", "twist_rate": "rad/m", "axial_stretch": "1",
+               "shear_measure": "1", "von_mises": "Pa", "axial_stress": "Pa", "normal_stress": "Pa",
+               "shear_stress": "Pa", "bending_moment": "N m", "torque": "N m", "axial_force": "N",
+               "shear_force": "N", "section_forces": "N, N m", "load_factor": "1"}
+#: the colour field of a picture when none is named: the first one the tubes carry (stresses and moments
+#: come from the section resultants where they are computed, else the displacement is shown)
+DEFAULT_FIELDS = ("von_mises", "bending_moment", "displacement")
+_PREFIXES = ((1e9, "G"), (1e6, "M"), (1e3, "k"))
+_GHOST, _TUBE_CMAP = "#9a9a9a", "viridis"
+_FORCE, _MOMENT, _SUPPORT = "#d62728", "#9467bd", "#404040"
+
+
+def default_field(point_data: Mapping[str, np.ndarray]) -> str:
+    """The first of DEFAULT_FIELDS that ``point_data`` holds."""
+    return next((f for f in DEFAULT_FIELDS if f in point_data), "displacement")
+
+
+def _magnitude(arr: np.ndarray) -> np.ndarray:
+    a = np.asarray(arr, dtype=float)
+    a = a.reshape(a.shape[0], -1)
+    return np.linalg.norm(a, axis=1) if a.shape[1] > 1 else a[:, 0]
+
+
+def _label(field: str, values: np.ndarray, vector: bool) -> tuple[str, float]:
+    """Scalar-bar title with units, and the factor that brings the values into them (Pa -> MPa, N -> kN)."""
+    unit = FIELD_UNITS.get(field, "")
+    factor = 1.0
+    big = float(np.max(np.abs(values))) if values.size else 0.0
+    if unit in ("Pa", "N", "N m"):
+        for scale, prefix in _PREFIXES:
+            if big >= scale:
+                factor, unit = 1.0 / scale, prefix + unit
+                break
+    name = field.replace("_", " ")
+    name = f"{name} magnitude" if vector else name
+    # parentheses, not brackets: VTK's text renderer takes [..] and |..| for markup
+    return (f"{name} ({unit})" if unit else name), factor
+
+
+def _model_size(points: np.ndarray) -> float:
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
+
+
+def supports(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """The held nodes as (kind, position, beam tangent): "clamp" where r, r_y and r_z are fixed, "pin" where
+    only r is, read from the model's condensation (a fixed coordinate has no free column)."""
+    cond = model.condensation()
+    fixed = np.asarray(cond.T.getnnz(axis=1)) == 0
+    out = []
+    for b in model.beams:
+        for node in range(b.nodes):
+            d = model.dofs(b, node)
+            if not fixed[d["r"]].all():
+                continue
+            kind = "clamp" if fixed[d["r_y"]].all() and fixed[d["r_z"]].all() else "pin"
+            t = np.asarray(q)[d["r_x"]]
+            out.append((kind, np.asarray(q)[d["r"]].copy(), t / (np.linalg.norm(t) or 1.0)))
+    return out
+
+
+def point_loads(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """The point loads as (kind, position in state q, vector): "force" or "moment"."""
+    out = []
+    for p in getattr(model, "_point_loads", ()):
+        where = model.position(q, p.beam, float(p.s), p.y, p.z)
+        out.append(("moment" if p.moment else "force", where, np.asarray(p.vector, dtype=float)))
+    return out
+
+
+def _fmt_load(kind: str, magnitude: float) -> str:
+    unit = "N m" if kind == "moment" else "N"
+    for scale, prefix in _PREFIXES:
+        if magnitude >= scale:
+            return f"{'M' if kind == 'moment' else 'F'} = {magnitude / scale:.3g} {prefix}{unit}"
+    return f"{'M' if kind == 'moment' else 'F'} = {magnitude:.3g} {unit}"
+
+
+def _perpendicular(t: np.ndarray) -> np.ndarray:
+    """A unit vector normal to t, as close to -z as possible (supports drawn "below" the beam)."""
+    down = np.array([0.0, 0.0, -1.0]) if abs(t[2]) < 0.9 else np.array([-1.0, 0.0, 0.0])
+    v = down - (down @ t) * t
+    return v / np.linalg.norm(v)
+
+
+def _add_glyphs(plotter, pv, model, q: np.ndarray, size: float, section: float, load_factor: float) -> None:
+    """Supports (cubes: clamps, cones: pins) and loads (arrows: forces, double-headed arrows: moments) at
+    their points in state q; arrows are of one length (a fifth of the model) and labelled with their size."""
+    for kind, x, t in supports(model, q):
+        a = max(3.0 * section, 0.04 * size)
+        if kind == "clamp":
+            plotter.add_mesh(pv.Cube(center=x, x_length=a, y_length=a, z_length=a), color=_SUPPORT)
+        else:
+            n = _perpendicular(t)
+            plotter.add_mesh(pv.Cone(center=x + 0.5 * a * n, direction=-n, height=a, radius=0.5 * a),
+                             color=_SUPPORT)
+    points, labels = [], []
+    length = 0.2 * size
+    for kind, x, v in point_loads(model, q):
+        mag = float(np.linalg.norm(v)) * load_factor
+        if mag == 0.0:
+            continue
+        e = v / np.linalg.norm(v)
+        if kind == "force":
+            # the arrow ends at the point it pushes
+            plotter.add_mesh(pv.Arrow(start=x - length * e, direction=e, scale=length, tip_length=0.25,
+                                      tip_radius=0.1, shaft_radius=0.04), color=_FORCE)
+            points.append(x - length * e)
+        else:
+            # the moment vector, a double-headed arrow from the point (right-hand rule)
+            plotter.add_mesh(pv.Arrow(start=x, direction=e, scale=length, tip_length=0.2, tip_radius=0.09,
+                                      shaft_radius=0.035), color=_MOMENT)
+            plotter.add_mesh(pv.Cone(center=x + 0.72 * length * e, direction=e, height=0.2 * length,
+                                     radius=0.09 * length), color=_MOMENT)
+            points.append(x + length * e)
+        labels.append(_fmt_load(kind, mag))
+    if points:
+        plotter.add_point_labels(np.array(points), labels, font_size=14, text_color="black", shape=None,
+                                 show_points=False, always_visible=True)
+
+
+def _camera(plotter, points: np.ndarray) -> None:
+    """Look at a (nearly) planar shape along the normal of its plane, turned a little to show depth;
+    isometric otherwise."""
+    c = points - points.mean(axis=0)
+    _, sv, vt = np.linalg.svd(c, full_matrices=False)
+    if sv.size == 3 and sv[2] < 0.05 * sv[0]:
+        n = vt[2]
+        # from the side of -y, or +x, or +z: the usual front views
+        if abs(n[1]) >= max(abs(n[0]), abs(n[2])):
+            n = -n if n[1] > 0 else n
+        else:
+            n = n if n[np.argmax(np.abs(n))] > 0 else -n
+        up = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        plotter.camera_position = [tuple(points.mean(axis=0) + n), tuple(points.mean(axis=0)), tuple(up)]
+        plotter.camera.azimuth = 0.0
+        plotter.camera.Azimuth(20.0)
+        plotter.camera.Elevation(15.0)
+    else:
+        plotter.view_isometric()
+    plotter.reset_camera()
+
+
+def _plotter(pv, window_size, shape=(1, 1)):
+    p = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], shape=shape,
+                   border=False)
+    p.set_background("white")
+    return p
+
+
+def _save(plotter, target: Path) -> Path:
+    with atomic_path(target, suffix=".tmp.png") as tmp:
+        plotter.screenshot(str(tmp))
+        if not tmp.is_file() or tmp.stat().st_size == 0:
+            raise RuntimeError("pyvista produced no image")
+    return target
+
+
+def _pyvista():
+    try:
+        import pyvista as pv
+    except ImportError as exc:  # pragma: no cover - pyvista is a dependency
+        raise RuntimeError("pictures need pyvista, which could not be imported") from exc
+    return pv
+
+
+def _section_size(model) -> float:
+    return max(float(np.ptp(b.section.outline(16), axis=0).max()) for b in model.beams)
+
+
+def _peak_numbers(model, tube) -> str:
+    """The largest displacement of the tubes and where: 'max displacement 0.912 m (arm, s = 1 m)'."""
+    u = _magnitude(tube.point_data["displacement"])
+    i = int(np.argmax(u))
+    beam = model.beams[int(tube.point_data["beam_id"][i])].name
+    return f"max displacement {u[i]:.4g} m ({beam}, s = {float(tube.point_data['s'][i]):.4g} m)"
+
+
+def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: str | None = None,
+                  numbers: str | None = None, note: str | None = None, field: str | None = None,
+                  q_ref: np.ndarray | None = None,
+                  load_factor: float = 1.0, glyphs: bool = True, per_element: int = 8,
+                  window_size: tuple[int, int] = (1200, 800)) -> Path:
+    """PNG of the tubes in state q over a faint ghost of the reference shape ``q_ref`` (default: the model's),
+    coloured by the point field ``field`` (default: ``default_field``; vectors and tensors by magnitude) with a
+    scalar bar in its units, an axes triad, supports and point loads (scaled by ``load_factor``) as glyphs, and
+    a title: ``title`` over ``note`` and ``numbers`` (default: the largest end displacement). Raises RuntimeError if
+    pyvista cannot render, ValueError for a field the tubes do not carry."""
+    pv = _pyvista()
+    q_ref = model.reference_state() if q_ref is None else np.asarray(q_ref, dtype=float)
+    tube = merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams])
+    ghost = merge_meshes([tube_mesh(sample(model, q_ref, b, per_element)) for b in model.beams])
+    field = field or default_field(tube.point_data)
+    if field not in tube.point_data:
+        raise ValueError(f"field must be one of the tubes' point fields {sorted(tube.point_data)}, got {field!r}")
+    raw = np.asarray(tube.point_data[field])
+    values = _magnitude(raw)
+    label, factor = _label(field, values, raw.reshape(raw.shape[0], -1).shape[1] > 1)
+    lo, hi = float(values.min() * factor), float(values.max() * factor)
+    if hi <= lo:
+        pad = max(abs(lo), 1.0) * 1e-6
+        lo, hi = lo - pad, hi + pad
+    points = np.concatenate([tube.points, ghost.points])
+    size = _model_size(points)
+    target = Path(path)
+    plotter = None
+    try:
+        plotter = _plotter(pv, window_size)
+        plotter.add_mesh(pv.from_meshio(ghost), color=_GHOST, opacity=0.2, smooth_shading=False)
+        grid = pv.from_meshio(tube)
+        grid.point_data[label] = values * factor
+        plotter.add_mesh(grid, scalars=label, clim=(lo, hi), cmap=_TUBE_CMAP, smooth_shading=False,
+                         scalar_bar_args={"title": label, "color": "black", "fmt": "%.3g", "vertical": True,
+                                          "position_x": 0.86, "position_y": 0.2, "height": 0.6, "width": 0.06,
+                                          "title_font_size": 16, "label_font_size": 14})
+        if glyphs:
+            _add_glyphs(plotter, pv, model, q, size, _section_size(model), load_factor)
+        numbers = _peak_numbers(model, tube) if numbers is None else numbers
+        text = "\n".join(t for t in (title, ", ".join(t for t in (note, numbers) if t)) if t)
+        if text:
+            plotter.add_text(text, position="upper_edge", font_size=12, color="black")
+        plotter.add_axes(color="black", line_width=3, viewport=(0.0, 0.0, 0.22, 0.3))
+        _camera(plotter, points)
+        _save(plotter, target)
+    except ValueError:
+        raise
+    except Exception as exc:
+        raise RuntimeError(f"pyvista could not render the picture {target} off-screen: {exc}") from exc
+    finally:
+        if plotter is not None:
+            plotter.close()
+    return target
+
+
+def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str], path: str | os.PathLike[str],
+                  *, count: int = 6, window_size: tuple[int, int] = (1500, 900)) -> Path:
+    """PNG grid of the first ``count`` mode shapes (columns of ``shapes`` (n, k), each scaled so that its
+    largest nodal displacement is a tenth of the model) over the ghost of the state q they are about, each
+    coloured by its displacement relative to its largest and titled by ``labels`` (e.g. 'mode 1: 8.2 Hz')."""
+    pv = _pyvista()
+    S = np.asarray(shapes, dtype=float)
+    S = S if S.shape[0] == model.n else S.T
+    k = min(int(count), S.shape[1])
+    if k < 1:
+        raise ValueError("modes_picture needs at least one mode shape")
+    rows = 1 if k <= 3 else 2
+    cols = math.ceil(k / rows)
+    ghost = merge_meshes([tube_mesh(sample(model, q, b)) for b in model.beams])
+    size = _model_size(ghost.points)
+    target = Path(path)
+    plotter = None
+    try:
+        plotter = _plotter(pv, window_size, shape=(rows, cols))
+        for i in range(k):
+            r = np.concatenate([model.beam_state(S[:, i], b).reshape(b.nodes, -1)[:, :3] for b in model.beams])
+            amp = float(np.max(np.linalg.norm(r, axis=1))) or 1.0
+            qi = q + 0.1 * size / amp * S[:, i]
+            tube = merge_meshes([tube_mesh(sample(model, qi, b)) for b in model.beams])
+            plotter.subplot(i // cols, i % cols)
+            plotter.add_mesh(pv.from_meshio(ghost), color=_GHOST, opacity=0.25)
+            grid = pv.from_meshio(tube)
+            u = _magnitude(tube.point_data["displacement"] - ghost.point_data["displacement"])
+            grid.point_data["relative amplitude"] = u / (u.max() or 1.0)
+            plotter.add_mesh(grid, scalars="relative amplitude", clim=(0.0, 1.0), cmap=_TUBE_CMAP,
+                             show_scalar_bar=i == k - 1,
+                             scalar_bar_args={"title": "relative amplitude", "color": "black", "fmt": "%.1f"})
+            plotter.add_text(str(labels[i]) if i < len(labels) else f"mode {i + 1}", position="upper_edge",
+                             font_size=11, color="black")
+            plotter.add_axes(color="black", line_width=2)
+            _camera(plotter, np.concatenate([tube.points, ghost.points]))
+        _save(plotter, target)
+    except Exception as exc:
+        raise RuntimeError(f"pyvista could not render the mode grid {target} off-screen: {exc}") from exc
+    finally:
+        if plotter is not None:
+            plotter.close()
+    return target
+
+
+def _figure():
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:
+        raise RuntimeError("plots need matplotlib (pip install matplotlib)") from exc
+    return plt
+
+
+def _save_figure(plt, fig, path: str | os.PathLike[str]) -> Path:
+    target = Path(path)
+    try:
+        with atomic_path(target, suffix=".tmp.png") as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
+    return target
+
+
+def _moving_points(model, states: Sequence[np.ndarray], q_ref: np.ndarray, extra=()) -> dict[str, np.ndarray]:
+    """Displacement histories (N, 3) of the beam ends and the given (label, beam, where) points that move."""
+    points = [(f"{b.name} {w}", b, w) for b in model.beams for w in ("start", "end")] + list(extra)
+    out: dict[str, np.ndarray] = {}
+    for label, b, w in points:
+        x0 = model.position(q_ref, b, w)
+        u = np.array([model.position(q, b, w) - x0 for q in states])
+        if np.max(np.abs(u), initial=0.0) > 0.0 and label not in out:
+            out[label] = u
+    return out
+
+
+def load_path_plot(model, states: Sequence[np.ndarray], load_factors: Sequence[float],
+                   path: str | os.PathLike[str], *, title: str | None = None,
+                   q_ref: np.ndarray | None = None, points=()) -> Path:
+    """PNG of the load factor against the displacement of the point that moves most (its components and
+    magnitude) and of the other moving beam ends and ``points`` ((label, beam, where), e.g. load points),
+    with the reference state at load factor 0 as the first point."""
+    plt = _figure()
+    q_ref = model.reference_state() if q_ref is None else q_ref
+    lam = np.concatenate([[0.0], np.asarray(load_factors, dtype=float)])
+    u = {k: np.vstack([np.zeros(3), v]) for k, v in _moving_points(model, states, q_ref, points).items()}
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    if u:
+        main = max(u, key=lambda k: float(np.linalg.norm(u[k][-1])))
+        for c, name in enumerate("xyz"):
+            if np.max(np.abs(u[main][:, c])) > 1e-12 * np.max(np.abs(u[main])):
+                ax.plot(u[main][:, c], lam, "--", lw=1.2, label=f"{main}: u_{name}")
+        ax.plot(np.linalg.norm(u[main], axis=1), lam, "o-", ms=3, lw=2, color="black", label=f"{main}: |u|")
+        for k in [k for k in u if k != main][:4]:
+            ax.plot(np.linalg.norm(u[k], axis=1), lam, "-", lw=1, label=f"{k}: |u|")
+        ax.legend(fontsize=8, loc="best")
+    ax.axvline(0.0, color="0.8", lw=0.8)
+    ax.set_xlabel("displacement [m]")
+    ax.set_ylabel("load factor")
+    ax.set_title(title or "load path", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _save_figure(plt, fig, path)
+
+
+def motion_plot(model, times: np.ndarray, states: Sequence[np.ndarray], energy: Mapping[str, np.ndarray],
+                path: str | os.PathLike[str], *, title: str | None = None) -> Path:
+    """PNG of a motion: the energies against time (top; the total's drift in the legend) and the displacement
+    components of the beam end that moves most (bottom)."""
+    plt = _figure()
+    t = np.asarray(times, dtype=float)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True)
+    for k, v in energy.items():
+        v = np.asarray(v, dtype=float)
+        if v.size == t.size and np.any(v):
+            label = k if k != "total" else f"total (drift {v[-1] - v[0]:+.3g} J)"
+            ax1.plot(t, v, lw=2 if k == "total" else 1.2, color="black" if k == "total" else None, label=label)
+    ax1.set_ylabel("energy [J]")
+    ax1.legend(fontsize=8, loc="best")
+    ax1.grid(True, alpha=0.3)
+    ax1.set_title(title or "motion", fontsize=10)
+    u = _moving_points(model, states, model.reference_state())
+    if u:
+        main = max(u, key=lambda k: float(np.max(np.linalg.norm(u[k], axis=1))))
+        for c, name in enumerate("xyz"):
+            ax2.plot(t, u[main][:, c], lw=1.2, label=f"u_{name}")
+        ax2.set_title(f"displacement of {main}", fontsize=9)
+        ax2.legend(fontsize=8, loc="best")
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("displacement [m]")
+    ax2.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _save_figure(plt, fig, path)
+
+
+def animation_gif(model, states: Sequence[np.ndarray], times: Sequence[float], path: str | os.PathLike[str], *,
+                  frames: int = 24, title: str | None = None, window_size: tuple[int, int] = (480, 360),
+                  duration_s: float = 3.0) -> Path | None:
+    """Animated GIF of at most ``frames`` equally spaced states (fixed camera over the whole motion, coloured
+    by the displacement magnitude on one scale). Returns None, writing nothing, where Pillow is missing."""
+    try:
+        from PIL import Image
+    except ImportError:
+        return None
+    pv = _pyvista()
+    n = len(states)
+    if n == 0:
+        return None
+    pick = np.unique(np.linspace(0, n - 1, min(int(frames), n)).round().astype(int))
+    tubes = [merge_meshes([tube_mesh(sample(model, states[i], b, 4)) for b in model.beams]) for i in pick]
+    u = [_magnitude(m.point_data["displacement"]) for m in tubes]
+    hi = max(float(v.max()) for v in u) or 1.0
+    points = np.concatenate([m.points for m in tubes])
+    images = []
+    plotter = None
+    name = "displacement magnitude (m)"
+    try:
+        plotter = _plotter(pv, window_size)
+        # one actor whose points and values change: a frame costs one render
+        grid = pv.from_meshio(tubes[0])
+        grid.point_data[name] = u[0]
+        plotter.add_mesh(grid, scalars=name, clim=(0.0, hi), cmap=_TUBE_CMAP,
+                         scalar_bar_args={"color": "black", "fmt": "%.3g"})
+        plotter.add_axes(color="black", line_width=2)
+        # the camera sees the union of all frames
+        plotter.add_mesh(pv.PolyData(points), opacity=0.0)
+        _camera(plotter, points)
+        text = plotter.add_text(" ", position="upper_edge", font_size=10, color="black")
+        for i, m, v in zip(pick, tubes, u):
+            grid.points = m.points
+            grid.point_data[name] = v
+            text.SetText(7, f"{title + ': ' if title else ''}t = {float(times[i]):.4g} s")
+            images.append(Image.fromarray(plotter.screenshot(return_img=True)))
+    except Exception as exc:
+        raise RuntimeError(f"pyvista could not render the animation {path} off-screen: {exc}") from exc
+    finally:
+        if plotter is not None:
+            plotter.close()
+    target = Path(path)
+    with atomic_path(target, suffix=".tmp.gif") as tmp:
+        images[0].save(tmp, save_all=True, append_images=images[1:], loop=0,
+                       duration=max(20, int(1000 * duration_s / len(images))))
+    return target
