@@ -232,8 +232,8 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
         grid = pv.from_meshio(tube)
         grid.point_data[label] = values * factor
         plotter.add_mesh(grid, scalars=label, clim=(lo, hi), cmap=_TUBE_CMAP, smooth_shading=False,
-                         scalar_bar_args={"title": label, "color": "black", "fmt": "%.3g", "vertical": True,
-                                          "position_x": 0.86, "position_y": 0.2, "height": 0.6, "width": 0.06,
+                         scalar_bar_args={"title": label, "color": "black", "fmt": "%.3g", "vertical": False,
+                                          "position_x": 0.3, "position_y": 0.04, "height": 0.08, "width": 0.4,
                                           "title_font_size": 16, "label_font_size": 14})
         if glyphs:
             _add_glyphs(plotter, pv, model, q, size, _section_size(model), load_factor)

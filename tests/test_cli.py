@@ -69,14 +69,16 @@ def test_demo_png_shows_the_ghost_the_coloured_field_with_its_scale_and_the_axes
     assert field in ("von_mises", "bending_moment", "displacement") and np.ptp(tube.point_data[field]) > 0
     p = np.asarray(Image.open(demo / "cantilever.png").convert("RGB")).astype(int)
     h, w, _ = p.shape
-    assert len(np.unique(p.reshape(-1, 3), axis=0)) > 100   # not blank, not one colour
+    packed = (p[..., 0] << 16) | (p[..., 1] << 8) | p[..., 2]
+    assert len(np.unique(packed)) > 100                     # not blank, not one colour
     spread = np.ptp(p, axis=2)
-    body = p[int(0.12 * h):, :int(0.8 * w)]                 # below the title, left of the scalar bar
-    ghost = (np.ptp(body, axis=2) <= 6) & (body[..., 0] > 170) & (body[..., 0] < 230)
+    body = (slice(int(0.12 * h), int(0.84 * h)), slice(int(0.22 * w), w))   # below the title, above the bar
+    grey = p[body]
+    ghost = (np.ptp(grey, axis=2) <= 6) & (grey[..., 0] > 170) & (grey[..., 0] < 230)
     assert ghost.sum() > 3000                               # the faint grey reference shape
-    assert (spread[int(0.12 * h):, :int(0.8 * w)] > 60).sum() > 3000   # the tube in colour
-    bar = p[int(0.2 * h):int(0.8 * h), int(0.86 * w):int(0.92 * w)]
-    assert len(np.unique(bar.reshape(-1, 3), axis=0)) > 100  # the scalar bar: a colour ramp
+    assert (spread[body] > 60).sum() > 3000                 # the tube in colour
+    bar = packed[int(0.88 * h):int(0.96 * h), int(0.3 * w):int(0.7 * w)]
+    assert len(np.unique(bar)) > 100                        # the scalar bar along the bottom: a colour ramp
     r, g, b = (p[int(0.7 * h):, :int(0.22 * w), k] for k in range(3))   # the axes triad, lower left
     assert ((r > 200) & (g < 150) & (b < 120)).sum() > 20 and ((g > r + 40) & (g > b + 20)).sum() > 20
     assert ((b > 150) & (r < 100) & (g < 100)).sum() > 20

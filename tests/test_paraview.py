@@ -136,7 +136,7 @@ def test_paraview_renders_the_demo_load_path_headless(written):
     from PIL import Image
 
     _, _, image = written
-    pixels = np.asarray(Image.open(image).convert("RGB"))
+    pixels = np.asarray(Image.open(image).convert("RGB")).astype(int)
     assert pixels.shape == (400, 640, 3)
-    colours = np.unique(pixels.reshape(-1, 3), axis=0)
+    colours = np.unique((pixels[..., 0] << 16) | (pixels[..., 1] << 8) | pixels[..., 2])
     assert len(colours) > 20                                 # a coloured tube and a scalar bar, not a blank view
