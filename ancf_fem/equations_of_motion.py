@@ -7,7 +7,8 @@ import scipy.sparse as sp
 
 from .damping import KelvinVoigt, as_damping_list
 from .gram_energy import BlockAssembler, GramEnergy
-from .joints import _GAUSS3, BoundJoint, DrivenNode, joint_curvature
+from .joints import BoundJoint, DrivenNode, joint_curvature
+from .quadrature import gauss3
 
 
 class MotionSystem:
@@ -217,7 +218,7 @@ class MotionSystem:
             return self.constraints(q1)[1], None
         dq = q1 - q0
         Gs, Hs = None, None
-        for s, w in zip(*_GAUSS3):
+        for s, w in zip(*gauss3()):
             qs = q0 + s * dq
             G = self.constraints(qs)[1] * w
             H = self.constraint_hessian(qs, lam) * (w * s)
@@ -242,8 +243,10 @@ class MotionSystem:
         if err > 1e-12 * abs(M).max():
             raise NotImplementedError(f"the mass matrix is not block x I3 (deviation {err:.3e}); angular momentum "
                                       "bookkeeping assumes it")
-        # scalar functions that carry a position (r), not a gradient: the rigid translations
-        self.position_rows = np.flatnonzero((np.arange(self.n // 3) % 4) == 0)
+        # scalar functions that carry a position (r), not a gradient: the rigid translations (the element
+        # family knows which: every nvec-th row of a beam, nvec = 4 cubic, 7 quintic, 2 cable)
+        self.position_rows = np.concatenate([self.model.offset(b) // 3 + b.family.position_rows(b.nodes)
+                                             for b in self.model.beams])
 
     def kinetic(self, v: np.ndarray) -> float:
         return 0.5 * float(v @ (self.M @ v))

@@ -17,16 +17,24 @@ from .atomic import atomic_path
 from .output import sample
 from .vtk_output import merge_meshes, tube_mesh
 
-__all__ = ["FIELD_UNITS", "DEFAULT_FIELDS", "default_field", "state_picture", "modes_picture",
+__all__ = ["FIELD_DIMENSIONS", "UNIT_NAMES", "DEFAULT_FIELDS", "default_field", "state_picture", "modes_picture",
            "load_path_plot", "motion_plot", "animation_gif", "supports", "point_loads"]
 
-#: units of the point-data arrays (vector and tensor fields are shown by their magnitude)
-FIELD_UNITS = {"displacement": "m", "s": "m", "curvature": "1/m", "twist_rate": "rad/m", "axial_stretch": "1",
-               "shear_measure": "1", "von_mises": "Pa", "axial_stress": "Pa", "normal_stress": "Pa",
-               "shear_stress": "Pa", "bending_moment": "N m", "torque": "N m", "axial_force": "N",
-               "shear_force": "N", "section_forces": "N, N m", "load_factor": "1"}
+#: what each point-data array measures (vector and tensor fields are shown by their magnitude)
+FIELD_DIMENSIONS = {"displacement": "length", "s": "length", "curvature": "1/length", "twist_rate": "rad/length",
+                    "axial_stretch": "1", "shear_measure": "1", "load_factor": "1", "von_mises": "stress",
+                    "von_mises_max": "stress", "axial_stress": "stress", "shear_stress": "stress",
+                    "axial_force": "force", "shear_force": "force", "shear_force_n": "force",
+                    "shear_force_b": "force", "section_force": "force", "torque": "force*length",
+                    "bending_moment": "force*length", "bending_moment_n": "force*length",
+                    "bending_moment_b": "force*length", "section_moment": "force*length"}
+#: unit names of the declared unit systems (a scene's ``units``); with none declared no unit is claimed
+UNIT_NAMES = {"SI": {"length": "m", "force": "N", "force*length": "N m", "stress": "Pa", "energy": "J",
+                     "1/length": "1/m", "rad/length": "rad/m", "1": ""},
+              "mm-N-t-s": {"length": "mm", "force": "N", "force*length": "N mm", "stress": "MPa",
+                           "energy": "mJ", "1/length": "1/mm", "rad/length": "rad/mm", "1": ""}}
 #: the colour field of a picture when none is named: the first one the tubes carry (stresses and moments
-#: come from the section resultants where they are computed, else the displacement is shown)
+#: come from the section resultants where the elastic model has them, else the displacement is shown)
 DEFAULT_FIELDS = ("von_mises", "bending_moment", "displacement")
 _PREFIXES = ((1e9, "G"), (1e6, "M"), (1e3, "k"))
 _GHOST, _TUBE_CMAP = "#9a9a9a", "viridis"
@@ -44,20 +52,28 @@ def _magnitude(arr: np.ndarray) -> np.ndarray:
     return np.linalg.norm(a, axis=1) if a.shape[1] > 1 else a[:, 0]
 
 
-def _label(field: str, values: np.ndarray, vector: bool) -> tuple[str, float]:
-    """Scalar-bar title with units, and the factor that brings the values into them (Pa -> MPa, N -> kN)."""
-    unit = FIELD_UNITS.get(field, "")
-    factor = 1.0
-    big = float(np.max(np.abs(values))) if values.size else 0.0
-    if unit in ("Pa", "N", "N m"):
+def unit(dimension: str, units: str | None) -> str:
+    """The name of a dimension ('length', 'stress', ...) in a declared unit system; '' where none is declared."""
+    return UNIT_NAMES.get(units or "", {}).get(dimension, "")
+
+
+def _scaled_unit(name: str, big: float) -> tuple[str, float]:
+    """A prefixed SI unit for values up to ``big`` (Pa -> MPa, N -> kN) and the factor into it."""
+    if name in ("Pa", "N", "N m"):
         for scale, prefix in _PREFIXES:
             if big >= scale:
-                factor, unit = 1.0 / scale, prefix + unit
-                break
-    name = field.replace("_", " ")
-    name = f"{name} magnitude" if vector else name
+                return prefix + name, 1.0 / scale
+    return name, 1.0
+
+
+def _label(field: str, values: np.ndarray, vector: bool, units: str | None = None) -> tuple[str, float]:
+    """Scalar-bar title with units, and the factor that brings the values into them."""
+    name, factor = _scaled_unit(unit(FIELD_DIMENSIONS.get(field, ""), units),
+                                float(np.max(np.abs(values))) if values.size else 0.0)
+    title = field.replace("_", " ")
+    title = f"{title} magnitude" if vector else title
     # parentheses, not brackets: VTK's text renderer takes [..] and |..| for markup
-    return (f"{name} ({unit})" if unit else name), factor
+    return (f"{title} ({name})" if name else title), factor
 
 
 def _model_size(points: np.ndarray) -> float:
@@ -90,12 +106,9 @@ def point_loads(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]
     return out
 
 
-def _fmt_load(kind: str, magnitude: float) -> str:
-    unit = "N m" if kind == "moment" else "N"
-    for scale, prefix in _PREFIXES:
-        if magnitude >= scale:
-            return f"{'M' if kind == 'moment' else 'F'} = {magnitude / scale:.3g} {prefix}{unit}"
-    return f"{'M' if kind == 'moment' else 'F'} = {magnitude:.3g} {unit}"
+def _fmt_load(kind: str, magnitude: float, units: str | None) -> str:
+    name, factor = _scaled_unit(unit("force*length" if kind == "moment" else "force", units), magnitude)
+    return f"{'M' if kind == 'moment' else 'F'} = {magnitude * factor:.3g}{' ' + name if name else ''}"
 
 
 def _perpendicular(t: np.ndarray) -> np.ndarray:
@@ -105,7 +118,8 @@ def _perpendicular(t: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def _add_glyphs(plotter, pv, model, q: np.ndarray, size: float, section: float, load_factor: float) -> None:
+def _add_glyphs(plotter, pv, model, q: np.ndarray, size: float, section: float, load_factor: float,
+                units: str | None) -> None:
     """Supports (cubes: clamps, cones: pins) and loads (arrows: forces, double-headed arrows: moments) at
     their points in state q; arrows are of one length (a fifth of the model) and labelled with their size."""
     for kind, x, t in supports(model, q):
@@ -135,7 +149,7 @@ def _add_glyphs(plotter, pv, model, q: np.ndarray, size: float, section: float, 
             plotter.add_mesh(pv.Cone(center=x + 0.72 * length * e, direction=e, height=0.2 * length,
                                      radius=0.09 * length), color=_MOMENT)
             points.append(x + length * e)
-        labels.append(_fmt_load(kind, mag))
+        labels.append(_fmt_load(kind, mag, units))
     if points:
         plotter.add_point_labels(np.array(points), labels, font_size=14, text_color="black", shape=None,
                                  show_points=False, always_visible=True)
@@ -190,24 +204,27 @@ def _section_size(model) -> float:
     return max(float(np.ptp(b.section.outline(16), axis=0).max()) for b in model.beams)
 
 
-def _peak_numbers(model, tube) -> str:
+def _peak_numbers(model, tube, units: str | None) -> str:
     """The largest displacement of the tubes and where: 'max displacement 0.912 m (arm, s = 1 m)'."""
     u = _magnitude(tube.point_data["displacement"])
     i = int(np.argmax(u))
     beam = model.beams[int(tube.point_data["beam_id"][i])].name
-    return f"max displacement {u[i]:.4g} m ({beam}, s = {float(tube.point_data['s'][i]):.4g} m)"
+    length = unit("length", units)
+    length = f" {length}" if length else ""
+    return f"max displacement {u[i]:.4g}{length} ({beam}, s = {float(tube.point_data['s'][i]):.4g}{length})"
 
 
 def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: str | None = None,
                   numbers: str | None = None, note: str | None = None, field: str | None = None,
                   q_ref: np.ndarray | None = None,
                   load_factor: float = 1.0, glyphs: bool = True, per_element: int = 8,
-                  window_size: tuple[int, int] = (1200, 800)) -> Path:
+                  units: str | None = None, window_size: tuple[int, int] = (1200, 800)) -> Path:
     """PNG of the tubes in state q over a faint ghost of the reference shape ``q_ref`` (default: the model's),
     coloured by the point field ``field`` (default: ``default_field``; vectors and tensors by magnitude) with a
     scalar bar in its units, an axes triad, supports and point loads (scaled by ``load_factor``) as glyphs, and
-    a title: ``title`` over ``note`` and ``numbers`` (default: the largest end displacement). Raises RuntimeError if
-    pyvista cannot render, ValueError for a field the tubes do not carry."""
+    a title: ``title`` over ``note`` and ``numbers`` (default: the largest displacement). Units are named where
+    ``units`` declares a system ('SI', 'mm-N-t-s'). Raises RuntimeError if pyvista cannot render, ValueError for
+    a field the tubes do not carry."""
     pv = _pyvista()
     q_ref = model.reference_state() if q_ref is None else np.asarray(q_ref, dtype=float)
     tube = merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams])
@@ -217,7 +234,7 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
         raise ValueError(f"field must be one of the tubes' point fields {sorted(tube.point_data)}, got {field!r}")
     raw = np.asarray(tube.point_data[field])
     values = _magnitude(raw)
-    label, factor = _label(field, values, raw.reshape(raw.shape[0], -1).shape[1] > 1)
+    label, factor = _label(field, values, raw.reshape(raw.shape[0], -1).shape[1] > 1, units)
     lo, hi = float(values.min() * factor), float(values.max() * factor)
     if hi <= lo:
         pad = max(abs(lo), 1.0) * 1e-6
@@ -236,8 +253,8 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
                                           "position_x": 0.3, "position_y": 0.04, "height": 0.08, "width": 0.4,
                                           "title_font_size": 16, "label_font_size": 14})
         if glyphs:
-            _add_glyphs(plotter, pv, model, q, size, _section_size(model), load_factor)
-        numbers = _peak_numbers(model, tube) if numbers is None else numbers
+            _add_glyphs(plotter, pv, model, q, size, _section_size(model), load_factor, units)
+        numbers = _peak_numbers(model, tube, units) if numbers is None else numbers
         text = "\n".join(t for t in (title, ", ".join(t for t in (note, numbers) if t)) if t)
         if text:
             plotter.add_text(text, position="upper_edge", font_size=12, color="black")
@@ -299,6 +316,10 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
     return target
 
 
+def _axis(name: str, unit_name: str) -> str:
+    return f"{name} [{unit_name}]" if unit_name else name
+
+
 def _figure():
     try:
         import matplotlib
@@ -333,7 +354,7 @@ def _moving_points(model, states: Sequence[np.ndarray], q_ref: np.ndarray, extra
 
 def load_path_plot(model, states: Sequence[np.ndarray], load_factors: Sequence[float],
                    path: str | os.PathLike[str], *, title: str | None = None,
-                   q_ref: np.ndarray | None = None, points=()) -> Path:
+                   q_ref: np.ndarray | None = None, points=(), units: str | None = None) -> Path:
     """PNG of the load factor against the displacement of the point that moves most (its components and
     magnitude) and of the other moving beam ends and ``points`` ((label, beam, where), e.g. load points),
     with the reference state at load factor 0 as the first point."""
@@ -352,7 +373,7 @@ def load_path_plot(model, states: Sequence[np.ndarray], load_factors: Sequence[f
             ax.plot(np.linalg.norm(u[k], axis=1), lam, "-", lw=1, label=f"{k}: |u|")
         ax.legend(fontsize=8, loc="best")
     ax.axvline(0.0, color="0.8", lw=0.8)
-    ax.set_xlabel("displacement [m]")
+    ax.set_xlabel(_axis("displacement", unit("length", units)))
     ax.set_ylabel("load factor")
     ax.set_title(title or "load path", fontsize=10)
     ax.grid(True, alpha=0.3)
@@ -361,18 +382,20 @@ def load_path_plot(model, states: Sequence[np.ndarray], load_factors: Sequence[f
 
 
 def motion_plot(model, times: np.ndarray, states: Sequence[np.ndarray], energy: Mapping[str, np.ndarray],
-                path: str | os.PathLike[str], *, title: str | None = None) -> Path:
+                path: str | os.PathLike[str], *, title: str | None = None, units: str | None = None) -> Path:
     """PNG of a motion: the energies against time (top; the total's drift in the legend) and the displacement
     components of the beam end that moves most (bottom)."""
     plt = _figure()
     t = np.asarray(times, dtype=float)
+    energy_unit = unit("energy", units)
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.0, 6.4), sharex=True)
     for k, v in energy.items():
         v = np.asarray(v, dtype=float)
         if v.size == t.size and np.any(v):
-            label = k if k != "total" else f"total (drift {v[-1] - v[0]:+.3g} J)"
+            drift = f"{v[-1] - v[0]:+.3g}{' ' + energy_unit if energy_unit else ''}"
+            label = k if k != "total" else f"total (drift {drift})"
             ax1.plot(t, v, lw=2 if k == "total" else 1.2, color="black" if k == "total" else None, label=label)
-    ax1.set_ylabel("energy [J]")
+    ax1.set_ylabel(_axis("energy", energy_unit))
     ax1.legend(fontsize=8, loc="best")
     ax1.grid(True, alpha=0.3)
     ax1.set_title(title or "motion", fontsize=10)
@@ -384,7 +407,7 @@ def motion_plot(model, times: np.ndarray, states: Sequence[np.ndarray], energy: 
         ax2.set_title(f"displacement of {main}", fontsize=9)
         ax2.legend(fontsize=8, loc="best")
     ax2.set_xlabel("time [s]")
-    ax2.set_ylabel("displacement [m]")
+    ax2.set_ylabel(_axis("displacement", unit("length", units)))
     ax2.grid(True, alpha=0.3)
     fig.tight_layout()
     return _save_figure(plt, fig, path)
@@ -392,7 +415,7 @@ def motion_plot(model, times: np.ndarray, states: Sequence[np.ndarray], energy: 
 
 def animation_gif(model, states: Sequence[np.ndarray], times: Sequence[float], path: str | os.PathLike[str], *,
                   frames: int = 24, title: str | None = None, window_size: tuple[int, int] = (480, 360),
-                  duration_s: float = 3.0) -> Path | None:
+                  duration_s: float = 3.0, units: str | None = None) -> Path | None:
     """Animated GIF of at most ``frames`` equally spaced states (fixed camera over the whole motion, coloured
     by the displacement magnitude on one scale). Returns None, writing nothing, where Pillow is missing."""
     try:
@@ -410,7 +433,7 @@ def animation_gif(model, states: Sequence[np.ndarray], times: Sequence[float], p
     points = np.concatenate([m.points for m in tubes])
     images = []
     plotter = None
-    name = "displacement magnitude (m)"
+    name = _label("displacement", np.zeros(1), True, units)[0]
     try:
         plotter = _plotter(pv, window_size)
         # one actor whose points and values change: a frame costs one render
