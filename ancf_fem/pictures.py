@@ -36,6 +36,8 @@ UNIT_NAMES = {"SI": {"length": "m", "force": "N", "force*length": "N m", "stress
 #: the colour field of a picture when none is named: the first one the tubes carry (stresses and moments
 #: come from the section resultants where the elastic model has them, else the displacement is shown)
 DEFAULT_FIELDS = ("von_mises", "bending_moment", "displacement")
+#: display names where the array name is not one
+_TITLES = {"von_mises": "von Mises stress", "von_mises_max": "largest von Mises stress", "s": "arc length"}
 _PREFIXES = ((1e9, "G"), (1e6, "M"), (1e3, "k"))
 _GHOST, _TUBE_CMAP = "#9a9a9a", "viridis"
 _FORCE, _MOMENT, _SUPPORT = "#d62728", "#9467bd", "#404040"
@@ -70,7 +72,7 @@ def _label(field: str, values: np.ndarray, vector: bool, units: str | None = Non
     """Scalar-bar title with units, and the factor that brings the values into them."""
     name, factor = _scaled_unit(unit(FIELD_DIMENSIONS.get(field, ""), units),
                                 float(np.max(np.abs(values))) if values.size else 0.0)
-    title = field.replace("_", " ")
+    title = _TITLES.get(field, field.replace("_", " "))
     title = f"{title} magnitude" if vector else title
     # parentheses, not brackets: VTK's text renderer takes [..] and |..| for markup
     return (f"{title} ({name})" if name else title), factor

@@ -48,12 +48,12 @@ def test_default_field_prefers_stresses_and_moments_then_displacement():
 
 
 def test_labels_carry_the_declared_units_scaled_to_the_values():
-    assert pictures._label("von_mises", np.array([0.0, 2.5e8]), False, "SI") == ("von mises (MPa)", 1e-6)
+    assert pictures._label("von_mises", np.array([0.0, 2.5e8]), False, "SI") == ("von Mises stress (MPa)", 1e-6)
     assert pictures._label("displacement", np.array([0.3]), True, "SI") == ("displacement magnitude (m)", 1.0)
     assert pictures._label("bending_moment", np.array([4.0e3]), True, "SI")[0] == "bending moment magnitude (kN m)"
-    assert pictures._label("von_mises", np.array([250.0]), False, "mm-N-t-s") == ("von mises (MPa)", 1.0)
+    assert pictures._label("von_mises", np.array([250.0]), False, "mm-N-t-s") == ("von Mises stress (MPa)", 1.0)
     assert pictures._label("displacement", np.array([3.0]), True, "mm-N-t-s")[0] == "displacement magnitude (mm)"
-    assert pictures._label("von_mises", np.array([2.5e8]), False, None) == ("von mises", 1.0)   # no unit claimed
+    assert pictures._label("von_mises", np.array([2.5e8]), False, None) == ("von Mises stress", 1.0)   # no unit claimed
 
 
 def _states(model, lam):

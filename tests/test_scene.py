@@ -201,7 +201,7 @@ class _FakeDynamic:
 def test_dynamic_parameters_reach_the_solver(monkeypatch, tmp_path):
     seen = {}
 
-    def solve_dynamic(model, *, t_end, dt, integrator, rho_inf, verbose, stream):
+    def solve_dynamic(model, *, t_end, dt, integrator, rho_inf, verbose, stream, progress):
         seen.update(t_end=t_end, dt=dt, integrator=integrator, rho_inf=rho_inf)
         return _FakeDynamic(model, t_end, dt)
 
@@ -359,7 +359,7 @@ def test_the_runner_calls_every_solver_directly_with_keywords(monkeypatch, tmp_p
     assert [c[0] for c in calls] == ["solve_static", "solve_arclength", "solve_modes", "solve_buckling",
                                      "solve_dynamic"]
     assert all(args == () for _, args, _ in calls)
-    assert calls[4][2] == ["dt", "integrator", "rho_inf", "stream", "t_end", "verbose"]
+    assert calls[4][2] == ["dt", "integrator", "progress", "rho_inf", "stream", "t_end", "verbose"]
 
 
 # ---- effects: only the forms of named effects are assembled ---------------------------------
