@@ -76,8 +76,13 @@ def test_tip_torque(elastic):
     Mt = 0.01
     b, m, res = cantilever(elastic, "moment", [Mt, 0.0, 0.0])
     sf = stress_forces(m, res.state, b, midpoints(b))
-    assert np.max(np.abs(sf.T - Mt)) < 1e-3 * Mt
-    assert np.max(np.abs(sf.values[:, [0, 1, 2, 4, 5]])) < 1e-6 * Mt / SEC.width
+    # the continuum model's torque includes the flux of its St. Venant torsion correction (once it runs):
+    # the section integral of the stress alone carries about k G I_p / G J = 1.18 times the torque
+    assert np.max(np.abs(sf.T - Mt)) < 1e-3 * Mt, (
+        "the torque must follow the energy that ran: with the St. Venant torsion correction on, Model._energy "
+        "passes its coefficients A to ContinuumEvaluator(..., torsion_coefficients=A)")
+    assert np.max(np.abs(sf.values[:, [1, 2, 4, 5]])) < 1e-6 * Mt / SEC.width
+    assert np.max(np.abs(sf.N)) < 1e-4 * Mt / SEC.width          # second order in the twist
     nd = res.section_forces(b, method="nodal")
     assert np.max(np.abs(nd.T - Mt)) < 1e-9 * Mt
 
@@ -314,3 +319,83 @@ def test_cable_element():
     assert np.allclose(nd.force, [0.0, 0.0, P], atol=1e-5 * P)          # the solver tolerance
     assert np.allclose(np.linalg.norm(nd.moment, axis=1), P * (L - nd.s), atol=1e-5 * P * L)
     assert np.allclose(np.einsum("mki,mk->mi", nd.frame, nd.force), nd.values[:, :3])
+
+
+SCENE = """
+title = "cantilever, tip force"
+units = "SI"
+[materials.steel]
+E = 2.1e11
+nu = 0.3
+rho = 7850.0
+[sections.bar]
+kind = "rectangle"
+width = 0.02
+height = 0.03
+[[beams]]
+name = "arm"
+kind = "straight"
+start = [0.0, 0.0, 0.0]
+end = [1.0, 0.0, 0.0]
+elements = 4
+section = "bar"
+material = "steel"
+[[supports]]
+kind = "clamp"
+beam = "arm"
+at = "start"
+[[loads]]
+kind = "force"
+beam = "arm"
+at = "end"
+vector = [0.0, 0.01, 0.0]
+[analysis]
+kind = "static"
+load_steps = 1
+[output]
+stem = "arm"
+"""
+
+
+def test_static_scene_writes_section_forces(tmp_path):
+    import json
+
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE)
+    run = af.Scene.from_toml(path).run(tmp_path / "out", quiet=True)
+    png = run.files["section_forces_png"]
+    assert png.is_file() and png.stat().st_size > 1000
+    data = json.loads((tmp_path / "out" / "result.json").read_text())["beams"]["arm"]
+    sf, nd, st = data["section_forces"], data["section_forces_nodal"], data["stress"]
+    assert sf["units"]["M3"] == "N m" and st["units"]["von_mises_max"] == "Pa"
+    s = np.asarray(sf["s"])
+    mid = np.arange(1, s.size, 2)                       # nodes and midpoints: the midpoints are exact here
+    assert np.allclose(np.asarray(sf["M3"])[mid], 0.01 * (1.0 - s[mid]), rtol=1e-3)
+    assert np.allclose(nd["Q2"], 0.01, rtol=1e-6)
+    assert np.allclose(np.asarray(st["axial_max"])[mid], 0.01 * (1.0 - s[mid]) * 0.01 / SEC.Iz, rtol=1e-3)
+
+
+def test_dynamic_result_section_forces():
+    """A recorded step's resultants are those of its state (the elastic forces, without inertia)."""
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], 2, SEC, STEEL)
+    m = af.Model(b)
+    m.clamp(b, "start")
+    m.force(b, "end", [0.0, 1.0, 0.0])
+    res = af.solve_dynamic(m, t_end=2e-4, dt=1e-4)
+    sf = res.section_forces(b, [0.25, 0.75], step=1)
+    ref = section_forces(m, np.asarray(res.states[1]), b, [0.25, 0.75])
+    assert np.array_equal(sf.values, ref.values) and np.max(np.abs(sf.Q2)) > 0.0
+    assert res.stress(b, [0.25]).von_mises.shape == (1, 32)
+
+
+def test_quintic_continuum_is_exact_pointwise():
+    """With cubic section vectors (quintic element) the continuum bending moment is linear in each element, so
+    the tip-loaded cantilever's M = P (L - s) and Q = P hold at every point, nodes included, at 4 elements."""
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], 4, SEC, STEEL, order=5)
+    m = af.Model(b)
+    m.clamp(b, "start")
+    P = 0.01
+    m.force(b, "end", [0.0, P, 0.0])
+    sf = af.solve_static(m, 1).section_forces(b, np.linspace(0.0, L, 17))
+    assert np.max(np.abs(sf.M3 - P * (L - sf.s))) < 1e-6 * P * L
+    assert np.max(np.abs(sf.Q2 - P)) < 1e-6 * P
