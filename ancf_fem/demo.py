@@ -19,6 +19,7 @@ def demo_scene(directory: str = "out/demo", elements: int = 16) -> Scene:
     EI = steel.E * square.Iy
     return Scene(
         title="Steel cantilever: tip load PL^2/EI = 2 and tip moment ML/EI = 1",
+        units="SI",
         materials={"steel": steel},
         sections={"square": square},
         beams=[Straight(name="arm", start=(0.0, 0.0, 0.0), end=(L, 0.0, 0.0), elements=elements,
