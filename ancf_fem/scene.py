@@ -18,6 +18,7 @@ import numpy as np
 
 from forms.structural import StructuralTerms
 
+from . import element_choice
 from .element import NODAL_VECTORS
 from .geometry import Beam
 from .material import Material
@@ -51,9 +52,11 @@ class BeamSpec:
     material: str
     nodes: list[float] | None = None
     order: int = 3                      # 3: the cubic 24-coordinate element; 5: the quintic family
+    element: str = "beam"               # 'beam' (of order), 'cable' or 'auto' (ancf_fem.element_choice)
     kind: ClassVar[str] = ""
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
+        """The Beam; ``element`` 'cable' builds it on the cable (the scene's choice, ``element_choice.choose``)."""
         raise NotImplementedError
 
     def geometry(self) -> dict:
@@ -72,9 +75,10 @@ class Straight(BeamSpec):
     y_axis: Vector | None = None
     kind: ClassVar[str] = "straight"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.straight(self.start, self.end, self.elements, section, material, self.name,
-                             y_axis=self.y_axis, nodes=self.nodes, order=self.order)
+                             y_axis=self.y_axis, nodes=self.nodes, order=self.order,
+                             element="cable" if element == "cable" else None)
 
 
 @dataclass(kw_only=True)
@@ -89,10 +93,10 @@ class Arc(BeamSpec):
     normal: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "arc"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.arc(self.center, self.radius, math.radians(self.start_angle_deg), math.radians(self.angle_deg),
                         self.elements, section, material, normal=self.normal, name=self.name, nodes=self.nodes,
-                        order=self.order)
+                        order="cable" if element == "cable" else self.order)
 
 
 @dataclass(kw_only=True)
@@ -106,9 +110,10 @@ class Helix(BeamSpec):
     axis: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "helix"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.helix(self.center, self.radius, self.pitch, self.turns, self.elements, section, material,
-                          axis=self.axis, name=self.name, nodes=self.nodes, order=self.order)
+                          axis=self.axis, name=self.name, nodes=self.nodes,
+                          order="cable" if element == "cable" else self.order)
 
 
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}
@@ -282,6 +287,7 @@ class Scene:
         sections = {n: _section_dict(s) for n, s in self.sections.items()}
         beams = [clean({"kind": b.kind, "name": b.name, "elements": b.elements, "section": b.section,
                         "material": b.material, "nodes": b.nodes, "order": None if b.order == 3 else b.order,
+                        "element": None if b.element == "beam" else b.element,
                         **b.geometry()}) for b in self.beams]
         supports = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.supports]
         loads = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.loads]
@@ -328,7 +334,8 @@ class Scene:
         beams = []
         for i, spec in enumerate(self.beams):
             try:
-                beams.append(spec.build(self.sections[spec.section], self.materials[spec.material]))
+                beams.append(spec.build(self.sections[spec.section], self.materials[spec.material],
+                                        element_choice.choose(self, i)[0]))
             except ValueError as exc:
                 raise SceneError(f"beams[{i}] ({spec.kind} {spec.name!r}): {exc}") from None
         by_name = {b.name: b for b in beams}
@@ -419,7 +426,11 @@ class Scene:
         if self.analysis.kind in ("static", "arclength", "buckling"):
             effects.pop("rotary_inertia")  # no mass in these analyses: the switch has nothing to act on
         from . import __version__
-        return {"title": self.title, "version": __version__, "element": ELEMENT_NAME,
+        # which member of the element family ran each beam, and why (element_choice)
+        elements = [{"beam": b.name, "element": b.family.label, "reason": element_choice.choose(self, i)[1]}
+                    for i, b in enumerate(model.beams)]
+        return {"title": self.title, "version": __version__, "element": element_choice.labels(model),
+                "elements": elements,
                 "analysis": {"kind": self.analysis.kind, "parameters": self.analysis.parameters()},
                 "n_coordinates": model.n, "n_free": int(model.condensation().free.size),
                 "elastic": model.elastic, "effects": effects, "scene": self.to_dict()}

@@ -370,6 +370,13 @@ def _order(value) -> int:
     return int(value)
 
 
+def _element(value) -> str:
+    if value not in ("beam", "cable", "auto"):
+        raise _problem("must be 'beam' (the element of order), 'cable' (r, r_x: axial strain and bending only) or "
+                       "'auto' (the cable where the scene calls for neither shear, torsion nor section deformation)")
+    return value
+
+
 class BeamTable(Table):
     """What every beam has: a unique name, its element count, its section and material by name."""
 
@@ -386,6 +393,9 @@ class BeamTable(Table):
     """elements + 1 fractions of the length, increasing strictly from 0 to 1 (a graded mesh); default uniform"""
     order: Annotated[Literal[3, 5], BeforeValidator(_order)] = 3
     """3: the paper's 24-coordinate cubic element; 5: the quintic member (docs/quintic.md)"""
+    element: Annotated[str, BeforeValidator(_element)] = "beam"
+    """'beam': the element of order; 'cable': the 12-coordinate ANCF cable; 'auto': the cable where the scene calls
+    for neither shear, torsion nor section deformation (ancf_fem/element_choice.py, docs/scene.md)"""
 
     @model_validator(mode="wrap")
     @classmethod
@@ -398,6 +408,9 @@ class BeamTable(Table):
                                value=data["nodes"])
             if f[0] != 0.0 or f[-1] != 1.0 or any(b <= a for a, b in zip(f, f[1:])):
                 raise _problem("must increase strictly from 0 to 1", key="nodes", value=data["nodes"])
+        if beam.element == "cable" and beam.order != 3:
+            raise _problem("the cable is a cubic element: order must be 3 (or left out)", key="element",
+                           value=data["element"])
         beam._geometry(data)
         return beam
 

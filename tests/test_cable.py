@@ -314,3 +314,61 @@ def test_output_tubes_carry_a_rotation_minimizing_display_frame():
     # planar bending about z: the transported normal stays in the plane, b stays +z (no spurious twist)
     np.testing.assert_allclose(s.r_z, np.broadcast_to([0, 0, 1.0], s.r_z.shape), atol=1e-9)
     assert np.all(s.point_data["twist_rate"] == 0.0)
+
+
+# ---- scenes: which element ran, and why ---------------------------------------------------------------------------
+def _scene(element="auto", order=None, width=0.01, effects=None, moment=(0, 0, 1.0)):
+    beam = {"kind": "straight", "name": "b", "start": [0, 0, 0], "end": [1, 0, 0], "elements": 2,
+            "section": "s", "material": "steel", "element": element}
+    if order:
+        beam["order"] = order
+    return {"materials": {"steel": {"E": 2.1e11, "nu": 0.3, "rho": 7850.0}},
+            "sections": {"s": {"kind": "rectangle", "width": width, "height": 0.01}},
+            "beams": [beam], "supports": [{"kind": "clamp", "beam": "b", "at": "start"}],
+            "loads": [{"kind": "moment", "beam": "b", "at": "end", "vector": list(moment)}],
+            "effects": effects or {"elastic": "structural", "shear": False, "torsion": False,
+                                   "section_deformation": False},
+            "analysis": {"kind": "static", "load_steps": 1}, "output": {"vtk": False, "png": False}}
+
+
+@pytest.mark.parametrize("element, order, width, moment, label, why", [
+    ("auto", None, 0.01, (0, 0, 1.0), "ANCF cable", "calls for neither shear"),
+    ("cable", None, 0.01, (0, 0, 1.0), "ANCF cable", "element = 'cable'"),
+    ("auto", None, 0.02, (0, 0, 1.0), "ANCF3243", "not isotropic"),
+    ("auto", None, 0.01, (1.0, 0, 1.0), "ANCF3243", "along the beam axis"),
+    ("auto", 5, 0.01, (0, 0, 1.0), "ANCF quintic", "quintic"),
+    ("beam", 5, 0.01, (0, 0, 1.0), "ANCF quintic", "default"),
+    ("beam", None, 0.01, (0, 0, 1.0), "ANCF3243", "default"),
+])
+def test_result_json_names_the_element_that_ran_and_why(tmp_path, element, order, width, moment, label, why):
+    import json
+    d = _scene(element, order, width, moment=moment)
+    if not label.startswith("ANCF cable"):
+        # the beam element needs its shear, torsion and section terms (switched off, its tangent is singular)
+        d["effects"] = {"elastic": "continuum"}
+        if element == "auto":
+            why = "continuum energy has shear"
+    d["output"]["directory"] = str(tmp_path)
+    run = af.Scene.from_dict(d).run(quiet=True)
+    data = json.loads((tmp_path / "result.json").read_text())
+    assert data["element"].startswith(label) and data["elements"][0]["element"] == data["element"]
+    assert why in data["elements"][0]["reason"]
+    assert run.model.beams[0].family.label == data["element"]
+
+
+def test_auto_gives_the_first_reason_that_keeps_the_beam():
+    from ancf_fem.element_choice import choose
+    for kw, why in ((dict(width=0.02), "not isotropic"), (dict(moment=(1.0, 0, 1.0)), "along the beam axis"),
+                    (dict(order=5), "quintic")):
+        name, reason = choose(af.Scene.from_dict(_scene(**kw)), 0)
+        assert name != "cable" and why in reason, reason
+
+
+def test_auto_keeps_the_beam_where_the_continuum_energy_or_shear_is_asked_for():
+    from ancf_fem.element_choice import choose
+    assert choose(af.Scene.from_dict(_scene(effects={"elastic": "continuum"})), 0)[0] == "cubic"
+    fx = {"elastic": "structural", "torsion": False, "section_deformation": False}
+    name, why = choose(af.Scene.from_dict(_scene(effects=fx)), 0)
+    assert name == "cubic" and "shear" in why
+    with pytest.raises(af.SceneError, match="element"):
+        af.Scene.from_dict(_scene(element="wire"))
