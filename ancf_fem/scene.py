@@ -4,8 +4,6 @@ The format (every key, its type, range and default; the checks and their message
 this module holds a scene's Python objects and the runner."""
 from __future__ import annotations
 
-import importlib
-import inspect
 import math
 import sys
 import time
@@ -26,15 +24,15 @@ from .model import Model
 from .output import picture, write_json, write_series, write_state
 from .reference import elastica_tip
 from .scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
-                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse)
+                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis)
 from .scene_schema import refuse as _fail
+from .dynamics import solve_dynamic
 from .errors import AnalysisUnavailable, SceneError, SolverError  # noqa: F401  (scene's names for them)
+from .modal import solve_buckling, solve_modes
 from .section import Circle, GeneralSection, Rectangle
+from .static import solve_arclength, solve_static
 
 ELEMENT_NAME = "ANCF3243 (Shabana-Yakoub)"
-#: the function of ``ancf_fem`` that runs each analysis; modal, buckling and dynamic may be absent
-SOLVERS = {"static": "solve_static", "arclength": "solve_arclength", "modal": "solve_modes",
-           "buckling": "solve_buckling", "dynamic": "solve_dynamic"}
 
 Vector = tuple[float, float, float]
 Where = str | float
@@ -207,10 +205,9 @@ class Analysis:
     rho_inf: float | None = None
 
     def parameters(self) -> dict[str, Any]:
-        """The parameters of this kind with the defaults filled in."""
-        own = ANALYSIS_PARAMETERS[self.kind]
-        return {name: (getattr(self, name) if getattr(self, name) is not None else default)
-                for name, default in own.items()}
+        """The parameters of this kind with the defaults of the format filled in."""
+        given = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+        return parse_analysis(given).model_dump(exclude={"kind"})
 
 
 @dataclass(kw_only=True)
@@ -376,8 +373,6 @@ class Scene:
         ``output.directory``). Progress goes to ``stream`` (stdout) as one line per step (overwritten
         in place on a terminal); ``verbose`` adds every Newton residual norm, ``quiet`` prints nothing.
         A solver failure still writes result.json (status "failed", with the history) and re-raises."""
-        self.validate()
-        solver = analysis_function(self.analysis.kind)
         model = self.build_model()
         directory = Path(out) if out is not None else Path(self.output.directory)
         progress = Progress(stream if stream is not None else sys.stdout, quiet=quiet, verbose=verbose,
@@ -386,14 +381,14 @@ class Scene:
         t0 = time.perf_counter()
         data = self._header(model)
         try:
-            outcome = _RUNNERS[self.analysis.kind](self, model, solver, params, progress)
+            outcome = _RUNNERS[self.analysis.kind](self, model, params=params, progress=progress)
         except SolverError as exc:
             progress.done()
             data.update(status="failed", error=str(exc), convergence=_convergence(exc.history),
                         wall_time_s={"solve": time.perf_counter() - t0, "total": time.perf_counter() - t0})
             if exc.state is not None and np.all(np.isfinite(exc.state)):
                 # keep what was computed: the last converged state, its load factor, and its tubes
-                data["beams"] = _beam_entries(model, exc.state)
+                data["beams"] = _beam_entries(model, exc.state, self.units)
                 data["load_factors"] = [h["load_factor"] for h in exc.history if h.get("converged")]
                 if self.output.vtk:
                     data["files"] = {k: str(v) for k, v in
@@ -407,7 +402,7 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = _beam_entries(model, outcome.state)
+        data["beams"] = _beam_entries(model, outcome.state, self.units)
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -550,32 +545,15 @@ def _connect(model: Model, s: Support, path: str) -> None:
         _fail(f"{path}.{key}", getattr(s, key), str(err))
 
 
-def _beam_entries(model: Model, q: np.ndarray) -> dict:
-    """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends."""
+def _beam_entries(model: Model, q: np.ndarray, units: str | None = None) -> dict:
+    """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends, and
+    (where the elastic model provides them) the section forces and peak fibre stresses along it."""
+    from .resultants import json_entry
     return {b.name: {"elements": b.elements, "length": b.length,
                      "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
-                     "start": model.position(q, b, "start"), "end": model.position(q, b, "end")}
+                     "start": model.position(q, b, "start"), "end": model.position(q, b, "end"),
+                     **(json_entry(model, q, b, units=units) or {})}
             for b in model.beams}
-
-
-def analysis_function(kind: str):
-    """The function of ancf_fem that runs an analysis kind, or AnalysisUnavailable naming it."""
-    name = SOLVERS[kind]
-    package = importlib.import_module("ancf_fem")
-    fn = getattr(package, name, None)
-    if fn is None:
-        raise AnalysisUnavailable(f"analysis.kind = {kind!r} needs ancf_fem.{name}, which this installation "
-                                  f"does not provide (yet)")
-    return fn
-
-
-def _call(fn, *args, **kwargs):
-    """Call an analysis function with the keywords it accepts (progress options are optional extras
-    that not every solver takes)."""
-    sig = inspect.signature(fn)
-    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.parameters.values()):
-        kwargs = {k: v for k, v in kwargs.items() if k in sig.parameters}
-    return fn(*args, **kwargs)
 
 
 # ---- progress ----------------------------------------------------------------------------------
@@ -675,23 +653,32 @@ def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, tit
 
 
 def _static_solve(scene: Scene, model: Model, params: dict, progress: Progress, load_steps: int | None = None):
-    from .static import solve_static
     return solve_static(model, load_steps=load_steps or params["load_steps"], tol=params.get("tol", 1e-8),
                         max_iter=params.get("max_iter", 30), verbose=progress.active, stream=progress)
 
 
-def _run_static(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
-    res = _call(solver, model, load_steps=params["load_steps"], tol=params["tol"], max_iter=params["max_iter"],
-                verbose=progress.active, stream=progress)
+def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
+    res = solve_static(model, load_steps=params["load_steps"], tol=params["tol"], max_iter=params["max_iter"],
+                       verbose=progress.active, stream=progress)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
-    return _Outcome(res, res.state, data, res.history,
-                    lambda s, m, d: _state_files(s, m, res.state, d, title))
+
+    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+        files = _state_files(s, m, res.state, d, title)
+        if s.output.png:
+            from .resultants import plot as plot_resultants
+            p = plot_resultants(m, res.state, d / f"{s.output.stem}_section_forces.png", title, s.units)
+            if p is not None:
+                files["section_forces_png"] = p
+        return files
+
+    return _Outcome(res, res.state, data, res.history, write)
 
 
-def _run_arclength(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
-    res = _call(solver, model, params["arc_length"], max_steps=params["max_steps"], lam_max=params["lam_max"],
-                tol=params["tol"], max_iter=params["max_iter"], verbose=progress.active, stream=progress)
+def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
+    res = solve_arclength(model, arc_length=params["arc_length"], max_steps=params["max_steps"],
+                          lam_max=params["lam_max"], tol=params["tol"], max_iter=params["max_iter"],
+                          verbose=progress.active, stream=progress)
     # the path of every beam end and every load point, against the load factor
     path = {"ends": {b.name: {w: [model.position(q, b, w) for q in res.states] for w in ("start", "end")}
                      for b in model.beams},
@@ -730,9 +717,9 @@ def _shape_columns(shapes, n: int) -> np.ndarray:
     return S if S.shape[0] == n else S.T
 
 
-def _run_modal(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
+def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     pre = _prestress(scene, model, params, progress)
-    res = _call(solver, model, k=params["k"], state=pre)
+    res = solve_modes(model, k=params["k"], state=pre)
     q = pre.state if pre is not None else model.reference_state()
     S = _shape_columns(res.shapes, model.n)
     kinds = list(getattr(res, "kind", [""] * S.shape[1]))
@@ -762,9 +749,9 @@ def _run_modal(scene: Scene, model: Model, solver, params: dict, progress: Progr
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
 
 
-def _run_buckling(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
+def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     pre = _prestress(scene, model, params, progress)
-    res = _call(solver, model, k=params["k"], state=pre)
+    res = solve_buckling(model, k=params["k"], state=pre)
     q = pre.state if pre is not None else model.reference_state()
     factors = np.asarray(res.load_factors, dtype=float)
     data = {"buckling": {"load_factors": factors}}
@@ -790,9 +777,9 @@ def _run_buckling(scene: Scene, model: Model, solver, params: dict, progress: Pr
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
 
 
-def _run_dynamic(scene: Scene, model: Model, solver, params: dict, progress: Progress) -> _Outcome:
-    res = _call(solver, model, params["t_end"], params["dt"], integrator=params["integrator"],
-                rho_inf=params["rho_inf"], verbose=progress.active, stream=progress)
+def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
+    res = solve_dynamic(model, t_end=params["t_end"], dt=params["dt"], integrator=params["integrator"],
+                        rho_inf=params["rho_inf"], verbose=progress.active, stream=progress)
     times = np.asarray(res.time, dtype=float)
     states = list(res.states)
     ends = {b.name: {"start": [model.position(q, b, "start") for q in states],
@@ -814,6 +801,7 @@ def _run_dynamic(scene: Scene, model: Model, solver, params: dict, progress: Pro
     return _Outcome(res, states[-1], data, [], write)
 
 
+#: the runner of each analysis kind: (scene, model, *, params, progress) -> _Outcome; each calls its solver
 _RUNNERS = {"static": _run_static, "arclength": _run_arclength, "modal": _run_modal,
             "buckling": _run_buckling, "dynamic": _run_dynamic}
 
