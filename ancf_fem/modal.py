@@ -408,8 +408,8 @@ def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: flo
     strain, which is quadratic in q), so d2U/dq2 is quadratic in q and its central difference
     (K(q + h u) - K(q - h u)) / 2h equals the derivative exactly, up to round-off. The load part
     (moments: a rational function of q) is differenced with a small step of its own."""
-    if model.elastic == "continuum":
-        # classical initial-stress matrix: the stress of the linearized pre-buckling strain
+    if model.elastic == "continuum" or not any(b.family.has_section for b in model.beams):
+        # classical initial-stress matrix: the stress of the linearized pre-buckling strain (cables: their own)
         KG = model.stress_stiffness(q, u)
     else:
         KG = (model.tangent_stiffness(q + h * u) - model.tangent_stiffness(q - h * u)) / (2.0 * h)

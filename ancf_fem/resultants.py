@@ -140,6 +140,7 @@ def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     line loads, the consistent vectors of ``forms.loads``) plus the point forces and moments, each in the
     element ``Beam.shape_at`` assigns it to; and, separately, the point loads sitting on the beam's end node
     (their part of the first array), (nd,)."""
+    from forms import cable as cable_forms
     from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
 
     b = model.beam(beam)
@@ -148,11 +149,15 @@ def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     nel = b.elements
     f = np.zeros((nel, fam.element_dofs))
     if model._gravity is not None:
-        f += gravity_form(b.section, b.material.rho, model._gravity).elemental(
-            d.basis, q0=d.basis.interpolate(b.reference_state())).tolocal()
+        if fam.has_section:
+            f += gravity_form(b.section, b.material.rho, model._gravity).elemental(
+                d.basis, q0=d.basis.interpolate(b.reference_state())).tolocal()
+        else:                                      # the cable: a centre-line body load rho A g
+            f += cable_forms.body_load(b.material.rho * b.section.area * model._gravity).elemental(d.basis).tolocal()
     for lb, qv in model._line_loads:
         if lb is b:
-            f += line_load(qv).elemental(d.basis).tolocal()
+            form = line_load(qv) if fam.has_section else cable_forms.body_load(qv)
+            f += form.elemental(d.basis).tolocal()
     at_end = np.zeros(fam.element_dofs)
     qb = model.beam_state(q, b)
     for p in model._point_loads:
@@ -162,7 +167,9 @@ def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         e = int(dofs[0, 0] // fam.per_node)
         if p.moment:
             _, dN = b.shape_at(p.s, 1)
-            Qm, _ = point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), qb[dofs[0]].reshape(fam.ns, 3))
+            qe = qb[dofs[0]].reshape(fam.ns, 3)
+            Qm, _ = (point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), qe) if fam.has_section
+                     else cable_forms.point_moment(p.vector, dN[0], qe))
             fe = Qm.ravel()
         else:
             w = point_force_weights(N, fam.scalar_columns(), p.y, p.z)[0]
