@@ -48,7 +48,7 @@ def test_the_committed_schema_is_the_generated_one():
 
 
 def test_example_scenes_point_their_editor_at_the_schema():
-    assert len(EXAMPLES) == 5
+    assert len(EXAMPLES) == 6          # one per analysis, and the cable roll-up
     for path in EXAMPLES:
         assert path.read_text().splitlines()[0] == DIRECTIVE, path.name
         assert (path.parent / DIRECTIVE.split()[1]).resolve() == SCHEMA_FILE
