@@ -25,3 +25,6 @@ __all__ += ["beam_coefficients", "coefficients_from_nodal", "evaluate_polynomial
             "CholeskyCoordinates", "CholeskyRun", "solve_explicit_p"]
 __version__ = "0.1.0"
 __all__ += ["Scene", "SceneError"]
+from forms.structural import StructuralStiffness, StructuralTerms  # noqa: E402  (switches of the structural energy)
+
+__all__ += ["StructuralStiffness", "StructuralTerms"]
