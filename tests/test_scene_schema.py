@@ -89,7 +89,7 @@ def test_the_models_round_trip_every_example_scene(path):
 
 @pytest.mark.parametrize("edit, message", [
     (("beams", 0, "elemnts", 16), "beams[0].elemnts = 16: unknown key; did you mean 'elements'? (known keys here: "
-                                  "kind, name, elements, section, material, nodes, order, start, end, y_axis)"),
+                                  "kind, name, elements, section, material, nodes, order, element, start, end, y_axis)"),
     (("analysis", None, "load_step", 3), "analysis.load_step = 3: unknown key; did you mean 'load_steps'? (known keys "
                                          "here: kind, load_steps, tol, max_iter)"),
     (("supports", 0, "kind", "clmap"), "supports[0].kind = 'clmap': must be one of 'clamp', 'pin', 'fix_all', "
