@@ -3,6 +3,7 @@ self-checks."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -116,7 +117,7 @@ def _cmd_study(args) -> int:
     out = args.out if args.out is not None else Path("out") / "study" / args.scene.stem
     res = study.run_study(scene, varies, repeats=args.repeats, jobs=args.jobs, scheduler=args.scheduler,
                           reference=args.reference, peers=tuple(dict.fromkeys(peers)), n_modes=args.modes,
-                          max_repeat_time=args.max_repeat_time, progress=None if args.quiet else sys.stderr)
+                          max_repeat_time=args.max_repeat_time, progress=not args.quiet, verbose=args.verbose)
     files = res.write(out)
     if not args.quiet:
         print(res.markdown())
@@ -124,16 +125,27 @@ def _cmd_study(args) -> int:
     return 0
 
 
+def schema_text() -> str:
+    """The JSON Schema of the scene format as ``ancf schema`` prints it (docs/scene.schema.json holds it)."""
+    from .scene_schema import json_schema
+    return json.dumps(json_schema(), indent=2) + "\n"
+
+
+def _cmd_schema(args) -> int:
+    sys.stdout.write(schema_text())
+    return 0
+
+
 def _progress_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--quiet", action="store_true", help="print nothing (errors still go to stderr)")
-    g.add_argument("--verbose", action="store_true", help="print every step and every Newton residual norm")
+    g.add_argument("--quiet", action="store_true", help="print nothing, no progress bar (errors still go to stderr)")
+    g.add_argument("--verbose", action="store_true", help="print every step (and every Newton residual norm)")
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ancf", description="Large-deformation 3D beams with the ANCF 24-coordinate "
                                 "element of Shabana & Yakoub (2000).")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{run,study,demo,check}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{run,study,demo,check,schema}")
     run = sub.add_parser("run", help="solve a scene file and write result.json, VTK files and a PNG")
     run.add_argument("scene", type=Path, help="scene file (TOML, see docs/scene.md)")
     run.add_argument("--out", type=Path, default=None, help="output directory (default: the scene's output.directory)")
@@ -161,7 +173,7 @@ def parser() -> argparse.ArgumentParser:
                     help="add Exudyn's ANCF cable and/or beam as series at equal coordinates (needs the 'peers' extra)")
     st.add_argument("--modes", type=int, default=4, help="modal: bending modes compared (default 4)")
     st.add_argument("--out", type=Path, default=None, help="output directory (default: out/study/<scene stem>)")
-    st.add_argument("--quiet", action="store_true", help="print nothing")
+    _progress_flags(st)
     st.set_defaults(handler=_cmd_study)
     demo = sub.add_parser("demo", help="run the built-in cantilever example (large tip load and tip moment)")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output directory (default: out/demo)")
@@ -171,6 +183,9 @@ def parser() -> argparse.ArgumentParser:
     check.add_argument("scene", type=Path, nargs="?", default=None, help="scene file (TOML)")
     check.add_argument("--seed", type=int, default=0, help="seed of the random motions and states (default 0)")
     check.set_defaults(handler=_cmd_check)
+    schema = sub.add_parser("schema", help="print the JSON Schema of scene files (docs/scene.schema.json; TOML "
+                            "editors read it from a '#:schema' line)")
+    schema.set_defaults(handler=_cmd_schema)
     return p
 
 

@@ -16,6 +16,7 @@ from .equations_of_motion import MotionSystem
 from .integrators import (INTEGRATORS, CentralDifference, EnergyMomentum, NewmarkFamily, State, dynamic_settings,
                           initial_state, new_timing)
 from .newton import NewtonSettings
+from .progress import Bar
 from .rotations import as_finite
 from .errors import SolverError
 from .validate import finite_positive, integer_at_least
@@ -49,6 +50,17 @@ class DynamicResult:
     @property
     def final_state(self) -> np.ndarray:
         return np.asarray(self.states[-1])
+
+    def section_forces(self, beam, s=None, step: int = -1, method: str = "stress"):
+        """Section forces of a beam at a recorded step (default: the last; ``ancf_fem.resultants``): the
+        elastic part only, without inertia or damping forces (``method`` 'nodal' is then not a balance)."""
+        from .resultants import section_forces
+        return section_forces(self.model, np.asarray(self.states[step]), beam, s, method)
+
+    def stress(self, beam, s=None, step: int = -1, points: int = 32):
+        """Fibre stresses on the surface of a beam at a recorded step (``ancf_fem.fibre_stress``)."""
+        from .fibre_stress import fibre_stresses
+        return fibre_stresses(self.section_forces(beam, s, step), self.model.beam(beam).section, points)
 
     def _columns(self, data, idx: np.ndarray) -> np.ndarray:
         return data.columns(idx) if isinstance(data, ArrayReader) else np.asarray(data)[:, idx]
@@ -136,8 +148,9 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
                   prescribed=None, joints=(), discrete_gradient: str | None = None, tol: float | None = None,
                   rtol: float | None = None, max_iter: int = 25, min_dt: float | None = None, max_dt: float | None = None,
                   energy_growth: float = 0.1, chunk: int = 100, resume: bool = False, callback=None,
-                  max_steps: int | None = None, stream=None, xtol: float | None = None, reuse: bool = False,
-                  settings: NewtonSettings | None = None, step_control: "StepControl | None" = None) -> DynamicResult:
+                  max_steps: int | None = None, stream=None, progress=False, xtol: float | None = None,
+                  reuse: bool = False, settings: NewtonSettings | None = None,
+                  step_control: "StepControl | None" = None) -> DynamicResult:
     """Integrate M q_dd + f_damp + dU/dq + G^T lam = Q_ext, g(q) = 0 from t = 0 to ``t_end``.
 
     integrator: "generalized-alpha" (Chung-Hulbert, spectral radius ``rho_inf``; 1 is the trapezoidal rule),
@@ -162,7 +175,8 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     energy is watched: non-finite, or grown by more than ``energy_growth`` times the energy scale of the run,
     raises SolverError. ``out``: a directory to stream chunks of ``chunk`` steps to; ``resume=True`` continues the
     run stored there. ``callback(step, t, q, v)`` runs after every accepted step; ``max_steps`` stops early
-    (``complete=False``)."""
+    (``complete=False``). ``progress``: a bar over the simulated time with rate and time estimate
+    (``progress.Bar``: True, or a stream); ``verbose``: a line per step to ``stream`` (stderr)."""
     t_end, dt = _positive("t_end", t_end), _positive("dt", dt)
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
@@ -183,7 +197,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     h_max = (10.0 * dt if adaptive else dt) if max_dt is None else _positive("max_dt", max_dt)
     if discrete_gradient is None:
         # the Gram form (exact in energy and angular momentum) is built on the cubic element's kernel
-        cubic = all(b.order == 3 for b in model.beams)
+        cubic = all(b.element == "cubic" for b in model.beams)
         discrete_gradient = "gram" if model.elastic == "continuum" and cubic else "average"
     out_stream = stream if stream is not None else _sys.stderr
     system = MotionSystem(model, prescribed, joints, damping,
@@ -251,7 +265,8 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         buffer.clear()
         store.append(packed, restart)
 
-    last_print = 0.0
+    bar = Bar(progress, t_end, "dynamic", "s")
+    bar.update_to(state.t)
     steps_this_call = 0
     complete = True
     loop_start = _time.perf_counter()
@@ -298,16 +313,16 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
                 getattr(scheme, "_kept", {}).clear()
             if callback is not None:
                 callback(int(ctrl["step"]), state.t, state.q, state.v)
-            if verbose and _time.perf_counter() - last_print > 0.25:
-                last_print = _time.perf_counter()
-                drift = rec["total"] - ctrl["total0"]
-                print(f"\r  t = {state.t:.6g} / {t_end:g} s  step {int(ctrl['step'])}  dt {h_try:.3g}  "
-                      f"Newton {info.iterations}  energy drift {drift:+.3e}   ", end="", file=out_stream, flush=True)
+            drift = rec["total"] - ctrl["total0"]
+            if bar.shown:
+                bar.update_to(state.t, f"step {int(ctrl['step'])}, energy drift {drift:+.2e} J")
+            if verbose:
+                bar.write(f"  t = {state.t:.6g} / {t_end:g} s  step {int(ctrl['step'])}  dt {h_try:.3g}  "
+                          f"Newton {info.iterations}  energy drift {drift:+.3e}", out_stream)
     finally:
         timing["stepping"] = _time.perf_counter() - loop_start
+        bar.close()
         flush()                                          # every completed step reaches the disk, also on Ctrl-C
-        if verbose:
-            print(file=out_stream)
     return _result(model, integrator, mem, history, store, timing, complete)
 
 

@@ -14,6 +14,7 @@ import scipy.sparse.linalg as spla
 from .assembly import Factorization, SingularMatrix
 from .errors import SolverError  # noqa: F401  (re-exported: ancf_fem.static.SolverError)
 from .newton import Evaluation, NewtonSettings, Problem, newton
+from .progress import Bar
 from .validate import finite_positive, integer_at_least
 
 
@@ -34,9 +35,26 @@ class StaticResult:
     def displacement(self, beam, where) -> np.ndarray:
         return self.position(beam, where) - self.model.position(self.model.reference_state(), beam, where)
 
+    def write_path(self, directory, stem: str = "path", per_element: int = 8):
+        """The load path as ``stem.pvd`` with a .vtu frame per converged step (``output.write_path``)."""
+        from .output import write_path
+        return write_path(self.model, self.states, self.load_factors, directory, stem, per_element)
+
     @property
     def iterations(self) -> int:
         return sum(h["iterations"] for h in self.history if h["converged"])
+
+    def section_forces(self, beam, s=None, method: str = "stress"):
+        """Section forces N, Q2, Q3, T, M2, M3 of a beam in the final state (``ancf_fem.resultants``); the
+        nodal method balances the loads at the final load factor."""
+        from .resultants import section_forces
+        lam = self.load_factors[-1] if self.load_factors else 0.0
+        return section_forces(self.model, self.state, beam, s, method, lam)
+
+    def stress(self, beam, s=None, points: int = 32, method: str = "stress"):
+        """Fibre stresses on the surface of a beam in the final state (``ancf_fem.fibre_stress``)."""
+        from .fibre_stress import fibre_stresses
+        return fibre_stresses(self.section_forces(beam, s, method), self.model.beam(beam).section, points)
 
     @property
     def iterations_per_step(self) -> list[int]:
@@ -163,7 +181,7 @@ def _det_sign(F) -> int:
 
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
                  line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
-                 q_start: np.ndarray | None = None, stream=None, xtol: float = 1e-8,
+                 q_start: np.ndarray | None = None, stream=None, progress=False, xtol: float = 1e-8,
                  settings: NewtonSettings | None = None, stepping: LoadStepping | None = None) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
@@ -172,7 +190,9 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     ``NewtonSettings``). ``settings`` (NewtonSettings) and ``stepping`` (LoadStepping) replace the policy
     wholesale; the keywords above are shortcuts for their common fields. Each load step starts from the last
     converged state (the tangent predictor: the first correction solves K dz = dlam Q_ext) and iterates with the
-    mixed-integration-point tangent where the elastic model has it (``Model.mixed_correction``)."""
+    mixed-integration-point tangent where the elastic model has it (``Model.mixed_correction``). ``verbose``: a
+    line per step to ``stream`` (stdout); ``progress``: a bar over the load factor (``progress.Bar``: True, or a
+    stream)."""
     integer_at_least("load_steps", load_steps, 1)
     finite_positive("tol", tol)
     _check_iterations(max_iter)
@@ -198,6 +218,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     res = StaticResult(model, q.copy())
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
     sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if stepping.stay_on_branch else 0
+    bar = Bar(progress, 1.0, "static", "load")
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
         step = _solve_step(eq, z.copy(), target, settings, qscale)
@@ -213,11 +234,12 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                 entry["note"] = "converged on another branch (the tangent's determinant changed sign): step cut"
         res.history.append(entry)
         if verbose:
-            print(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
-                  f"{'' if ok else ('  (jumped to another branch, cutting step)' if jumped else '  (not converged, cutting step)')}",
-                  file=out)
+            bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
+                      f"{'' if ok else ('  (jumped to another branch, cutting step)' if jumped else '  (not converged, cutting step)')}",
+                      out)
         if ok:
             z, lam = zt, target
+            bar.update_to(lam, f"{entry['iterations']} iterations")
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
             if it <= stepping.grow_below and dlam < top:
@@ -225,14 +247,16 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         else:
             dlam *= stepping.cut
             if dlam < stepping.min_step:
+                bar.close()
                 raise SolverError(
                     f"static solve failed at load factor {target:.6g} (step {dlam / stepping.cut:.3g} after "
                     f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history,
                     cond.expand(z, lam))
+    bar.close()
     res.state = cond.expand(z, 1.0)
     if verbose and res.history:
         its = res.iterations_per_step
-        print(f"  iterations per load step: {' '.join(map(str, its))} (mean {res.mean_iterations:.2f})", file=out)
+        bar.write(f"  iterations per load step: {' '.join(map(str, its))} (mean {res.mean_iterations:.2f})", out)
     return res
 
 
@@ -298,13 +322,15 @@ def _arc_newton(eq, z, lam, Dz, Dlam, ds, settings, qscale):
 
 def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
                     tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
-                    stream=None, settings: NewtonSettings | None = None) -> StaticResult:
+                    stream=None, progress=False, settings: NewtonSettings | None = None) -> StaticResult:
     """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
     unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
     limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
     step length adapts to the iteration count. Prescribed coordinates must be at their reference values
     (the path parameter is the load factor of the model's loads). The corrector runs in the library's Newton
-    loop (``ancf_fem.newton``) and converges on the residual alone; ``settings`` replaces its policy."""
+    loop (``ancf_fem.newton``) and converges on the residual alone; ``settings`` replaces its policy.
+    ``verbose``: a line per step to ``stream`` (stdout); ``progress``: a bar over the steps (``progress.Bar``: True,
+    or a stream)."""
     _check_iterations(max_iter)
     model.check_supported()
     cond = model.condensation()
@@ -330,6 +356,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     prev = dz_f / np.linalg.norm(dz_f)
     ds_min = ds * 1e-4
     qscale = max(1.0, float(np.max(np.abs(q))))
+    bar = Bar(progress, max_steps, "arc length", "steps")
     for step in range(max_steps):
         qs, _, fr, data = eq.residual(z, lam, True)
         dz_f = eq.factor(qs, data)[0].solve(fr)
@@ -340,11 +367,13 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
                  "converged": ok, "arc_length": ds}
         res.history.append(entry)
         if verbose:
-            print(f"  arc step {step:3d}  load {lam + Dlam:9.5f}  iterations {entry['iterations']:3d}  "
-                  f"|r| {norms[-1]:.3e}{'' if ok else '  (not converged, halving arc length)'}", file=out)
+            bar.write(f"  arc step {step:3d}  load {lam + Dlam:9.5f}  iterations {entry['iterations']:3d}  "
+                      f"|r| {norms[-1]:.3e}{'' if ok else '  (not converged, halving arc length)'}", out)
+        bar.update_to(step + 1, f"load factor {lam + Dlam:.4g}")
         if not ok:
             ds *= 0.5
             if ds < ds_min:
+                bar.close()
                 raise SolverError(f"arc-length solve failed at load factor {lam:.6g}: arc length {ds * 2:.3g} "
                                   f"did not converge ({len(norms) - 1} iterations, residual {norms[-1]:.3e})",
                                   res.history, cond.expand(z, lam))
@@ -366,5 +395,6 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
         ds *= min(2.0, max(0.5, math.sqrt(target_iter / max(entry["iterations"], 1))))
         if lam >= lam_max:
             break
+    bar.close()
     res.state = cond.expand(z, lam)
     return res

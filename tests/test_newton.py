@@ -104,14 +104,17 @@ def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up
     assert np.linalg.norm(res.position(beam, "end")) < 0.2                     # closing into a circle (16 elements)
 
 
-def test_iterations_per_load_step_structural_elastica():
-    # the structural evaluator of this tree has no initial-stress matrix, so it iterates with the displacement
-    # tangent (measured 7.4 per step); with one (``stress_matrix``) the mixed correction applies (measured 5.5)
+def test_iterations_per_load_step_structural_elastica_and_roll_up():
+    # the structural evaluator's initial-stress matrix gives the mixed correction to second order (its strains are
+    # not quadratic in q): measured 5.5 per step on the elastica (7.4 with the displacement tangent) and 8.0 on the
+    # roll-up at 10 steps (12.0); the mean <= 5 of issue 13 is not reached on this model
     beam, model = _cantilever("structural")
     model.force(beam, "end", (0, 0, -3.0 * EI))
     res = af.solve_static(model, load_steps=10)
-    assert res.mean_iterations <= 8
+    assert res.mean_iterations <= 6
     assert res.position(beam, "end")[0] == pytest.approx(1 - 0.2544202, abs=2e-3)
+    plain = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed=False))
+    assert plain.mean_iterations >= res.mean_iterations + 1.5
 
 
 # ---- modified Newton in dynamics -------------------------------------------------------------------------------------
