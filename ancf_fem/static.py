@@ -77,7 +77,8 @@ class LoadStepping:
     ``stay_on_branch``: a step whose converged tangent has a determinant of the other sign than the last converged
     state's is refused and cut like a failed one. Under load control the path cannot pass a critical point (the
     tangent would be singular there), so a sign change means Newton jumped to another, unstable branch (e.g. the
-    near-straight equilibrium of an imperfect column above its buckling load) rather than following the path."""
+    near-straight equilibrium of an imperfect column above its buckling load) rather than following the path. Only
+    for models under dead loads (a symmetric tangent); moments carry a non-symmetric load stiffness."""
 
     cut: float = 0.5
     growth: float = 2.0
@@ -217,7 +218,10 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     lam, dlam = 0.0, base
     res = StaticResult(model, q.copy())
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
-    sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if stepping.stay_on_branch else 0
+    # the sign test needs a symmetric tangent (its determinant's sign then counts negative eigenvalues): dead loads
+    # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
+    check = stepping.stay_on_branch and not model.has_moments
+    sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if check else 0
     bar = Bar(progress, 1.0, "static", "load")
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
