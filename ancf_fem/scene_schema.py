@@ -373,10 +373,14 @@ def _order(value) -> int:
     return int(value)
 
 
+ELEMENTS = ("beam", "cable", "auto")
+
+
 def _element(value) -> str:
-    if value not in ("beam", "cable", "auto"):
+    if not isinstance(value, str) or value not in ELEMENTS:
         raise _problem("must be 'beam' (the element of order), 'cable' (r, r_x: axial strain and bending only) or "
-                       "'auto' (the cable where the scene calls for neither shear, torsion nor section deformation)")
+                       "'auto' (the cable where the scene calls for neither shear, torsion nor section deformation)"
+                       f"{did_you_mean(value, ELEMENTS)}")
     return value
 
 
@@ -396,7 +400,7 @@ class BeamTable(Table):
     """elements + 1 fractions of the length, increasing strictly from 0 to 1 (a graded mesh); default uniform"""
     order: Annotated[Literal[3, 5], BeforeValidator(_order)] = 3
     """3: the paper's 24-coordinate cubic element; 5: the quintic member (docs/quintic.md)"""
-    element: Annotated[str, BeforeValidator(_element)] = "beam"
+    element: Annotated[Literal[ELEMENTS], BeforeValidator(_element)] = "beam"
     """'beam': the element of order; 'cable': the 12-coordinate ANCF cable; 'auto': the cable where the scene calls
     for neither shear, torsion nor section deformation (ancf_fem/element_choice.py, docs/scene.md)"""
 

@@ -102,6 +102,10 @@ def test_the_models_round_trip_every_example_scene(path):
     (("effects", None, "elastic", "structurel"), "effects.elastic = 'structurel': must be one of 'continuum', "
                                                  "'structural'; did you mean 'structural'?"),
     (("analysis", None, "integrator", "newmarc"), None),
+    (("beams", 0, "element", "cabel"), "beams[0].element = 'cabel': must be 'beam' (the element of order), 'cable' "
+                                       "(r, r_x: axial strain and bending only) or 'auto' (the cable where the scene "
+                                       "calls for neither shear, torsion nor section deformation); did you mean "
+                                       "'cable'?"),
     (("", None, "effect", {}), "effect = {}: unknown key; did you mean 'effects'? (known keys here: title, units, "
                                "materials, sections, beams, supports, loads, effects, analysis, output)"),
 ])
