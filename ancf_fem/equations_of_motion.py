@@ -95,6 +95,10 @@ class MotionSystem:
         return self.target + self.Td @ d, self.Td @ dd, self.Td @ ddd, d
 
     def expand(self, z: np.ndarray, c: np.ndarray) -> np.ndarray:
+        if self.selection:                  # T selects columns: c is zero at the free coordinates
+            q = c.copy()
+            q[self.free] += z
+            return q
         return c + self.T @ z
 
     def reduce_vector(self, f: np.ndarray) -> np.ndarray:

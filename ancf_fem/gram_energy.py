@@ -87,9 +87,9 @@ class GramEnergy:
             U += float(np.sum(np.einsum("ea,ea->e", g, _contract(g, X, shared) - 2.0 * L) + c0)) / 8.0
         return U
 
-    def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray, jacobian: bool = True):
+    def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray, jacobian: bool = True, data: bool = False):
         """U(q1), the discrete gradient dU(q0, q1) = Kg(g_mid) Q_mid (n,) and, if asked, d dU / d q1 (CSR,
-        not symmetric): 1/2 Kg(g_mid) x I + 1/2 B(Q_mid, Q1)."""
+        not symmetric; ``data``: its data on the model's pattern instead): 1/2 Kg(g_mid) x I + 1/2 B(Q_mid, Q1)."""
         U1 = 0.0
         locals_, blocks = [], []
         for bt, sl, X, L, c0, shared in self._groups():
@@ -105,8 +105,9 @@ class GramEnergy:
             if jacobian:
                 blocks.append(0.5 * _kron_eye3(Kg) + 0.5 * _pair_contraction(Qm, Q1, X, shared))
         dU = self.assembler.vector(np.concatenate(locals_))
-        J = self.assembler.matrix(np.concatenate(blocks)) if jacobian else None
-        return U1, dU, J
+        if not jacobian:
+            return U1, dU, None
+        return U1, dU, (self.assembler.data(blocks) if data else self.assembler.matrix(blocks))
 
     def strain_rate_force(self, q: np.ndarray, v: np.ndarray, eta: float, jacobian: bool = True):
         """Force of the viscous stress eta D E_dot, f = eta (X:g_dot / 2) Q per element (n,), its power

@@ -337,7 +337,7 @@ class EnergyMomentum:
 
     def _gradient(self, q0, q1, tangent):
         if self.kind == "gram":
-            return self.sys.gram.discrete_gradient(q0, q1, tangent)
+            return self.sys.gram.discrete_gradient(q0, q1, tangent, data=True)
         dq = q1 - q0
         dU, J = np.zeros_like(q0), None
         for s, w in zip(*gauss3()):
@@ -369,7 +369,7 @@ class EnergyMomentum:
                            np.linalg.norm(sys.reduce_vector(0.5 * (s.Q + Q1))))
             A = Bl = Gz = None
             if tangent:
-                Jd, extra_m = sys.pattern_data(J) if self.kind == "gram" else (J, None)
+                Jd, extra_m = J, None                 # pattern data (the Gram form and the averaged tangent alike)
                 data = (2.0 / (h * h)) * sys.M_data + (Jd if Jd is not None else 0.0)
                 if Jq is not None:
                     data = data + 0.5 * Jq

@@ -17,10 +17,13 @@ get rid of them without touching the bending.
    library's energy blow-up guard. The relaxed start has the initial acceleration along mode 1 only.
 
 2. The energy-momentum scheme on a one-element free beam released in a rigid spin about a non-principal axis (soft,
-   E = 1 MPa: centrifugal stretching and precession): 30,000 steps of dt = 1/64 s (468.75 s, 154 turns of the beam
-   axis) with no drift of energy or angular momentum (measured: 2.0e-12 and 8.5e-13 relative; bound 1e-8).
-   100,000 steps do not fit the test time budget (1.2 to 1.4 ms per step, 120 to 140 s): ``benchmarks/long_spin.py``
-   runs the same beam for 100,000 steps of dt = 1/64 s and measured 2.3e-12 (energy) and 1.1e-12 (angular momentum).
+   E = 1 MPa: centrifugal stretching and precession): 7,500 steps of dt = 1/64 s (117 s, 38 turns of the beam axis)
+   with no drift of energy or angular momentum (bound 1e-10 relative; measured about 2e-12 and 1e-12). The run was
+   30,000 steps with a bound of 1e-8 (150 s of the suite); a drift that grows with the number of steps is caught
+   at a smaller rate per step now (1.3e-14 per step against 3.3e-13 before), since the bound is tightened by more
+   than the steps are cut (the measured drift is round-off, 2e-12 at 2,000 steps as at 30,000).
+   ``benchmarks/long_spin.py`` runs the same beam for 100,000 steps of dt = 1/64 s and measured 2.3e-12 (energy)
+   and 1.1e-12 (angular momentum).
    With a decimal dt = 0.02 s the same 100,000 steps once ended with a sliver step of 1.5e-9 s (time is a running
    sum), which alone lifted the drift from 2.7e-12 to 3.6e-9; ``solve_dynamic`` now finishes exactly at t_end (see
    the test below). dt = 1/64 is a binary fraction, so the running sum is exact here anyway.
@@ -146,14 +149,14 @@ def _spinning_free_beam():
     return model, q0, v0
 
 
-def test_energy_momentum_runs_30000_steps_of_a_free_spinning_beam_without_energy_or_momentum_drift():
+def test_energy_momentum_runs_7500_steps_of_a_free_spinning_beam_without_energy_or_momentum_drift():
     model, q0, v0 = _spinning_free_beam()
-    dt, steps = 1.0 / 64.0, 30_000
+    dt, steps = 1.0 / 64.0, 7_500
     sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator="energy-momentum", q0=q0, v0=v0)
     assert sim.steps == steps and sim.complete
     e, L, p = sim.energy["total"], sim.momentum["angular"], sim.momentum["linear"]
-    assert np.abs(e - e[0]).max() < 1e-8 * e[0]                              # measured 2.0e-12
-    assert np.linalg.norm(L - L[0], axis=1).max() < 1e-8 * np.linalg.norm(L[0])   # measured 8.5e-13
+    assert np.abs(e - e[0]).max() < 1e-10 * e[0]                              # measured 1.5e-12 (2,000 steps)
+    assert np.linalg.norm(L - L[0], axis=1).max() < 1e-10 * np.linalg.norm(L[0])   # measured 6.4e-13
     mass = 1000.0 * 0.02 * 0.02
     assert np.abs(p).max() < 1e-8 * mass * np.linalg.norm(v0.reshape(-1, 3)[0])    # free: no linear momentum
     # a real motion: the centrifugal load stretches the beam (strain up to 1.7e-3 of the kinetic energy) and the
@@ -162,7 +165,7 @@ def test_energy_momentum_runs_30000_steps_of_a_free_spinning_beam_without_energy
     chord = sim.position("spin", "end") - sim.position("spin", "start")
     u = chord / np.linalg.norm(chord, axis=1)[:, None]
     turned = np.arccos(np.clip(np.einsum("ti,ti->t", u[1:], u[:-1]), -1, 1)).sum()
-    assert turned > 2 * math.pi * 150
+    assert turned > 2 * math.pi * 37
 
 
 def test_a_run_of_n_steps_of_dt_takes_exactly_n_steps_and_no_sliver_step():
