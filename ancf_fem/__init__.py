@@ -7,17 +7,19 @@ from .modal import Buckling, Modes, solve_buckling, solve_modes
 from .model import Model
 from .section import Circle, GeneralSection, Rectangle
 from .damping import KelvinVoigt, Rayleigh
-from .dynamics import DynamicResult, critical_time_step, rigid_state, solve_dynamic
+from .dynamics import DynamicResult, StepControl, critical_time_step, rigid_state, solve_dynamic
 from .joints import DrivenNode, Revolute, Spherical
 from .errors import SolverError
 from .scene import Scene, SceneError
-from .static import StaticResult, solve_arclength, solve_linear, solve_static
+from .newton import NewtonResult, NewtonSettings
+from .static import LoadStepping, StaticResult, solve_arclength, solve_linear, solve_static
 
 __all__ = ["Beam", "Circle", "ElementBeam3243", "ElementBeam5", "element_family", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
            "Rectangle", "SolverError", "StaticResult", "solve_arclength", "solve_linear", "solve_static", "vector_index"]
 __all__ += ["DrivenNode", "DynamicResult", "KelvinVoigt", "Rayleigh", "Revolute", "Spherical",
             "critical_time_step", "rigid_state", "solve_dynamic"]
 __all__ += ["Buckling", "Modes", "solve_buckling", "solve_modes"]
+__all__ += ["LoadStepping", "NewtonResult", "NewtonSettings", "StepControl"]
 from .polynomial import beam_coefficients, coefficients_from_nodal, evaluate_polynomial, nodal_from_coefficients  # noqa: E402
 from .cholesky import CholeskyCoordinates, CholeskyRun, solve_explicit_p  # noqa: E402
 

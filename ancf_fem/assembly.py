@@ -41,7 +41,7 @@ class Pattern:
         self.inverse = inverse.reshape(-1)
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=self.n))]).astype(np.int32)
         self.indices = self.cols.astype(np.int32)
-        self._keys = uniq
+        self.keys = uniq                     # row * n + column of every stored entry, sorted
 
     @property
     def nnz(self) -> int:
@@ -68,6 +68,13 @@ class Pattern:
         w = np.concatenate([np.ravel(b) for b in local]) if isinstance(local, (list, tuple)) else np.ravel(local)
         return np.bincount(self.flat, weights=w, minlength=self.n)
 
+    def embedding(self, sub: "Pattern") -> np.ndarray:
+        """Positions in this pattern's data of the entries of ``sub`` (a sub-pattern on the same n)."""
+        pos = np.searchsorted(self.keys, sub.keys)
+        if sub.n != self.n or np.any(pos >= self.keys.size) or np.any(self.keys[np.minimum(pos, self.keys.size - 1)] != sub.keys):
+            raise ValueError("not a sub-pattern")
+        return pos
+
     def data_of(self, A) -> np.ndarray | None:
         """The entries of A in this pattern's CSR order, or None when A has entries outside the pattern."""
         if A is None:
@@ -79,10 +86,10 @@ class Pattern:
             return A.data                       # same pattern (assembled here)
         C = A.tocoo()
         key = C.row.astype(np.int64) * self.n + C.col
-        if self._keys.size == 0:
+        if self.keys.size == 0:
             return None
-        pos = np.minimum(np.searchsorted(self._keys, key), self._keys.size - 1)
-        if np.any(self._keys[pos] != key):
+        pos = np.minimum(np.searchsorted(self.keys, key), self.keys.size - 1)
+        if np.any(self.keys[pos] != key):
             return None
         return np.bincount(pos, weights=C.data, minlength=self.nnz)
 
@@ -141,6 +148,11 @@ class Reduction:
         if self.selection:
             return A[self.free][:, self.free].tocsr()
         return (self.TT @ A @ self.T).tocsr()
+
+    def reduce(self, A) -> sp.csr_matrix:
+        """T^T A T of a sparse (n, n) matrix: through the data map when A lies on the pattern, else by products."""
+        d = self.pattern.data_of(A)
+        return self.csr(self.data(d)) if d is not None else self.matrix(A)
 
     def data_with(self, full_data: np.ndarray, extra=None) -> np.ndarray:
         """Reduced data of A (pattern data) + extra (sparse, on or off the pattern: off-pattern raises)."""

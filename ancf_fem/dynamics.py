@@ -310,7 +310,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
                 flush()
                 # a restart point starts without a kept factorization: the run resumed from it then takes the
                 # very same iterates as the uninterrupted run (modified Newton is path dependent)
-                getattr(scheme, "_kept", {}).clear()
+                scheme.forget()
             if callback is not None:
                 callback(int(ctrl["step"]), state.t, state.q, state.v)
             drift = rec["total"] - ctrl["total0"]

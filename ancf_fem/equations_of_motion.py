@@ -59,6 +59,7 @@ class MotionSystem:
         # the model's element pattern; joints add their coordinate blocks (constraint Hessians live there)
         dofs = [d.element_dofs for d in model._disc.values()] + [j.idx[None, :] for j in self.joints]
         self.pattern = Pattern(dofs, self.n) if self.joints else model.pattern()
+        self._embed = None if self.pattern is model.pattern() else self.pattern.embedding(model.pattern())
         self.reduction = Reduction(self.pattern, self.T, self.free)
         self.solver = LinearSolver(self.reduction.indptr, self.reduction.indices, self.nz)
         self.M = model.mass_matrix()
@@ -112,6 +113,15 @@ class MotionSystem:
         if d is None:
             raise ValueError(f"the {name} has entries outside the element coupling pattern")
         return d
+
+    def model_data(self, data: np.ndarray) -> np.ndarray:
+        """Data on the model's element pattern (tangents, Gram Jacobians) as data on this system's pattern (which
+        adds the joints' coordinate blocks)."""
+        if self._embed is None:
+            return data
+        out = np.zeros(self.pattern.nnz)
+        out[self._embed] = data
+        return out
 
     def iteration_data(self, data: np.ndarray, extra=None) -> np.ndarray:
         """Data of T^T (A + extra) T on the reduced pattern for A given by its element-pattern data and an optional

@@ -261,6 +261,10 @@ class NewmarkFamily:
         self.am, self.af, self.beta, self.gamma = alpha_parameters(integrator, rho_inf, beta, gamma)
         self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
 
+    def forget(self) -> None:
+        """Drop the kept factorization (a restart point: the next step starts with a fresh tangent)."""
+        self._kept.clear()
+
     def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
         sys, am, af, b, gm = self.sys, self.am, self.af, self.beta, self.gamma
         t1 = s.t + h
@@ -287,7 +291,7 @@ class NewmarkFamily:
             A = Bl = Gz = None
             if tangent:
                 extra_m = None
-                data = cm * sys.M_data + Kd
+                data = cm * sys.M_data + sys.model_data(Kd)
                 if Jq is not None:
                     data = data + Jq
                 if Jv is not None:
@@ -335,6 +339,10 @@ class EnergyMomentum:
         self.sys, self.kind = sys, discrete_gradient
         self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
 
+    def forget(self) -> None:
+        """Drop the kept factorization (a restart point: the next step starts with a fresh tangent)."""
+        self._kept.clear()
+
     def _gradient(self, q0, q1, tangent):
         if self.kind == "gram":
             return self.sys.gram.discrete_gradient(q0, q1, tangent, data=True)
@@ -369,7 +377,7 @@ class EnergyMomentum:
                            np.linalg.norm(sys.reduce_vector(0.5 * (s.Q + Q1))))
             A = Bl = Gz = None
             if tangent:
-                Jd, extra_m = J, None                 # pattern data (the Gram form and the averaged tangent alike)
+                Jd, extra_m = sys.model_data(J), None    # model-pattern data (the Gram form and the averaged tangent)
                 data = (2.0 / (h * h)) * sys.M_data + (Jd if Jd is not None else 0.0)
                 if Jq is not None:
                     data = data + 0.5 * Jq
@@ -413,6 +421,9 @@ class CentralDifference:
             raise ValueError("the explicit scheme does not take joints (Lagrange multipliers); use supports "
                              "(condensation) or an implicit integrator")
         self.sys, self.lu = sys, mass_lu
+
+    def forget(self) -> None:
+        """Nothing is kept between explicit steps but the mass factorization."""
 
     def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
         sys, M = self.sys, self.sys.M

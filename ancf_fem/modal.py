@@ -18,14 +18,30 @@ from .validate import count as _count
 
 #: kinetic-energy channels used to name a mode, in the order of ``Modes.shares``
 CHANNELS = ("axial", "bending-y", "bending-z", "torsion", "section")
-#: above this many free coordinates the sparse shift-invert solver is used by default
-DENSE_LIMIT = 150   # measured: shift-invert eigsh is faster from about 100 free coordinates
-#: dense solves beyond this size would need gigabytes: failing sparse solves raise instead
-_DENSE_MAX = 8000
-#: a mode whose M-norm lies to this fraction in the rigid-body motions of its state is "rigid"
-_RIGID_SHARE = 1.0 - 1e-4
-#: a buckling factor whose linearized-path tangent keeps more than this share of the stiffness is suspect
-_RETAINED_LIMIT = 0.1
+
+
+@dataclass(frozen=True)
+class ModalSettings:
+    """Policy of the eigenvalue analyses (``solve_modes``, ``solve_buckling``: ``settings=``).
+
+    ``dense_limit``: up to this many free coordinates the dense solver runs by default (measured: shift-invert
+    eigsh is faster from about 100 free coordinates); ``dense_max``: dense solves beyond this size would need
+    gigabytes, so a failing sparse solve raises instead of falling back; ``rigid_share``: a mode whose M-norm lies
+    to this fraction in the rigid-body motions of its state is "rigid"; ``retained_limit``: a buckling factor whose
+    linearized-path tangent keeps more than this share of the stiffness is suspect."""
+
+    dense_limit: int = 150
+    dense_max: int = 8000
+    rigid_share: float = 1.0 - 1e-4
+    retained_limit: float = 0.1
+
+
+_DEFAULTS = ModalSettings()
+#: the defaults under their former module names
+DENSE_LIMIT = _DEFAULTS.dense_limit
+_DENSE_MAX = _DEFAULTS.dense_max
+_RIGID_SHARE = _DEFAULTS.rigid_share
+_RETAINED_LIMIT = _DEFAULTS.retained_limit
 
 
 # ---- shared helpers -------------------------------------------------------------------------
@@ -108,8 +124,9 @@ def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None):
     if cond.free.size == 0:
         raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
     T = cond.T.tocsc()
-    K = _symmetric(T.T @ _tangent(model, q, lam) @ T, "the tangent stiffness")
-    M = None if mass is None else (T.T @ mass @ T).tocsc()
+    red = model.reduction()                      # the model's condensation map (ancf_fem.assembly), built once
+    K = _symmetric(red.reduce(_tangent(model, q, lam)), "the tangent stiffness")
+    M = None if mass is None else red.reduce(mass).tocsc()
     return cond, T, K, M
 
 
@@ -220,25 +237,27 @@ def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[n
     return lam[order], V[:, order]
 
 
-def _eigen_lowest(K: sp.csc_matrix, M: sp.csc_matrix, k: int, sigma: float | None, dense: bool | None):
+def _eigen_lowest(K: sp.csc_matrix, M: sp.csc_matrix, k: int, sigma: float | None, dense: bool | None,
+                  settings: ModalSettings = _DEFAULTS):
     n = K.shape[0]
     s = _default_shift(K, M) if sigma is None else float(sigma)
-    use_dense = (n <= DENSE_LIMIT or k >= n - 1) if dense is None else bool(dense)
+    use_dense = (n <= settings.dense_limit or k >= n - 1) if dense is None else bool(dense)
     if not use_dense:
         try:
             lam, V = spla.eigsh(K, k=k, M=M, sigma=s, which="LM")
             return lam, V, "eigsh"
         except (spla.ArpackError, spla.ArpackNoConvergence, RuntimeError, ValueError) as exc:
-            if n > _DENSE_MAX:
+            if n > settings.dense_max:
                 raise SolverError(f"eigsh failed ({exc}) and {n} free coordinates are too many for the dense "
-                                  f"fallback (limit {_DENSE_MAX})") from exc
+                                  f"fallback (limit {settings.dense_max})") from exc
             warnings.warn(f"eigsh failed ({exc}); falling back to the dense solver", RuntimeWarning, stacklevel=3)
     lam, V = _dense_pencil(K.toarray(), M.toarray(), k, s)
     return lam, V, "dense"
 
 
 def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rotary: bool | None = None, *,
-                load_factor: float | None = None, dense: bool | None = None) -> Modes:
+                load_factor: float | None = None, dense: bool | None = None,
+                settings: ModalSettings | None = None) -> Modes:
     """Lowest k natural modes of K_t(q) phi = omega^2 M phi with the constant mass matrix (eq. 24),
     K_t the Hessian of the strain energy minus the load Jacobian (moments) at ``state`` (None: the
     unloaded reference state; a StaticResult or an (n,) array: loaded with factor 1, or ``load_factor``),
@@ -254,7 +273,8 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     Mfull = model.mass_matrix(rotary=rotary)
     cond, T, K, M = _reduced(model, q, lam, Mfull)
     k = _count("k", k, cond.free.size)
-    ev, V, method = _eigen_lowest(K, M, k, sigma, dense)
+    settings = _DEFAULTS if settings is None else settings
+    ev, V, method = _eigen_lowest(K, M, k, sigma, dense, settings)
     order = np.argsort(ev)
     ev, V = ev[order], V[:, order]
     # mass-normalize and fix the sign (largest coordinate positive) so results are reproducible
@@ -262,7 +282,7 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
     shapes = np.asarray(T @ V)
     shares, rigid = _classify(model, q, shapes, Mfull)
-    kind = ["rigid" if r >= _RIGID_SHARE else CHANNELS[int(np.argmax(s))] for s, r in zip(shares, rigid)]
+    kind = ["rigid" if r >= settings.rigid_share else CHANNELS[int(np.argmax(s))] for s, r in zip(shares, rigid)]
     return Modes(model, q, ev, shapes, kind, shares, rigid, method)
 
 

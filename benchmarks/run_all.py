@@ -122,13 +122,18 @@ def main(argv=None) -> int:
         for elastic in ("continuum", "structural"):
             text, wall = profile_static(defn, elastic, 23)
             profiles.append((elastic, text, wall))
+    loop = None
+    if not args.only or "newton" in args.only:
+        import newton_loop
+        print("== newton loop", file=sys.stderr, flush=True)
+        loop = newton_loop.table()
     total = time.perf_counter() - t_all
-    write_results(heads, sections, profiles, total, have_exudyn, args)
+    write_results(heads, sections, profiles, total, have_exudyn, args, loop)
     print(f"wrote {HERE / 'RESULTS.md'} in {total:.0f} s", file=sys.stderr)
     return 0
 
 
-def write_results(heads, sections, profiles, total, have_exudyn, args) -> None:
+def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None) -> None:
     try:
         import exudyn
         exu_version = exudyn.__version__
@@ -167,6 +172,14 @@ def write_results(heads, sections, profiles, total, have_exudyn, args) -> None:
         for elastic, text, wall in profiles:
             out += [f"### {elastic} ({wall:.2f} s with the profiler)", "", "```", text, "```", ""]
         out += [WHY, ""]
+    if loop:
+        out += ["## The Newton loop: where an iteration's time goes, and how many iterations", "",
+                "`python benchmarks/newton_loop.py` (steel, L = 1 m, 10 mm square, clamped, 10 load steps; medians of 3). "
+                "Per iteration: the whole loop, the element kernel's residual + tangent, factorization + solves "
+                "(banded LAPACK for these chains), and the rest (scatter into the pattern, condensation map, loads, "
+                "convergence tests). \"mixed\": the mixed-integration-point tangent (default); \"displacement\": the "
+                "plain tangent, as before issue 13 (then 9-13 iterations per step and about 12 ms per iteration at 8 "
+                "continuum elements, of which 0.8 ms kernel).", ""] + loop + [""]
     out += [FINDINGS]
     (HERE / "RESULTS.md").write_text("\n".join(out))
 

@@ -1,0 +1,129 @@
+"""Where the time of the static Newton loop goes (issue 13): the roll-up M = 2 pi EI / L and the elastica PL^2/EI = 3
+(10 load steps, steel, L = 1 m, 10 mm square, clamped) at 8 and 16 elements for each element/model, with the
+mixed-integration-point tangent (the default) and with the displacement tangent. Per Newton iteration: the whole
+loop, the element kernel's residual + tangent, the rest of the assembly (scatter, condensation, loads) and the
+factorization + solve. Medians of 3 runs; the machine may be loaded."""
+import math
+import sys
+import time
+
+import numpy as np
+
+import ancf_fem as af
+from ancf_fem import static
+
+MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+SEC = af.Rectangle(width=0.01, height=0.01)
+EI = MAT.E * SEC.Iy
+KINDS = (("continuum", "cubic"), ("structural", "cubic"), ("continuum", "cable"))
+
+
+def _case(case: str, elastic: str, element: str, n: int):
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), n, SEC, MAT, name="arm", element=element)
+    model = af.Model([beam], elastic=elastic)
+    model.clamp(beam, "start")
+    if case == "roll-up":
+        model.moment(beam, "end", (0, -2.0 * math.pi * EI, 0))
+    else:
+        model.force(beam, "end", (0, 0, -3.0 * EI))
+    return beam, model
+
+
+class _Clock:
+    """Wall time spent in the kernel (element residual + tangent) and in factorization + solves."""
+
+    def __init__(self, model):
+        self.kernel = self.linear = 0.0
+        self.evaluators = []
+        for d in model._disc.values():
+            ev = model._energy(d)
+            self.evaluators.append(ev)
+
+    def wrap(self, model):
+        clock = self
+        for d in model._disc.values():
+            ev = d.energy
+
+            def timed(qe, order, _ev=ev):
+                t = time.perf_counter()
+                out = _ev(qe, order)
+                clock.kernel += time.perf_counter() - t
+                return out
+            d.energy = _Timed(ev, timed)
+        solver = model.linear_solver()
+        factor = solver.factor
+
+        def timed_factor(data, jacobi=None):
+            t = time.perf_counter()
+            F = factor(data, jacobi)
+            clock.linear += time.perf_counter() - t
+            solve = F._solve
+
+            def timed_solve(b):
+                t0 = time.perf_counter()
+                x = solve(b)
+                clock.linear += time.perf_counter() - t0
+                return x
+            F._solve = timed_solve
+            return F
+        solver.factor = timed_factor
+
+
+class _Timed:
+    """An evaluator whose call is timed (the other methods pass through)."""
+
+    def __init__(self, ev, call):
+        self._ev, self._call = ev, call
+
+    def __call__(self, qe, order=2):
+        return self._call(qe, order)
+
+    def __getattr__(self, name):
+        return getattr(self._ev, name)
+
+
+def run(case, elastic, element, n, mixed):
+    rows = []
+    for _ in range(3):
+        beam, model = _case(case, elastic, element, n)
+        model.internal(model.reference_state(), 2)
+        clock = _Clock(model)
+        clock.wrap(model)
+        t = time.perf_counter()
+        res = af.solve_static(model, load_steps=10, settings=af.NewtonSettings(mixed=mixed))
+        wall = time.perf_counter() - t
+        its = res.iterations
+        rows.append((wall, its, res.mean_iterations, clock.kernel, clock.linear,
+                     float(np.linalg.norm(res.position(beam, "end") - ([0, 0, 0] if case == "roll-up" else 0)))))
+    wall, its, mean, kern, lin, tip = (float(np.median([r[k] for r in rows])) for k in range(6))
+    return wall, int(its), mean, kern, lin
+
+
+def table(sizes=(8, 16), out=None) -> list[str]:
+    """The profile table as markdown lines (printed to ``out`` as they come, when given)."""
+    lines = ["| case | element / model | elements | tangent | iterations per step | total iterations | solve [s] | "
+             "per iteration [ms] | kernel R+K [ms] | factor + solve [ms] | rest [ms] |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    if out:
+        print("\n".join(lines), file=out, flush=True)
+    for case in ("elastica", "roll-up"):
+        for elastic, element in KINDS:
+            for n in sizes:
+                for mixed in (True, False):
+                    wall, its, mean, kern, lin = run(case, elastic, element, n, mixed)
+                    per = 1e3 * wall / max(its, 1)
+                    k, f = 1e3 * kern / max(its, 1), 1e3 * lin / max(its, 1)
+                    name = "cable" if element == "cable" else f"3243 {elastic}"
+                    lines.append(f"| {case} | {name} | {n} | {'mixed' if mixed else 'displacement'} | {mean:.1f} | "
+                                 f"{its} | {wall:.3f} | {per:.2f} | {k:.2f} | {f:.2f} | {per - k - f:.2f} |")
+                    if out:
+                        print(lines[-1], file=out, flush=True)
+    return lines
+
+
+def main(sizes=(8, 16)):
+    table(sizes, sys.stdout)
+
+
+if __name__ == "__main__":
+    main(tuple(int(a) for a in sys.argv[1:]) or (8, 16))
