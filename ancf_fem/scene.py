@@ -363,9 +363,9 @@ class Scene:
     # ---- running ---------------------------------------------------------------------------
     def run(self, out=None, quiet: bool = False, verbose: bool = False, stream=None) -> "SceneRun":
         """Solve the scene and write result.json, VTK files and a PNG to ``out`` (default
-        ``output.directory``). Progress goes to ``stream`` (stdout) as one line per step (overwritten
-        in place on a terminal); ``verbose`` adds every Newton residual norm, ``quiet`` prints nothing.
-        On a terminal a progress bar (``progress.Bar``) goes to ``stream`` (stderr).
+        ``output.directory``). On a terminal a progress bar with rate and time estimate goes to ``stream``
+        (stderr); ``verbose`` prints a line per step and every Newton residual norm to ``stream`` (stdout),
+        ``quiet`` prints nothing.
         A solver failure still writes result.json (status "failed", with the history) and re-raises."""
         model = self.build_model()
         directory = Path(out) if out is not None else Path(self.output.directory)
@@ -549,14 +549,13 @@ def _beam_entries(model: Model, q: np.ndarray, units: str | None = None) -> dict
 
 # ---- progress ----------------------------------------------------------------------------------
 class Progress:
-    """A file-like sink for the solvers' step lines: one progress line overwritten in place on a
-    terminal, one line per step otherwise, nothing when quiet."""
+    """A file-like sink for the solvers' step lines (``verbose``), labelled by the analysis, nothing when quiet;
+    ``bar`` is where the solvers' progress bars go (``progress.Bar``: shown on a terminal only)."""
 
     def __init__(self, stream, quiet: bool = False, verbose: bool = False, label: str = "", bar=False) -> None:
         self.stream, self.quiet, self.verbose, self.label = stream, quiet, verbose, label
-        self.bar = bar  # the solvers' ``progress``: where their bar goes (shown on a terminal only)
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
-        self._buffer, self._width, self.lines = "", 0, 0
+        self.bar = bar
+        self._buffer, self.lines = "", 0
 
     @property
     def active(self) -> bool:
@@ -579,21 +578,13 @@ class Progress:
         self.lines += 1
         if self.quiet:
             return
-        text = f"[{self.label}] {line}" if self.label else line
-        if self.tty and not self.verbose:
-            self.stream.write("\r" + text.ljust(self._width))
-            self._width = len(text)
-        else:
-            self.stream.write(text + "\n")
+        self.stream.write((f"[{self.label}] {line}" if self.label else line) + "\n")
         self.stream.flush()
 
     def done(self) -> None:
         if self._buffer.strip():
             self.step(self._buffer.strip())
         self._buffer = ""
-        if self.tty and self._width and not self.quiet:
-            self.stream.write("\n")
-            self._width = 0
 
     def note(self, text: str) -> None:
         """A block of text (a table) on lines of its own."""
@@ -635,14 +626,15 @@ def _convergence(history: list[dict]) -> dict:
 
 
 def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
-                 note: str | None = None) -> dict[str, Path]:
+                 note: str | None = None, load_factor: float = 1.0) -> dict[str, Path]:
     out, files = scene.output, {}
     if out.vtk:
         for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element).items():
             files[k] = p
     if out.png:
         files["png"] = pictures.state_picture(model, q, directory / f"{out.stem}.png", title=title, note=note,
-                                              per_element=out.per_element, units=scene.units)
+                                              load_factor=load_factor, per_element=out.per_element,
+                                              units=scene.units)
     return files
 
 
@@ -697,7 +689,8 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
         last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
-        files = _state_files(s, m, res.state, d, s.title or "arc length", note=last)
+        files = _state_files(s, m, res.state, d, s.title or "arc length", note=last,
+                             load_factor=res.load_factors[-1] if res.load_factors else 1.0)
         return {**files, **_path_files(s, m, res, d, s.title or "arc length")}
 
     return _Outcome(res, res.state, data, res.history, write)

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 import ancf_fem as af
-from ancf_fem import output
+from ancf_fem import output, pictures
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/cantilever")
 mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
@@ -35,5 +35,7 @@ d = res.displacement(beam, "end")
 print(f"elastica     PL^2/EI = 3   u/L = {-d[0] / L:.5f} (0.25442)   w/L = {-d[2] / L:.5f} (0.60325)")
 
 files = output.write_state(model, res.state, out, "cantilever")
-png = output.picture(model, res.state, out / "cantilever.png", title="cantilever, PL^2/EI = 3")
-print("wrote", *(str(p) for p in files.values()), png)
+png = pictures.state_picture(model, res.state, out / "cantilever.png", title="cantilever, PL^2/EI = 3", units="SI")
+path = res.write_path(out, "cantilever_path")       # the load path for ParaView, time = load factor
+plot = pictures.load_path_plot(model, res.states, res.load_factors, out / "cantilever_load_path.png", units="SI")
+print("wrote", *(str(p) for p in files.values()), png, path, plot)

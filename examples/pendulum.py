@@ -17,7 +17,7 @@ model = af.Model([beam])
 model.pin(beam, "start")
 model.gravity((0, -g, 0))
 
-sim = af.solve_dynamic(model, t_end=1.0, dt=1e-3, integrator="energy-momentum", verbose=True)
+sim = af.solve_dynamic(model, t_end=1.0, dt=1e-3, integrator="energy-momentum", progress=True)
 
 mgL = rho * A * L * g * L
 tip = sim.position("pendulum", "end")

@@ -30,7 +30,7 @@ def hub(t: float):
 # the root's r, r_y, r_z follow the hub (a clamp to a moving frame); r_x stays free as in Model.clamp
 sim = af.solve_dynamic(model, t_end=30.0, dt=0.01, integrator="generalized-alpha", rho_inf=0.8,
                        prescribed=[af.DrivenNode("blade", "start", position=lambda t: hub(t)[0],
-                                                 rotation=lambda t: hub(t)[1])], verbose=True)
+                                                 rotation=lambda t: hub(t)[1])], progress=True)
 
 tip = sim.position("blade", "end")
 angles = np.array([hub_angle(t) for t in sim.time])
