@@ -242,7 +242,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         buffer.clear()
         store.append(packed, restart)
 
-    bar = Bar(progress, t_end, "dynamic", "s")
+    bar = Bar(progress, t_end, "dynamic", "sim s")
     bar.update_to(state.t)
     steps_this_call = 0
     complete = True

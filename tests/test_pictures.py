@@ -116,3 +116,14 @@ def test_a_bar_with_rate_and_estimate_on_a_terminal_and_nothing_elsewhere(monkey
     quiet = _Terminal()
     af.solve_static(model, load_steps=2, progress=False, stream=quiet)
     assert quiet.getvalue() == ""
+
+
+def test_dynamics_shows_its_bar_over_simulated_time_and_its_lines_under_verbose(monkeypatch):
+    monkeypatch.setattr(progress, "DELAY_S", 0.0)
+    model, _ = cantilever()
+    term = _Terminal()
+    af.solve_dynamic(model, t_end=0.003, dt=0.001, progress=term)
+    assert "dynamic:" in term.getvalue() and "/0.003 sim s [" in term.getvalue()
+    lines = io.StringIO()
+    af.solve_dynamic(model, t_end=0.003, dt=0.001, verbose=True, stream=lines)
+    assert lines.getvalue().count("  t = ") == 3 and "\r" not in lines.getvalue()   # one line per step
