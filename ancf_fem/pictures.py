@@ -82,20 +82,28 @@ def _model_size(points: np.ndarray) -> float:
     return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
 
 
+def _free_rank(T, idx: np.ndarray) -> int:
+    """How many independent motions the coordinates idx keep under the condensation q = base + T z."""
+    block = T[idx]
+    return 0 if block.nnz == 0 else int(np.linalg.matrix_rank(block.toarray()))
+
+
 def supports(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """The held nodes as (kind, position, beam tangent): "clamp" where r, r_y and r_z are fixed, "pin" where
-    only r is, read from the model's condensation (a fixed coordinate has no free column)."""
-    cond = model.condensation()
-    fixed = np.asarray(cond.T.getnnz(axis=1)) == 0
+    """The held nodes as (kind, position, beam tangent), read from the model's condensation: "pin" where r is
+    fixed, "clamp" where the section's turning is held too (r_y and r_z fixed; a cable: r_x kept to its length)."""
+    T = model.condensation().T.tocsr()
     out = []
     for b in model.beams:
         for node in range(b.nodes):
             d = model.dofs(b, node)
-            if not fixed[d["r"]].all():
+            if _free_rank(T, d["r"]) > 0:
                 continue
-            kind = "clamp" if fixed[d["r_y"]].all() and fixed[d["r_z"]].all() else "pin"
+            if "r_y" in d:
+                held = _free_rank(T, np.concatenate([d["r_y"], d["r_z"]])) == 0
+            else:
+                held = _free_rank(T, d["r_x"]) <= 1
             t = np.asarray(q)[d["r_x"]]
-            out.append((kind, np.asarray(q)[d["r"]].copy(), t / (np.linalg.norm(t) or 1.0)))
+            out.append(("clamp" if held else "pin", np.asarray(q)[d["r"]].copy(), t / (np.linalg.norm(t) or 1.0)))
     return out
 
 

@@ -13,10 +13,11 @@ from ancf_fem import pictures, progress
 from ancf_fem.output import write_path
 
 
-def cantilever(elements: int = 2, clamp: bool = True):
+def cantilever(elements: int = 2, clamp: bool = True, element: str | None = None):
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
-    beam = af.Beam.straight(start=(0, 0, 0), end=(1, 0, 0), elements=elements,
-                            section=af.Rectangle(width=0.02, height=0.01), material=mat, name="arm")
+    section = af.Circle(diameter=0.02) if element == "cable" else af.Rectangle(width=0.02, height=0.01)
+    beam = af.Beam.straight(start=(0, 0, 0), end=(1, 0, 0), elements=elements, section=section, material=mat,
+                            name="arm", element=element)
     model = af.Model([beam])
     (model.clamp if clamp else model.pin)(beam, "start")
     model.force(beam, "end", (0.0, 0.0, -10.0))
@@ -39,6 +40,9 @@ def test_supports_and_loads_are_read_off_the_model():
     assert np.allclose(loads[1][2], [0, 2.0, 0])
     pinned, _ = cantilever(clamp=False)
     assert [k for k, _, _ in pictures.supports(pinned, q)] == ["pin"]
+    for clamp, kind in ((True, "clamp"), (False, "pin")):     # a cable's clamp holds the direction of r_x
+        cable, _ = cantilever(clamp=clamp, element="cable")
+        assert [k for k, _, _ in pictures.supports(cable, cable.reference_state())] == [kind]
 
 
 def test_default_field_prefers_stresses_and_moments_then_displacement():
