@@ -16,6 +16,7 @@ import numpy as np
 
 from forms.structural import StructuralTerms
 
+from . import element_choice
 from .element import NODAL_VECTORS
 from .geometry import Beam
 from .material import Material
@@ -50,9 +51,11 @@ class BeamSpec:
     material: str
     nodes: list[float] | None = None
     order: int = 3                      # 3: the cubic 24-coordinate element; 5: the quintic family
+    element: str = "beam"               # 'beam' (of order), 'cable' or 'auto' (ancf_fem.element_choice)
     kind: ClassVar[str] = ""
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
+        """The Beam; ``element`` 'cable' builds it on the cable (the scene's choice, ``element_choice.choose``)."""
         raise NotImplementedError
 
     def geometry(self) -> dict:
@@ -71,9 +74,10 @@ class Straight(BeamSpec):
     y_axis: Vector | None = None
     kind: ClassVar[str] = "straight"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.straight(self.start, self.end, self.elements, section, material, self.name,
-                             y_axis=self.y_axis, nodes=self.nodes, order=self.order)
+                             y_axis=self.y_axis, nodes=self.nodes, order=self.order,
+                             element="cable" if element == "cable" else None)
 
 
 @dataclass(kw_only=True)
@@ -88,10 +92,10 @@ class Arc(BeamSpec):
     normal: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "arc"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.arc(self.center, self.radius, math.radians(self.start_angle_deg), math.radians(self.angle_deg),
                         self.elements, section, material, normal=self.normal, name=self.name, nodes=self.nodes,
-                        order=self.order)
+                        order="cable" if element == "cable" else self.order)
 
 
 @dataclass(kw_only=True)
@@ -105,9 +109,10 @@ class Helix(BeamSpec):
     axis: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "helix"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.helix(self.center, self.radius, self.pitch, self.turns, self.elements, section, material,
-                          axis=self.axis, name=self.name, nodes=self.nodes, order=self.order)
+                          axis=self.axis, name=self.name, nodes=self.nodes,
+                          order="cable" if element == "cable" else self.order)
 
 
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}
@@ -279,6 +284,7 @@ class Scene:
         sections = {n: _section_dict(s) for n, s in self.sections.items()}
         beams = [clean({"kind": b.kind, "name": b.name, "elements": b.elements, "section": b.section,
                         "material": b.material, "nodes": b.nodes, "order": None if b.order == 3 else b.order,
+                        "element": None if b.element == "beam" else b.element,
                         **b.geometry()}) for b in self.beams]
         supports = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.supports]
         loads = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.loads]
@@ -325,7 +331,8 @@ class Scene:
         beams = []
         for i, spec in enumerate(self.beams):
             try:
-                beams.append(spec.build(self.sections[spec.section], self.materials[spec.material]))
+                beams.append(spec.build(self.sections[spec.section], self.materials[spec.material],
+                                        element_choice.choose(self, i)[0]))
             except ValueError as exc:
                 raise SceneError(f"beams[{i}] ({spec.kind} {spec.name!r}): {exc}") from None
         by_name = {b.name: b for b in beams}
@@ -397,7 +404,7 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = _beam_entries(model, outcome.state, self.units)
+        data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome))
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -416,7 +423,11 @@ class Scene:
         if self.analysis.kind in ("static", "arclength", "buckling"):
             effects.pop("rotary_inertia")  # no mass in these analyses: the switch has nothing to act on
         from . import __version__
-        return {"title": self.title, "version": __version__, "element": ELEMENT_NAME,
+        # which member of the element family ran each beam, and why (element_choice)
+        elements = [{"beam": b.name, "element": b.family.label, "reason": element_choice.choose(self, i)[1]}
+                    for i, b in enumerate(model.beams)]
+        return {"title": self.title, "version": __version__, "element": element_choice.labels(model),
+                "elements": elements,
                 "analysis": {"kind": self.analysis.kind, "parameters": self.analysis.parameters()},
                 "n_coordinates": model.n, "n_free": int(model.condensation().free.size),
                 "elastic": model.elastic, "effects": effects, "scene": self.to_dict()}
@@ -536,14 +547,14 @@ def _connect(model: Model, s: Support, path: str) -> None:
         _fail(f"{path}.{key}", getattr(s, key), str(err))
 
 
-def _beam_entries(model: Model, q: np.ndarray, units: str | None = None) -> dict:
+def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_factor: float | None = None) -> dict:
     """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends, and
     (where the elastic model provides them) the section forces and peak fibre stresses along it."""
     from .resultants import json_entry
     return {b.name: {"elements": b.elements, "length": b.length,
                      "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
                      "start": model.position(q, b, "start"), "end": model.position(q, b, "end"),
-                     **(json_entry(model, q, b, units=units) or {})}
+                     **(json_entry(model, q, b, units=units, load_factor=load_factor) or {})}
             for b in model.beams}
 
 
@@ -665,15 +676,34 @@ def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress)
     title = scene.title or "static"
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
-        files = _state_files(s, m, res.state, d, title, note="load factor 1")
-        if s.output.png:
-            from .resultants import plot as plot_resultants
-            p = plot_resultants(m, res.state, d / f"{s.output.stem}_section_forces.png", title, s.units)
-            if p is not None:
-                files["section_forces_png"] = p
+        files = _section_forces_png(s, m, res.state, d, title, 1.0,
+                                    _state_files(s, m, res.state, d, title, note="load factor 1"))
         return {**files, **_path_files(s, m, res, d, title)}
 
     return _Outcome(res, res.state, data, res.history, write)
+
+
+def _section_forces_png(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
+                        load_factor: float, files: dict[str, Path]) -> dict[str, Path]:
+    """Add the PNG of the section forces against s (static analyses, ``output.png``)."""
+    if scene.output.png:
+        from .resultants import plot as plot_resultants
+        p = plot_resultants(model, q, directory / f"{scene.output.stem}_section_forces.png", title, scene.units,
+                            load_factor=load_factor)
+        if p is not None:
+            files["section_forces_png"] = p
+    return files
+
+
+def _equilibrium_factor(scene: Scene, outcome) -> float | None:
+    """The load factor at which the shown state is in equilibrium (None: no static equilibrium, as in
+    dynamics or a modal analysis about the unloaded reference)."""
+    factors = outcome.data.get("load_factors")
+    if factors:
+        return float(factors[-1])
+    if scene.analysis.kind in ("modal", "buckling") and scene.analysis.parameters().get("prestressed"):
+        return 1.0
+    return None
 
 
 def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
@@ -689,8 +719,10 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
         last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
-        files = _state_files(s, m, res.state, d, s.title or "arc length", note=last,
-                             load_factor=res.load_factors[-1] if res.load_factors else 1.0)
+        lam = res.load_factors[-1] if res.load_factors else 0.0
+        files = _section_forces_png(s, m, res.state, d, s.title or "arc length", lam,
+                                    _state_files(s, m, res.state, d, s.title or "arc length", note=last,
+                                                 load_factor=lam))
         return {**files, **_path_files(s, m, res, d, s.title or "arc length")}
 
     return _Outcome(res, res.state, data, res.history, write)
