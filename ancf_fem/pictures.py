@@ -238,7 +238,7 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
     pv = _pyvista()
     q_ref = model.reference_state() if q_ref is None else np.asarray(q_ref, dtype=float)
     tube = merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams])
-    ghost = merge_meshes([tube_mesh(sample(model, q_ref, b, per_element)) for b in model.beams])
+    ghost = merge_meshes([tube_mesh(sample(model, q_ref, b, per_element, resultants=False)) for b in model.beams])
     field = field or default_field(tube.point_data)
     if field not in tube.point_data:
         raise ValueError(f"field must be one of the tubes' point fields {sorted(tube.point_data)}, got {field!r}")
@@ -271,8 +271,6 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
         plotter.add_axes(color="black", line_width=3, viewport=(0.0, 0.0, 0.22, 0.3))
         _camera(plotter, points)
         _save(plotter, target)
-    except ValueError:
-        raise
     except Exception as exc:
         raise RuntimeError(f"pyvista could not render the picture {target} off-screen: {exc}") from exc
     finally:
@@ -294,7 +292,8 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
         raise ValueError("modes_picture needs at least one mode shape")
     rows = 1 if k <= 3 else 2
     cols = math.ceil(k / rows)
-    ghost = merge_meshes([tube_mesh(sample(model, q, b)) for b in model.beams])
+    # shapes scaled to a tenth of the model have no stresses worth showing: displacements only
+    ghost = merge_meshes([tube_mesh(sample(model, q, b, resultants=False)) for b in model.beams])
     size = _model_size(ghost.points)
     target = Path(path)
     plotter = None
@@ -304,7 +303,7 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
             r = np.concatenate([model.beam_state(S[:, i], b).reshape(b.nodes, -1)[:, :3] for b in model.beams])
             amp = float(np.max(np.linalg.norm(r, axis=1))) or 1.0
             qi = q + 0.1 * size / amp * S[:, i]
-            tube = merge_meshes([tube_mesh(sample(model, qi, b)) for b in model.beams])
+            tube = merge_meshes([tube_mesh(sample(model, qi, b, resultants=False)) for b in model.beams])
             plotter.subplot(i // cols, i % cols)
             plotter.add_mesh(pv.from_meshio(ghost), color=_GHOST, opacity=0.25)
             grid = pv.from_meshio(tube)
@@ -437,7 +436,8 @@ def animation_gif(model, states: Sequence[np.ndarray], times: Sequence[float], p
     if n == 0:
         return None
     pick = np.unique(np.linspace(0, n - 1, min(int(frames), n)).round().astype(int))
-    tubes = [merge_meshes([tube_mesh(sample(model, states[i], b, 4)) for b in model.beams]) for i in pick]
+    tubes = [merge_meshes([tube_mesh(sample(model, states[i], b, 4, resultants=False)) for b in model.beams])
+             for i in pick]
     u = [_magnitude(m.point_data["displacement"]) for m in tubes]
     hi = max(float(v.max()) for v in u) or 1.0
     points = np.concatenate([m.points for m in tubes])
