@@ -81,52 +81,58 @@ class CableEnergy:
         return np.ascontiguousarray(np.stack([d1, d2], axis=0).transpose(2, 3, 0, 1))   # (nel, m, 2, 4)
 
     def __call__(self, qe: np.ndarray, order: int = 2):
-        """Energy (nel,), dU/dqe (nel, 12) and d2U/dqe2 (nel, 12, 12) (``order`` 0, 1, 2: what is computed)."""
+        """Energy (nel,), dU/dqe (nel, 12) and d2U/dqe2 (nel, 12, 12) (``order`` 0, 1, 2: what is computed).
+        Arrays run point-major (p, e, ...), the layout the shared-row matrix products give and take."""
         nel, nq = qe.shape[0], self.nq
         Ql = qe.reshape(nel, 4, 3) * self.ls[:, :, None]
-        # X[e, p, k, c] = l^-(k+1) sum_s Shat[p, k, s] Ql[e, s, c]
-        X = (self.Shat @ Ql.transpose(1, 0, 2).reshape(4, nel * 3)).reshape(nq, 2, nel, 3).transpose(2, 0, 1, 3)
-        X = X * self.lk[:, None, :, None]
-        a, b = X[:, :, 0], X[:, :, 1]                                            # (nel, nq, 3)
-        A = np.einsum("epi,epi->ep", a, a)
-        Bb = np.einsum("epi,epi->ep", b, b)
-        C = np.einsum("epi,epi->ep", a, b)
+        # Xu[p, k, e, c] = sum_s Shat[p, k, s] Ql[e, s, c]: (a l, b l^2), the slopes on unit element length
+        Xu = (self.Shat @ Ql.transpose(1, 0, 2).reshape(4, nel * 3)).reshape(nq, 2, nel, 3)
+        il = self.lk.T                                                           # (2, nel): l^-1, l^-2
+        a, b = Xu[:, 0] * il[0][None, :, None], Xu[:, 1] * il[1][None, :, None]  # (nq, nel, 3)
+        A = np.einsum("pei,pei->pe", a, a)
+        Bb = np.einsum("pei,pei->pe", b, b)
+        C = np.einsum("pei,pei->pe", a, b)
         la = np.sqrt(A)
-        EA, EI, w = self.EA, self.EI, self.w
+        EA, EI, w = self.EA, self.EI, self.w.T                                  # w (nq, nel)
         cr = np.cross(a, b)
-        U = 0.5 * np.einsum("ep,ep->e", w, EA * (la - 1.0)**2 + EI * np.einsum("epi,epi->ep", cr, cr) / A**2)
+        U = 0.5 * np.einsum("pe,pe->e", w, EA * (la - 1.0)**2 + EI * np.einsum("pei,pei->pe", cr, cr) / A**2)
         if order < 1:
             return U, None, None
         iA = 1.0 / A
-        WA = w * (0.5 * EA * (1.0 - 1.0 / la) + 0.5 * EI * (-Bb * iA**2 + 2.0 * C**2 * iA**3))
-        WB = w * 0.5 * EI * iA
-        WC = -w * EI * C * iA**2
-        ga = 2.0 * WA[..., None] * a + WC[..., None] * b
-        gb = 2.0 * WB[..., None] * b + WC[..., None] * a
-        g = np.stack([ga * self.lk[:, None, 0, None], gb * self.lk[:, None, 1, None]], axis=2)   # (nel, nq, 2, 3)
-        R = (self.Shat.T @ g.transpose(1, 2, 0, 3).reshape(nq * 2, nel * 3)).reshape(4, nel, 3).transpose(1, 0, 2)
-        R = (R * self.ls[:, :, None]).reshape(nel, 12)
+        Wv = np.empty((nq, nel, 3))
+        Wv[..., 0] = w * (0.5 * EA * (1.0 - 1.0 / la) + 0.5 * EI * (-Bb * iA**2 + 2.0 * C**2 * iA**3))
+        Wv[..., 1] = w * 0.5 * EI * iA
+        Wv[..., 2] = -w * EI * C * iA**2
+        # rows of dI/dX on unit element length (folds l^-(k+1)): u_A = (2a, 0), u_B = (0, 2b), u_C = (b, a)
+        Us = np.zeros((nq, nel, 3, 2, 3))
+        Us[:, :, 0, 0] = 2.0 * a * il[0][None, :, None]
+        Us[:, :, 1, 1] = 2.0 * b * il[1][None, :, None]
+        Us[:, :, 2, 0] = b * il[0][None, :, None]
+        Us[:, :, 2, 1] = a * il[1][None, :, None]
+        Us = Us.reshape(nq, nel, 3, 6)
+        g = np.matmul(Wv[:, :, None, :], Us)[:, :, 0].reshape(nq, nel, 2, 3)    # dU/dXu per point
+        R = (self.Shat.T @ g.transpose(0, 2, 1, 3).reshape(nq * 2, nel * 3)).reshape(4, nel, 3)
+        R = (R.transpose(1, 0, 2) * self.ls[:, :, None]).reshape(nel, 12)
         if order < 2:
             return U, R, None
-        WAA = w * (0.25 * EA * iA / la + 0.5 * EI * (2.0 * Bb * iA**3 - 6.0 * C**2 * iA**4))
-        WAB = -w * 0.5 * EI * iA**2
-        WAC = w * 2.0 * EI * C * iA**3
-        WCC = -w * EI * iA**2
-        # H = sum_ij W_ij u_i u_j^T + identity blocks, u_A = (2a, 0), u_B = (0, 2b), u_C = (b, a)
-        H = np.empty((nel, nq, 2, 3, 2, 3))
-        aa = a[..., :, None] * a[..., None, :]
-        ab = a[..., :, None] * b[..., None, :]
-        bb = b[..., :, None] * b[..., None, :]
-        ba = np.swapaxes(ab, -1, -2)
-        s = lambda x: x[..., None, None]
-        I3 = np.eye(3)
-        H[:, :, 0, :, 0] = s(4.0 * WAA) * aa + s(2.0 * WAC) * (ab + ba) + s(WCC) * bb + s(2.0 * WA) * I3
-        H[:, :, 0, :, 1] = s(4.0 * WAB) * ab + s(2.0 * WAC) * aa + s(WCC) * ba + s(WC) * I3
-        H[:, :, 1, :, 0] = np.swapaxes(H[:, :, 0, :, 1], -1, -2)
-        H[:, :, 1, :, 1] = s(WCC) * aa + s(2.0 * WB) * I3
-        # fold l^-(k+1) l^-(l+1), then K[e, s, c, t, d] = l^(d_s + d_t) sum_(p,k,l) Z[(p,k,l), (s,t)] H[e, p, k, c, l, d]
-        H *= (self.lk[:, None, :, None, None, None] * self.lk[:, None, None, None, :, None])
-        Hm = H.transpose(1, 2, 4, 0, 3, 5).reshape(nq * 4, nel * 9)
+        Wm = np.empty((nq, nel, 3, 3))
+        Wm[..., 0, 0] = w * (0.25 * EA * iA / la + 0.5 * EI * (2.0 * Bb * iA**3 - 6.0 * C**2 * iA**4))
+        Wm[..., 0, 1] = Wm[..., 1, 0] = -w * 0.5 * EI * iA**2
+        Wm[..., 0, 2] = Wm[..., 2, 0] = w * 2.0 * EI * C * iA**3
+        Wm[..., 1, 1] = 0.0
+        Wm[..., 1, 2] = Wm[..., 2, 1] = 0.0
+        Wm[..., 2, 2] = -w * EI * iA**2
+        H = np.matmul(Us.transpose(0, 1, 3, 2), np.matmul(Wm, Us)).reshape(nq, nel, 2, 3, 2, 3)
+        # + sum_i W_i d2I_i: 2 W_A I (aa), 2 W_B I (bb), W_C I (ab, ba), on unit element length
+        l2 = il * il                                                             # l^-2, l^-4
+        d = np.arange(3)
+        H[:, :, 0, d, 0, d] += (2.0 * Wv[..., 0] * l2[0])[..., None]
+        H[:, :, 1, d, 1, d] += (2.0 * Wv[..., 1] * l2[1])[..., None]
+        wc = (Wv[..., 2] * il[0] * il[1])[..., None]
+        H[:, :, 0, d, 1, d] += wc
+        H[:, :, 1, d, 0, d] += wc
+        # K[e, s, c, t, d] = l^(d_s + d_t) sum_(p,k,l) Z[(p,k,l), (s,t)] H[p, e, k, c, l, d]
+        Hm = H.transpose(0, 2, 4, 1, 3, 5).reshape(nq * 4, nel * 9)
         K = (self.Z.T @ Hm).reshape(4, 4, nel, 3, 3) * self.lst.transpose(1, 2, 0)[:, :, :, None, None]
         return U, R, K.transpose(2, 0, 3, 1, 4).reshape(nel, 12, 12)
 

@@ -49,6 +49,17 @@ class _PointLoad:
     moment: bool = False
 
 
+def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp.csr_matrix:
+    """The cable's constant mass matrix rho A int S^T S dx in closed form: per element rho A (Hermite mass, 4 x 4)
+    x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
+    rho_a = beam.material.rho * beam.section.area if translational else 0.0
+    Me = np.stack([np.kron(rho_a * cable_forms.hermite_mass(l), np.eye(3)) for l in np.diff(beam.s_nodes)])
+    nd = element_dofs.shape[1]
+    rows = np.repeat(element_dofs, nd, axis=1).ravel()
+    cols = np.tile(element_dofs, (1, nd)).ravel()
+    return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(beam.ndofs, beam.ndofs))
+
+
 class Model:
     """Beams, elastic model, supports and loads. Coordinates of all beams are stacked beam after beam,
     each node-major r, r_x, r_y, r_z (see ``ancf_fem.element``).
@@ -318,8 +329,7 @@ class Model:
             for d in self._disc.values():
                 b = d.beam
                 if not b.family.has_section:       # the cable: centre-line inertia only (no rotary inertia)
-                    rho_a = b.material.rho * b.section.area if key[1] else 0.0
-                    blocks.append(asm(cable_forms.mass(rho_a), d.basis))
+                    blocks.append(_cable_mass(b, d.element_dofs - d.offset, key[1]))
                     continue
                 m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
                 blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))

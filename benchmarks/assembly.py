@@ -44,5 +44,76 @@ def main(sizes=(10, 100, 1000, 10000)):
             print(f"| {n} | {kind} | {setup:.2f} | {tk:.1f} | {ta:.1f} | {tr:.1f} | {tf} |", flush=True)
 
 
+# ---- the cable element (issue 13): kernel cost per element and its three timed targets ---------------------------
+def cable(sizes=(100, 1000, 10000), repeats: int = 7):
+    """The cable's residual + exact tangent per element (kernel, and assembled by the model), and the three timed
+    targets of issue 13, each the whole user-side cost (model built, supported, loaded, solved), as median and
+    spread (min-max) of ``repeats`` runs. Small dense LAPACK calls suffer badly from BLAS threads on a shared
+    2-core machine (measured: a 102 x 102 eigh 80 ms with threads, 0.9 ms without): run with
+    OPENBLAS_NUM_THREADS=1, as the single-threaded peers do."""
+    import os
+
+    mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+    sec = af.Rectangle(width=0.01, height=0.01)
+    EI = mat.E * sec.Iy
+    rng = np.random.default_rng(0)
+    print(f"cable element (OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
+    print("| elements | kernel R+K [us/el] | kernel R only [us/el] | assembled R+K [us/el] |")
+    print("| --- | --- | --- | --- |")
+    for n in sizes:
+        beam = af.Beam.straight((0, 0, 0), (1, 0, 0), n, sec, mat, element="cable")
+        model = af.Model([beam])
+        q = model.reference_state() + 1e-3 * rng.standard_normal(model.n)
+        model.internal(q, 2)
+        d = model._disc[beam.name]
+        ev, qe = model._energy(d), q[d.element_dofs]
+        reps = repeats if n <= 1000 else 3
+        tk = median_time(lambda: ev(qe, 2), reps) / n * 1e6
+        tr = median_time(lambda: ev(qe, 1), reps) / n * 1e6
+        ta = median_time(lambda: model.internal(q, 2), reps) / n * 1e6
+        print(f"| {n} | {tk:.2f} | {tr:.2f} | {ta:.2f} |", flush=True)
+
+    def clamped(n):
+        b = af.Beam.straight((0, 0, 0), (1, 0, 0), n, sec, mat, element="cable")
+        m = af.Model([b])
+        m.clamp(b, "start")
+        return b, m
+
+    def rollup():
+        b, m = clamped(16)
+        m.moment(b, "end", (0, 0, 2 * np.pi * EI))
+        return float(np.linalg.norm(af.solve_static(m, load_steps=1).position(b, "end")))
+
+    def elastica():
+        b, m = clamped(8)
+        m.force(b, "end", (0, 0, -3 * EI))
+        tip = af.solve_static(m, load_steps=1).position(b, "end")
+        return max(abs(tip[0] - (1 - 0.2544202)), abs(-tip[2] - 0.6032534))      # REFERENCE.md, alpha = 3
+
+    def frequencies():
+        b, m = clamped(16)
+        modes = af.solve_modes(m, k=8)
+        exact = np.array([1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349])**2 * np.sqrt(
+            EI / (mat.rho * sec.area))
+        return float(np.max(np.abs(modes.omega[modes.select("bending-y")[:4]] / exact - 1)))
+
+    print("| target | error | goal [s] | median [s] | min-max [s] |")
+    print("| --- | --- | --- | --- | --- |")
+    for name, fn, goal in (("roll-up M = 2 pi EI/L, 16 el., 1 load step: tip gap / L", rollup, 0.1),
+                           ("elastica PL^2/EI = 3, 8 el., 1 load step: max tip error / L", elastica, 0.05),
+                           ("cantilever f1-f4, 16 el.: max relative error", frequencies, 0.02)):
+        err = fn()
+        ts = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+        print(f"| {name} | {err:.2e} | {goal} | {np.median(ts):.4f} | {min(ts):.4f}-{max(ts):.4f} |", flush=True)
+
+
 if __name__ == "__main__":
-    main(tuple(int(a) for a in sys.argv[1:]) or (10, 100, 1000, 10000))
+    if sys.argv[1:2] == ["cable"]:
+        cable(tuple(int(a) for a in sys.argv[2:]) or (100, 1000, 10000))
+    else:
+        main(tuple(int(a) for a in sys.argv[1:]) or (10, 100, 1000, 10000))
+        cable()

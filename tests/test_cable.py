@@ -163,6 +163,10 @@ def test_constant_mass_matrix_is_the_hermite_closed_form():
     for e, l in enumerate(np.diff(b.s_nodes)):
         Mhat[2 * e:2 * e + 4, 2 * e:2 * e + 4] += rhoA * hermite_mass(l)
     np.testing.assert_allclose(M, np.kron(Mhat, np.eye(3)), rtol=0, atol=1e-13 * M.max())
+    # the closed form equals scikit-fem's assembly of the mass form with the model's Gauss rule
+    from forms.cable import mass as mass_form
+    Mf = skfem.asm(mass_form(rhoA), model._disc[b.name].basis).toarray()
+    np.testing.assert_allclose(Mf, M, rtol=0, atol=1e-14 * M.max())
     v = np.zeros((b.nodes, 2, 3))
     v[:, 0, 2] = 1.0                                            # rigid translation
     assert v.reshape(-1) @ M @ v.reshape(-1) == pytest.approx(rhoA * 1.0, rel=1e-14)
