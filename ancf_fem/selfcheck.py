@@ -39,11 +39,17 @@ def large_rotation(rng: np.random.Generator) -> np.ndarray:
     return Rotation.from_rotvec(rng.uniform(1.0, np.pi) * axis).as_matrix()
 
 
-def rigid_motion(q: np.ndarray, R: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Nodal coordinates (n,) moved rigidly: positions to R r + c, gradients r_x, r_y, r_z to R v."""
-    v = np.asarray(q, dtype=float).reshape(-1, 4, 3) @ R.T
+def rigid_motion(q: np.ndarray, R: np.ndarray, c: np.ndarray, nvec: int = 4) -> np.ndarray:
+    """Nodal coordinates (n,) moved rigidly: positions to R r + c, gradients (r_x, r_y, r_z, ...) to R v; ``nvec``
+    nodal vectors per node, the first a position (4: the paper's element; a model: ``model_rigid_motion``)."""
+    v = np.asarray(q, dtype=float).reshape(-1, nvec, 3) @ R.T
     v[:, 0, :] += c
     return v.reshape(-1)
+
+
+def model_rigid_motion(model: Model, q: np.ndarray, R: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``rigid_motion`` beam by beam, each with its element family's nodal vectors."""
+    return np.concatenate([rigid_motion(model.beam_state(q, b), R, c, b.family.nvec) for b in model.beams])
 
 
 def _stiffness_scales(model: Model) -> tuple[float, float]:
@@ -57,7 +63,7 @@ def check_rigid_motion(model: Model, rng: np.random.Generator) -> list[Check]:
     energy is reported as the equivalent strain sqrt(2 U / sum EA L), the force as max |dU/dq| / EA."""
     q0 = model.reference_state()
     size = max(b.length for b in model.beams)
-    q = rigid_motion(q0, large_rotation(rng), rng.normal(size=3) * size)
+    q = model_rigid_motion(model, q0, large_rotation(rng), rng.normal(size=3) * size)
     U, dU, _ = model.internal(q, 1)
     EA, EAL = _stiffness_scales(model)
     strain = float(np.sqrt(2.0 * abs(U) / EAL))
@@ -79,7 +85,8 @@ def _terms_off(model: Model) -> list[str]:
 def one_element(model: Model) -> Model:
     """A model of the first element of the model's first beam, free, with the model's energy settings."""
     b = model.beams[0]
-    element = Beam(f"{b.name}[0]", b.s_nodes[:2] - b.s_nodes[0], b.reference[:2], b.section, b.material)
+    element = Beam(f"{b.name}[0]", b.s_nodes[:2] - b.s_nodes[0], b.reference[:2], b.section, b.material,
+                   order=b.order, element=b.element)
     return Model([element], elastic=model.elastic, poisson_remedy=model.poisson_remedy,
                  shear_correction=model.shear_correction, axial_points=model.axial_points,
                  rotary_inertia=model.rotary_inertia, structural_terms=model.structural_terms,
@@ -88,17 +95,21 @@ def one_element(model: Model) -> Model:
 
 def check_element_eigenvalues(model: Model) -> Check:
     """The tangent of one free element at its reference state has exactly six zero eigenvalues, the
-    rigid-body motions (three translations, three infinitesimal rotations), and no others."""
+    rigid-body motions (three translations, three infinitesimal rotations), and no others; five on the cable,
+    whose straight reference does not move under a rotation about its own axis (r and r_x lie on it)."""
+    expected = 6 if model.beams[0].family.has_section else 5
+    name = f"one element: {expected} zero eigenvalues"
     off = _terms_off(model)
-    if off:
-        return Check("one element: 6 zero eigenvalues", float("nan"), 6, "skip",
+    if off and model.beams[0].family.has_section:
+        return Check(name, float("nan"), expected, "skip",
                      f"structural terms off ({', '.join(off)}) leave zero-energy modes of their own")
     m1 = one_element(model)
     K = m1.tangent_stiffness(m1.reference_state()).toarray()
     ev = np.sort(np.abs(np.linalg.eigvalsh(0.5 * (K + K.T))))
     zeros = int(np.sum(ev <= ZERO_EIGENVALUE * ev[-1]))
-    return Check("one element: 6 zero eigenvalues", zeros, 6, "pass" if zeros == 6 else "fail",
-                 f"|lambda_6| / lambda_max = {ev[5] / ev[-1]:.1e}, lambda_7 / lambda_max = {ev[6] / ev[-1]:.1e}")
+    return Check(name, zeros, expected, "pass" if zeros == expected else "fail",
+                 f"|lambda_{expected}| / lambda_max = {ev[expected - 1] / ev[-1]:.1e}, "
+                 f"lambda_{expected + 1} / lambda_max = {ev[expected] / ev[-1]:.1e}")
 
 
 def _roll(q: np.ndarray, angle: float) -> np.ndarray:
@@ -118,7 +129,7 @@ def check_roll_invariance(model: Model, rng: np.random.Generator) -> Check:
     b = model.beams[0]
     sec = b.section
     iso = abs(sec.Iy - sec.Iz) <= 1e-12 * max(sec.Iy, sec.Iz) and abs(getattr(sec, "Iyz", 0.0)) <= 1e-12 * sec.Iy
-    if b.order != 3 or not iso or (model.elastic == "continuum" and not isinstance(sec, Circle)):
+    if b.element != "cubic" or not iso or (model.elastic == "continuum" and not isinstance(sec, Circle)):
         return Check("roll of the section: energy", float("nan"), RIGID_LIMIT, "skip",
                      "needs an isotropic section (structural: EIy = EIz; continuum: a circle) on the cubic element")
     m1 = one_element(model)
@@ -142,16 +153,16 @@ def _random_deformed(model: Model, rng: np.random.Generator) -> np.ndarray:
     parts = []
     for b in model.beams:
         h = b.length / b.elements
-        scale = np.tile(np.repeat([0.01 * h, 0.03, 0.03, 0.03], 3), b.nodes)
+        scale = np.tile(np.repeat([0.01 * h] + [0.03] * (b.family.nvec - 1), 3), b.nodes)
         parts.append(scale * rng.normal(size=b.ndofs))
     size = max(b.length for b in model.beams)
-    q = rigid_motion(model.reference_state(), large_rotation(rng), rng.normal(size=3) * size)
+    q = model_rigid_motion(model, model.reference_state(), large_rotation(rng), rng.normal(size=3) * size)
     return q + np.concatenate(parts)
 
 
 def _coordinate_scale(model: Model) -> np.ndarray:
     """Typical size of each coordinate (element length for positions, 1 for gradients), for FD steps."""
-    return np.concatenate([np.tile(np.repeat([b.length / b.elements, 1.0, 1.0, 1.0], 3), b.nodes)
+    return np.concatenate([np.tile(np.repeat([b.length / b.elements] + [1.0] * (b.family.nvec - 1), 3), b.nodes)
                            for b in model.beams])
 
 

@@ -282,7 +282,7 @@ def test_euler_buckling_of_a_cable_column():
     b, model = _clamped(8)
     model.force(b, "end", (-1.0, 0, 0))
     bk = af.solve_buckling(model, k=2)
-    np.testing.assert_allclose(bk.load_factors, np.pi**2 * EI / 4, rtol=1e-5)   # two equal planes (isotropic)
+    np.testing.assert_allclose(bk.load_factors, np.pi**2 * EI / 4, rtol=1e-5)   # both planes; measured 2.1e-6
 
 
 @pytest.mark.parametrize("integrator", ["newmark", "generalized-alpha", "energy-momentum"])
@@ -376,3 +376,14 @@ def test_auto_keeps_the_beam_where_the_continuum_energy_or_shear_is_asked_for():
     assert name == "cubic" and "shear" in why
     with pytest.raises(af.SceneError, match="element"):
         af.Scene.from_dict(_scene(element="wire"))
+
+
+def test_self_checks_know_the_cable_and_the_quintic_element():
+    from ancf_fem import selfcheck
+    for element, zeros in (("cable", 5), ("quintic", 6)):
+        b = af.Beam.straight((0, 0, 0), (1.0, 0.2, 0.1), 3, SEC, MAT, element=element)
+        model = af.Model(b)
+        model.moment(b, "end", (0, 0, 10.0))
+        checks = {c.name: c for c in selfcheck.run_checks(model)}
+        assert all(c.status in ("pass", "skip") for c in checks.values()), checks
+        assert checks[f"one element: {zeros} zero eigenvalues"].value == zeros
