@@ -3,8 +3,8 @@ scikit-fem forms: its elastic energy with residual and tangent, mass, gravity an
 force of a point moment. The readable definition; ``ancf_fem.cable`` is the vectorized hot path, tested equal.
 
 Strain measures, with a = r_x = dr/dx and b = r_xx on the straight reference (x the reference arc length, so that
-|r_x| = 1 there) -- the elastic-line measures of Gerstmayr & Shabana, written as those of an extensible Kirchhoff rod (axial
-stretch and the bending part of the rod's curvature; Simo 1985 without shear and torsion):
+|r_x| = 1 there) -- the elastic-line measures of Gerstmayr & Shabana, written as those of an extensible
+Kirchhoff rod (axial stretch and the bending part of the rod's curvature; Simo 1985 without shear and torsion):
 
     axial strain  eps   = |a| - 1                                   (Biot/engineering strain, conjugate N = EA eps)
     curvature     kappa = a x b / |a|^2 = t x dt/dx,  t = a / |a|   (eq. K)
