@@ -471,11 +471,15 @@ class Scene:
             return None  # a torque or an out-of-plane moment
         model = model or self.build_model()
         beam = model.beams[0]
-        q0 = beam.reference_state()
-        y_axis, z_axis = q0[6:9], q0[9:12]
+        fam = beam.family
         mat, sec = beam.material, beam.section
+        # the section axes of the root node, where the element family has them (the cable: isotropic, none)
+        y_axis, z_axis = ((beam.reference[0, 3 * fam.index(v):3 * fam.index(v) + 3] for v in ("r_y", "r_z"))
+                          if fam.has_section else (np.zeros(3), np.zeros(3)))
         # bending about e3 must be about a principal axis of the section: (I about y) = int z^2 dA = Iy
-        if abs(abs(e3 @ y_axis) - 1.0) < 1e-9 and sec.Iyz == 0.0:
+        if not fam.has_section:
+            EI = mat.E * sec.Iy
+        elif abs(abs(e3 @ y_axis) - 1.0) < 1e-9 and sec.Iyz == 0.0:
             EI = mat.E * sec.Iy
         elif abs(abs(e3 @ z_axis) - 1.0) < 1e-9 and sec.Iyz == 0.0:
             EI = mat.E * sec.Iz

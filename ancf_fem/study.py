@@ -45,7 +45,7 @@ from .scene import Effects, Scene
 REFINEMENTS = ("elements", "quadrature", "dt")
 CATEGORIES = ("elastic", "element")
 VARIABLES = REFINEMENTS + CATEGORIES
-#: element values: ours, the cable this library does not have, and the Exudyn peers
+#: element values: ours (the beam element), our cable (r, r_x) and the Exudyn peers
 OURS, CABLE = "beam", "cable"
 PEERS = ("exudyn-cable", "exudyn-beam")
 ELEMENTS = (OURS, CABLE) + PEERS
@@ -281,6 +281,9 @@ def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float 
                         note = "no element count with equal coordinates: the nearest"
                     for b in d["beams"]:
                         b["elements"] = m
+                if element == CABLE:                  # our cable: the same scene, every beam on the r, r_x element
+                    for b in d["beams"]:
+                        b["element"] = "cable"
                 per_node = {OURS: 12, CABLE: 6, "exudyn-cable": 6, "exudyn-beam": 9}[element]
                 coords = sum(per_node * (int(b["elements"]) + 1) for b in d["beams"])
                 cases.append(Case(len(cases), series, r.name, value, element, elastic or "", d, axial, int(repeats),
@@ -299,10 +302,6 @@ def run_case(case: Case) -> dict:
            "coordinates": case.coordinates}
     kind = case.scene.get("analysis", {}).get("kind", "static")
     row["kind"] = kind
-    if case.element == CABLE:
-        row.update(status="not available", note="ancf_fem has no cable element yet (the 12-coordinate r, r_x ANCF "
-                   "cable); Exudyn's runs as element exudyn-cable (--peers exudyn)")
-        return row
     try:
         if case.element in PEERS:
             row.update(_run_peer(case, kind))
@@ -417,7 +416,7 @@ def closed_form(d: dict, element: str = OURS) -> Reference | None:
         F = sum((np.asarray(ld.vector) for ld in scene.loads if ld.kind == "force"), np.zeros(3))
         P = float(np.linalg.norm(F))
         EI = P * L ** 2 / alpha
-        shear = element != "exudyn-cable" and scene.effects.shear is not False
+        shear = element not in ("exudyn-cable", CABLE) and scene.effects.shear is not False
         delta = P * L ** 3 / (3.0 * EI) + (P * L / (sec.shear_factor(mat.nu) * mat.G * sec.area) if shear else 0.0)
         src = "closed form PL^3/3EI + PL/(k_s G A)" if shear else "closed form PL^3/3EI (no shear in this element)"
         # the small-deflection closed form is the deflection along the force: the axial shortening (order delta^2/L)

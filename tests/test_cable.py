@@ -387,3 +387,17 @@ def test_self_checks_know_the_cable_and_the_quintic_element():
         checks = {c.name: c for c in selfcheck.run_checks(model)}
         assert all(c.status in ("pass", "skip") for c in checks.values()), checks
         assert checks[f"one element: {zeros} zero eigenvalues"].value == zeros
+
+
+def test_elastica_reference_reads_the_section_axes_from_the_element_family():
+    """The elastica reference of a static scene takes EI about the bending axis from the root's section vectors,
+    wherever the family keeps them (quintic: after r_xx), and the cable's one isotropic EI."""
+    refs = []
+    for element, order in (("beam", None), ("beam", 5), ("cable", None)):
+        d = _scene(element, order, effects={"elastic": "continuum"})
+        d["loads"] = [{"kind": "force", "beam": "b", "at": "end", "vector": [0.0, 0.0, -3.0 * EI]}]
+        refs.append(af.Scene.from_dict(d).elastica_reference())
+    assert all(r is not None for r in refs)
+    for r in refs:
+        assert r["alpha"] == pytest.approx(3.0, rel=1e-12)
+        np.testing.assert_allclose(r["tip"], refs[0]["tip"], rtol=1e-12)

@@ -144,10 +144,12 @@ def test_study_refuses_two_refinements_and_dt_on_a_static_scene():
         study.family(cantilever(), ["dt=0.1,0.05"])
 
 
-def test_cable_rows_say_not_available():
+def test_cable_rows_run_our_cable_against_the_closed_form_without_shear():
     res = study.run_study(cantilever(), ["elements=2", "element=beam,cable"], repeats=1, jobs=1)
     cable = res.table("cable (continuum)")
-    assert cable and all(r["status"] == "not available" and "no cable element" in r["note"] for r in cable)
+    assert cable and all(r["status"] == "ok" and r["coordinates"] == 18 for r in cable)
+    assert "PL^3/3EI (no shear" in cable[0]["reference_source"]
+    assert cable[0]["error"] < 1e-6          # cubic Hermite is exact for the small-load cantilever (measured 2e-9)
     assert res.table("ours continuum")[0]["status"] == "ok"
 
 
