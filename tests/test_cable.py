@@ -401,3 +401,32 @@ def test_elastica_reference_reads_the_section_axes_from_the_element_family():
     for r in refs:
         assert r["alpha"] == pytest.approx(3.0, rel=1e-12)
         np.testing.assert_allclose(r["tip"], refs[0]["tip"], rtol=1e-12)
+
+
+def test_two_connected_cables_act_as_one():
+    a = af.Beam.straight((0, 0, 0), (0.5, 0, 0), 1, SEC, MAT, name="a", element="cable")
+    b = af.Beam.straight((0.5, 0, 0), (1.0, 0, 0), 1, SEC, MAT, name="b", element="cable")
+    model = af.Model([a, b])
+    model.clamp(a, "start")
+    model.connect(a, "end", b, "start")                       # r and r_x: the cable's two nodal vectors
+    P = 1e-5 * EI
+    model.force(b, "end", (0, 0, -P))
+    res = af.solve_static(model, load_steps=1)
+    assert -res.position(b, "end")[2] == pytest.approx(P / (3 * EI), rel=1e-9)
+    with pytest.raises(ValueError, match="only r and r_x"):
+        model.connect(a, "end", b, "start", ("r", "r_y"))
+
+
+def test_explicit_dynamics_and_arc_length_run_on_the_cable():
+    b, model = _clamped(4)
+    dt = af.critical_time_step(model)
+    phi = af.solve_modes(model, k=1).shapes[:, 0]
+    run = af.solve_dynamic(model, t_end=200 * 0.5 * dt, dt=0.5 * dt, integrator="explicit",
+                           q0=model.reference_state() + 1e-4 * phi / np.abs(phi).max())
+    assert run.steps == 200 and np.ptp(run.energy["total"]) < 1e-5 * run.energy["total"].max()   # measured 1.4e-6
+    b, model = _clamped(4)
+    model.force(b, "end", (0, 0, -3.0 * EI))
+    arc = af.solve_arclength(model, arc_length=0.05, max_steps=100)
+    np.testing.assert_allclose(arc.position(b, "end"), af.solve_static(model, load_steps=1).position(b, "end"),
+                               atol=1e-9)
+    assert arc.load_factors[-1] == pytest.approx(1.0)
