@@ -93,7 +93,10 @@ def supports(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
             d = model.dofs(b, node)
             if not fixed[d["r"]].all():
                 continue
-            kind = "clamp" if fixed[d["r_y"]].all() and fixed[d["r_z"]].all() else "pin"
+            if "r_y" in d:
+                kind = "clamp" if fixed[d["r_y"]].all() and fixed[d["r_z"]].all() else "pin"
+            else:      # the cable: a clamp holds r_x's direction (fewer than 3 free directions left to it)
+                kind = "clamp" if np.linalg.matrix_rank(cond.T[d["r_x"]].toarray()) < 3 else "pin"
             t = np.asarray(q)[d["r_x"]]
             out.append((kind, np.asarray(q)[d["r"]].copy(), t / (np.linalg.norm(t) or 1.0)))
     return out
