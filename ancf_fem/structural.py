@@ -156,7 +156,13 @@ class StructuralEnergy:
         self.blocks = [name for name, _ in blocks]
         self.omega = np.concatenate([w for _, w in blocks], axis=1)          # (nel, nε)
         self.q0e = np.asarray(q0_beam, dtype=float)[basis.element_dofs.T]
-        self.eps0 = self._strains(self.q0e, 0)["eps"]
+        self.green = self.terms.axial_strain == "green"
+        self.u0 = 1.0
+        ref = self._strains(self.q0e, 0)
+        if self.green and "u" in ref:
+            self.u0 = ref["u"]                                              # Γ1,0² at the Gauss points
+            ref = self._strains(self.q0e, 0)
+        self.eps0 = ref["eps"]
 
     # ---- strains --------------------------------------------------------------------------
     def _strains(self, qe: np.ndarray, order: int, Ag=None, xg=None) -> dict:
@@ -193,17 +199,22 @@ class StructuralEnergy:
         for name in self.blocks:
             if name == "axial":
                 u = mg[..., 3] - (g2h**2 + g3h**2 if self.timoshenko else 0.0)
-                if np.any(u <= 0.0):
-                    raise ValueError("structural model: the assumed shear exceeds the slope length "
-                                     "(|r_x|^2 <= gamma_2^2 + gamma_3^2): a section is sheared by 90 degrees")
+                # u <= 0: a section sheared by 90 degrees or more against the slope, reachable only through
+                # a failed iterate: its energy is not defined, so it comes out NaN (solvers reject the step)
+                u = np.where(u > 0.0, u, np.nan)
                 # the sign of Γ1 (an element turned inside out, reachable only through u = 0) from the
                 # nodal Γ1; piecewise constant, so it does not enter the derivatives
-                ax = np.where(lin(xg, mn[:, 0, 0], mn[:, 1, 0]) < 0.0, -1.0, 1.0) * np.sqrt(u)
-                out.update(ax=ax, g2h=g2h, g3h=g3h)
+                if self.green:
+                    ax = 0.5 * u / self.u0                   # d eps / du = 1 / (2 u0), d2 eps / du2 = 0
+                    du_coef = 0.5 / self.u0
+                else:
+                    ax = np.where(lin(xg, mn[:, 0, 0], mn[:, 1, 0]) < 0.0, -1.0, 1.0) * np.sqrt(u)
+                    du_coef = 0.5 / ax
+                out.update(ax=ax, u=u, du_coef=du_coef, g2h=g2h, g3h=g3h)
                 eps.append(ax)
                 if order >= 1:
                     du = Gg[:, :, 3] - ((2 * g2h[..., None] * dg2h + 2 * g3h[..., None] * dg3h) if self.timoshenko else 0.0)
-                    grads.append(du / (2.0 * ax[..., None]))
+                    grads.append(du * du_coef[..., None])
             elif name == "torsion":
                 eps.append(mg[..., 0])
                 if order >= 1:
@@ -253,11 +264,13 @@ class StructuralEnergy:
         parts = np.split(sigma, np.cumsum(S["sizes"])[:-1], axis=1)
         for name, s in zip(self.blocks, parts):
             if name == "axial":
-                ax = S["ax"]
-                cg[..., 3] += s / (2.0 * ax)
-                r = -s / ax
-                rows.append(S["V"][:, :nq])          # the axial strain's own gradient comes first
-                coefs.append(r)
+                # eps = f(u), u = xx - g2h² - g3h²: σ ∇²eps = σ f' ∇²u + σ f'' ∇u ∇uᵀ
+                a = s * S["du_coef"]
+                cg[..., 3] += a
+                if not self.green:                   # f = √u: σ f'' ∇u ∇uᵀ = -(σ / eps) ∇eps ∇epsᵀ
+                    rows.append(S["V"][:, :nq])      # the axial strain's own gradient comes first
+                    coefs.append(-s / S["ax"])
+                r = -2.0 * a
                 if self.timoshenko:
                     for node, gh, dgh in ((1, S["g2h"], S["dg2h"]), (2, S["g3h"], S["dg3h"])):
                         c = r * gh
@@ -324,7 +337,7 @@ class StructuralEnergy:
     def section_forces(self, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
         """Section forces F (nel, m, 6) = (N, Q2, Q3, T, M2, M3) at local points xi (m,) in [0, 1], in the
         polar section frame, and that frame A (nel, m, 3, 3) with columns (e_x, e_y, e_z) in global axes.
-        N = EA δΓ1, Q = GA δγ_h (the interpolated nodal shear; in the Euler-Bernoulli variant the tie
+        N = EA δΓ1 (EA times the Green strain with StructuralTerms(axial_strain="green")), Q = GA δγ_h (the interpolated nodal shear; in the Euler-Bernoulli variant the tie
         that keeps the section on the tangent, not an equilibrium shear), T = GJ δK1, M2 = EIy δK2,
         M3 = EIz δK3: the derivatives of the energy density with respect to its strain measures."""
         xi = np.atleast_1d(np.asarray(xi, dtype=float))
@@ -334,6 +347,10 @@ class StructuralEnergy:
         Ax = _operators_at(self.basis, xi)
         st = self.stiffness
         out = [self._strains_at(q, Ax, xi) for q in (qe, self.q0e)]
+        if self.green:                       # Green axial strain ½ (u - u0) / u0 instead of the stretch
+            for o in out:
+                o["ax"] = 0.5 * o["u"] / out[1]["u"]
+        out[0].pop("u"), out[1].pop("u")
         d = {k: out[0][k] - out[1][k] for k in out[0] if k != "frame"}
         per = lambda v: np.broadcast_to(np.asarray(v, dtype=float), (self.nel,))[:, None]   # noqa: E731
         F = np.stack([per(st.EA) * d["ax"], per(st.GAy) * d["g2"], per(st.GAz) * d["g3"], per(st.GJ) * d["K1"],
@@ -349,16 +366,16 @@ class StructuralEnergy:
         mn = nodal_measures(Xn, 0).values.reshape(nel, 2, 6)
         g2 = (1.0 - xi)[None, :] * mn[:, 0, 1][:, None] + xi[None, :] * mn[:, 1, 1][:, None]
         g3 = (1.0 - xi)[None, :] * mn[:, 0, 2][:, None] + xi[None, :] * mn[:, 1, 2][:, None]
-        DF = self.DF[:, None]
         g1 = (1.0 - xi)[None, :] * mn[:, 0, 0][:, None] + xi[None, :] * mn[:, 1, 0][:, None]
-        sign = np.where(g1 < 0.0, -1.0, 1.0)
+        DF = self.DF[:, None]
+        u = mg[..., 3] - ((g2**2 + g3**2) if self.timoshenko else 0.0)
         if self.timoshenko:
-            ax = sign * np.sqrt(mg[..., 3] - g2**2 - g3**2)
             K2 = mg[..., 1] + (mn[:, 1, 2] - mn[:, 0, 2])[:, None] / DF
             K3 = mg[..., 2] - (mn[:, 1, 1] - mn[:, 0, 1])[:, None] / DF
         else:
-            ax, K2, K3 = sign * np.sqrt(mg[..., 3]), mg[..., 1], mg[..., 2]
-        return {"ax": ax, "g2": g2, "g3": g3, "K1": mg[..., 0], "K2": K2, "K3": K3,
+            K2, K3 = mg[..., 1], mg[..., 2]
+        ax = np.where(g1 < 0.0, -1.0, 1.0) * np.sqrt(u)
+        return {"ax": ax, "u": u, "g2": g2, "g3": g3, "K1": mg[..., 0], "K2": K2, "K3": K3,
                 "frame": section_frame(X[:, :, 1], X[:, :, 2])}
 
 

@@ -76,6 +76,14 @@ class StructuralTerms:
     bending: bool = True    # EIy K2² + EIz K3²
     torsion: bool = True    # GJ K1²
     section: bool = True    # section deformation (h ≈ 0)
+    #: the axial strain measure (a material law, docs/elastic_models.md): "stretch" (eq. 27: Γ1 - Γ1,0, the
+    #: Biot strain of the centre line) or "green" (½ (Γ1² - Γ1,0²) / Γ1,0², the Green-Lagrange strain of the
+    #: continuum model's St. Venant-Kirchhoff law); they differ at second order in the strain
+    axial_strain: str = "stretch"
+
+    def __post_init__(self) -> None:
+        if self.axial_strain not in ("stretch", "green"):
+            raise ValueError(f"axial_strain must be 'stretch' or 'green', got {self.axial_strain!r}")
 
 
 # ---- rotation invariants of a point's vectors and their derivatives ------------------------------
@@ -140,11 +148,12 @@ def invariant_curvature(X: Array, spec, w: Array) -> Array:
 
 class PointMeasures(NamedTuple):
     """Measures at n points: values (n, nm); for order >= 1 their derivatives dI (n, nm, nI) with
-    respect to the invariants and the invariants' Jacobian J (n, nI, nv, 3); for order 2 hI (n, nm, nI, nI)."""
+    respect to the invariants and the invariants' Jacobian J (n, nI, nv, 3); for order 2 the jets
+    (their Hessians over the invariants each jet depends on)."""
 
     values: Array
     dI: Array | None
-    hI: Array | None
+    jets: list | None
     J: Array | None
     X: Array
     spec: tuple
@@ -158,7 +167,11 @@ class PointMeasures(NamedTuple):
         """Σ_m c_m ∂²m/∂X² (n, nv, 3, nv, 3) for weights c (n, nm)."""
         n, nI, nv, _ = self.J.shape
         Jf = self.J.reshape(n, nI, nv * 3)
-        M = np.einsum("nm,nmij->nij", c, self.hI)
+        M = np.zeros((n, nI, nI))
+        for k, jet in enumerate(self.jets):
+            if jet.h is not None:
+                p = np.array(jet.idx, dtype=int)
+                M[:, p[:, None], p[None, :]] += c[:, k, None, None] * jet.h
         H = np.matmul(Jf.transpose(0, 2, 1), np.matmul(M, Jf)).reshape(n, nv, 3, nv, 3)
         return H + invariant_curvature(self.X, self.spec, np.einsum("nm,nmi->ni", c, self.dI))
 
@@ -174,9 +187,13 @@ def _pack(X, spec, measures_of, order) -> PointMeasures:
     jets = measures_of(Jet.seeds(vals, order) if order >= 1 else [Jet(v, order=0) for v in vals.T])
     nI = len(spec)
     values = np.stack([m.v for m in jets], axis=1)
-    dI = np.stack([m.gradient(nI) for m in jets], axis=1) if order >= 1 else None
-    hI = np.stack([m.hessian(nI) for m in jets], axis=1) if order >= 2 else None
-    return PointMeasures(values, dI, hI, J, X, spec)
+    dI = None
+    if order >= 1:
+        dI = np.zeros((vals.shape[0], len(jets), nI))
+        for k, m in enumerate(jets):
+            if m.g is not None:
+                dI[:, k, list(m.idx)] = m.g
+    return PointMeasures(values, dI, jets if order >= 2 else None, J, X, spec)
 
 
 def _interior(inv):
@@ -212,6 +229,10 @@ def _check_section(X: Array) -> None:
 def interior_measures(X: Array, order: int = 2) -> PointMeasures:
     """(K1, K2cl, K3cl, r_x·r_x) at points X (n, 6, 3) = (r_x, r_y, r_z, r_yx, r_zx, r_xx)."""
     _check_section(X)
+    xx = np.einsum("ni,ni->n", X[:, 0], X[:, 0])
+    bad = np.flatnonzero(~(xx > 1e-24 * (np.einsum("ni,ni->n", X[:, 1], X[:, 1]) + 1e-300)))
+    if bad.size:
+        raise ValueError(f"degenerate centre line at point {bad[0]}: the slope r_x = {X[bad[0], 0].tolist()} is zero")
     return _pack(X, INTERIOR, _interior, order)
 
 
