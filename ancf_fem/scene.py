@@ -16,11 +16,13 @@ import numpy as np
 
 from forms.structural import StructuralTerms
 
+from . import element_choice
 from .element import NODAL_VECTORS
 from .geometry import Beam
 from .material import Material
 from .model import Model
-from .output import picture, write_json, write_series, write_state
+from . import pictures
+from .output import write_json, write_path, write_series, write_state
 from .reference import elastica_tip
 from .scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
                            STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis)
@@ -49,9 +51,11 @@ class BeamSpec:
     material: str
     nodes: list[float] | None = None
     order: int = 3                      # 3: the cubic 24-coordinate element; 5: the quintic family
+    element: str = "beam"               # 'beam' (of order), 'cable' or 'auto' (ancf_fem.element_choice)
     kind: ClassVar[str] = ""
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
+        """The Beam; ``element`` 'cable' builds it on the cable (the scene's choice, ``element_choice.choose``)."""
         raise NotImplementedError
 
     def geometry(self) -> dict:
@@ -70,9 +74,10 @@ class Straight(BeamSpec):
     y_axis: Vector | None = None
     kind: ClassVar[str] = "straight"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.straight(self.start, self.end, self.elements, section, material, self.name,
-                             y_axis=self.y_axis, nodes=self.nodes, order=self.order)
+                             y_axis=self.y_axis, nodes=self.nodes, order=self.order,
+                             element="cable" if element == "cable" else None)
 
 
 @dataclass(kw_only=True)
@@ -87,10 +92,10 @@ class Arc(BeamSpec):
     normal: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "arc"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.arc(self.center, self.radius, math.radians(self.start_angle_deg), math.radians(self.angle_deg),
                         self.elements, section, material, normal=self.normal, name=self.name, nodes=self.nodes,
-                        order=self.order)
+                        order="cable" if element == "cable" else self.order)
 
 
 @dataclass(kw_only=True)
@@ -104,9 +109,10 @@ class Helix(BeamSpec):
     axis: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "helix"
 
-    def build(self, section, material: Material) -> Beam:
+    def build(self, section, material: Material, element: str | None = None) -> Beam:
         return Beam.helix(self.center, self.radius, self.pitch, self.turns, self.elements, section, material,
-                          axis=self.axis, name=self.name, nodes=self.nodes, order=self.order)
+                          axis=self.axis, name=self.name, nodes=self.nodes,
+                          order="cable" if element == "cable" else self.order)
 
 
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}
@@ -278,6 +284,7 @@ class Scene:
         sections = {n: _section_dict(s) for n, s in self.sections.items()}
         beams = [clean({"kind": b.kind, "name": b.name, "elements": b.elements, "section": b.section,
                         "material": b.material, "nodes": b.nodes, "order": None if b.order == 3 else b.order,
+                        "element": None if b.element == "beam" else b.element,
                         **b.geometry()}) for b in self.beams]
         supports = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.supports]
         loads = [clean({f.name: getattr(s, f.name) for f in fields(s)}) for s in self.loads]
@@ -324,7 +331,8 @@ class Scene:
         beams = []
         for i, spec in enumerate(self.beams):
             try:
-                beams.append(spec.build(self.sections[spec.section], self.materials[spec.material]))
+                beams.append(spec.build(self.sections[spec.section], self.materials[spec.material],
+                                        element_choice.choose(self, i)[0]))
             except ValueError as exc:
                 raise SceneError(f"beams[{i}] ({spec.kind} {spec.name!r}): {exc}") from None
         by_name = {b.name: b for b in beams}
@@ -364,11 +372,13 @@ class Scene:
         """Solve the scene and write result.json, VTK files and a PNG to ``out`` (default
         ``output.directory``). Progress goes to ``stream`` (stdout) as one line per step (overwritten
         in place on a terminal); ``verbose`` adds every Newton residual norm, ``quiet`` prints nothing.
+        On a terminal a progress bar (``progress.Bar``) goes to ``stream`` (stderr).
         A solver failure still writes result.json (status "failed", with the history) and re-raises."""
         model = self.build_model()
         directory = Path(out) if out is not None else Path(self.output.directory)
+        bar = False if quiet else (stream if stream is not None else sys.stderr)
         progress = Progress(stream if stream is not None else sys.stdout, quiet=quiet, verbose=verbose,
-                            label=self.analysis.kind)
+                            label=self.analysis.kind, bar=bar)
         params = self.analysis.parameters()
         t0 = time.perf_counter()
         data = self._header(model)
@@ -394,7 +404,7 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = _beam_entries(model, outcome.state, self.units)
+        data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome))
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -413,7 +423,11 @@ class Scene:
         if self.analysis.kind in ("static", "arclength", "buckling"):
             effects.pop("rotary_inertia")  # no mass in these analyses: the switch has nothing to act on
         from . import __version__
-        return {"title": self.title, "version": __version__, "element": ELEMENT_NAME,
+        # which member of the element family ran each beam, and why (element_choice)
+        elements = [{"beam": b.name, "element": b.family.label, "reason": element_choice.choose(self, i)[1]}
+                    for i, b in enumerate(model.beams)]
+        return {"title": self.title, "version": __version__, "element": element_choice.labels(model),
+                "elements": elements,
                 "analysis": {"kind": self.analysis.kind, "parameters": self.analysis.parameters()},
                 "n_coordinates": model.n, "n_free": int(model.condensation().free.size),
                 "elastic": model.elastic, "effects": effects, "scene": self.to_dict()}
@@ -533,14 +547,14 @@ def _connect(model: Model, s: Support, path: str) -> None:
         _fail(f"{path}.{key}", getattr(s, key), str(err))
 
 
-def _beam_entries(model: Model, q: np.ndarray, units: str | None = None) -> dict:
+def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_factor: float | None = None) -> dict:
     """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends, and
     (where the elastic model provides them) the section forces and peak fibre stresses along it."""
     from .resultants import json_entry
     return {b.name: {"elements": b.elements, "length": b.length,
                      "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
                      "start": model.position(q, b, "start"), "end": model.position(q, b, "end"),
-                     **(json_entry(model, q, b, units=units) or {})}
+                     **(json_entry(model, q, b, units=units, load_factor=load_factor) or {})}
             for b in model.beams}
 
 
@@ -549,8 +563,9 @@ class Progress:
     """A file-like sink for the solvers' step lines: one progress line overwritten in place on a
     terminal, one line per step otherwise, nothing when quiet."""
 
-    def __init__(self, stream, quiet: bool = False, verbose: bool = False, label: str = "") -> None:
+    def __init__(self, stream, quiet: bool = False, verbose: bool = False, label: str = "", bar=False) -> None:
         self.stream, self.quiet, self.verbose, self.label = stream, quiet, verbose, label
+        self.bar = bar  # the solvers' ``progress``: where their bar goes (shown on a terminal only)
         self.tty = bool(getattr(stream, "isatty", lambda: False)())
         self._buffer, self._width, self.lines = "", 0, 0
 
@@ -630,43 +645,79 @@ def _convergence(history: list[dict]) -> dict:
             "iterations": int(sum(h.get("iterations", 0) for h in done)), "history": history}
 
 
-def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str) -> dict[str, Path]:
+def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
+                 note: str | None = None) -> dict[str, Path]:
     out, files = scene.output, {}
     if out.vtk:
         for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element).items():
             files[k] = p
     if out.png:
-        files["png"] = picture(model, q, directory / f"{out.stem}.png", title=title)
+        files["png"] = pictures.state_picture(model, q, directory / f"{out.stem}.png", title=title, note=note,
+                                              per_element=out.per_element, units=scene.units)
+    return files
+
+
+def _path_files(scene: Scene, model: Model, res, directory: Path, title: str) -> dict[str, Path]:
+    """A static path: its .pvd series and its load-displacement plot (beam ends and load points)."""
+    out, files = scene.output, {}
+    if out.vtk and res.states:
+        files["path"] = write_path(model, res.states, res.load_factors, directory, f"{out.stem}_path",
+                                   per_element=out.per_element)
+    if out.png and res.states:
+        points = [(f"load {i + 1} point", ld.beam, ld.at) for i, ld in enumerate(scene.loads) if ld.at is not None]
+        files["load_path_png"] = pictures.load_path_plot(model, res.states, res.load_factors,
+                                                         directory / f"{out.stem}_load_path.png", title=title,
+                                                         points=points, units=scene.units)
     return files
 
 
 def _static_solve(scene: Scene, model: Model, params: dict, progress: Progress, load_steps: int | None = None):
     return solve_static(model, load_steps=load_steps or params["load_steps"], tol=params.get("tol", 1e-8),
-                        max_iter=params.get("max_iter", 30), verbose=progress.active, stream=progress)
+                        max_iter=params.get("max_iter", 30), verbose=progress.verbose, stream=progress,
+                        progress=progress.bar)
 
 
 def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     res = solve_static(model, load_steps=params["load_steps"], tol=params["tol"], max_iter=params["max_iter"],
-                       verbose=progress.active, stream=progress)
+                       verbose=progress.verbose, stream=progress, progress=progress.bar)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
-        files = _state_files(s, m, res.state, d, title)
-        if s.output.png:
-            from .resultants import plot as plot_resultants
-            p = plot_resultants(m, res.state, d / f"{s.output.stem}_section_forces.png", title, s.units)
-            if p is not None:
-                files["section_forces_png"] = p
-        return files
+        files = _section_forces_png(s, m, res.state, d, title, 1.0,
+                                    _state_files(s, m, res.state, d, title, note="load factor 1"))
+        return {**files, **_path_files(s, m, res, d, title)}
 
     return _Outcome(res, res.state, data, res.history, write)
+
+
+def _section_forces_png(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
+                        load_factor: float, files: dict[str, Path]) -> dict[str, Path]:
+    """Add the PNG of the section forces against s (static analyses, ``output.png``)."""
+    if scene.output.png:
+        from .resultants import plot as plot_resultants
+        p = plot_resultants(model, q, directory / f"{scene.output.stem}_section_forces.png", title, scene.units,
+                            load_factor=load_factor)
+        if p is not None:
+            files["section_forces_png"] = p
+    return files
+
+
+def _equilibrium_factor(scene: Scene, outcome) -> float | None:
+    """The load factor at which the shown state is in equilibrium (None: no static equilibrium, as in
+    dynamics or a modal analysis about the unloaded reference)."""
+    factors = outcome.data.get("load_factors")
+    if factors:
+        return float(factors[-1])
+    if scene.analysis.kind in ("modal", "buckling") and scene.analysis.parameters().get("prestressed"):
+        return 1.0
+    return None
 
 
 def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     res = solve_arclength(model, arc_length=params["arc_length"], max_steps=params["max_steps"],
                           lam_max=params["lam_max"], tol=params["tol"], max_iter=params["max_iter"],
-                          verbose=progress.active, stream=progress)
+                          verbose=progress.verbose, stream=progress, progress=progress.bar)
     # the path of every beam end and every load point, against the load factor
     path = {"ends": {b.name: {w: [model.position(q, b, w) for q in res.states] for w in ("start", "end")}
                      for b in model.beams},
@@ -675,12 +726,11 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors), "path": path}
 
     def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
-        last = f"arc length, load factor {res.load_factors[-1]:.4g}" if res.load_factors else "arc length"
-        files = _state_files(s, m, res.state, d, s.title or last)
-        if s.output.vtk and res.states:
-            files["series"] = write_series(m, res.states, res.load_factors, d, f"{s.output.stem}_path",
-                                              per_element=s.output.per_element)
-        return files
+        last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
+        lam = res.load_factors[-1] if res.load_factors else 0.0
+        files = _section_forces_png(s, m, res.state, d, s.title or "arc length", lam,
+                                    _state_files(s, m, res.state, d, s.title or "arc length", note=last))
+        return {**files, **_path_files(s, m, res, d, s.title or "arc length")}
 
     return _Outcome(res, res.state, data, res.history, write)
 
@@ -728,10 +778,10 @@ def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) 
                                                  range(1, S.shape[1] + 1), d, f"{s.output.stem}_modes",
                                                  per_element=s.output.per_element)
         if s.output.png:
-            i = next((j for j, kind in enumerate(kinds) if kind != "rigid"), 0)
-            files["png"] = picture(m, _scaled(m, q, S[:, i]), d / f"{s.output.stem}.png",
-                                      title=f"mode {i + 1}: {float(np.asarray(res.frequency_hz)[i]):.4g} Hz "
-                                            f"({kinds[i]})")
+            f = np.asarray(res.frequency_hz, dtype=float)
+            files["png"] = pictures.modes_picture(m, q, S, [f"mode {i + 1}: {f[i]:.4g} Hz ({kinds[i]})"
+                                                            for i in range(S.shape[1])],
+                                                  d / f"{s.output.stem}.png")
         return files
 
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
@@ -758,8 +808,9 @@ def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progres
                                                       range(1, S.shape[1] + 1), d, f"{s.output.stem}_buckling",
                                                       per_element=s.output.per_element)
         if s.output.png:
-            files["png"] = picture(m, _scaled(m, q, S[:, 0]), d / f"{s.output.stem}.png",
-                                      title=f"buckling mode 1: load factor {factors[0]:.5g}")
+            files["png"] = pictures.modes_picture(m, q, S, [f"buckling mode {i + 1}: load factor {lf:.5g}"
+                                                            for i, lf in enumerate(factors)],
+                                                  d / f"{s.output.stem}.png")
         return files
 
     return _Outcome(res, q, data, pre.history if pre is not None else [], write)
@@ -767,7 +818,7 @@ def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progres
 
 def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     res = solve_dynamic(model, t_end=params["t_end"], dt=params["dt"], integrator=params["integrator"],
-                        rho_inf=params["rho_inf"], verbose=progress.active, stream=progress)
+                        rho_inf=params["rho_inf"], verbose=progress.verbose, stream=progress, progress=progress.bar)
     times = np.asarray(res.time, dtype=float)
     states = list(res.states)
     ends = {b.name: {"start": [model.position(q, b, "start") for q in states],
@@ -782,8 +833,14 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
             files["series"] = write_series(m, [states[i] for i in keep], times[keep], d, s.output.stem,
                                               per_element=s.output.per_element)
         if s.output.png:
-            files["png"] = picture(m, states[-1], d / f"{s.output.stem}.png",
-                                      title=f"{s.title or 'dynamic'}: t = {times[-1]:.4g} s")
+            files["png"] = pictures.state_picture(m, states[-1], d / f"{s.output.stem}.png", title=s.title,
+                                                  note=f"t = {times[-1]:.4g} s", per_element=s.output.per_element,
+                                                  units=s.units)
+            files["motion_png"] = pictures.motion_plot(m, times, states, energy, d / f"{s.output.stem}_motion.png",
+                                                       title=s.title, units=s.units)
+            gif = pictures.animation_gif(m, states, times, d / f"{s.output.stem}.gif", title=s.title, units=s.units)
+            if gif is not None:
+                files["gif"] = gif
         return files
 
     return _Outcome(res, states[-1], data, [], write)
