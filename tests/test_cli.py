@@ -97,6 +97,7 @@ def test_demo_prints_a_summary_against_the_elastica(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "elastica" in out and "iterations" in out and "wall time" in out
     assert "[static] load" not in out                       # step lines are for --verbose (or a terminal's bar)
+    assert "per step" in out and "(mean " in out            # iterations per load step (issue 13)
 
 
 def test_check_passes_on_the_demo(capsys):
