@@ -103,6 +103,14 @@ class CableEnergy:
         Wv[..., 0] = w * (0.5 * EA * (1.0 - 1.0 / la) + 0.5 * EI * (-Bb * iA**2 + 2.0 * C**2 * iA**3))
         Wv[..., 1] = w * 0.5 * EI * iA
         Wv[..., 2] = -w * EI * C * iA**2
+        # dU/dXu per point, (k, e, c) for the matrix product: sum_i W_i u_i on unit element length
+        g = np.empty((nq, 2, nel, 3))
+        g[:, 0] = (2.0 * Wv[..., 0:1] * a + Wv[..., 2:3] * b) * il[0][None, :, None]
+        g[:, 1] = (2.0 * Wv[..., 1:2] * b + Wv[..., 2:3] * a) * il[1][None, :, None]
+        R = (self.Shat.T @ g.reshape(nq * 2, nel * 3)).reshape(4, nel, 3)
+        R = (R.transpose(1, 0, 2) * self.ls[:, :, None]).reshape(nel, 12)
+        if order < 2:
+            return U, R, None
         # rows of dI/dX on unit element length (folds l^-(k+1)): u_A = (2a, 0), u_B = (0, 2b), u_C = (b, a)
         Us = np.zeros((nq, nel, 3, 2, 3))
         Us[:, :, 0, 0] = 2.0 * a * il[0][None, :, None]
@@ -110,11 +118,6 @@ class CableEnergy:
         Us[:, :, 2, 0] = b * il[0][None, :, None]
         Us[:, :, 2, 1] = a * il[1][None, :, None]
         Us = Us.reshape(nq, nel, 3, 6)
-        g = np.matmul(Wv[:, :, None, :], Us)[:, :, 0].reshape(nq, nel, 2, 3)    # dU/dXu per point
-        R = (self.Shat.T @ g.transpose(0, 2, 1, 3).reshape(nq * 2, nel * 3)).reshape(4, nel, 3)
-        R = (R.transpose(1, 0, 2) * self.ls[:, :, None]).reshape(nel, 12)
-        if order < 2:
-            return U, R, None
         Wm = np.empty((nq, nel, 3, 3))
         Wm[..., 0, 0] = w * (0.25 * EA * iA / la + 0.5 * EI * (2.0 * Bb * iA**3 - 6.0 * C**2 * iA**4))
         Wm[..., 0, 1] = Wm[..., 1, 0] = -w * 0.5 * EI * iA**2

@@ -104,18 +104,21 @@ def cable(sizes=(100, 1000, 10000), repeats: int = 7):
             EI / (mat.rho * sec.area))
         return float(np.max(np.abs(modes.omega[modes.select("bending-y")[:4]] / exact - 1)))
 
-    print("| target | error | goal [s] | median [s] | min-max [s] |")
-    print("| --- | --- | --- | --- | --- |")
+    # wall time is the target; the process's CPU time beside it shows how much of it the machine's load took
+    print("| target | error | goal [s] | median [s] | min-max [s] | CPU median [s] |")
+    print("| --- | --- | --- | --- | --- | --- |")
     for name, fn, goal in (("roll-up M = 2 pi EI/L, 16 el., 1 load step: tip gap / L", rollup, 0.1),
                            ("elastica PL^2/EI = 3, 8 el., 1 load step: max tip error / L", elastica, 0.05),
                            ("cantilever f1-f4, 16 el.: max relative error", frequencies, 0.02)):
         err = fn()
-        ts = []
+        ts, cpu = [], []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn()
             ts.append(time.perf_counter() - t0)
-        print(f"| {name} | {err:.2e} | {goal} | {np.median(ts):.4f} | {min(ts):.4f}-{max(ts):.4f} |", flush=True)
+            cpu.append(time.process_time() - c0)
+        print(f"| {name} | {err:.2e} | {goal} | {np.median(ts):.4f} | {min(ts):.4f}-{max(ts):.4f} | "
+              f"{np.median(cpu):.4f} |", flush=True)
 
 
 if __name__ == "__main__":
