@@ -54,17 +54,18 @@ print("PARAVIEW-JSON " + json.dumps(out))
 
 
 def _small(d: dict, steps: bool = True) -> dict:
-    """A scene at test size: 4 elements per beam, few steps, no PNG (pictures are tested elsewhere)."""
+    """A scene at test size: 4 elements per beam sampled twice each, few steps, no PNG (pictures are tested
+    elsewhere)."""
     for b in d["beams"]:
         b["elements"] = min(int(b["elements"]), 4)
-    d.setdefault("output", {})["png"] = False
+    d.setdefault("output", {}).update(png=False, per_element=2)
     a = d["analysis"] if steps else {"kind": None}
     if a["kind"] == "static":
         a["load_steps"] = 3
     elif a["kind"] == "arclength":
         a["max_steps"] = 5
     elif a["kind"] in ("modal", "buckling"):
-        a["k"] = 2
+        a["k"] = 1
     elif a["kind"] == "dynamic":
         a["t_end"] = 4 * float(a["dt"])
         d["output"]["every"] = 1

@@ -131,3 +131,11 @@ def test_dynamics_shows_its_bar_over_simulated_time_and_its_lines_under_verbose(
     lines = io.StringIO()
     af.solve_dynamic(model, t_end=0.003, dt=0.001, verbose=True, stream=lines)
     assert lines.getvalue().count("  t = ") == 3 and "\r" not in lines.getvalue()   # one line per step
+
+
+def test_the_animation_is_skipped_cleanly_without_pillow(tmp_path, monkeypatch):
+    import sys
+    monkeypatch.setitem(sys.modules, "PIL", None)          # import PIL now raises ImportError
+    model, _ = cantilever()
+    assert pictures.animation_gif(model, [model.reference_state()], [0.0], tmp_path / "a.gif") is None
+    assert not list(tmp_path.iterdir())
