@@ -301,7 +301,7 @@ class Model:
         U, R, data = self.internal_data(q, order)
         return U, R, (self.pattern().csr(data) if data is not None else None)
 
-    def mixed_correction(self, dq, q=None) -> np.ndarray | None:
+    def mixed_correction(self, dq, q=None, approximate: bool = False) -> np.ndarray | None:
         """Pattern data of the change of the tangent by the mixed-integration-point Newton step (Magisano,
         Leonetti & Garcea 2017, CMAME 313:986) after the increment dq, or None where the elastic model has none.
 
@@ -312,7 +312,13 @@ class Model:
         dE[dq] + E2(dq) with E2(dq) = dE_dq[dq] / 2, so the change is -1/2 of the initial-stress matrix of dq's
         linearized strain about dq itself: ``-stress_matrix(dq, dq) / 2``. A rotation increment, whose linearized
         strain is zero and quadratic strain is the spurious stretch that makes the displacement iterations
-        zig-zag through axial residuals, then carries no axial stress into the next tangent."""
+        zig-zag through axial residuals, then carries no axial stress into the next tangent.
+
+        That is exact for the continuum energy. For other evaluators (``approximate=True``, at the state q) the
+        change is taken to second order from their initial-stress matrix; it costs two ``stress_matrix`` calls per
+        iteration, about two kernel evaluations (measured, benchmarks/newton_loop.py: it saves a quarter of the
+        structural iterations but costs more time than it saves, and adds iterations to the cable's roll-up).
+        None when a beam has no such correction (then the plain tangent is used)."""
         dq = np.asarray(dq, dtype=float)
         q = None if q is None else np.asarray(q, dtype=float)
         blocks = []
@@ -326,7 +332,7 @@ class Model:
             # grad e(q - dq) dq), is to second order -(S(q, dq) - S(q - dq, dq)) / 2 (exact for strains quadratic
             # in q, where it is the formula above)
             ev = self._energy(d)
-            if q is None or not hasattr(ev, "stress_matrix"):
+            if not approximate or q is None or not hasattr(ev, "stress_matrix"):
                 return None
             qe = q[d.element_dofs]
             try:

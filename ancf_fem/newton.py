@@ -34,7 +34,9 @@ class NewtonSettings:
 
     ``reuse`` (modified Newton): keep the last factorization while the residual contracts by at least
     ``contraction`` per iteration; when it does not, refresh (a new tangent at the current iterate). ``mixed``:
-    the mixed-integration-point tangent where the problem offers it (``Model.mixed_correction``). ``probe``: once
+    the mixed-integration-point tangent where the problem offers it exactly (``Model.mixed_correction``: the
+    continuum energy); ``mixed_approximate`` also where only its second-order form exists (structural, cable: fewer
+    iterations, but dearer ones, see benchmarks/newton_loop.py). ``probe``: once
     the increment test holds, evaluate the residual alone first (the tangent only if that is not yet converged)."""
 
     tol: float = 1e-8
@@ -50,6 +52,7 @@ class NewtonSettings:
     reuse: bool = False
     contraction: float = 0.25
     mixed: bool = True
+    mixed_approximate: bool = False
     probe: bool = True
 
     def __post_init__(self) -> None:

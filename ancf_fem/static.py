@@ -121,7 +121,7 @@ class _Equilibrium:
         if not tangent:
             return q, r, fr, None
         if self.settings.mixed and step is not None:
-            c = m.mixed_correction(cond.T @ step, q)
+            c = m.mixed_correction(cond.T @ step, q, self.settings.mixed_approximate)
             if c is not None:
                 data = data + c
         rd = red.data_with(data, None if J is None else -lam * J)

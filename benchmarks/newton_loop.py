@@ -82,7 +82,7 @@ class _Timed:
         return getattr(self._ev, name)
 
 
-def run(case, elastic, element, n, mixed):
+def run(case, elastic, element, n, settings):
     rows = []
     for _ in range(3):
         beam, model = _case(case, elastic, element, n)
@@ -90,7 +90,7 @@ def run(case, elastic, element, n, mixed):
         clock = _Clock(model)
         clock.wrap(model)
         t = time.perf_counter()
-        res = af.solve_static(model, load_steps=10, settings=af.NewtonSettings(mixed=mixed))
+        res = af.solve_static(model, load_steps=10, settings=settings)
         wall = time.perf_counter() - t
         its = res.iterations
         rows.append((wall, its, res.mean_iterations, clock.kernel, clock.linear,
@@ -109,12 +109,16 @@ def table(sizes=(8, 16), out=None) -> list[str]:
     for case in ("elastica", "roll-up"):
         for elastic, element in KINDS:
             for n in sizes:
-                for mixed in (True, False):
-                    wall, its, mean, kern, lin = run(case, elastic, element, n, mixed)
+                exact = elastic == "continuum" and element != "cable"
+                variants = ((("mixed (default)", af.NewtonSettings()), ("displacement", af.NewtonSettings(mixed=False)))
+                            if exact else (("displacement (default)", af.NewtonSettings()),
+                                           ("approximate mixed", af.NewtonSettings(mixed_approximate=True))))
+                for label, settings in variants:
+                    wall, its, mean, kern, lin = run(case, elastic, element, n, settings)
                     per = 1e3 * wall / max(its, 1)
                     k, f = 1e3 * kern / max(its, 1), 1e3 * lin / max(its, 1)
                     name = "cable" if element == "cable" else f"3243 {elastic}"
-                    lines.append(f"| {case} | {name} | {n} | {'mixed' if mixed else 'displacement'} | {mean:.1f} | "
+                    lines.append(f"| {case} | {name} | {n} | {label} | {mean:.1f} | "
                                  f"{its} | {wall:.3f} | {per:.2f} | {k:.2f} | {f:.2f} | {per - k - f:.2f} |")
                     if out:
                         print(lines[-1], file=out, flush=True)

@@ -177,8 +177,9 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
                 "`python benchmarks/newton_loop.py` (steel, L = 1 m, 10 mm square, clamped, 10 load steps; medians of 3). "
                 "Per iteration: the whole loop, the element kernel's residual + tangent, factorization + solves "
                 "(banded LAPACK for these chains), and the rest (scatter into the pattern, condensation map, loads, "
-                "convergence tests). \"mixed\": the mixed-integration-point tangent (default); \"displacement\": the "
-                "plain tangent, as before issue 13 (then 9-13 iterations per step and about 12 ms per iteration at 8 "
+                "convergence tests). \"mixed\": the mixed-integration-point tangent (the continuum default); "
+                "\"approximate mixed\": its second-order form from the evaluator's initial-stress matrix (opt-in); "
+                "\"displacement\": the plain tangent, as before issue 13 (then 9-13 iterations per step and about 12 ms per iteration at 8 "
                 "continuum elements, of which 0.8 ms kernel).", ""] + loop + [""]
     out += [FINDINGS]
     (HERE / "RESULTS.md").write_text("\n".join(out))

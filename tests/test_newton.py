@@ -104,17 +104,18 @@ def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up
     assert np.linalg.norm(res.position(beam, "end")) < 0.2                     # closing into a circle (16 elements)
 
 
-def test_iterations_per_load_step_structural_elastica_and_roll_up():
-    # the structural evaluator's initial-stress matrix gives the mixed correction to second order (its strains are
-    # not quadratic in q): measured 5.5 per step on the elastica (7.4 with the displacement tangent) and 8.0 on the
-    # roll-up at 10 steps (12.0); the mean <= 5 of issue 13 is not reached on this model
+def test_iterations_per_load_step_structural_elastica():
+    # the structural evaluator's initial-stress matrix gives the mixed correction to second order only (its strains
+    # are not quadratic in q); on request it cuts the elastica from 7.4 to 5.5 iterations per step (roll-up at 10
+    # steps: 12.0 to 8.0), but each iteration then costs two more strain evaluations, so it is off by default
     beam, model = _cantilever("structural")
     model.force(beam, "end", (0, 0, -3.0 * EI))
-    res = af.solve_static(model, load_steps=10)
-    assert res.mean_iterations <= 6
-    assert res.position(beam, "end")[0] == pytest.approx(1 - 0.2544202, abs=2e-3)
-    plain = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed=False))
-    assert plain.mean_iterations >= res.mean_iterations + 1.5
+    plain = af.solve_static(model, load_steps=10)
+    assert plain.mean_iterations <= 8
+    assert plain.position(beam, "end")[0] == pytest.approx(1 - 0.2544202, abs=2e-3)
+    mixed = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed_approximate=True))
+    assert mixed.mean_iterations <= 6 and mixed.mean_iterations <= plain.mean_iterations - 1.5
+    assert np.abs(mixed.state - plain.state).max() < 1e-9
 
 
 # ---- modified Newton in dynamics -------------------------------------------------------------------------------------
