@@ -135,13 +135,18 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
     e0 = None
     energy = math.inf
     dx_last = None
+    pending = None                      # the line search's accepted trial: this iteration's evaluation
     for it in range(settings.max_iter + 1):
         # a residual-only evaluation first when the last correction was already small (the final test) or when a
         # kept factorization serves the next correction
         small_dx = it > 0 and (step <= settings.xtol * xscale or energy <= settings.energy_tol * (e0 or 0.0))
         probe = small_dx and settings.probe
         cheap = probe or (settings.reuse and F is not None)
-        ev = problem.evaluate(x, not cheap, dx_last)
+        if pending is not None and (cheap or pending.factorization is not None):
+            ev = pending
+        else:
+            ev = problem.evaluate(x, not cheap, dx_last)
+        pending = None
         if not cheap:
             F, out.factorizations = ev.factorization, out.factorizations + 1
         norms.append(ev.norm)
@@ -167,7 +172,22 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
             return _stop(out, x, False, "singular iteration matrix", ev, None)
         if not np.all(np.isfinite(dx)):
             return _stop(out, x, False, "non-finite correction", ev, None)
-        alpha = _line_search(problem, x, dx, ev.norm, settings) if settings.line_search and it > 0 else 1.0
+        alpha = 1.0
+        if settings.line_search and it > 0:
+            # the full step is tried with the evaluation the next iteration needs (residual and, unless that will
+            # be a residual-only test, the tangent): accepted, it is reused there and no work is repeated
+            nxt = problem.size(dx) <= settings.xtol * xscale or \
+                abs(float(dx[:ev.r.size] @ ev.r[:dx.size])) <= settings.energy_tol * (e0 or 0.0)
+            tangent = not ((nxt and settings.probe) or settings.reuse)
+            try:
+                trial = problem.evaluate(x + dx, tangent, dx)
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError):   # e.g. a section crushed at the trial
+                trial = None
+            if trial is not None and math.isfinite(trial.norm) and \
+                    trial.norm <= settings.line_search_growth * max(ev.norm, 1e-300):
+                pending = trial
+            else:
+                alpha = _line_search(problem, x, dx, ev.norm, settings, start=0.5)
         dx = alpha * dx
         x = x + dx
         dx_last = dx
@@ -187,9 +207,9 @@ def _stop(out: NewtonResult, x, ok: bool, reason: str, ev: Evaluation, F) -> New
     return out
 
 
-def _line_search(problem: Problem, x, dx, rn: float, settings: NewtonSettings) -> float:
-    a = 1.0
-    for _ in range(settings.line_search_tries):
+def _line_search(problem: Problem, x, dx, rn: float, settings: NewtonSettings, start: float = 1.0) -> float:
+    a = start
+    for _ in range(settings.line_search_tries - (start < 1.0)):
         rt = problem.residual_norm(x + a * dx)
         if math.isfinite(rt) and rt <= settings.line_search_growth * max(rn, 1e-300):
             return a
