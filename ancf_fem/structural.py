@@ -41,8 +41,10 @@ Euler-Bernoulli variant (StructuralTerms(shear=False), a scene's ``shear = false
 nodal shear energy stays as the tie that keeps each nodal section normal to the tangent (it does not
 move the centre line, so it adds no shear deflection); the clamp then holds the direction of r_x too.
 
-Quintic element (order 5, cubic section vectors): the same construction, with the section-deformation
-term at the 4 Gauss-Lobatto points (the cubic section field between the nodes has its own stretch modes).
+Quintic element (order 5): not supported (ancf_fem.model refuses it). Its cubic section vectors carry nodal
+tilt rates r_yx·e_x, r_zx·e_x that this construction leaves without stiffness (4 zero-energy modes per
+element, measured); the analogue would interpolate the shear by cubic Hermite functions from the nodal
+shear and its x-derivative, which is not derived here.
 
 Every strain is a function of a few basic measures (the interior set at the Gauss points, the nodal set
 at the two nodes) whose exact gradients and Hessians come from forms.structural; the element tangent is
@@ -56,6 +58,7 @@ import skfem
 from forms.structural import (StructuralStiffness, StructuralTerms, interior_measures, nodal_measures,
                               section_frame)
 
+from . import structural_kernel
 from .kernel import scalar_basis_arrays
 
 _R8 = 1.0 / (2.0 * np.sqrt(2.0))
@@ -115,12 +118,12 @@ class StructuralEnergy:
     def __init__(self, basis, q0_beam: np.ndarray, beam, stiffness: StructuralStiffness | None = None,
                  terms: StructuralTerms | None = None, shear_correction: bool = True):
         self.terms = terms or StructuralTerms()
+        self.compiled = structural_kernel.AVAILABLE         # set False for the numpy reference path
         self.stiffness = stiffness or stiffness_of(beam, shear_correction)
         self.timoshenko = bool(self.terms.shear)
         self.ns = basis.Nbfun // 3
         self.nd = 3 * self.ns
         self.basis = basis
-        self.quintic = self.ns == 14
         nel = basis.mesh.t.shape[1]
         self.nel = nel
         self.xg = np.asarray(basis.X[0], dtype=float)                       # the model's Gauss points
@@ -131,13 +134,10 @@ class StructuralEnergy:
         self.wq = Le[:, None] * np.asarray(basis.W)[None, :]                # (nel, nq)
         self.xs, ws = _gauss(2)
         self.ws = Le[:, None] * ws[None, :]
-        if self.quintic:
-            a = 0.5 / np.sqrt(5.0)
-            self.xl = np.array([0.0, 0.5 - a, 0.5 + a, 1.0])
-            self.wl = Le[:, None] * (np.array([1.0, 5.0, 5.0, 1.0]) / 12.0)[None, :]
-            self.Al = np.ascontiguousarray(_operators_at(basis, self.xl)[:, :, :3])
-        else:
-            self.wl = Le[:, None] * np.array([0.5, 0.5])[None, :]
+        if self.ns != 8:
+            raise ValueError(f"the structural model is derived for the paper's element (8 scalar shape functions), "
+                             f"got {self.ns}")
+        self.wl = Le[:, None] * np.array([0.5, 0.5])[None, :]             # the section term at the two nodes
         st = self.stiffness
         per = lambda v: np.broadcast_to(np.asarray(v, dtype=float), (nel,))[:, None]   # noqa: E731
         # (block, weight ω (nel, npts)) of every active strain
@@ -180,14 +180,7 @@ class StructuralEnergy:
         if order >= 1:
             Gg = _grad_to_element(Pg.gradient().reshape(nel, nq, 4, 6, 3), Ag)          # (nel, nq, 4, nd)
             Gn = _grad_to_element(Pn.gradient().reshape(nel, 2, 6, 3, 3), self.An)      # (nel, 2, 6, nd)
-        if self.quintic and self.terms.section:
-            Xl = np.einsum("eqks,esc->eqkc", self.Al, Q).reshape(nel * 4, 3, 3)
-            Pl = nodal_measures(Xl, order)
-            out["Pl"] = Pl
-            ml = Pl.values.reshape(nel, 4, 6)
-            Gl = _grad_to_element(Pl.gradient().reshape(nel, 4, 6, 3, 3), self.Al) if order >= 1 else None
-        else:
-            ml, Gl = mn, (Gn if order >= 1 else None)
+        ml, Gl = mn, (Gn if order >= 1 else None)                        # section term at the nodes
         lin = lambda x, A, B: (1.0 - x)[None, :] * A[:, None] + x[None, :] * B[:, None]   # noqa: E731
         eps, grads = [], []
         g2h, g3h = lin(xg, mn[:, 0, 1], mn[:, 1, 1]), lin(xg, mn[:, 0, 2], mn[:, 1, 2])
@@ -258,7 +251,7 @@ class StructuralEnergy:
         nel, nq = S["Ag"].shape[:2]
         cg = np.zeros((nel, nq, 4))
         cn = np.zeros((nel, 2, 6))
-        cl = np.zeros((nel, 4, 6)) if "Pl" in S else cn
+        cl = cn
         rows, coefs = [], []
         xg, xs, DF = S["xg"], self.xs, self.DF
         parts = np.split(sigma, np.cumsum(S["sizes"])[:-1], axis=1)
@@ -299,14 +292,19 @@ class StructuralEnergy:
                 cl[..., 4] -= _R8 * s
             elif name == "sec_g":
                 cl[..., 5] += s
-        K = _to_element(S["Pg"].hessian(cg.reshape(nel * nq, 4)).reshape(nel, nq, 6, 3, 6, 3), S["Ag"])
-        K += _to_element(S["Pn"].hessian(cn.reshape(nel * 2, 6)).reshape(nel, 2, 3, 3, 3, 3), self.An)
-        if "Pl" in S:
-            K += _to_element(S["Pl"].hessian(cl.reshape(nel * 4, 6)).reshape(nel, 4, 3, 3, 3, 3), self.Al)
+        K = self._block(S["Pg"], cg.reshape(nel * nq, 4), S["Ag"])
+        K += self._block(S["Pn"], cn.reshape(nel * 2, 6), self.An)
         if rows:
             Vr = np.concatenate(rows, axis=1)
             K += np.matmul(Vr.transpose(0, 2, 1) * np.concatenate(coefs, axis=1)[:, None, :], Vr)
         return K
+
+    def _block(self, P, c: np.ndarray, A: np.ndarray) -> np.ndarray:
+        """Σ_points (A ⊗ I3)ᵀ [Σ_m c_m ∂²m/∂X²] (A ⊗ I3): compiled when numba is there, else numpy."""
+        if self.compiled:
+            return structural_kernel.element_hessians(P, c, A)
+        nel, npt, nv = A.shape[:3]
+        return _to_element(P.hessian(c).reshape(nel, npt, nv, 3, nv, 3), A)
 
     # ---- the evaluator interface ------------------------------------------------------------
     def __call__(self, qe: np.ndarray, order: int = 2):

@@ -163,17 +163,24 @@ class PointMeasures(NamedTuple):
         n, nI, nv, _ = self.J.shape
         return np.matmul(self.dI, self.J.reshape(n, nI, nv * 3)).reshape(n, -1, nv, 3)
 
-    def hessian(self, c: Array) -> Array:
-        """Σ_m c_m ∂²m/∂X² (n, nv, 3, nv, 3) for weights c (n, nm)."""
-        n, nI, nv, _ = self.J.shape
-        Jf = self.J.reshape(n, nI, nv * 3)
+    def hessian_parts(self, c: Array) -> tuple[Array, Array]:
+        """(Σ_m c_m ∂²m/∂I² (n, nI, nI), Σ_m c_m ∂m/∂I (n, nI)): with the invariants' Jacobian and curvature
+        they make the Hessian over X (``hessian``; ancf_fem.structural_kernel fuses the rest)."""
+        n, nI = self.J.shape[:2]
         M = np.zeros((n, nI, nI))
         for k, jet in enumerate(self.jets):
             if jet.h is not None:
                 p = np.array(jet.idx, dtype=int)
                 M[:, p[:, None], p[None, :]] += c[:, k, None, None] * jet.h
+        return M, np.einsum("nm,nmi->ni", c, self.dI)
+
+    def hessian(self, c: Array) -> Array:
+        """Σ_m c_m ∂²m/∂X² (n, nv, 3, nv, 3) for weights c (n, nm)."""
+        n, nI, nv, _ = self.J.shape
+        Jf = self.J.reshape(n, nI, nv * 3)
+        M, w = self.hessian_parts(c)
         H = np.matmul(Jf.transpose(0, 2, 1), np.matmul(M, Jf)).reshape(n, nv, 3, nv, 3)
-        return H + invariant_curvature(self.X, self.spec, np.einsum("nm,nmi->ni", c, self.dI))
+        return H + invariant_curvature(self.X, self.spec, w)
 
 
 def _frame_scalars(a, b, c):

@@ -226,3 +226,18 @@ def test_green_axial_strain_tangent_and_reference():
         assert np.abs(fd - K[:, i]).max() <= 1e-6 * np.abs(K).max()
     with pytest.raises(ValueError, match="axial_strain"):
         af.StructuralTerms(axial_strain="biot")
+
+
+def test_compiled_element_hessians_equal_the_numpy_reference():
+    from ancf_fem import structural_kernel
+    if not structural_kernel.AVAILABLE:
+        pytest.skip("numba is not installed: only the numpy path runs")
+    model = _element_model()
+    d = next(iter(model._disc.values()))
+    ev = model._energy(d)
+    qe = (model.reference_state() + 1e-2 * np.random.default_rng(8).standard_normal(model.n))[d.element_dofs]
+    ev.compiled = True
+    K1 = ev(qe, 2)[2]
+    ev.compiled = False
+    K0 = ev(qe, 2)[2]
+    assert np.abs(K1 - K0).max() <= 1e-13 * np.abs(K0).max()       # measured 1.6e-17
