@@ -413,3 +413,26 @@ def test_nodal_values_at_the_path_load_factor():
     assert abs(lam - 0.5) < 1e-12
     nd = res.section_forces(b, method="nodal")
     assert np.allclose(nd.Q2, lam * P, rtol=1e-6) and np.allclose(nd.M3, lam * P * (L - nd.s), atol=1e-6 * P * L)
+
+
+@pytest.mark.parametrize("element", ("cubic", "cable"))
+def test_element_loads_assemble_to_the_model_loads(element):
+    """The element loads of the member end forces are the model's own external force, element by element."""
+    from ancf_fem.resultants import element_loads
+
+    sec = af.Circle(0.02)
+    b = af.Beam.straight([0, 0, 0], [L, 0.2, 0.1], 3, sec, STEEL, element=element)
+    m = af.Model(b)
+    m.clamp(b, "start")
+    m.force(b, "end", [1.0, 2.0, 3.0])
+    m.force(b, 0.4, [0.0, -1.0, 0.5], **({"y": 0.005, "z": -0.003} if element == "cubic" else {}))
+    m.moment(b, 0.7, [0.3, -0.2, 0.1])
+    m.line_load(b, [0.0, 0.0, -2.0])
+    m.gravity([0.0, 0.0, -9.81])
+    q = m.reference_state() + 1e-3 * np.sin(np.arange(m.n))
+    f, at_end = element_loads(m, b, q)
+    d = m._disc[b.name]
+    total = np.zeros(m.n)
+    np.add.at(total, d.element_dofs, f)
+    assert np.allclose(total, m.external_force(q), rtol=1e-12, atol=1e-12)
+    assert np.allclose(at_end.reshape(2, -1)[1, :3], [1.0, 2.0, 3.0])
