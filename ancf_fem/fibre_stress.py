@@ -9,7 +9,7 @@ At a point (y, z) of the section outline (section axes n_s, b_s, centroidal):
 * shear stress: the vector sum, tangent to the outline, of
   - St. Venant torsion, tau = T/J |grad Phi| with Prandtl's stress function Phi of the section (J = 2 int Phi):
     a circle tau = T R/J everywhere on the rim; a rectangle (half sides a >= c, a along the long side) the
-    series solution (Timoshenko & Goodier, Theory of Elasticity, sec. 109),
+    series solution (Timoshenko & Goodier, Theory of Elasticity, 3rd ed., torsion of rectangular bars),
         long side:  tau = T/J 2c [1 - 8/pi^2 sum_n odd cosh(n pi u/2c) / (n^2 cosh(n pi a/2c))],
         short side: tau = T/J 16c/pi^2 sum_n odd (-1)^((n-1)/2) tanh(n pi a/2c) cos(n pi v/2c) / n^2,
     with u, v the coordinates along the long and the short side; its maximum, at the middle of the long side,

@@ -436,3 +436,25 @@ def test_element_loads_assemble_to_the_model_loads(element):
     np.add.at(total, d.element_dofs, f)
     assert np.allclose(total, m.external_force(q), rtol=1e-12, atol=1e-12)
     assert np.allclose(at_end.reshape(2, -1)[1, :3], [1.0, 2.0, 3.0])
+
+
+def test_navier_stress_reproduces_the_resultants_for_a_skew_section():
+    """sigma = N/A + a z + b y integrates back to N, M2 = int z sigma and M3 = -int y sigma, also for a
+    section with a product moment (Iyz != 0), on the section's own quadrature rule."""
+    from ancf_fem.fibre_stress import normal_stress
+
+    sec = af.GeneralSection(area=6e-4, Iy=4.5e-8, Iz=2.0e-8, Iyz=1.2e-8, J=3e-8)
+    y, z, w = sec.rule(4)
+    N, M2, M3 = np.array([10.0]), np.array([-3.0]), np.array([2.0])
+    sigma = normal_stress(sec, N, M2, M3, y, z)[0]
+    assert np.isclose(w @ sigma, N[0]) and np.isclose(w @ (z * sigma), M2[0]) and np.isclose(-w @ (y * sigma), M3[0])
+    # a GeneralSection with a rectangle's properties has the rectangle's surface stresses
+    rect = af.Rectangle(0.02, 0.03)
+    gen = af.GeneralSection(area=rect.area, Iy=rect.Iy, Iz=rect.Iz, J=rect.torsion_constant)
+
+    class Six:
+        beam, s = "x", np.zeros(1)
+        N, Q2, Q3, T, M2, M3 = (np.array([v]) for v in (1.0, 2.0, -1.0, 0.5, 0.3, -0.2))
+
+    a, g = fibre_stresses(Six, rect, 40), fibre_stresses(Six, gen, 40)
+    assert np.allclose(a.y, g.y) and np.allclose(a.von_mises, g.von_mises)
