@@ -370,9 +370,9 @@ class Scene:
     # ---- running ---------------------------------------------------------------------------
     def run(self, out=None, quiet: bool = False, verbose: bool = False, stream=None) -> "SceneRun":
         """Solve the scene and write result.json, VTK files and a PNG to ``out`` (default
-        ``output.directory``). Progress goes to ``stream`` (stdout) as one line per step (overwritten
-        in place on a terminal); ``verbose`` adds every Newton residual norm, ``quiet`` prints nothing.
-        On a terminal a progress bar (``progress.Bar``) goes to ``stream`` (stderr).
+        ``output.directory``). On a terminal a progress bar with rate and time estimate goes to ``stream``
+        (stderr); ``verbose`` prints a line per step and every Newton residual norm to ``stream`` (stdout),
+        ``quiet`` prints nothing.
         A solver failure still writes result.json (status "failed", with the history) and re-raises."""
         model = self.build_model()
         directory = Path(out) if out is not None else Path(self.output.directory)
@@ -471,11 +471,15 @@ class Scene:
             return None  # a torque or an out-of-plane moment
         model = model or self.build_model()
         beam = model.beams[0]
-        q0 = beam.reference_state()
-        y_axis, z_axis = q0[6:9], q0[9:12]
+        fam = beam.family
         mat, sec = beam.material, beam.section
+        # the section axes of the root node, where the element family has them (the cable: isotropic, none)
+        y_axis, z_axis = ((beam.reference[0, 3 * fam.index(v):3 * fam.index(v) + 3] for v in ("r_y", "r_z"))
+                          if fam.has_section else (np.zeros(3), np.zeros(3)))
         # bending about e3 must be about a principal axis of the section: (I about y) = int z^2 dA = Iy
-        if abs(abs(e3 @ y_axis) - 1.0) < 1e-9 and sec.Iyz == 0.0:
+        if not fam.has_section:
+            EI = mat.E * sec.Iy
+        elif abs(abs(e3 @ y_axis) - 1.0) < 1e-9 and sec.Iyz == 0.0:
             EI = mat.E * sec.Iy
         elif abs(abs(e3 @ z_axis) - 1.0) < 1e-9 and sec.Iyz == 0.0:
             EI = mat.E * sec.Iz
@@ -560,14 +564,13 @@ def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_fa
 
 # ---- progress ----------------------------------------------------------------------------------
 class Progress:
-    """A file-like sink for the solvers' step lines: one progress line overwritten in place on a
-    terminal, one line per step otherwise, nothing when quiet."""
+    """A file-like sink for the solvers' step lines (``verbose``), labelled by the analysis, nothing when quiet;
+    ``bar`` is where the solvers' progress bars go (``progress.Bar``: shown on a terminal only)."""
 
     def __init__(self, stream, quiet: bool = False, verbose: bool = False, label: str = "", bar=False) -> None:
         self.stream, self.quiet, self.verbose, self.label = stream, quiet, verbose, label
-        self.bar = bar  # the solvers' ``progress``: where their bar goes (shown on a terminal only)
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
-        self._buffer, self._width, self.lines = "", 0, 0
+        self.bar = bar
+        self._buffer, self.lines = "", 0
 
     @property
     def active(self) -> bool:
@@ -590,21 +593,13 @@ class Progress:
         self.lines += 1
         if self.quiet:
             return
-        text = f"[{self.label}] {line}" if self.label else line
-        if self.tty and not self.verbose:
-            self.stream.write("\r" + text.ljust(self._width))
-            self._width = len(text)
-        else:
-            self.stream.write(text + "\n")
+        self.stream.write((f"[{self.label}] {line}" if self.label else line) + "\n")
         self.stream.flush()
 
     def done(self) -> None:
         if self._buffer.strip():
             self.step(self._buffer.strip())
         self._buffer = ""
-        if self.tty and self._width and not self.quiet:
-            self.stream.write("\n")
-            self._width = 0
 
     def note(self, text: str) -> None:
         """A block of text (a table) on lines of its own."""
@@ -647,14 +642,15 @@ def _convergence(history: list[dict]) -> dict:
 
 
 def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
-                 note: str | None = None) -> dict[str, Path]:
+                 note: str | None = None, load_factor: float = 1.0) -> dict[str, Path]:
     out, files = scene.output, {}
     if out.vtk:
         for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element).items():
             files[k] = p
     if out.png:
         files["png"] = pictures.state_picture(model, q, directory / f"{out.stem}.png", title=title, note=note,
-                                              per_element=out.per_element, units=scene.units)
+                                              load_factor=load_factor, per_element=out.per_element,
+                                              units=scene.units)
     return files
 
 
@@ -730,7 +726,8 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
         last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
         lam = res.load_factors[-1] if res.load_factors else 0.0
         files = _section_forces_png(s, m, res.state, d, s.title or "arc length", lam,
-                                    _state_files(s, m, res.state, d, s.title or "arc length", note=last))
+                                    _state_files(s, m, res.state, d, s.title or "arc length", note=last,
+                                                 load_factor=lam))
         return {**files, **_path_files(s, m, res, d, s.title or "arc length")}
 
     return _Outcome(res, res.state, data, res.history, write)
