@@ -130,7 +130,7 @@ def newton_iteration(sizes=(100, 1000, 10000)):
     from ancf_fem.static import _Equilibrium, _LoadStep
 
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
-    sec = af.Rectangle(width=0.02, height=0.01)
+    sec = af.Rectangle(width=0.01, height=0.01)         # square: the cable has one bending stiffness
     rng = np.random.default_rng(0)
     print("| element / model | elements | coordinates | solver | kernel R+K [us/el] | assembled R+K [us/el] | "
           "Newton iteration [us/el] | iteration / kernel |")

@@ -14,10 +14,10 @@ def pendulum(elements: int):
     return soft_pendulum(elements)
 
 
-def time_steps(model, integrator: str, steps: int, dt: float):
+def time_steps(model, integrator: str, steps: int, dt: float, reuse: bool = False):
     stamps = []
     t0 = time.perf_counter()
-    sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator=integrator, rho_inf=0.8,
+    sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator=integrator, rho_inf=0.8, reuse=reuse,
                            callback=lambda *a: stamps.append(time.perf_counter()))
     total = time.perf_counter() - t0
     per_step = np.diff(np.concatenate([[stamps[0] - (stamps[1] - stamps[0])], stamps]))
@@ -27,19 +27,21 @@ def time_steps(model, integrator: str, steps: int, dt: float):
 def step_table(sizes=(16, 64, 256), steps: int = 60, dt: float = 1e-3) -> None:
     # shares of the stepping loop (set-up excluded); "assembly" is everything in the residual and iteration matrix
     # (forces, tangent, reduction to the free coordinates), "rest" the Newton bookkeeping, energies and momenta
-    print("| elements | coordinates | integrator | median per step [ms] | Newton iterations / step | assembly | "
-          "factorization | solve | rest |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| elements | coordinates | integrator | Newton | median per step [ms] | Newton iterations / step | "
+          "factorizations | assembly | factorization | solve | rest |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in sizes:
         model = pendulum(n)
         model.mass_matrix()                                  # set-up cost (scikit-fem mass assembly) left out
         model.internal(model.reference_state(), 2)
-        for integrator in ("generalized-alpha", "energy-momentum"):
-            sim, median, _ = time_steps(model, integrator, steps, dt)
+        for integrator, reuse in (("generalized-alpha", False), ("generalized-alpha", True),
+                                  ("energy-momentum", False), ("energy-momentum", True)):
+            sim, median, _ = time_steps(model, integrator, steps, dt, reuse)
             t = sim.timing
             share = {k: t[k] / t["stepping"] for k in ("assembly", "factorization", "solve")}
             its = np.mean([h["iterations"] for h in sim.history[1:]])
-            print(f"| {n} | {model.n} | {integrator} | {1e3 * median:.2f} | {its:.2f} | "
+            print(f"| {n} | {model.n} | {integrator} | {'modified (reuse)' if reuse else 'full'} | "
+                  f"{1e3 * median:.2f} | {its:.2f} | {t['factorizations']} | "
                   f"{100 * share['assembly']:.0f} % | {100 * share['factorization']:.0f} % | {100 * share['solve']:.0f} % | "
                   f"{100 * (1 - sum(share.values())):.0f} % |", flush=True)
 

@@ -10,7 +10,6 @@ import time
 import numpy as np
 
 import ancf_fem as af
-from ancf_fem import static
 
 MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SEC = af.Rectangle(width=0.01, height=0.01)

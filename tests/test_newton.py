@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 import ancf_fem as af
-from ancf_fem.assembly import LinearSolver, Pattern, Reduction, SolverChoice
+from ancf_fem.assembly import LinearSolver, Pattern, SolverChoice
 from ancf_fem.newton import NewtonSettings
 
 STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
