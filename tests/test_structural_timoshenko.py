@@ -241,3 +241,22 @@ def test_compiled_element_hessians_equal_the_numpy_reference():
     ev.compiled = False
     K0 = ev(qe, 2)[2]
     assert np.abs(K1 - K0).max() <= 1e-13 * np.abs(K0).max()       # measured 1.6e-17
+
+
+def test_stress_matrix_gives_the_lateral_torsional_buckling_load_of_a_narrow_cantilever():
+    # classical linear buckling K0 phi = -lam K_sigma(q0, u1) phi with u1 the linear solution of a unit tip load on
+    # the strong axis; b/h = 1/10: P_cr = 4.0126 sqrt(E I_z G J) / L^2 (Timoshenko & Gere, load at the centroid)
+    import scipy.linalg as sl
+    sec = af.Rectangle(width=0.005, height=0.05)
+    beam, model = _cantilever(sec, 16)
+    model.force(beam, "end", (0, 0, -1.0))
+    q0 = model.reference_state()
+    T = model.condensation().T
+    K0 = (T.T @ model.tangent_stiffness(q0) @ T).toarray()
+    u = T @ np.linalg.solve(K0, T.T @ model.external_force(q0))
+    KG = (T.T @ model.stress_stiffness(q0, u) @ T).toarray()
+    assert np.abs(KG - KG.T).max() <= 1e-12 * np.abs(KG).max()
+    mu = sl.eigh(-KG, K0, eigvals_only=True)
+    lam = 1.0 / mu[mu > 1e-9 * np.abs(mu).max()].max()
+    P_cr = 4.0126 * np.sqrt(MAT.E * sec.Iz * MAT.G * sec.torsion_constant) / L**2
+    assert abs(lam / P_cr - 1) < 1e-2                   # measured +9.3e-4 (the tangent's derivative gives 0.17)
