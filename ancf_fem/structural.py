@@ -48,7 +48,9 @@ shear and its x-derivative, which is not derived here.
 
 Every strain is a function of a few basic measures (the interior set at the Gauss points, the nodal set
 at the two nodes) whose exact gradients and Hessians come from forms.structural; the element tangent is
-Σ ω ∇ε ∇εᵀ + Σ σ ∇²ε (σ = ω δ), assembled for all elements and points in one vectorized pass.
+Σ ω ∇ε ∇εᵀ + Σ σ ∇²ε (σ = ω δ), assembled for all elements and points in one vectorized pass (one point set at
+the Gauss points, one at the nodes); the per-point Hessians and their mapping to the element coordinates run
+compiled (ancf_fem.structural_kernel, numba) when numba imports, the numpy path being the reference.
 """
 from __future__ import annotations
 
