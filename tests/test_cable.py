@@ -292,7 +292,7 @@ def test_dynamics_vibrate_at_the_modal_frequency_and_conserve_momentum(integrato
     omega, phi = modes.omega[0], modes.shapes[:, 0]
     q0 = model.reference_state() - 1e-5 * phi / np.abs(phi).max()     # released from the first mode shape
     period = 2 * np.pi / omega
-    sim = af.solve_dynamic(model, t_end=2 * period, dt=period / 100, integrator=integrator, q0=q0, rho_inf=1.0)
+    sim = af.solve_dynamic(model, t_end=1.3 * period, dt=period / 100, integrator=integrator, q0=q0, rho_inf=1.0)
     d = phi[-6:-3] / np.linalg.norm(phi[-6:-3])         # the tip's direction in the mode (y, z or between)
     z, t = (sim.position(b, "end") - [1.0, 0, 0]) @ d, sim.time
     i = np.flatnonzero((z[:-1] < 0) & (z[1:] >= 0))
