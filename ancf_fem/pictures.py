@@ -82,23 +82,28 @@ def _model_size(points: np.ndarray) -> float:
     return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
 
 
+def _free_rank(T, idx: np.ndarray) -> int:
+    """How many independent motions the coordinates idx keep under the condensation q = base + T z."""
+    block = T[idx]
+    return 0 if block.nnz == 0 else int(np.linalg.matrix_rank(block.toarray()))
+
+
 def supports(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """The held nodes as (kind, position, beam tangent): "clamp" where r, r_y and r_z are fixed, "pin" where
-    only r is, read from the model's condensation (a fixed coordinate has no free column)."""
-    cond = model.condensation()
-    fixed = np.asarray(cond.T.getnnz(axis=1)) == 0
+    """The held nodes as (kind, position, beam tangent), read from the model's condensation: "pin" where r is
+    fixed, "clamp" where the section's turning is held too (r_y and r_z fixed; a cable: r_x kept to its length)."""
+    T = model.condensation().T.tocsr()
     out = []
     for b in model.beams:
         for node in range(b.nodes):
             d = model.dofs(b, node)
-            if not fixed[d["r"]].all():
+            if _free_rank(T, d["r"]) > 0:
                 continue
             if "r_y" in d:
-                kind = "clamp" if fixed[d["r_y"]].all() and fixed[d["r_z"]].all() else "pin"
-            else:      # the cable: a clamp holds r_x's direction (fewer than 3 free directions left to it)
-                kind = "clamp" if np.linalg.matrix_rank(cond.T[d["r_x"]].toarray()) < 3 else "pin"
+                held = _free_rank(T, np.concatenate([d["r_y"], d["r_z"]])) == 0
+            else:
+                held = _free_rank(T, d["r_x"]) <= 1
             t = np.asarray(q)[d["r_x"]]
-            out.append((kind, np.asarray(q)[d["r"]].copy(), t / (np.linalg.norm(t) or 1.0)))
+            out.append(("clamp" if held else "pin", np.asarray(q)[d["r"]].copy(), t / (np.linalg.norm(t) or 1.0)))
     return out
 
 
@@ -233,7 +238,7 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
     pv = _pyvista()
     q_ref = model.reference_state() if q_ref is None else np.asarray(q_ref, dtype=float)
     tube = merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams])
-    ghost = merge_meshes([tube_mesh(sample(model, q_ref, b, per_element)) for b in model.beams])
+    ghost = merge_meshes([tube_mesh(sample(model, q_ref, b, per_element, resultants=False)) for b in model.beams])
     field = field or default_field(tube.point_data)
     if field not in tube.point_data:
         raise ValueError(f"field must be one of the tubes' point fields {sorted(tube.point_data)}, got {field!r}")
@@ -266,8 +271,6 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
         plotter.add_axes(color="black", line_width=3, viewport=(0.0, 0.0, 0.22, 0.3))
         _camera(plotter, points)
         _save(plotter, target)
-    except ValueError:
-        raise
     except Exception as exc:
         raise RuntimeError(f"pyvista could not render the picture {target} off-screen: {exc}") from exc
     finally:
@@ -289,7 +292,8 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
         raise ValueError("modes_picture needs at least one mode shape")
     rows = 1 if k <= 3 else 2
     cols = math.ceil(k / rows)
-    ghost = merge_meshes([tube_mesh(sample(model, q, b)) for b in model.beams])
+    # shapes scaled to a tenth of the model have no stresses worth showing: displacements only
+    ghost = merge_meshes([tube_mesh(sample(model, q, b, resultants=False)) for b in model.beams])
     size = _model_size(ghost.points)
     target = Path(path)
     plotter = None
@@ -299,7 +303,7 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
             r = np.concatenate([model.beam_state(S[:, i], b).reshape(b.nodes, -1)[:, :3] for b in model.beams])
             amp = float(np.max(np.linalg.norm(r, axis=1))) or 1.0
             qi = q + 0.1 * size / amp * S[:, i]
-            tube = merge_meshes([tube_mesh(sample(model, qi, b)) for b in model.beams])
+            tube = merge_meshes([tube_mesh(sample(model, qi, b, resultants=False)) for b in model.beams])
             plotter.subplot(i // cols, i % cols)
             plotter.add_mesh(pv.from_meshio(ghost), color=_GHOST, opacity=0.25)
             grid = pv.from_meshio(tube)
@@ -432,7 +436,8 @@ def animation_gif(model, states: Sequence[np.ndarray], times: Sequence[float], p
     if n == 0:
         return None
     pick = np.unique(np.linspace(0, n - 1, min(int(frames), n)).round().astype(int))
-    tubes = [merge_meshes([tube_mesh(sample(model, states[i], b, 4)) for b in model.beams]) for i in pick]
+    tubes = [merge_meshes([tube_mesh(sample(model, states[i], b, 4, resultants=False)) for b in model.beams])
+             for i in pick]
     u = [_magnitude(m.point_data["displacement"]) for m in tubes]
     hi = max(float(v.max()) for v in u) or 1.0
     points = np.concatenate([m.points for m in tubes])

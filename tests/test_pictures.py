@@ -13,10 +13,11 @@ from ancf_fem import pictures, progress
 from ancf_fem.output import write_path
 
 
-def cantilever(elements: int = 2, clamp: bool = True):
+def cantilever(elements: int = 2, clamp: bool = True, element: str | None = None):
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
-    beam = af.Beam.straight(start=(0, 0, 0), end=(1, 0, 0), elements=elements,
-                            section=af.Rectangle(width=0.02, height=0.01), material=mat, name="arm")
+    section = af.Circle(diameter=0.02) if element == "cable" else af.Rectangle(width=0.02, height=0.01)
+    beam = af.Beam.straight(start=(0, 0, 0), end=(1, 0, 0), elements=elements, section=section, material=mat,
+                            name="arm", element=element)
     model = af.Model([beam])
     (model.clamp if clamp else model.pin)(beam, "start")
     model.force(beam, "end", (0.0, 0.0, -10.0))
@@ -39,6 +40,9 @@ def test_supports_and_loads_are_read_off_the_model():
     assert np.allclose(loads[1][2], [0, 2.0, 0])
     pinned, _ = cantilever(clamp=False)
     assert [k for k, _, _ in pictures.supports(pinned, q)] == ["pin"]
+    for clamp, kind in ((True, "clamp"), (False, "pin")):     # a cable's clamp holds the direction of r_x
+        cable, _ = cantilever(clamp=clamp, element="cable")
+        assert [k for k, _, _ in pictures.supports(cable, cable.reference_state())] == [kind]
 
 
 def test_default_field_prefers_stresses_and_moments_then_displacement():
@@ -116,3 +120,14 @@ def test_a_bar_with_rate_and_estimate_on_a_terminal_and_nothing_elsewhere(monkey
     quiet = _Terminal()
     af.solve_static(model, load_steps=2, progress=False, stream=quiet)
     assert quiet.getvalue() == ""
+
+
+def test_dynamics_shows_its_bar_over_simulated_time_and_its_lines_under_verbose(monkeypatch):
+    monkeypatch.setattr(progress, "DELAY_S", 0.0)
+    model, _ = cantilever()
+    term = _Terminal()
+    af.solve_dynamic(model, t_end=0.003, dt=0.001, progress=term)
+    assert "dynamic:" in term.getvalue() and "/0.003 sim s [" in term.getvalue()
+    lines = io.StringIO()
+    af.solve_dynamic(model, t_end=0.003, dt=0.001, verbose=True, stream=lines)
+    assert lines.getvalue().count("  t = ") == 3 and "\r" not in lines.getvalue()   # one line per step
