@@ -121,9 +121,52 @@ def cable(sizes=(100, 1000, 10000), repeats: int = 7):
               f"{np.median(cpu):.4f} |", flush=True)
 
 
+# ---- one Newton iteration beside the kernel (issue 13): assembly, condensation, factorization, solve ------------
+def newton_iteration(sizes=(100, 1000, 10000)):
+    """Per element: the kernel's residual + tangent, the same assembled on the model's pattern, and one whole
+    iteration of the static Newton loop (residual and tangent with the mixed correction, condensation map, banded
+    or sparse factorization, solve; ``ancf_fem.newton``), for each element and model, clamped."""
+    from ancf_fem.newton import NewtonSettings
+    from ancf_fem.static import _Equilibrium, _LoadStep
+
+    mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+    sec = af.Rectangle(width=0.02, height=0.01)
+    rng = np.random.default_rng(0)
+    print("| element / model | elements | coordinates | solver | kernel R+K [us/el] | assembled R+K [us/el] | "
+          "Newton iteration [us/el] | iteration / kernel |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for elastic, element in (("continuum", "cubic"), ("structural", "cubic"), ("continuum", "cable")):
+        for n in sizes:
+            beam = af.Beam.straight((0, 0, 0), (1, 0, 0), n, sec, mat, element=element)
+            model = af.Model([beam], elastic=elastic)
+            model.clamp(beam, "start")
+            q = model.reference_state() + 1e-4 * rng.standard_normal(model.n)
+            model.internal(q, 2)
+            d = model._disc[beam.name]
+            ev, qe = model._energy(d), q[d.element_dofs]
+            reps = 5 if n <= 1000 else 3
+            tk = median_time(lambda: ev(qe, 2), reps) / n * 1e6
+            ta = median_time(lambda: model.internal_data(q, 2), reps) / n * 1e6
+            cond = model.condensation()
+            prob = _LoadStep(_Equilibrium(model, cond, NewtonSettings()), 1.0)
+            z = cond.reduce(q)
+            dz = 1e-6 * rng.standard_normal(z.size)
+
+            def iteration():
+                e = prob.evaluate(z, True, dz)
+                return e.factorization.solve(-e.r)
+            ti = median_time(iteration, reps) / n * 1e6
+            name = "cable" if element == "cable" else f"3243 {elastic}"
+            print(f"| {name} | {n} | {model.n} | {model.linear_solver().kind} | {tk:.1f} | {ta:.1f} | {ti:.1f} | "
+                  f"{ti / tk:.2f} |", flush=True)
+
+
 if __name__ == "__main__":
     if sys.argv[1:2] == ["cable"]:
         cable(tuple(int(a) for a in sys.argv[2:]) or (100, 1000, 10000))
+    elif sys.argv[1:2] == ["newton"]:
+        newton_iteration(tuple(int(a) for a in sys.argv[2:]) or (100, 1000, 10000))
     else:
         main(tuple(int(a) for a in sys.argv[1:]) or (10, 100, 1000, 10000))
         cable()
+        newton_iteration()
