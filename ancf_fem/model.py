@@ -61,6 +61,27 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(beam.ndofs, beam.ndofs))
 
 
+def _quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
+    """``kernel.stress_matrix(ue, ue, ref)`` (nel, nd, nd), Kg(X:(U U^T)) x I3 with U the local coordinates of ue,
+    computed in chunks of elements that share one reference tensor where they do (no gathered copy of X per
+    element: that copy costs more than the kernel itself at 10,000 elements)."""
+    U = kernel.local_coordinates(ue, ref.positions)
+    nel, ns = U.shape[:2]
+    g = np.matmul(U, U.transpose(0, 2, 1)).reshape(nel, ns * ns)
+    out = np.zeros((nel, ns, 3, ns, 3))
+    for a in range(0, nel, chunk):
+        sl = slice(a, min(a + chunk, nel))
+        kinds = ref.kind[sl]
+        if np.all(kinds == kinds[0]):
+            Kg = g[sl] @ ref.X[kinds[0]]
+        else:
+            Kg = np.matmul(g[sl][:, None, :], ref.X[kinds])[:, 0]
+        Kg = Kg.reshape(-1, ns, ns)
+        for c in range(3):
+            out[sl, :, c, :, c] = Kg
+    return out.reshape(nel, 3 * ns, 3 * ns)
+
+
 class Model:
     """Beams, elastic model, supports and loads. Coordinates of all beams are stacked beam after beam,
     each node-major r, r_x, r_y, r_z (see ``ancf_fem.element``).
@@ -325,7 +346,7 @@ class Model:
         for d in self._disc.values():
             de = dq[d.element_dofs]
             if d.beam.family.has_section and self.elastic == "continuum":
-                blocks.append(kernel.stress_matrix(de, de, self.reference_tensors(d.beam)))
+                blocks.append(_quadratic_stress_blocks(de, self.reference_tensors(d.beam)))
                 continue
             # any evaluator with the initial-stress matrix S(q, u) = sum_k w_k (grad e_k(q) . u) d2e_k(q): the MIP
             # change sum_k (sigma_lin - sigma(q))_k d2e_k(q), sigma_lin - sigma(q) = -w (e(q) - e(q - dq) -
