@@ -20,6 +20,11 @@ so that, exactly,
 
 The local DOF (s, c) is 3 s + c, the element's own ordering. Elements with the same reference data
 (a uniform straight or circular beam) share one X.
+
+The torsion correction (T1) of ``forms.continuum`` is a quadratic form in the centre-line shear gradient
+h = d/dp (C_xy, C_xz), and h = M^T dg / 2 is linear in dg with M = dY/dp (the y, z derivatives of the Voigt
+pairs of the centre-line B, ``build_gradient_set``); so it adds sum_p w_p M A M^T to X at no cost per call.
+Since M^T g0 = 0 (the reference is stress-free at every section point), L and c0 are unchanged.
 """
 from __future__ import annotations
 
@@ -85,6 +90,41 @@ def build_point_sets(basis, q0_beam: np.ndarray, section, sets, weights_axial, s
 
 
 @dataclass
+class GradientSet:
+    """The torsion correction at the axial points of one beam: h = M^T dg / 2, energy 1/2 w h^T A h."""
+
+    M: np.ndarray        # (nel, P, ns^2, 4) d(Voigt pairs of the shears xy, xz)/d(y, z) at the centre line
+    w: np.ndarray        # (nel, P) centre-line weights det J0 dx
+    A: np.ndarray        # (4, 4) forms.continuum.torsion_coefficients
+
+
+def build_gradient_set(basis, q0_beam: np.ndarray, A: np.ndarray, weights_axial) -> GradientSet:
+    """The centre-line shear-gradient maps of one beam (reference-only data, built once):
+    B = G T, dB/dp_j = dG/dp_j T + G dT/dp_j with dG/dy = [dphi_y, 0, 0], dG/dz = [dphi_z, 0, 0] and
+    dT/dp_j = -J0^-1 (dJ0/dp_j) T, the exact derivative of T = J0^-1 R0 along the section."""
+    phi, dphi = scalar_basis_arrays(basis)
+    q0e = q0_beam[basis.element_dofs.T].reshape(-1, phi.shape[0], 3)
+    dx = np.abs(basis.mapping.DF(basis.X)[0, 0]) * weights_axial[None, :]
+    G, J0 = reference_gradient(phi, dphi, q0e, 0.0, 0.0)
+    R0 = np.moveaxis(section_triad(np.moveaxis(J0[..., 1], -1, 0), np.moveaxis(J0[..., 2], -1, 0)), (0, 1), (-2, -1))
+    T = np.linalg.solve(J0, R0)
+    B = G @ T
+    dB = []
+    for j in (1, 2):
+        Gd = np.zeros_like(G)
+        Gd[..., 0] = np.moveaxis(dphi[:, j], 0, 2)
+        dJ0 = np.einsum("esc,eqsK->eqcK", q0e, Gd)
+        dB.append(Gd @ T - G @ np.linalg.solve(J0, dJ0 @ T))
+    cols = []
+    for K in (1, 2):                       # gamma_xy, gamma_xz
+        for Bd in dB:                      # d/dy, d/dz
+            Y = (Bd[..., :, None, 0] * B[..., None, :, K] + B[..., :, None, 0] * Bd[..., None, :, K]
+                 + Bd[..., :, None, K] * B[..., None, :, 0] + B[..., :, None, K] * Bd[..., None, :, 0])
+            cols.append(Y.reshape(Y.shape[:-2] + (-1,)))
+    return GradientSet(np.stack(cols, axis=-1), dx * np.linalg.det(J0), np.asarray(A, float))
+
+
+@dataclass
 class ReferenceTensors:
     """X (ntypes, 64, 64), L (ntypes, 64), c0 (ntypes,) and the type of each element (nel,)."""
 
@@ -111,11 +151,14 @@ def _voigt_pairs(B: np.ndarray) -> np.ndarray:
     return Y.reshape(B.shape[:-2] + (ns * ns, 6))
 
 
-def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> ReferenceTensors:
-    """Fold the point sets of one beam into its reference tensors (once per distinct element)."""
+def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12,
+                      gradient_sets: tuple = ()) -> ReferenceTensors:
+    """Fold the point sets (and the torsion correction's gradient sets) of one beam into its reference
+    tensors (once per distinct element)."""
     nel = point_sets[0].B.shape[0]
     # elements with equal reference data share one tensor
-    sig = np.concatenate([np.concatenate([ps.B.reshape(nel, -1), ps.w], axis=1) for ps in point_sets], axis=1)
+    sig = np.concatenate([np.concatenate([ps.B.reshape(nel, -1), ps.w], axis=1) for ps in point_sets] +
+                         [np.concatenate([gs.M.reshape(nel, -1), gs.w], axis=1) for gs in gradient_sets], axis=1)
     scale = np.max(np.abs(sig), axis=0, keepdims=True) + 1e-300
     key = np.round(sig / scale / dedupe_tol).astype(np.int64)
     _, first, kind = np.unique(key, axis=0, return_index=True, return_inverse=True)
@@ -135,6 +178,14 @@ def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12) -> 
                                      Y.transpose(0, 1, 3, 2).reshape(nt, P * 6, n2))
             L[a:a + nt] += np.einsum("epav,v->ea", YD, unit)
             c0[a:a + nt] += np.sum(w, axis=1) * (unit @ ps.D @ unit)
+    for gs in gradient_sets:               # M^T g0 = 0: X only
+        for a in range(0, first.size, 128):
+            idx = first[a:a + 128]
+            M, w = gs.M[idx], gs.w[idx]
+            nt, P = w.shape
+            MA = (M @ gs.A) * w[..., None, None]
+            X[a:a + nt] += np.matmul(MA.transpose(0, 2, 1, 3).reshape(nt, n2, P * 4),
+                                     M.transpose(0, 1, 3, 2).reshape(nt, P * 4, n2))
     return ReferenceTensors(X, L, c0, kind.reshape(-1))
 
 

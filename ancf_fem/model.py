@@ -9,7 +9,7 @@ import scipy.sparse as sp
 import skfem
 from skfem import asm
 
-from forms.continuum import elasticity_sets
+from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
 from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
 from forms.mass import mass as mass_form, section_inertia
 
@@ -56,11 +56,16 @@ class Model:
 
     ``axial_points`` (Gauss points per element) and ``section_degree`` (exactness of the section rule)
     set the quadrature of the continuum energy; the defaults, 5 and 4, integrate the St. Venant-
-    Kirchhoff energy of a straight beam exactly (a curved reference makes the integrand rational)."""
+    Kirchhoff energy of a straight beam exactly (a curved reference makes the integrand rational).
+
+    ``torsion`` (continuum model): "saint-venant" (default) gives the twist of the linear section field the
+    St. Venant stiffness G J of the section (eq. T1 of ``forms.continuum``); "section-field" keeps the bare
+    continuum energy, whose warping-free section twists with about k G I_p (Chrono's ChElementBeamANCF_3243,
+    26 G J for a 10:1 rectangle). The structural model has G J in eq. 27 and ignores the keyword."""
 
     def __init__(self, beams, elastic: str = "continuum", *, poisson_remedy: bool = True,
                  shear_correction: bool = True, axial_points: int = 5, section_degree: int = 4,
-                 rotary_inertia: bool = True,
+                 rotary_inertia: bool = True, torsion: str = "saint-venant",
                  structural_terms=None, structural_stiffness=None) -> None:
         beams = [beams] if isinstance(beams, Beam) else list(beams)
         if not beams:
@@ -78,6 +83,7 @@ class Model:
             raise ValueError(f"axial_points must be an integer in 3..20, got {axial_points!r}")
         if isinstance(section_degree, bool) or not isinstance(section_degree, (int, np.integer)) or not 0 <= section_degree <= 12:
             raise ValueError(f"section_degree must be an integer in 0..12, got {section_degree!r}")
+        self.torsion = check_torsion(torsion)
         self.beams = beams
         self.section_degree = int(section_degree)
         self.elastic = elastic
@@ -215,8 +221,11 @@ class Model:
             q0 = b.reference_state()
             if self.elastic == "continuum":
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
+                grads = () if self.torsion != "saint-venant" else (kernel.build_gradient_set(
+                    d.basis, q0, torsion_coefficients(b.material, b.section, self.shear_correction,
+                                                      self.section_degree), d.weights),)
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights,
-                                                                          self.section_degree))
+                                                                          self.section_degree), gradient_sets=grads)
                 ref.positions = b.family.positions
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T], b.family.positions)
                 d.reference = ref

@@ -80,21 +80,24 @@ def test_axial_frequencies_are_exact_without_poisson_coupling():
     assert np.all(np.abs(modes.omega[idx] / exact - 1.0) < 1e-6)
 
 
-def test_square_torsion_frequencies_match_ks_G_Ip_and_st_venant_within_one_percent():
-    # A linear section field has no warping: the torsional stiffness is exactly k_s G I_p (the two
-    # transverse shears carry k_s G). For a square k_s = 0.849673 (nu = 0.3) and J/I_p = 0.843462,
-    # so GJ is lower by 0.73 % and its frequencies by 0.37 %. The element is linear in r_y, r_z, so
-    # torsion converges as (k h)^2 / 24: measured +0.04 % and +0.36 % against k_s G I_p, +0.41 % and
-    # +0.73 % against GJ. A stocky L = 0.2 m keeps bending modes out of the way.
+@pytest.mark.parametrize("torsion", ["saint-venant", "section-field"])
+def test_square_torsion_frequencies_match_st_venant_or_the_bare_section_field(torsion):
+    # The bare linear section field ("section-field") has no warping: its torsional stiffness is exactly
+    # k_s G I_p (the two transverse shears carry k_s G); for a square k_s = 0.849673 (nu = 0.3) and
+    # J/I_p = 0.843462, so GJ is lower by 0.73 % and its frequencies by 0.37 %. The default torsion model
+    # replaces the twist part of the shear gradient by G J (eq. T1 of forms.continuum). The element is
+    # linear in r_y, r_z, so torsion converges as (k h)^2 / 24: measured +0.04 % and +0.36 % against the
+    # stiffness in use. A stocky L = 0.2 m keeps bending modes out of the way.
     sec = af.Rectangle(width=0.02, height=0.02)
     L = 0.2
-    modes = af.solve_modes(cantilever(L=L, section=sec), k=12)
+    modes = af.solve_modes(cantilever(L=L, section=sec, torsion=torsion), k=12)
     idx = modes.select("torsion")[:2]
     assert idx.size == 2
     n = np.array([1, 3]) * np.pi / (2.0 * L)
     with_ks = n * np.sqrt(sec.shear_factor(STEEL.nu) * STEEL.G / STEEL.rho)
     with_J = n * np.sqrt(STEEL.G * sec.torsion_constant / (STEEL.rho * sec.Ip))
-    assert np.all(np.abs(modes.omega[idx] / with_ks - 1.0) < [0.001, 0.005])
+    exact = with_J if torsion == "saint-venant" else with_ks
+    assert np.all(np.abs(modes.omega[idx] / exact - 1.0) < [0.001, 0.005])
     assert np.all(np.abs(modes.omega[idx] / with_J - 1.0) < 0.01)
 
 
