@@ -258,3 +258,17 @@ def stress_matrix(qe: np.ndarray, ue: np.ndarray, ref: ReferenceTensors) -> np.n
     dg = (half + half.transpose(0, 2, 1)).reshape(nel, ns * ns)
     Kg = 0.5 * np.matmul(dg[:, None, :], ref.X[ref.kind])[:, 0].reshape(nel, ns, ns)
     return np.einsum("est,cd->esctd", Kg, np.eye(3)).reshape(nel, 3 * ns, 3 * ns)
+
+
+class ContinuumEvaluator:
+    """The element-evaluator interface of the continuum energy (see Model._energy): ``ev(qe, order)`` and
+    ``ev.stress_matrix(qe, ue)``, both from one beam's reference tensors (torsion correction included)."""
+
+    def __init__(self, ref: ReferenceTensors) -> None:
+        self.ref = ref
+
+    def __call__(self, qe: np.ndarray, order: int = 2):
+        return evaluate(qe, self.ref, order)
+
+    def stress_matrix(self, qe: np.ndarray, ue: np.ndarray) -> np.ndarray:
+        return stress_matrix(qe, ue, self.ref)

@@ -359,11 +359,13 @@ class Buckling:
     linear path direction dq/dlambda (n,) about ``state``; ``load_factors`` multiply the model's
     loads in full (they include the factor of a pre-loaded state).
 
-    ``retained_stiffness`` (k,) checks the linearization: phi^T K_t phi on the linearized path at
-    the critical load over phi^T K0 phi. A trustworthy factor has it near 0 (the tangent really
-    vanishes there: 1e-4 for a compressed column); near or above 1 the second-order terms of the
-    path, which the linear analysis drops, are as large as K_G (bending-dominated pre-buckling
-    states, e.g. end moments), the factor is spurious and a nonlinear analysis must decide."""
+    ``retained_stiffness`` (k,): phi^T K_t phi on the linearized path at the critical load over
+    phi^T K0 phi (near 0 for membrane pre-buckling, e.g. a column; under bending it is large because the
+    full tangent on a linearized path holds the spurious stretch of linearized rotations, which the
+    classical K_G leaves out: informative only). ``prebuckling_rotation`` (k,): the largest section
+    rotation of the linear pre-buckling path at each factor; ``reliable`` (k,): it is below the
+    rotation limit of ``solve_buckling``. With ``method == "path"`` the factors are the critical points
+    of the nonlinear path (``critical_points``)."""
 
     model: object
     state: np.ndarray
@@ -372,6 +374,11 @@ class Buckling:
     prebuckling: np.ndarray
     retained_stiffness: np.ndarray
     method: str
+    prebuckling_rotation: np.ndarray | None = None
+    reliable: np.ndarray | None = None
+    critical_points: list = field(default_factory=list)
+    load_share: np.ndarray | None = None
+    limit_estimate: float = math.inf
 
     def __len__(self) -> int:
         return self.load_factors.size
@@ -379,8 +386,9 @@ class Buckling:
     def table(self) -> str:
         """Printable table: one header line, a rule, then one row per buckling mode."""
         rows = [f"{'mode':>4}  {'load factor':>15}  {'retained stiffness':>18}", f"{'-' * 4}  {'-' * 15}  {'-' * 18}"]
-        rows += [f"{i + 1:4d}  {f:15.8e}  {r:18.3e}{'  (suspect: check nonlinearly)' if r > _RETAINED_LIMIT else ''}"
-                 for i, (f, r) in enumerate(zip(self.load_factors, self.retained_stiffness))]
+        ok = self.reliable if self.reliable is not None else np.ones(len(self), bool)
+        rows += [f"{i + 1:4d}  {f:15.8e}  {r:18.3e}{'' if good else '  (unreliable: use method=path)'}"
+                 for i, (f, r, good) in enumerate(zip(self.load_factors, self.retained_stiffness, ok))]
         if not len(self):
             rows.append("   -  no positive critical load (the loads do not destabilize the model)")
         return "\n".join(rows)
@@ -396,17 +404,14 @@ def _central_step(model, q: np.ndarray, u: np.ndarray) -> float:
 
 
 def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: float) -> sp.csr_matrix:
-    """Directional derivative d/de K_t(q + e u, lam + e) at e = 0, K_t = d2U/dq2 - lam dQ/dq.
-
-    The continuum strain energy is a polynomial of degree 4 in q (St. Venant-Kirchhoff in the Green
-    strain, which is quadratic in q), so d2U/dq2 is quadratic in q and its central difference
-    (K(q + h u) - K(q - h u)) / 2h equals the derivative exactly, up to round-off. The load part
-    (moments: a rational function of q) is differenced with a small step of its own."""
-    if model.elastic == "continuum":
-        # classical initial-stress matrix: the stress of the linearized pre-buckling strain
-        KG = model.stress_stiffness(q, u)
-    else:
-        KG = (model.tangent_stiffness(q + h * u) - model.tangent_stiffness(q - h * u)) / (2.0 * h)
+    """d/de of K_t(q + e u, lam + e) at e = 0 without the initial-displacement terms, K_t = d2U/dq2 - lam dQ/dq:
+    the classical initial-stress matrix of the stresses of the linearized pre-buckling strain
+    (``Model.stress_stiffness``, from the elastic model's evaluator; REMEDIES.md section 3) plus the load
+    stiffness of state-dependent loads, -dQ/dq - lam d(dQ/dq)/de (moments: a rational function of q,
+    differenced with a step 1e-4 h of its own). The full directional derivative of the energy's tangent would
+    add EA and kGA times the pre-buckling rotation (a linearized rotation stretches an ANCF slope) without the
+    second-order terms that cancel them: a spurious softening under bending-dominated pre-buckling states."""
+    KG = model.stress_stiffness(q, u)
     if model.has_moments:
         hl = 1e-4 * h
         Jp, Jm = _load_jacobian(model, q + hl * u), _load_jacobian(model, q - hl * u)
@@ -414,8 +419,34 @@ def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: flo
     return sp.csr_matrix(KG)
 
 
+def _prebuckling_rotation(model, q: np.ndarray, u: np.ndarray) -> float:
+    """Largest rotation per unit load factor of a nodal gradient vector (r_x, r_y, r_z) along the linear pre-buckling
+    path u: |du_perp| / |v| with du_perp the part of du normal to v (stretching is not rotation)."""
+    out = 0.0
+    for b in model.beams:
+        fam = b.family
+        V = model.beam_state(q, b).reshape(b.nodes, fam.nvec, 3)
+        dV = model.beam_state(u, b).reshape(b.nodes, fam.nvec, 3)
+        for name in ("r_x", "r_y", "r_z"):
+            i = fam.index(name)
+            v, dv = V[:, i], dV[:, i]
+            n2 = np.maximum(np.einsum("ij,ij->i", v, v), 1e-300)
+            perp = dv - (np.einsum("ij,ij->i", dv, v) / n2)[:, None] * v
+            out = max(out, float(np.max(np.linalg.norm(perp, axis=1) / np.sqrt(n2))))
+    return out
+
+
+#: linear buckling neglects the pre-buckling deformation: a factor whose pre-buckling rotation exceeds this is flagged
+ROTATION_LIMIT = 0.05
+#: ... and a mode on which the load does work (a limit point: |phi.f| / (|phi| |f|) above this, scaled coordinates)
+LOAD_SHARE_LIMIT = 1e-2
+#: ... and a factor at which the pre-buckling path has lost this share of its own stiffness (second-order estimate)
+SOFTENING_LIMIT = 0.05
+
+
 def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None = None,
-                   dense: bool | None = None) -> Buckling:
+                   dense: bool | None = None, method: str = "linear", path_limit: float | None = None,
+                   rotation_limit: float = ROTATION_LIMIT) -> Buckling:
     """Linear buckling (K0 + dlam K_G) phi = 0 under the model's loads about ``state`` (None: the
     reference state, unloaded; a StaticResult or array: loaded with factor 1 or ``load_factor`` lam0).
 
@@ -424,11 +455,33 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     K_G = T^T dK_t/dlam T along it (the moments' load Jacobian enters with the load, i.e. here).
     Returns the k smallest positive factors, as multiples lam0 + dlam of the model's loads.
 
-    With the continuum model K_G is the classical initial-stress matrix of the linearized pre-buckling
-    strain (``Model.stress_stiffness``). With the structural model it is the full directional
-    derivative of the tangent, which also holds initial-displacement terms: exact for membrane
-    pre-buckling states (columns), too low under bending-dominated ones; ``retained_stiffness``
-    flags suspect factors and a warning is issued."""
+    K_G is the classical initial-stress matrix of the linearized pre-buckling strain plus the load
+    stiffness of moments (``_geometric_stiffness``; REMEDIES.md section 3), for every elastic model.
+
+    Reliability. Linear buckling neglects the pre-buckling deformation; its relative error is of the order
+    of the pre-buckling rotation at the critical load (for lateral-torsional buckling the pre-buckling
+    curvature raises M_cr by about theta / pi; a shallow arch's limit point is a pure pre-buckling
+    effect). ``prebuckling_rotation`` holds that rotation per factor; a factor whose rotation exceeds
+    ``rotation_limit`` (0.05 rad: about 2 % for lateral-torsional buckling) is flagged unreliable, and so
+    is a mode on which the load does work (load share above ``LOAD_SHARE_LIMIT``): that is a limit point,
+    which exists only through the nonlinearity of the pre-buckling path (a shallow arch: linear buckling
+    measured 2.3 x the path's limit load), and a factor at which the pre-buckling path has lost more than
+    ``SOFTENING_LIMIT`` (5 %) of its own stiffness (``limit_estimate``: the second-order estimate of the
+    path's limit point, ``_path_limit_estimate``); a warning names ``method="path"``.
+
+    ``method="path"``: the critical points of the nonlinear path instead (``solve_arclength`` from the
+    reference state with inertia monitoring, ``ancf_fem.critical``, up to ``path_limit`` times the loads,
+    default 1.5 x the lowest linear factor or 10 without one): the k first limit or bifurcation points,
+    located to 1e-4, with their modes; ``critical_points`` holds them."""
+    if method not in ("linear", "path"):
+        raise ValueError(f"method must be 'linear' or 'path', got {method!r}")
+    if not (math.isfinite(float(rotation_limit)) and rotation_limit > 0.0):
+        raise ValueError(f"rotation_limit must be a positive angle in radians, got {rotation_limit!r}")
+    if path_limit is not None and not (math.isfinite(float(path_limit)) and path_limit > 0.0):
+        raise ValueError(f"path_limit must be a positive load factor or None, got {path_limit!r}")
+    route = method                  # "method" below names the eigensolver, as in the result's field
+    if route == "path" and (state is not None or load_factor is not None):
+        raise ValueError("method='path' follows the path from the reference state: pass neither state nor load_factor")
     q, lam0 = _resolve_state(model, state, load_factor)
     cond, T, K0, _ = _reduced(model, q, lam0)
     nz = cond.free.size
@@ -477,13 +530,67 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
         shapes = shapes / _amplitude(model, shapes)
         shapes *= np.where(shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])] < 0.0, -1.0, 1.0)
     retained = np.array([_retained(model, T, q, u, lam0, d, K0, v) for d, v in zip(dlam, V.T)])
-    suspect = retained > _RETAINED_LIMIT
+    rotation = np.abs(dlam) * _prebuckling_rotation(model, q, u)
+    limit = lam0 + _path_limit_estimate(model, T, K0, q, u, lam0, lu.solve(rhs))
+    if route == "path":
+        first = min(float(dlam[0]) + lam0 if dlam.size else math.inf, limit)
+        return _path_buckling(model, k, q, u, first, path_limit)
+    # the load's share in each mode (Jacobi-scaled coordinates, as in ancf_fem.critical): a loaded mode is a
+    # limit point, which comes from the nonlinearity of the pre-buckling path that linear buckling drops
+    d = np.abs(K0.diagonal())
+    d = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+    fs = d * rhs
+    Vs = V / d[:, None]
+    share = np.abs(Vs.T @ fs) / np.maximum(np.linalg.norm(Vs, axis=0) * np.linalg.norm(fs), 1e-300)
+    softening = dlam / (limit - lam0)                   # 0 when the pre-buckling path does not soften
+    suspect = (rotation > rotation_limit) | (share > LOAD_SHARE_LIMIT) | (softening > SOFTENING_LIMIT)
     if np.any(suspect):
-        warnings.warn(f"linear buckling factors {np.round(lam0 + dlam[suspect], 6).tolist()} are suspect: on the "
-                      f"linearized path the tangent keeps {np.round(retained[suspect], 3).tolist()} of its stiffness "
-                      "in the buckling mode (the pre-buckling state is bending-dominated); confirm with a nonlinear "
-                      "analysis (solve_static with an imperfection)", RuntimeWarning, stacklevel=2)
-    return Buckling(model, q, lam0 + dlam, shapes, u, retained, method)
+        def reason(f, r, sh, so):
+            if so > SOFTENING_LIMIT:
+                return (f"{f:.6g}: the pre-buckling path softens, its own stiffness is down by {100 * min(so, 1.0):.0f} % "
+                        f"there (second-order estimate of its limit point: {limit:.4g})")
+            if sh > LOAD_SHARE_LIMIT:
+                return f"{f:.6g}: the load works on the mode (a limit point, load share {sh:.2g})"
+            return f"{f:.6g}: the pre-buckling path rotates the sections by {r:.3g} rad"
+        why = "; ".join(reason(f, r, sh, so) for f, r, sh, so, bad in
+                        zip(lam0 + dlam, rotation, share, softening, suspect) if bad)
+        warnings.warn(f"linear buckling factors are unreliable ({why}); linear buckling neglects the pre-buckling "
+                      "deformation: use solve_buckling(..., method='path') for the critical points of the "
+                      "nonlinear path", RuntimeWarning, stacklevel=2)
+    out = Buckling(model, q, lam0 + dlam, shapes, u, retained, method, rotation, ~suspect)
+    out.load_share, out.limit_estimate = share, limit
+    return out
+
+
+def _path_limit_estimate(model, T, K0, q, u, lam0, uz) -> float:
+    """Second-order estimate of the pre-buckling path's own limit point, dlam_u = -u.K0 u / u.K1 u with K1 = dK_t/dlam
+    along the linear path (the full directional derivative, initial-displacement terms included: the stiffness of the
+    path in its own direction, u.K_t(q + lam u) u = u.K0 u + lam u.K1 u + ...); inf when the path does not soften.
+    It is what linear buckling cannot see: a shallow arch's snap-through (measured 1.82 against a first linear factor
+    4.15). In pure bending or compression u.K1 u is about zero (no spurious value from the stretch of linearized
+    rotations: it enters u.K1 u only through odd section moments)."""
+    h = _central_step(model, q, u)
+    Ku = (_tangent(model, q + h * u, lam0 + h) @ u - _tangent(model, q - h * u, lam0 - h) @ u) / (2.0 * h)
+    a, b = float(uz @ (K0 @ uz)), float(u @ Ku)
+    return a / -b if b < 0.0 else math.inf
+
+
+def _path_buckling(model, k: int, q: np.ndarray, u: np.ndarray, first: float, path_limit) -> Buckling:
+    """The first k critical points of the nonlinear path from the reference state (method="path")."""
+    from .static import solve_arclength
+
+    lam_max = float(path_limit) if path_limit is not None else (1.5 * first if math.isfinite(first) else 10.0)
+    res = solve_arclength(model, lam_max=lam_max, max_steps=400, critical=True, stop_after=k)
+    pts = res.critical_points[:k]
+    if len(pts) < k:
+        warnings.warn(f"method='path': {len(pts)} of {k} critical points found up to load factor {res.load_factors[-1]:.6g} "
+                      f"(path_limit {lam_max:.6g}); raise path_limit for more", RuntimeWarning, stacklevel=3)
+    shapes = np.column_stack([p.mode for p in pts]) if pts else np.zeros((model.n, 0))
+    factors = np.array([p.load_factor for p in pts])
+    out = Buckling(model, q, factors, shapes, u, np.full(factors.size, np.nan), "path",
+                   np.full(factors.size, np.nan), np.ones(factors.size, bool))
+    out.critical_points = pts
+    return out
 
 
 def _retained(model, T, q, u, lam0, dlam, K0, v) -> float:

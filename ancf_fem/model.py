@@ -229,7 +229,7 @@ class Model:
                 ref.positions = b.family.positions
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T], b.family.positions)
                 d.reference = ref
-                d.energy = lambda qe, order, ref=ref: kernel.evaluate(qe, ref, order)
+                d.energy = kernel.ContinuumEvaluator(ref)
             else:
                 from .structural import structural_evaluator
                 d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms,
@@ -278,15 +278,23 @@ class Model:
         return d.reference
 
     def stress_stiffness(self, q, u) -> sp.csr_matrix:
-        """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q
-        (continuum model; the classical geometric matrix of linear buckling). For the structural model
-        it falls back to the directional derivative of the tangent along u (central difference)."""
+        """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q: the
+        classical geometric matrix of linear buckling (REMEDIES.md section 3), from each beam's evaluator
+        (``ev.stress_matrix``). An evaluator without it (an elastic model that does not provide it yet) falls
+        back, with a warning, to the directional derivative of the tangent along u, which also holds the
+        initial-displacement terms (too soft under bending-dominated pre-buckling states)."""
         q, u = self._check_state(q), self._check_state(u)
-        if self.elastic != "continuum":
+        evs = [self._energy(d) for d in self._disc.values()]
+        if not all(hasattr(ev, "stress_matrix") for ev in evs):
+            import warnings
+
+            warnings.warn(f"the {self.elastic} evaluator has no stress_matrix: the geometric stiffness is the "
+                          "directional derivative of the tangent (initial-displacement terms included)",
+                          RuntimeWarning, stacklevel=2)
             h = 1e-6 * max(1.0, float(np.max(np.abs(q)))) / max(float(np.max(np.abs(u))), 1e-300)
             return (self.tangent_stiffness(q + h * u) - self.tangent_stiffness(q - h * u)) / (2.0 * h)
-        Ks = [kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam)).reshape(-1)
-              for d in self._disc.values()]
+        Ks = [ev.stress_matrix(q[d.element_dofs], u[d.element_dofs]).reshape(-1)
+              for ev, d in zip(evs, self._disc.values())]
         indptr, indices, inverse = self._assemble_pattern()
         data = np.bincount(inverse, weights=np.concatenate(Ks), minlength=indices.size)
         return sp.csr_matrix((data, indices, indptr), shape=(self.n, self.n))

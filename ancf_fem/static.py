@@ -29,6 +29,8 @@ class StaticResult:
     load_factors: list[float] = field(default_factory=list)
     states: list[np.ndarray] = field(default_factory=list)
     history: list[dict] = field(default_factory=list)
+    #: limit and bifurcation points crossed (ancf_fem.critical.CriticalPoint), when monitored
+    critical_points: list = field(default_factory=list)
 
     def position(self, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:
         """Position (3,) of a material point in the final state."""
@@ -102,11 +104,17 @@ def _newton(model, cond, z: np.ndarray, lam: float, tol: float, max_iter: int, l
 
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
                  line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
-                 q_start: np.ndarray | None = None, stream=None) -> StaticResult:
+                 q_start: np.ndarray | None = None, stream=None, critical="auto",
+                 branch_switch: float | None = None) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
     SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
-    the first residual of the step) together with a small increment."""
+    the first residual of the step) together with a small increment.
+
+    ``critical``: watch the tangent's inertia and locate every limit or bifurcation point crossed
+    (``ancf_fem.critical``; True, False or "auto": on up to ``critical.AUTO_LIMIT`` free coordinates);
+    they are in ``result.critical_points``. ``branch_switch``: after the first bifurcation continue on the
+    buckled branch, its mode added with this amplitude (a fraction of the model size)."""
     if isinstance(load_steps, bool) or not isinstance(load_steps, (int, np.integer)) or load_steps < 1:
         raise ValueError(f"load_steps must be an integer >= 1, got {load_steps!r}")
     if not (math.isfinite(tol) and tol > 0):
@@ -125,6 +133,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     lam, dlam = 0.0, 1.0 / load_steps
     res = StaticResult(model, q.copy())
     qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    monitor = _monitor(model, cond, critical, branch_switch, z)
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
         zt, ok, norms = _newton(model, cond, z.copy(), target, tol, max_iter, line_search, qscale)
@@ -136,6 +145,8 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                   f"{'' if ok else '  (not converged, cutting step)'}", file=out)
         if ok:
             z, lam = zt, target
+            if monitor is not None:
+                z = monitor.after_step(z, lam)
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
             if it <= 4 and dlam < 1.0 / load_steps:
@@ -147,7 +158,21 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                     f"static solve failed at load factor {target:.6g} (step {dlam * 2:.3g} after cut-backs): "
                     f"{len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history, cond.expand(z, lam))
     res.state = cond.expand(z, 1.0)
+    res.critical_points = monitor.points if monitor is not None else []
     return res
+
+
+def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None):
+    """The path monitor of ancf_fem.critical, started at (z, lam), or None when monitoring is off."""
+    from . import critical as crit
+
+    if not crit.check_option(critical, cond.free.size):
+        if branch_switch is not None:
+            raise ValueError("branch_switch needs critical-point monitoring: pass critical=True")
+        return None
+    monitor = crit.PathMonitor(model, cond, branch_switch=branch_switch, stop_after=stop_after)
+    monitor.start(z, lam)
+    return monitor
 
 
 def _line_search(model, cond, z, dz, r0, lam, max_tries: int = 8) -> float:
@@ -191,12 +216,16 @@ def solve_linear(model) -> StaticResult:
 
 def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
                     tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
-                    stream=None) -> StaticResult:
+                    stream=None, critical="auto", branch_switch: float | None = None,
+                    stop_after: int | None = None) -> StaticResult:
     """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
     unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
     limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
     step length adapts to the iteration count. Prescribed coordinates must be at their reference values
-    (the path parameter is the load factor of the model's loads)."""
+    (the path parameter is the load factor of the model's loads).
+
+    ``critical``, ``branch_switch``: as in ``solve_static`` (critical points in ``result.critical_points``);
+    ``stop_after``: stop once this many critical points are located."""
     _check_iterations(max_iter)
     model.check_supported()
     cond = model.condensation()
@@ -217,6 +246,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
         raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
     prev = dz_f / np.linalg.norm(dz_f)
     ds_min = ds * 1e-4
+    monitor = _monitor(model, cond, critical, branch_switch, z, stop_after=stop_after)
     qscale = max(1.0, float(np.max(np.abs(q))))
     for step in range(max_steps):
         _, r, fr, K = _residual(model, cond, z, lam)
@@ -270,16 +300,26 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
             zl, okl, nl = _newton(model, cond, z + t * Dz, lam_max, tol, max_iter, True, qscale)
             if okl:
                 z, lam = zl, lam_max
+                if monitor is not None:
+                    z = monitor.after_step(z, lam)
                 res.load_factors.append(lam)
                 res.states.append(cond.expand(z, lam))
                 res.history.append({"load_factor": lam, "iterations": len(nl) - 1, "residuals": nl, "converged": True})
                 break
         prev = Dz.copy()
         z, lam = z + Dz, lam + Dlam
+        if monitor is not None:
+            zm = monitor.after_step(z, lam)
+            if zm is not z:
+                prev = zm - (z - Dz)          # switched branch: continue along it
+            z = zm
         res.load_factors.append(lam)
         res.states.append(cond.expand(z, lam))
+        if monitor is not None and monitor.done:
+            break
         ds *= min(2.0, max(0.5, math.sqrt(target_iter / max(entry["iterations"], 1))))
         if lam >= lam_max:
             break
     res.state = cond.expand(z, lam)
+    res.critical_points = monitor.points if monitor is not None else []
     return res

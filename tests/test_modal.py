@@ -196,19 +196,21 @@ def test_cantilever_buckling_load_matches_euler_with_engesser_correction():
 
 
 @pytest.mark.filterwarnings("ignore:the .* is not symmetric")   # a dead moment is not conservative in 3D
-@pytest.mark.filterwarnings("ignore:linear buckling factors")
-def test_linear_buckling_under_a_weak_axis_end_moment_finds_no_low_factor():
-    # Bending about the weak axis cannot buckle. The full directional derivative of the tangent
-    # (initial-displacement terms included) predicted a spurious factor 0.016 here; the classical
-    # initial-stress matrix of the continuum model gives none below 100, and the nonlinear path at
-    # factor 1 is stable.
+def test_linear_buckling_under_a_weak_axis_end_moment_is_flagged_unreliable():
+    # Bending about the weak axis cannot buckle laterally (the pre-buckling curvature removes the instability).
+    # Linear buckling, which neglects the pre-buckling deformation, still finds the classical lateral-torsional
+    # factor (measured 71.8 with G J; it was above 100 only while the continuum twisted with k G I_p), at which the
+    # linear pre-buckling path would turn the sections by about 14 rad: flagged unreliable, with a warning naming
+    # method="path". The nonlinear path at factor 1 is stable.
     sec = af.Rectangle(width=0.04, height=0.01)
     beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 8, sec, STEEL, name="beam")
     model = af.Model([beam])
     model.clamp(beam, "start")
     model.moment(beam, "end", (0.0, 0.2 * STEEL.E * sec.Iy, 0.0))
-    buckling = af.solve_buckling(model, k=1)
-    assert buckling.load_factors[0] > 100.0
+    with pytest.warns(RuntimeWarning, match="unreliable.*method='path'"):
+        buckling = af.solve_buckling(model, k=1)
+    assert not buckling.reliable[0] and buckling.prebuckling_rotation[0] > 1.0
+    assert "unreliable" in buckling.table()
     modes = af.solve_modes(model, k=3, state=af.solve_static(model, load_steps=2))
     assert np.all(modes.eigenvalues > 0.0)
 

@@ -1,0 +1,173 @@
+"""Critical points on the nonlinear path (ancf_fem.critical) and linear buckling that agrees with it (ancf_fem.modal):
+lateral-torsional buckling, the Euler column, a clamped shallow arch's limit point, branch switching, bad input."""
+import warnings
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import ancf_fem as af
+from ancf_fem import critical
+
+STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+
+
+# ---- lateral-torsional buckling of a fork-supported narrow beam under equal end moments -------------------------
+NARROW = af.Rectangle(width=0.01, height=0.1)          # b/h = 1/10, bending about y (the strong axis)
+LTB_L = 2.0
+M_CR = np.pi / LTB_L * np.sqrt(STEEL.E * NARROW.Iz * STEEL.G * NARROW.torsion_constant)
+
+
+def fork_beam(elastic="continuum", elements=16, factor=1.0):
+    """Simply supported (fork) beam: both ends hold the centre line laterally and vertically and the section against
+    rotation about the axis (r_y . e_z = r_z . e_y = 0); lateral bending and warping are free. Equal and opposite
+    dead moments about the strong axis at the ends: uniform bending."""
+    beam = af.Beam.straight((0, 0, 0), (LTB_L, 0, 0), elements, NARROW, STEEL, name="b")
+    model = af.Model([beam], elastic=elastic)
+    model.pin(beam, "start")
+    start, end = model.dofs(beam, "start"), model.dofs(beam, "end")
+    for i in (end["r"][1], end["r"][2], start["r_z"][1], start["r_y"][2], end["r_z"][1], end["r_y"][2]):
+        model.constrain([i], [1.0], 0.0)
+    model.moment(beam, "start", (0.0, -factor * M_CR, 0.0))
+    model.moment(beam, "end", (0.0, factor * M_CR, 0.0))
+    return model
+
+
+@pytest.mark.filterwarnings("ignore:the .* is not symmetric")
+def test_lateral_torsional_buckling_from_linear_buckling_matches_the_classical_moment():
+    # M_cr = (pi / L) sqrt(E I_z G J); measured 1.0032 at 16 elements (continuum, St. Venant torsion), flagged reliable
+    # (pre-buckling rotation 0.021 rad, no load on the mode, no softening of the pre-buckling path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)       # no "unreliable" warning
+        warnings.filterwarnings("ignore", "the .* is not symmetric")
+        bk = af.solve_buckling(fork_beam(), k=2)
+    assert bk.load_factors[0] == pytest.approx(1.0, rel=0.02)
+    assert bk.reliable[0] and bk.limit_estimate == np.inf
+    # the mode is lateral and twisting: the centre line moves along y, not along z
+    mode = bk.shapes[:, 0].reshape(-1, 4, 3)
+    assert np.abs(mode[:, 0, 1]).max() > 100 * np.abs(mode[:, 0, 2]).max()
+
+
+def test_old_torsion_model_overestimates_lateral_torsional_buckling():
+    # the bare section field twists with k G I_p (22.7 G J for 10:1): M_cr is sqrt(22.7) = 4.8 times too high
+    beam_model = fork_beam()
+    other = af.Model(beam_model.beams, torsion="section-field")
+    other._fixed, other._linear, other._point_loads = beam_model._fixed, beam_model._linear, beam_model._point_loads
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        f = af.solve_buckling(other, k=1).load_factors[0]
+    k = NARROW.shear_factor(STEEL.nu)
+    assert f == pytest.approx(np.sqrt(k * NARROW.Ip / NARROW.torsion_constant), rel=0.03)
+
+
+# ---- Euler column: the path's bifurcation and linear buckling agree --------------------------------------------
+def column(elastic, factor):
+    sec = af.Rectangle(width=0.02, height=0.01)
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 16, sec, STEEL, name="c")
+    model = af.Model([beam], elastic=elastic)
+    model.clamp(beam, "start")
+    PE = np.pi**2 * STEEL.E * sec.Iy / 4.0
+    model.force(beam, "end", (-factor * PE, 0.0, 0.0))
+    return model, beam
+
+
+@pytest.mark.filterwarnings("ignore:the structural evaluator has no stress_matrix")
+@pytest.mark.parametrize("elastic", ["continuum", "structural"])
+def test_column_bifurcation_on_the_path_equals_linear_buckling(elastic):
+    # measured: continuum 1.0007999 (path) and 1.0008080 (linear) x 1/1.5, structural 1.0004075 and 1.0004214
+    model, _ = column(elastic, 1.5)
+    res = af.solve_static(model, load_steps=6, critical=True)
+    assert len(res.critical_points) == 1
+    cp = res.critical_points[0]
+    assert cp.kind == "bifurcation" and cp.index == 0
+    linear = af.solve_buckling(model, k=1)
+    assert linear.reliable[0]
+    assert cp.load_factor == pytest.approx(linear.load_factors[0], rel=2e-3)
+    # the mode bends about the weak axis (deflection along z)
+    mode = cp.mode.reshape(-1, 4, 3)
+    assert np.abs(mode[:, 0, 2]).max() > 100 * np.abs(mode[:, 0, 1]).max()
+    # the state is in equilibrium at the reported factor (located, not interpolated)
+    q = cp.state
+    r = model.condensation().T.T @ (model.internal(q, 1)[1] - cp.load_factor * model.external_force(q))
+    assert np.linalg.norm(r) <= 1e-6 * cp.load_factor * np.linalg.norm(model.condensation().T.T @ model.external_force(q))
+
+
+def test_branch_switch_continues_on_the_buckled_branch():
+    # perfect column under load control stays straight past the bifurcation; with branch_switch it bends
+    model, beam = column("continuum", 1.2)
+    straight = af.solve_static(model, load_steps=4, critical=True)
+    assert abs(straight.displacement(beam, "end")[2]) < 1e-8
+    bent = af.solve_static(model, load_steps=4, critical=True, branch_switch=0.01)
+    assert abs(bent.displacement(beam, "end")[2]) > 0.1          # the elastica at 1.2 P_cr: about 0.5 L
+    assert len(bent.critical_points) == 1
+
+
+# ---- clamped shallow arch: a limit point the linear analysis cannot see ----------------------------------------
+ARCH_SEC = af.Rectangle(width=0.01, height=0.03)       # width in the arch plane
+RISE = 8.0 * ARCH_SEC.width / np.sqrt(12.0)
+RADIUS = (0.25 + RISE**2) / (2 * RISE)
+HALF = np.arcsin(0.5 / RADIUS)
+
+
+def clamped_arch(elastic="continuum"):
+    beam = af.Beam.arc((0.5, RISE - RADIUS, 0), RADIUS, np.pi / 2 + HALF, -2 * HALF, 16, ARCH_SEC, STEEL, name="arch")
+    model = af.Model([beam], elastic=elastic)
+    for end in ("start", "end"):
+        model.clamp(beam, end)
+    model.force(beam, beam.length / 2, (0.0, -100.0 * STEEL.E * ARCH_SEC.Iz * RISE, 0.0))
+    return model, beam
+
+
+def test_arch_limit_point_from_solve_buckling_path_equals_the_arc_length_path():
+    model, beam = clamped_arch()
+    with pytest.warns(RuntimeWarning, match="unreliable"):
+        linear = af.solve_buckling(model, k=2)
+    # measured: linear factors 4.15 (antisymmetric) and 6.29 (symmetric), path limit 1.8235; the softening of the
+    # pre-buckling path flags them (second-order estimate of its limit point: limit_estimate)
+    assert not np.any(linear.reliable)
+    assert linear.limit_estimate < linear.load_factors[0]
+    path = af.solve_buckling(model, k=1, method="path")
+    assert path.method == "path" and path.critical_points[0].kind == "limit"
+    # independent of the location machinery: the discrete maximum of a fine arc-length path, no monitoring
+    res = af.solve_arclength(model, arc_length=2e-4, max_steps=400, lam_max=1.0 * path.load_factors[0] * 1.2,
+                             target_iter=2, critical=False)
+    lam = np.array(res.load_factors)
+    i = int(np.flatnonzero(np.diff(lam) < 0)[0])
+    c = np.polyfit(np.arange(3), lam[i - 1:i + 2], 2)
+    discrete_max = float(np.polyval(c, -c[1] / (2 * c[0])))
+    assert path.load_factors[0] == pytest.approx(discrete_max, rel=1e-3)
+    # the second-order estimate is rough (measured 2.71) but well below the linear factors: it is an alarm, not a value
+    assert path.load_factors[0] < linear.limit_estimate < linear.load_factors[0]
+
+
+# ---- the machinery -------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("n", [40, critical.DENSE_LIMIT + 10])
+def test_negative_count_is_the_inertia(n):
+    rng = np.random.default_rng(n)
+    diag = np.concatenate([[-3.0, -1e-3, -2.0], rng.uniform(0.5, 2.0, n - 3)])
+    A = sp.diags(diag) + sp.diags(0.05 * rng.standard_normal(n - 1), 1) + sp.diags(0.05 * rng.standard_normal(n - 1), -1)
+    A = 0.5 * (A + A.T)
+    assert critical.negative_count(sp.csc_matrix(A)) == int(np.sum(np.linalg.eigvalsh(A.toarray()) < 0.0)) == 3
+
+
+def test_monitoring_off_builds_nothing(monkeypatch):
+    model, _ = column("continuum", 1.5)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("PathMonitor built with critical=False")
+
+    monkeypatch.setattr(critical, "PathMonitor", refuse)
+    res = af.solve_static(model, load_steps=3, critical=False)
+    assert res.critical_points == []
+
+
+def test_bad_options_are_refused():
+    model, _ = column("continuum", 0.5)
+    with pytest.raises(ValueError, match="critical must be"):
+        af.solve_static(model, critical="yes")
+    with pytest.raises(ValueError, match="branch_switch needs"):
+        af.solve_static(model, critical=False, branch_switch=0.01)
+    with pytest.raises(ValueError, match="method must be"):
+        af.solve_buckling(model, method="exact")
+    with pytest.raises(ValueError, match="method='path'"):
+        af.solve_buckling(model, method="path", load_factor=0.5)
