@@ -319,22 +319,26 @@ class PathMonitor:
         unit = phi
         a = self.branch_switch * _model_size(self.model)
         zt, lt, ok = self._solve_on_plane(zc + a * unit, cp.load_factor, phi, base + a * pp)
-        prev = None
-        for _ in range(40):
-            if not ok:
-                break
-            if lt >= lam or abs(lt - lam) <= self.rtol * abs(lam):
-                break
-            prev = (a, lt, zt)
-            a *= 2.0
-            zt, lt, ok = self._solve_on_plane(zt + 0.5 * a * unit, lt, phi, base + a * pp)
+        prev, older, grow = None, (0.0, cp.load_factor, zc), 2.0
+        while ok and lt < lam and abs(lt - lam) > self.rtol * abs(lam):
+            # continuation in the amplitude, secant predictor; a failed corrector shortens the step
+            a_new = a * grow
+            guess = zt + (zt - older[2]) * (a_new - a) / (a - older[0])
+            zn, ln, okn = self._solve_on_plane(guess, lt, phi, base + a_new * pp)
+            if not okn:
+                grow = math.sqrt(grow)
+                if grow < 1.01:
+                    ok = False
+                continue
+            older, prev = (a, lt, zt), (a, lt, zt)
+            a, zt, lt = a_new, zn, ln
         if ok and prev is not None:                     # secant on lambda(a) between the last two amplitudes
             (a0, l0, z0), (a1, l1, z1) = prev, (a, lt, zt)
             for _ in range(30):
                 if abs(l1 - lam) <= self.rtol * abs(lam) or l1 == l0:
                     break
                 a2 = a1 + (lam - l1) * (a1 - a0) / (l1 - l0)
-                z2, l2, ok = self._solve_on_plane(z1 + (a2 - a1) * unit, l1, phi, base + a2 * pp)
+                z2, l2, ok = self._solve_on_plane(z1 + (z1 - z0) * (a2 - a1) / (a1 - a0), l1, phi, base + a2 * pp)
                 if not ok:
                     break
                 (a0, l0, z0), (a1, l1, z1) = (a1, l1, z1), (a2, l2, z2)

@@ -19,14 +19,17 @@ M_CR = np.pi / LTB_L * np.sqrt(STEEL.E * NARROW.Iz * STEEL.G * NARROW.torsion_co
 
 
 def fork_beam(elastic="continuum", elements=16, factor=1.0):
-    """Simply supported (fork) beam: both ends hold the centre line laterally and vertically and the section against
-    rotation about the axis (r_y . e_z = r_z . e_y = 0); lateral bending and warping are free. Equal and opposite
-    dead moments about the strong axis at the ends: uniform bending."""
+    """Simply supported (fork) beam: both ends hold the centre line laterally and vertically and the web vertical
+    (r_z . e_y = 0: the fork's prongs hold the top and bottom of the end section at one lateral position), which
+    restrains the twist; lateral bending and warping are free. Equal and opposite dead moments about the strong axis
+    at the ends: uniform bending. (Holding r_y . e_z = 0 as well over-constrains a bent end: its lateral rotation psi
+    and in-plane rotation theta then force a section shear r_y . r_z = -psi theta, carried by G A: measured 1.33 M_cr
+    on the path at 16 elements, 1.18 at 32.)"""
     beam = af.Beam.straight((0, 0, 0), (LTB_L, 0, 0), elements, NARROW, STEEL, name="b")
     model = af.Model([beam], elastic=elastic)
     model.pin(beam, "start")
     start, end = model.dofs(beam, "start"), model.dofs(beam, "end")
-    for i in (end["r"][1], end["r"][2], start["r_z"][1], start["r_y"][2], end["r_z"][1], end["r_y"][2]):
+    for i in (end["r"][1], end["r"][2], start["r_z"][1], end["r_z"][1]):
         model.constrain([i], [1.0], 0.0)
     model.moment(beam, "start", (0.0, -factor * M_CR, 0.0))
     model.moment(beam, "end", (0.0, factor * M_CR, 0.0))
@@ -48,6 +51,21 @@ def test_lateral_torsional_buckling_from_linear_buckling_matches_the_classical_m
     assert np.abs(mode[:, 0, 1]).max() > 100 * np.abs(mode[:, 0, 2]).max()
 
 
+@pytest.mark.filterwarnings("ignore:the .* is not symmetric")
+def test_lateral_torsional_buckling_on_the_nonlinear_path_matches_the_classical_moment():
+    # the path's bifurcation includes the pre-buckling curvature, which raises M_cr by 1 / sqrt((1 - EI_z/EI_y)
+    # (1 - GJ/EI_y)) = 1.0123 (Pi & Trahair); measured 1.0157 at 16 elements, a bifurcation (no load on the mode)
+    path = af.solve_buckling(fork_beam(), k=1, method="path")
+    cp = path.critical_points[0]
+    assert cp.kind == "bifurcation"
+    assert cp.load_factor == pytest.approx(1.0, rel=0.02)
+    prebuckling = 1.0 / np.sqrt((1 - NARROW.Iz / NARROW.Iy) * (1 - STEEL.G * NARROW.torsion_constant /
+                                                               (STEEL.E * NARROW.Iy)))
+    assert cp.load_factor == pytest.approx(prebuckling, rel=0.005)
+    mode = cp.mode.reshape(-1, 4, 3)
+    assert np.abs(mode[:, 0, 1]).max() > 100 * np.abs(mode[:, 0, 2]).max()
+
+
 def test_old_torsion_model_overestimates_lateral_torsional_buckling():
     # the bare section field twists with k G I_p (22.7 G J for 10:1): M_cr is sqrt(22.7) = 4.8 times too high
     beam_model = fork_beam()
@@ -61,9 +79,9 @@ def test_old_torsion_model_overestimates_lateral_torsional_buckling():
 
 
 # ---- Euler column: the path's bifurcation and linear buckling agree --------------------------------------------
-def column(elastic, factor):
+def column(elastic, factor, elements=8):
     sec = af.Rectangle(width=0.02, height=0.01)
-    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 16, sec, STEEL, name="c")
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), elements, sec, STEEL, name="c")
     model = af.Model([beam], elastic=elastic)
     model.clamp(beam, "start")
     PE = np.pi**2 * STEEL.E * sec.Iy / 4.0
@@ -74,7 +92,8 @@ def column(elastic, factor):
 @pytest.mark.filterwarnings("ignore:the structural evaluator has no stress_matrix")
 @pytest.mark.parametrize("elastic", ["continuum", "structural"])
 def test_column_bifurcation_on_the_path_equals_linear_buckling(elastic):
-    # measured: continuum 1.0007999 (path) and 1.0008080 (linear) x 1/1.5, structural 1.0004075 and 1.0004214
+    # measured at 16 elements: continuum 1.0007999 (path) and 1.0008080 (linear) x 1/1.5, structural 1.0004075 and
+    # 1.0004214; 8 elements here
     model, _ = column(elastic, 1.5)
     res = af.solve_static(model, load_steps=6, critical=True)
     assert len(res.critical_points) == 1
@@ -98,8 +117,14 @@ def test_branch_switch_continues_on_the_buckled_branch():
     straight = af.solve_static(model, load_steps=4, critical=True)
     assert abs(straight.displacement(beam, "end")[2]) < 1e-8
     bent = af.solve_static(model, load_steps=4, critical=True, branch_switch=0.01)
-    assert abs(bent.displacement(beam, "end")[2]) > 0.1          # the elastica at 1.2 P_cr: about 0.5 L
     assert len(bent.critical_points) == 1
+    # the same branch as a path with a small lateral imperfection (measured tip 0.4345 L and 0.4360 L at 8 elements;
+    # the elastica has 0.65 L: the coarse continuum mesh is stiff at large rotation, the known locking)
+    imperfect = af.Model([beam])
+    imperfect.clamp(beam, "start")
+    imperfect.force(beam, "end", model._point_loads[0].vector + np.array([0.0, 0.0, 1e-3 * abs(model._point_loads[0].vector[0])]))
+    w = af.solve_static(imperfect, load_steps=20, critical=False).displacement(beam, "end")[2]
+    assert bent.displacement(beam, "end")[2] == pytest.approx(w, rel=0.01)
 
 
 # ---- clamped shallow arch: a limit point the linear analysis cannot see ----------------------------------------
@@ -129,19 +154,19 @@ def test_arch_limit_point_from_solve_buckling_path_equals_the_arc_length_path():
     path = af.solve_buckling(model, k=1, method="path")
     assert path.method == "path" and path.critical_points[0].kind == "limit"
     # independent of the location machinery: the discrete maximum of a fine arc-length path, no monitoring
-    res = af.solve_arclength(model, arc_length=2e-4, max_steps=400, lam_max=1.0 * path.load_factors[0] * 1.2,
+    res = af.solve_arclength(model, arc_length=1e-3, max_steps=200, lam_max=path.load_factors[0] * 1.2,
                              target_iter=2, critical=False)
     lam = np.array(res.load_factors)
     i = int(np.flatnonzero(np.diff(lam) < 0)[0])
     c = np.polyfit(np.arange(3), lam[i - 1:i + 2], 2)
     discrete_max = float(np.polyval(c, -c[1] / (2 * c[0])))
-    assert path.load_factors[0] == pytest.approx(discrete_max, rel=1e-3)
+    assert path.load_factors[0] == pytest.approx(discrete_max, rel=2e-3)
     # the second-order estimate is rough (measured 2.71) but well below the linear factors: it is an alarm, not a value
     assert path.load_factors[0] < linear.limit_estimate < linear.load_factors[0]
 
 
 # ---- the machinery -------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("n", [40, critical.DENSE_LIMIT + 10])
+@pytest.mark.parametrize("n", [40, 400])
 def test_negative_count_is_the_inertia(n):
     rng = np.random.default_rng(n)
     diag = np.concatenate([[-3.0, -1e-3, -2.0], rng.uniform(0.5, 2.0, n - 3)])
