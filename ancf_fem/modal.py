@@ -11,7 +11,10 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .static import SolverError, StaticResult
+from .errors import SolverError
+from .quadrature import gauss_legendre
+from .static import StaticResult
+from .validate import count as _count
 
 #: kinetic-energy channels used to name a mode, in the order of ``Modes.shares``
 CHANNELS = ("axial", "bending-y", "bending-z", "torsion", "section")
@@ -21,18 +24,11 @@ DENSE_LIMIT = 150   # measured: shift-invert eigsh is faster from about 100 free
 _DENSE_MAX = 8000
 #: a mode whose M-norm lies to this fraction in the rigid-body motions of its state is "rigid"
 _RIGID_SHARE = 1.0 - 1e-4
-_GAUSS = np.polynomial.legendre.leggauss(4)
 #: a buckling factor whose linearized-path tangent keeps more than this share of the stiffness is suspect
 _RETAINED_LIMIT = 0.1
 
 
 # ---- shared helpers -------------------------------------------------------------------------
-def _count(name: str, value, upper: int, what: str = "the number of free coordinates") -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= upper:
-        raise ValueError(f"{name} must be an integer in 1..{upper} ({what}), got {value!r}")
-    return int(value)
-
-
 def _resolve_state(model, state, load_factor) -> tuple[np.ndarray, float]:
     """The state q to linearize about and the load factor its loads carry: the reference state
     (unloaded, factor 0), a StaticResult (its final state is at factor 1) or an array (factor 1,
@@ -98,6 +94,9 @@ def _amplitude(model, shapes: np.ndarray) -> np.ndarray:
         fam = b.family
         X = model.beam_state(shapes, b).reshape(b.nodes, fam.nvec, 3, -1)
         norms = np.linalg.norm(X, axis=2)                     # (nodes, vectors, k)
+        if not fam.has_section:                               # the cable: its section turns with r_x
+            amp = np.maximum(amp, np.max(norms[:, 0] + c * norms[:, fam.index("r_x")], axis=0))
+            continue
         iy, iz = fam.index("r_y"), fam.index("r_z")
         amp = np.maximum(amp, np.max(norms[:, 0] + c * (norms[:, iy] + norms[:, iz]), axis=0))
     return amp
@@ -308,20 +307,27 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
     axial rho A (dr0.t)^2; bending about y (deflection along b) rho A (dr0.b)^2 + rho I_y (dr_z.t)^2;
     bending about z rho A (dr0.n)^2 + rho I_z (dr_y.t)^2; torsion rho I_p theta^2 and section
     rho (I_z (dr_y.n)^2 + I_y (dr_z.b)^2 + I_p gamma^2), theta and gamma the antisymmetric and
-    symmetric parts of (dr_y.b, -dr_z.n): the in-plane spin and shear of the section."""
+    symmetric parts of (dr_y.b, -dr_z.n): the in-plane spin and shear of the section.
+    On a cable (no section vectors, no rotary inertia) only the centre-line terms count, resolved in its
+    display frame (rotation-minimizing, ``ancf_fem.cable.frames_along``): axial, bending-y, bending-z."""
     from .kinematics import section_triad
 
     k = shapes.shape[1]
     energy = np.zeros((k, len(CHANNELS)))
-    gp, gw = 0.5 * (_GAUSS[0] + 1.0), 0.5 * _GAUSS[1]
+    gp, gw = gauss_legendre(4)
     for b in model.beams:
         le = np.diff(b.s_nodes)
         s = (b.s_nodes[:-1, None] + le[:, None] * gp[None, :]).ravel()
         w = (le[:, None] * gw[None, :]).ravel()
         qb = model.beam_state(q, b)[:, None]
-        _, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s))
+        r00, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s))
         rx0 = _batch_field(b, qb, s, 1)[0][..., 0]
-        _, n, bn = section_triad(ry0, rz0)
+        if b.family.has_section:
+            _, n, bn = section_triad(ry0, rz0)
+        else:
+            from .cable import frames_along
+            frame = frames_along(b, r00, rx0)
+            n, bn = frame[..., 1], frame[..., 2]
         t = rx0 / np.linalg.norm(rx0, axis=1, keepdims=True)
         d0, dy, dz = _batch_field(b, model.beam_state(shapes, b), s)
 
