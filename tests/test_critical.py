@@ -18,7 +18,7 @@ LTB_L = 2.0
 M_CR = np.pi / LTB_L * np.sqrt(STEEL.E * NARROW.Iz * STEEL.G * NARROW.torsion_constant)
 
 
-def fork_beam(elastic="continuum", elements=16, factor=1.0):
+def fork_beam(elastic="continuum", elements=16, factor=1.0, torsion="saint-venant"):
     """Simply supported (fork) beam: both ends hold the centre line laterally and vertically and the web vertical
     (r_z . e_y = 0: the fork's prongs hold the top and bottom of the end section at one lateral position), which
     restrains the twist; lateral bending and warping are free. Equal and opposite dead moments about the strong axis
@@ -26,7 +26,7 @@ def fork_beam(elastic="continuum", elements=16, factor=1.0):
     and in-plane rotation theta then force a section shear r_y . r_z = -psi theta, carried by G A: measured 1.33 M_cr
     on the path at 16 elements, 1.18 at 32.)"""
     beam = af.Beam.straight((0, 0, 0), (LTB_L, 0, 0), elements, NARROW, STEEL, name="b")
-    model = af.Model([beam], elastic=elastic)
+    model = af.Model([beam], elastic=elastic, torsion=torsion)
     model.pin(beam, "start")
     start, end = model.dofs(beam, "start"), model.dofs(beam, "end")
     for i in (end["r"][1], end["r"][2], start["r_z"][1], end["r_z"][1]):
@@ -37,13 +37,14 @@ def fork_beam(elastic="continuum", elements=16, factor=1.0):
 
 
 @pytest.mark.filterwarnings("ignore:the .* is not symmetric")
-def test_lateral_torsional_buckling_from_linear_buckling_matches_the_classical_moment():
-    # M_cr = (pi / L) sqrt(E I_z G J); measured 1.0032 at 16 elements (continuum, St. Venant torsion), flagged reliable
-    # (pre-buckling rotation 0.021 rad, no load on the mode, no softening of the pre-buckling path)
+@pytest.mark.parametrize("elastic", ["continuum", "structural"])
+def test_lateral_torsional_buckling_from_linear_buckling_matches_the_classical_moment(elastic):
+    # M_cr = (pi / L) sqrt(E I_z G J); measured 1.0031 (continuum, St. Venant torsion) and 1.0015 (structural) at 16
+    # elements, flagged reliable (pre-buckling rotation 0.02 rad, no load on the mode, no softening of the path)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)       # no "unreliable" warning
         warnings.filterwarnings("ignore", "the .* is not symmetric")
-        bk = af.solve_buckling(fork_beam(), k=2)
+        bk = af.solve_buckling(fork_beam(elastic), k=2)
     assert bk.load_factors[0] == pytest.approx(1.0, rel=0.02)
     assert bk.reliable[0] and bk.limit_estimate == np.inf
     # the mode is lateral and twisting: the centre line moves along y, not along z
@@ -52,10 +53,12 @@ def test_lateral_torsional_buckling_from_linear_buckling_matches_the_classical_m
 
 
 @pytest.mark.filterwarnings("ignore:the .* is not symmetric")
-def test_lateral_torsional_buckling_on_the_nonlinear_path_matches_the_classical_moment():
+@pytest.mark.parametrize("elastic", ["continuum", "structural"])
+def test_lateral_torsional_buckling_on_the_nonlinear_path_matches_the_classical_moment(elastic):
     # the path's bifurcation includes the pre-buckling curvature, which raises M_cr by 1 / sqrt((1 - EI_z/EI_y)
-    # (1 - GJ/EI_y)) = 1.0123 (Pi & Trahair); measured 1.0157 at 16 elements, a bifurcation (no load on the mode)
-    path = af.solve_buckling(fork_beam(), k=1, method="path")
+    # (1 - GJ/EI_y)) = 1.0123 (Pi & Trahair); measured 1.0157 (continuum) and 1.0139 (structural) at 16 elements,
+    # a bifurcation (no load on the mode)
+    path = af.solve_buckling(fork_beam(elastic), k=1, method="path")
     cp = path.critical_points[0]
     assert cp.kind == "bifurcation"
     assert cp.load_factor == pytest.approx(1.0, rel=0.02)
@@ -68,12 +71,9 @@ def test_lateral_torsional_buckling_on_the_nonlinear_path_matches_the_classical_
 
 def test_old_torsion_model_overestimates_lateral_torsional_buckling():
     # the bare section field twists with k G I_p (22.7 G J for 10:1): M_cr is sqrt(22.7) = 4.8 times too high
-    beam_model = fork_beam()
-    other = af.Model(beam_model.beams, torsion="section-field")
-    other._fixed, other._linear, other._point_loads = beam_model._fixed, beam_model._linear, beam_model._point_loads
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        f = af.solve_buckling(other, k=1).load_factors[0]
+        f = af.solve_buckling(fork_beam(torsion="section-field"), k=1).load_factors[0]
     k = NARROW.shear_factor(STEEL.nu)
     assert f == pytest.approx(np.sqrt(k * NARROW.Ip / NARROW.torsion_constant), rel=0.03)
 
@@ -89,7 +89,6 @@ def column(elastic, factor, elements=8):
     return model, beam
 
 
-@pytest.mark.filterwarnings("ignore:the structural evaluator has no stress_matrix")
 @pytest.mark.parametrize("elastic", ["continuum", "structural"])
 def test_column_bifurcation_on_the_path_equals_linear_buckling(elastic):
     # measured at 16 elements: continuum 1.0007999 (path) and 1.0008080 (linear) x 1/1.5, structural 1.0004075 and
@@ -143,12 +142,14 @@ def clamped_arch(elastic="continuum"):
     return model, beam
 
 
-def test_arch_limit_point_from_solve_buckling_path_equals_the_arc_length_path():
-    model, beam = clamped_arch()
+@pytest.mark.parametrize("elastic", ["continuum", "structural"])
+def test_arch_limit_point_from_solve_buckling_path_equals_the_arc_length_path(elastic):
+    model, beam = clamped_arch(elastic)
     with pytest.warns(RuntimeWarning, match="unreliable"):
         linear = af.solve_buckling(model, k=2)
-    # measured: linear factors 4.15 (antisymmetric) and 6.29 (symmetric), path limit 1.8235; the softening of the
-    # pre-buckling path flags them (second-order estimate of its limit point: limit_estimate)
+    # measured: linear factors 4.15 (antisymmetric) and 6.29 (symmetric), path limit 1.8235 (continuum; structural
+    # 4.03, 6.03, 1.7813); the softening of the pre-buckling path flags them (second-order estimate of its limit
+    # point: limit_estimate)
     assert not np.any(linear.reliable)
     assert linear.limit_estimate < linear.load_factors[0]
     path = af.solve_buckling(model, k=1, method="path")
