@@ -86,6 +86,8 @@ def negative_count(A: sp.csc_matrix) -> int:
     SuperLU pivoting off the diagonal), the dense Bunch-Kaufman L D L^T takes over up to DENSE_LIMIT, above it
     the eigenvalues below zero among the few smallest (shift-invert Lanczos), with a warning."""
     n = A.shape[0]
+    if not np.all(np.isfinite(A.data)):
+        raise ValueError("inertia: the tangent holds non-finite entries")
     try:
         lu = spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                        options=dict(SymmetricMode=True))
@@ -209,23 +211,39 @@ class PathMonitor:
         return z, lam, False
 
     # ---- monitoring ---------------------------------------------------------------------------
+    def _count(self, z: np.ndarray, lam: float) -> int | None:
+        """Inertia at (z, lam), or None (with a warning) where it cannot be had: monitoring never fails a solve."""
+        try:
+            return negative_count(_scaled(self._tangent(z, lam))[0])
+        except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
+            warnings.warn(f"critical-point monitoring skipped at load factor {lam:.6g}: {exc}", RuntimeWarning,
+                          stacklevel=4)
+            return None
+
     def start(self, z: np.ndarray, lam: float) -> None:
-        A, _ = _scaled(self._tangent(z, lam))
-        self._last = (z.copy(), float(lam), negative_count(A))
+        c = self._count(z, lam)
+        self._last = None if c is None else (z.copy(), float(lam), c)
 
     def after_step(self, z: np.ndarray, lam: float) -> np.ndarray:
         if self._last is None:
             self.start(z, lam)
             return z
         z0, lam0, c0 = self._last
-        A, _ = _scaled(self._tangent(z, lam))
-        c1 = negative_count(A)
+        c1 = self._count(z, lam)
+        if c1 is None:
+            return z
         if c1 > c0 and not self.done:
-            self._locate(z0, lam0, c0, z, lam, c1)
+            try:
+                self._locate(z0, lam0, c0, z, lam, c1)
+            except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
+                warnings.warn(f"critical point between load factors {lam0:.6g} and {lam:.6g} not located: {exc}",
+                              RuntimeWarning, stacklevel=3)
             if self.branch_switch is not None and not self._switched:
                 z = self._switch(z, lam)
-                A, _ = _scaled(self._tangent(z, lam))
-                c1 = negative_count(A)
+                c1 = self._count(z, lam)
+                if c1 is None:
+                    self._last = None
+                    return z
         self._last = (z.copy(), float(lam), c1)
         return z
 

@@ -101,6 +101,9 @@ def test_column_bifurcation_on_the_path_equals_linear_buckling(elastic):
     linear = af.solve_buckling(model, k=1)
     assert linear.reliable[0]
     assert cp.load_factor == pytest.approx(linear.load_factors[0], rel=2e-3)
+    # located to 1e-4 whatever the steps that bracket it
+    other = af.solve_static(model, load_steps=2, critical=True).critical_points[0]
+    assert other.load_factor == pytest.approx(cp.load_factor, rel=1e-4)
     # the mode bends about the weak axis (deflection along z)
     mode = cp.mode.reshape(-1, 4, 3)
     assert np.abs(mode[:, 0, 2]).max() > 100 * np.abs(mode[:, 0, 1]).max()
