@@ -433,7 +433,7 @@ def _prebuckling_rotation(model, q: np.ndarray, u: np.ndarray) -> float:
         fam = b.family
         V = model.beam_state(q, b).reshape(b.nodes, fam.nvec, 3)
         dV = model.beam_state(u, b).reshape(b.nodes, fam.nvec, 3)
-        for name in ("r_x", "r_y", "r_z"):
+        for name in (v for v in ("r_x", "r_y", "r_z") if v in fam.nodal_vectors):    # the cable has r_x only
             i = fam.index(name)
             v, dv = V[:, i], dV[:, i]
             n2 = np.maximum(np.einsum("ij,ij->i", v, v), 1e-300)
