@@ -145,6 +145,8 @@ class PathMonitor:
         self.points: list[CriticalPoint] = []
         self._last: tuple[np.ndarray, float, int] | None = None
         self._switched = False
+        self._switch_lam: float | None = None
+        self._pending = None             # (z, lam, count, points) located by crossed_on_path, not yet committed
 
     @property
     def done(self) -> bool:
@@ -224,22 +226,57 @@ class PathMonitor:
         c = self._count(z, lam)
         self._last = None if c is None else (z.copy(), float(lam), c)
 
+    def crossed_on_path(self, z1: np.ndarray, lam1: float) -> bool:
+        """Whether a critical point of the path lies between the last converged state and (z1, lam1): located with
+        every trial equilibrium converged and the crossing eigenvalue driven to zero (a jump to another branch makes
+        it jump instead). Used by load control to tell a bifurcation crossed from a jump; the points are kept for
+        ``after_step``."""
+        self._pending = None
+        if self._last is None or self.done:
+            return False
+        z0, lam0, c0 = self._last
+        c1 = self._count(z1, lam1)
+        if c1 is None or c1 <= c0:
+            return False
+        try:
+            with warnings.catch_warnings():      # a failed location is an answer here (a jump), not a warning
+                warnings.simplefilter("ignore", RuntimeWarning)
+                points, ok = self._locate(z0, lam0, c0, z1, lam1, c1)
+        except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError):
+            return False
+        ok = ok and bool(points) and all(p.kind == "bifurcation" for p in points)
+        if ok:
+            self._pending = (z1.copy(), float(lam1), c1, points)
+        return ok
+
+    def switched_at(self, lam: float) -> bool:
+        """Whether the last after_step switched branches at load factor lam."""
+        return self._switch_lam is not None and self._switch_lam == lam
+
     def after_step(self, z: np.ndarray, lam: float) -> np.ndarray:
         if self._last is None:
             self.start(z, lam)
             return z
         z0, lam0, c0 = self._last
-        c1 = self._count(z, lam)
+        pending, self._pending = self._pending, None
+        if pending is not None and pending[1] == lam and np.array_equal(pending[0], z):
+            c1, located = pending[2], True
+            self.points.extend(pending[3])
+        else:
+            c1, located = self._count(z, lam), False
         if c1 is None:
             return z
         if c1 > c0 and not self.done:
-            try:
-                self._locate(z0, lam0, c0, z, lam, c1)
-            except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
-                warnings.warn(f"critical point between load factors {lam0:.6g} and {lam:.6g} not located: {exc}",
-                              RuntimeWarning, stacklevel=3)
+            if not located:
+                try:
+                    points, _ = self._locate(z0, lam0, c0, z, lam, c1)
+                    self.points.extend(points)
+                except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
+                    warnings.warn(f"critical point between load factors {lam0:.6g} and {lam:.6g} not located: {exc}",
+                                  RuntimeWarning, stacklevel=3)
             if self.branch_switch is not None and not self._switched:
                 z = self._switch(z, lam)
+                self._switch_lam = lam
                 c1 = self._count(z, lam)
                 if c1 is None:
                     self._last = None
@@ -252,19 +289,25 @@ class PathMonitor:
         zg, lg = guess
         return self._solve_on_plane(zg, lg, dz, float(dz @ z0) + t * float(dz @ dz))
 
-    def _locate(self, z0, lam0, c0, z1, lam1, c1) -> None:
+    def _locate(self, z0, lam0, c0, z1, lam1, c1) -> tuple[list[CriticalPoint], bool]:
+        """The critical points crossed between two converged states, and whether every one was located cleanly
+        (all trial equilibria converged, the crossing eigenvalue driven to zero rather than jumping)."""
+        found: list[CriticalPoint] = []
+        clean = True
         dz = z1 - z0
         if not np.any(dz):
-            return
+            return found, False
         index = c0
         ta, la, za, fa = 0.0, lam0, z0, None
-        while index < c1 and not self.done:
+        while index < c1 and not (self.stop_after is not None and len(self.points) + len(found) >= self.stop_after):
             if fa is None:
                 fa = self._mu(za, la, index)[0]
             tb, lb, zb = 1.0, lam1, z1
             fb = self._mu(zb, lb, index)[0]
             if not (fa > 0.0 > fb):
+                clean = False
                 break
+            span = max(abs(fa), abs(fb))
             side = 0
             zt, lt = za, la
             for _ in range(60):
@@ -275,6 +318,7 @@ class PathMonitor:
                 if not ok:
                     warnings.warn(f"critical point between load factors {lam0:.6g} and {lam1:.6g}: equilibrium did not "
                                   "converge at a trial point; reported at the last bracket", RuntimeWarning, stacklevel=4)
+                    clean = False
                     break
                 ft = self._mu(zt, lt, index)[0]
                 if ft > 0.0:
@@ -291,10 +335,14 @@ class PathMonitor:
                 if abs(la - lb) <= self.rtol * lam_scale and tb - ta <= 1e-2:
                     break
             mu, phi = self._mu(zt, lt, index)
-            self.points.append(self._make(zt, lt, phi, index, mu))
+            # false position on a continuous mu(t) ends at |mu| of order 1e-2 of its span; a jump between branches
+            # leaves it of the order of the span
+            clean = clean and abs(mu) <= 0.05 * span
+            found.append(self._make(zt, lt, phi, index, mu))
             # continue past this crossing for further ones within the step
             index += 1
             ta, la, za, fa = tb, lb, zb, None
+        return found, clean
 
     def _mu(self, z, lam, index):
         """The (index+1)-th smallest eigenvalue of the scaled tangent at (z, lam) and its vector in z-coordinates."""

@@ -180,7 +180,7 @@ def test_negative_count_is_the_inertia(n):
 
 
 def test_monitoring_off_builds_nothing(monkeypatch):
-    model, _ = column("continuum", 1.5)
+    model, _ = column("continuum", 0.9)
 
     def refuse(*args, **kwargs):
         raise AssertionError("PathMonitor built with critical=False")
