@@ -126,6 +126,50 @@ def _smallest(A: sp.csc_matrix, k: int) -> tuple[np.ndarray, np.ndarray]:
     return mu[order], V[:, order]
 
 
+def _permutation_sign(p: np.ndarray) -> int:
+    seen = np.zeros(p.size, bool)
+    sign = 1
+    for i in range(p.size):
+        if not seen[i]:
+            j, length = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = p[j]
+                length += 1
+            if length % 2 == 0:
+                sign = -sign
+    return sign
+
+
+def det_parity(K: sp.spmatrix) -> int:
+    """0 if det K > 0, 1 if det K < 0 (the parity of the number of negative real eigenvalues of a real matrix),
+    from one sparse LU: sign det = sign(prod diag U) sign(P_r) sign(P_c)."""
+    K = sp.csc_matrix(K)
+    if not np.all(np.isfinite(K.data)):
+        raise ValueError("inertia: the tangent holds non-finite entries")
+    lu = spla.splu(K)
+    d = lu.U.diagonal()
+    if np.any(d == 0.0):
+        raise ValueError("the tangent is singular")
+    sign = (-1) ** int(np.sum(d < 0.0)) * _permutation_sign(lu.perm_r) * _permutation_sign(lu.perm_c)
+    return 0 if sign > 0 else 1
+
+
+def _real_eigenpairs(K: sp.spmatrix, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Real eigenvalues (ascending) and right eigenvectors of the (not symmetric) K: all of them up to DENSE_LIMIT,
+    else the k nearest zero (shift-invert Arnoldi)."""
+    n = K.shape[0]
+    if n <= DENSE_LIMIT:
+        w, V = sl.eig(K.toarray())
+    else:
+        w, V = spla.eigs(sp.csc_matrix(K), k=min(k, n - 2), sigma=0.0)
+    scale = max(float(np.max(np.abs(w))), 1e-300)
+    real = np.abs(w.imag) <= 1e-9 * scale
+    w, V = w.real[real], V[:, real].real
+    order = np.argsort(w)
+    return w[order], V[:, order]
+
+
 class PathMonitor:
     """Watches the inertia of the tangent along a static path and locates the critical points crossed.
 
@@ -140,6 +184,10 @@ class PathMonitor:
         if branch_switch is not None and not (math.isfinite(branch_switch) and branch_switch > 0.0):
             raise ValueError(f"branch_switch must be a positive fraction of the model size or None, got {branch_switch!r}")
         self.model, self.cond = model, cond
+        # dead loads: a symmetric tangent, whose inertia counts the crossings; a moment's load stiffness is not
+        # symmetric (its symmetric part turns indefinite in a plain roll-up, measured, with no real eigenvalue of
+        # the tangent anywhere near zero), so there the real eigenvalues of the tangent itself are followed
+        self.symmetric = not model.has_moments
         self.rtol, self.branch_switch, self.stop_after = float(rtol), branch_switch, stop_after
         self.tol, self.max_iter = tol, max_iter
         self.points: list[CriticalPoint] = []
@@ -214,9 +262,13 @@ class PathMonitor:
 
     # ---- monitoring ---------------------------------------------------------------------------
     def _count(self, z: np.ndarray, lam: float) -> int | None:
-        """Inertia at (z, lam), or None (with a warning) where it cannot be had: monitoring never fails a solve."""
+        """Inertia at (z, lam) (symmetric tangent) or the number of negative real eigenvalues of the tangent (not
+        symmetric), or None (with a warning) where it cannot be had: monitoring never fails a solve."""
         try:
-            return negative_count(_scaled(self._tangent(z, lam))[0])
+            K = self._tangent(z, lam)
+            if self.symmetric:
+                return negative_count(_scaled(K)[0])
+            return det_parity(K)
         except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
             warnings.warn(f"critical-point monitoring skipped at load factor {lam:.6g}: {exc}", RuntimeWarning,
                           stacklevel=4)
@@ -236,7 +288,7 @@ class PathMonitor:
             return False
         z0, lam0, c0 = self._last
         c1 = self._count(z1, lam1)
-        if c1 is None or c1 <= c0:
+        if c1 is None or c1 <= c0 or not self.symmetric:
             return False
         try:
             with warnings.catch_warnings():      # a failed location is an answer here (a jump), not a warning
@@ -266,10 +318,19 @@ class PathMonitor:
             c1, located = self._count(z, lam), False
         if c1 is None:
             return z
-        if c1 > c0 and not self.done:
+        crossed = c1 > c0 if self.symmetric else c1 != c0
+        if crossed and not self.done and not self.symmetric and not located:
+            # the determinant's sign flipped: count the negative real eigenvalues at both ends
+            c0r = int(np.sum(_real_eigenpairs(self._tangent(z0, lam0), _SPARSE_K)[0] < 0.0))
+            c1r = int(np.sum(_real_eigenpairs(self._tangent(z, lam), _SPARSE_K)[0] < 0.0))
+            crossed = c1r > c0r
+            c0_loc, c1_loc = c0r, c1r
+        else:
+            c0_loc, c1_loc = c0, c1
+        if crossed and not self.done:
             if not located:
                 try:
-                    points, _ = self._locate(z0, lam0, c0, z, lam, c1)
+                    points, _ = self._locate(z0, lam0, c0_loc, z, lam, c1_loc)
                     self.points.extend(points)
                 except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
                     warnings.warn(f"critical point between load factors {lam0:.6g} and {lam:.6g} not located: {exc}",
@@ -284,7 +345,7 @@ class PathMonitor:
         self._last = (z.copy(), float(lam), c1)
         return z
 
-    def _point(self, z0, lam0, dz, t, guess):
+    def _point(self, z0, dz, t, guess):
         """Equilibrium at path parameter t of the step; (z, lam, converged)."""
         zg, lg = guess
         return self._solve_on_plane(zg, lg, dz, float(dz @ z0) + t * float(dz @ dz))
@@ -314,7 +375,7 @@ class PathMonitor:
                 t = (ta * fb - tb * fa) / (fb - fa)
                 t = min(max(t, ta + 1e-3 * (tb - ta)), tb - 1e-3 * (tb - ta))
                 guess = (za + (t - ta) / (tb - ta) * (zb - za), la + (t - ta) / (tb - ta) * (lb - la))
-                zt, lt, ok = self._point(z0, lam0, dz, t, guess)
+                zt, lt, ok = self._point(z0, dz, t, guess)
                 if not ok:
                     warnings.warn(f"critical point between load factors {lam0:.6g} and {lam1:.6g}: equilibrium did not "
                                   "converge at a trial point; reported at the last bracket", RuntimeWarning, stacklevel=4)
@@ -345,8 +406,15 @@ class PathMonitor:
         return found, clean
 
     def _mu(self, z, lam, index):
-        """The (index+1)-th smallest eigenvalue of the scaled tangent at (z, lam) and its vector in z-coordinates."""
-        A, d = _scaled(self._tangent(z, lam))
+        """The (index+1)-th smallest eigenvalue of the scaled tangent at (z, lam) and its vector in z-coordinates
+        (not symmetric: of the real eigenvalues of the tangent itself, in ascending order)."""
+        K = self._tangent(z, lam)
+        if not self.symmetric:
+            mu, V = _real_eigenpairs(K, max(_SPARSE_K, index + 2))
+            if mu.size <= index:
+                raise ValueError("no real eigenvalue of the tangent near zero to follow")
+            return float(mu[index]), V[:, index]
+        A, d = _scaled(K)
         mu, V = _smallest(A, index + 1)
         return float(mu[index]), d * V[:, index]
 

@@ -24,8 +24,6 @@ DENSE_LIMIT = 150   # measured: shift-invert eigsh is faster from about 100 free
 _DENSE_MAX = 8000
 #: a mode whose M-norm lies to this fraction in the rigid-body motions of its state is "rigid"
 _RIGID_SHARE = 1.0 - 1e-4
-#: a buckling factor whose linearized-path tangent keeps more than this share of the stiffness is suspect
-_RETAINED_LIMIT = 0.1
 
 
 # ---- shared helpers -------------------------------------------------------------------------

@@ -200,3 +200,23 @@ def test_bad_options_are_refused():
         af.solve_buckling(model, method="exact")
     with pytest.raises(ValueError, match="method='path'"):
         af.solve_buckling(model, method="path", load_factor=0.5)
+
+
+def test_a_roll_up_under_an_end_moment_reports_no_critical_point():
+    # the moment's load stiffness is not symmetric: its symmetric part turns indefinite at about 0.59 of the
+    # roll-up moment (measured) while no real eigenvalue of the tangent comes near zero; the monitor follows the
+    # tangent's own real eigenvalues (determinant sign), so nothing is reported
+    sec = af.Rectangle(width=0.02, height=0.01)
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 8, sec, STEEL, name="b")
+    model = af.Model([beam])
+    model.clamp(beam, "start")
+    model.moment(beam, "end", (0.0, -2 * np.pi * STEEL.E * sec.Iy, 0.0))
+    res = af.solve_static(model, load_steps=10, critical=True)
+    assert res.critical_points == []
+
+
+def test_det_parity_is_the_sign_of_the_determinant():
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        A = rng.standard_normal((30, 30)) + 3.0 * np.eye(30)
+        assert critical.det_parity(sp.csc_matrix(A)) == int(np.linalg.det(A) < 0.0)
