@@ -163,6 +163,10 @@ def test_constant_mass_matrix_is_the_hermite_closed_form():
     for e, l in enumerate(np.diff(b.s_nodes)):
         Mhat[2 * e:2 * e + 4, 2 * e:2 * e + 4] += rhoA * hermite_mass(l)
     np.testing.assert_allclose(M, np.kron(Mhat, np.eye(3)), rtol=0, atol=1e-13 * M.max())
+    # the closed form equals scikit-fem's assembly of the mass form with the model's Gauss rule
+    from forms.cable import mass as mass_form
+    Mf = skfem.asm(mass_form(rhoA), model._disc[b.name].basis).toarray()
+    np.testing.assert_allclose(Mf, M, rtol=0, atol=1e-14 * M.max())
     v = np.zeros((b.nodes, 2, 3))
     v[:, 0, 2] = 1.0                                            # rigid translation
     assert v.reshape(-1) @ M @ v.reshape(-1) == pytest.approx(rhoA * 1.0, rel=1e-14)
@@ -278,7 +282,7 @@ def test_euler_buckling_of_a_cable_column():
     b, model = _clamped(8)
     model.force(b, "end", (-1.0, 0, 0))
     bk = af.solve_buckling(model, k=2)
-    np.testing.assert_allclose(bk.load_factors, np.pi**2 * EI / 4, rtol=1e-5)   # two equal planes (isotropic)
+    np.testing.assert_allclose(bk.load_factors, np.pi**2 * EI / 4, rtol=1e-5)   # both planes; measured 2.1e-6
 
 
 @pytest.mark.parametrize("integrator", ["newmark", "generalized-alpha", "energy-momentum"])
@@ -372,3 +376,57 @@ def test_auto_keeps_the_beam_where_the_continuum_energy_or_shear_is_asked_for():
     assert name == "cubic" and "shear" in why
     with pytest.raises(af.SceneError, match="element"):
         af.Scene.from_dict(_scene(element="wire"))
+
+
+def test_self_checks_know_the_cable_and_the_quintic_element():
+    from ancf_fem import selfcheck
+    for element, zeros in (("cable", 5), ("quintic", 6)):
+        b = af.Beam.straight((0, 0, 0), (1.0, 0.2, 0.1), 3, SEC, MAT, element=element)
+        model = af.Model(b)
+        model.moment(b, "end", (0, 0, 10.0))
+        checks = {c.name: c for c in selfcheck.run_checks(model)}
+        assert all(c.status in ("pass", "skip") for c in checks.values()), checks
+        assert checks[f"one element: {zeros} zero eigenvalues"].value == zeros
+
+
+def test_elastica_reference_reads_the_section_axes_from_the_element_family():
+    """The elastica reference of a static scene takes EI about the bending axis from the root's section vectors,
+    wherever the family keeps them (quintic: after r_xx), and the cable's one isotropic EI."""
+    refs = []
+    for element, order in (("beam", None), ("beam", 5), ("cable", None)):
+        d = _scene(element, order, effects={"elastic": "continuum"})
+        d["loads"] = [{"kind": "force", "beam": "b", "at": "end", "vector": [0.0, 0.0, -3.0 * EI]}]
+        refs.append(af.Scene.from_dict(d).elastica_reference())
+    assert all(r is not None for r in refs)
+    for r in refs:
+        assert r["alpha"] == pytest.approx(3.0, rel=1e-12)
+        np.testing.assert_allclose(r["tip"], refs[0]["tip"], rtol=1e-12)
+
+
+def test_two_connected_cables_act_as_one():
+    a = af.Beam.straight((0, 0, 0), (0.5, 0, 0), 1, SEC, MAT, name="a", element="cable")
+    b = af.Beam.straight((0.5, 0, 0), (1.0, 0, 0), 1, SEC, MAT, name="b", element="cable")
+    model = af.Model([a, b])
+    model.clamp(a, "start")
+    model.connect(a, "end", b, "start")                       # r and r_x: the cable's two nodal vectors
+    P = 1e-5 * EI
+    model.force(b, "end", (0, 0, -P))
+    res = af.solve_static(model, load_steps=1)
+    assert -res.position(b, "end")[2] == pytest.approx(P / (3 * EI), rel=1e-9)
+    with pytest.raises(ValueError, match="only r and r_x"):
+        model.connect(a, "end", b, "start", ("r", "r_y"))
+
+
+def test_explicit_dynamics_and_arc_length_run_on_the_cable():
+    b, model = _clamped(4)
+    dt = af.critical_time_step(model)
+    phi = af.solve_modes(model, k=1).shapes[:, 0]
+    run = af.solve_dynamic(model, t_end=200 * 0.5 * dt, dt=0.5 * dt, integrator="explicit",
+                           q0=model.reference_state() + 1e-4 * phi / np.abs(phi).max())
+    assert run.steps == 200 and np.ptp(run.energy["total"]) < 1e-5 * run.energy["total"].max()   # measured 1.4e-6
+    b, model = _clamped(4)
+    model.force(b, "end", (0, 0, -3.0 * EI))
+    arc = af.solve_arclength(model, arc_length=0.05, max_steps=100)
+    np.testing.assert_allclose(arc.position(b, "end"), af.solve_static(model, load_steps=1).position(b, "end"),
+                               atol=1e-9)
+    assert arc.load_factors[-1] == pytest.approx(1.0)
