@@ -126,10 +126,17 @@ def test_structural_torsion_of_flat_section_matches_st_venant():
     assert abs(_tip_twist("structural", flat) / exact - 1) < 1e-2
 
 
-def test_continuum_torsion_of_flat_section_is_k_G_Ip_not_G_J():
-    # no warping in the linear section field: the continuum beam twists as k_s G I_p, ~4.3x too stiff
+def test_continuum_torsion_of_flat_section_is_G_J_and_k_G_Ip_with_the_bare_section_field():
+    # the default continuum model twists with St. Venant's G J (forms.continuum, eq. T1); the bare linear section
+    # field (torsion="section-field", Chrono's 3243 physics) has no warping and twists as k_s G I_p, ~4.3x too stiff
     flat = af.Rectangle(width=0.04, height=0.01)
-    phi = _tip_twist("continuum", flat)
+    assert abs(_tip_twist("continuum", flat) * MAT.G * flat.torsion_constant / 10.0 - 1) < 1e-2
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 8, flat, MAT, name="arm")
+    model = af.Model([beam], torsion="section-field")
+    model.clamp(beam, "start")
+    model.moment(beam, "end", (10.0, 0, 0))
+    ry = af.solve_static(model, load_steps=1).state[model.dofs(beam, "end")["r_y"]]
+    phi = np.arctan2(ry[2], ry[1])
     assert abs(phi * flat.shear_factor(MAT.nu) * MAT.G * flat.Ip / 10.0 - 1) < 1e-2
     assert phi * MAT.G * flat.torsion_constant / 10.0 < 0.25
 
