@@ -46,7 +46,9 @@ _LIMIT_SHARE = 1e-2
 class CriticalPoint:
     """A critical point crossed on the path: load factor, equilibrium state (n,), mode (n,) scaled to a largest
     material-point displacement of 1, kind ("limit" or "bifurcation"), ``load_share`` |phi.f| / (|phi| |f|), the
-    number of negative tangent eigenvalues just before it (``index``) and the residual smallest scaled eigenvalue."""
+    number of negative tangent eigenvalues just before it (``index``) and the residual smallest scaled eigenvalue.
+    ``located`` is False where the location did not converge (a trial equilibrium failed, or the eigenvalue jumped
+    instead of passing zero): the point is then only bracketed by the step, its load factor an estimate."""
 
     load_factor: float
     state: np.ndarray
@@ -55,9 +57,11 @@ class CriticalPoint:
     load_share: float
     index: int
     eigenvalue: float
+    located: bool = True
 
     def __repr__(self) -> str:
-        return f"CriticalPoint({self.kind}, load_factor={self.load_factor:.8g}, index={self.index})"
+        extra = "" if self.located else ", not located"
+        return f"CriticalPoint({self.kind}, load_factor={self.load_factor:.8g}, index={self.index}{extra})"
 
 
 def check_option(critical, nz: int) -> bool:
@@ -377,8 +381,6 @@ class PathMonitor:
                 guess = (za + (t - ta) / (tb - ta) * (zb - za), la + (t - ta) / (tb - ta) * (lb - la))
                 zt, lt, ok = self._point(z0, dz, t, guess)
                 if not ok:
-                    warnings.warn(f"critical point between load factors {lam0:.6g} and {lam1:.6g}: equilibrium did not "
-                                  "converge at a trial point; reported at the last bracket", RuntimeWarning, stacklevel=4)
                     clean = False
                     break
                 ft = self._mu(zt, lt, index)[0]
@@ -398,8 +400,15 @@ class PathMonitor:
             mu, phi = self._mu(zt, lt, index)
             # false position on a continuous mu(t) ends at |mu| of order 1e-2 of its span; a jump between branches
             # leaves it of the order of the span
-            clean = clean and abs(mu) <= 0.05 * span
-            found.append(self._make(zt, lt, phi, index, mu))
+            this = abs(mu) <= 0.05 * span and clean
+            clean = clean and this
+            point = self._make(zt, lt, phi, index, mu)
+            point.located = this
+            if not this:
+                warnings.warn(f"a critical point between load factors {lam0:.6g} and {lam1:.6g} was not located (a trial "
+                              "equilibrium failed or the eigenvalue jumped: the step may have jumped branches); "
+                              "reported with located=False at the last bracket", RuntimeWarning, stacklevel=4)
+            found.append(point)
             # continue past this crossing for further ones within the step
             index += 1
             ta, la, za, fa = tb, lb, zb, None

@@ -60,7 +60,7 @@ def test_lateral_torsional_buckling_on_the_nonlinear_path_matches_the_classical_
     # a bifurcation (no load on the mode)
     path = af.solve_buckling(fork_beam(elastic), k=1, method="path")
     cp = path.critical_points[0]
-    assert cp.kind == "bifurcation"
+    assert cp.kind == "bifurcation" and cp.located
     assert cp.load_factor == pytest.approx(1.0, rel=0.02)
     prebuckling = 1.0 / np.sqrt((1 - NARROW.Iz / NARROW.Iy) * (1 - STEEL.G * NARROW.torsion_constant /
                                                                (STEEL.E * NARROW.Iy)))
@@ -97,7 +97,7 @@ def test_column_bifurcation_on_the_path_equals_linear_buckling(elastic):
     res = af.solve_static(model, load_steps=6, critical=True)
     assert len(res.critical_points) == 1
     cp = res.critical_points[0]
-    assert cp.kind == "bifurcation" and cp.index == 0
+    assert cp.kind == "bifurcation" and cp.index == 0 and cp.located
     linear = af.solve_buckling(model, k=1)
     assert linear.reliable[0]
     assert cp.load_factor == pytest.approx(linear.load_factors[0], rel=2e-3)
@@ -156,7 +156,7 @@ def test_arch_limit_point_from_solve_buckling_path_equals_the_arc_length_path(el
     assert not np.any(linear.reliable)
     assert linear.limit_estimate < linear.load_factors[0]
     path = af.solve_buckling(model, k=1, method="path")
-    assert path.method == "path" and path.critical_points[0].kind == "limit"
+    assert path.method == "path" and path.critical_points[0].kind == "limit" and path.critical_points[0].located
     # independent of the location machinery: the discrete maximum of a fine arc-length path, no monitoring
     res = af.solve_arclength(model, arc_length=1e-3, max_steps=200, lam_max=path.load_factors[0] * 1.2,
                              target_iter=2, critical=False)
