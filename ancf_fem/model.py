@@ -10,7 +10,7 @@ import skfem
 from skfem import asm
 
 from forms import cable as cable_forms
-from forms.continuum import elasticity_sets
+from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
 from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
 from forms.mass import mass as mass_form, section_inertia
 
@@ -88,11 +88,16 @@ class Model:
 
     ``axial_points`` (Gauss points per element) and ``section_degree`` (exactness of the section rule)
     set the quadrature of the continuum energy; the defaults, 5 and 4, integrate the St. Venant-
-    Kirchhoff energy of a straight beam exactly (a curved reference makes the integrand rational)."""
+    Kirchhoff energy of a straight beam exactly (a curved reference makes the integrand rational).
+
+    ``torsion`` (continuum model): "saint-venant" (default) gives the twist of the linear section field the
+    St. Venant stiffness G J of the section (eq. T1 of ``forms.continuum``); "section-field" keeps the bare
+    continuum energy, whose warping-free section twists with about k G I_p (Chrono's ChElementBeamANCF_3243,
+    26 G J for a 10:1 rectangle). The structural model has G J in eq. 27 and ignores the keyword."""
 
     def __init__(self, beams, elastic: str = "continuum", *, poisson_remedy: bool = True,
                  shear_correction: bool = True, axial_points: int = 5, section_degree: int = 4,
-                 rotary_inertia: bool = True,
+                 rotary_inertia: bool = True, torsion: str = "saint-venant",
                  structural_terms=None, structural_stiffness=None) -> None:
         beams = [beams] if isinstance(beams, Beam) else list(beams)
         if not beams:
@@ -116,6 +121,7 @@ class Model:
                 # r_zx.e_x without stiffness (4 zero-energy modes per element)
                 raise ValueError(f"elastic='structural' supports only the paper's element (order 3); beam(s) "
                                  f"{quintic} use the quintic element (order 5): use elastic='continuum' for them")
+        self.torsion = check_torsion(torsion)
         self.beams = beams
         self.section_degree = int(section_degree)
         self.elastic = elastic
@@ -277,12 +283,16 @@ class Model:
                 d.energy = CableEnergy(b, *gauss_line(self.axial_points))
             elif self.elastic == "continuum":
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
+                grads = () if self.torsion != "saint-venant" else (kernel.build_gradient_set(
+                    d.basis, q0, torsion_coefficients(b.material, b.section, self.shear_correction,
+                                                      self.section_degree), d.weights),)
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights,
-                                                                          self.section_degree))
+                                                                          self.section_degree), gradient_sets=grads)
                 ref.positions = b.family.positions
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T], b.family.positions)
                 d.reference = ref
-                d.energy = ContinuumEvaluator(ref, b, sets, self.section_degree)
+                d.energy = ContinuumEvaluator(ref, b, sets, self.section_degree,
+                                              torsion_coefficients=grads[0].A if grads else None)
             else:
                 from .structural import structural_evaluator
                 d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms,
@@ -371,12 +381,11 @@ class Model:
         return d.reference
 
     def stress_stiffness(self, q, u) -> sp.csr_matrix:
-        """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q
-        (the classical geometric matrix of linear buckling): the evaluator's ``stress_matrix``."""
+        """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q: the
+        classical geometric matrix of linear buckling (REMEDIES.md section 3), from each beam's evaluator
+        (``ev.stress_matrix``), for every elastic model."""
         q, u = self._check_state(q), self._check_state(u)
-        Ks = [(kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam))
-               if d.beam.family.has_section and self.elastic == "continuum" else
-               self._energy(d).stress_matrix(q[d.element_dofs], u[d.element_dofs]))
+        Ks = [self._energy(d).stress_matrix(q[d.element_dofs], u[d.element_dofs])
               for d in self._disc.values()]
         return self.pattern().matrix(Ks)
 

@@ -27,6 +27,8 @@ class StaticResult:
     load_factors: list[float] = field(default_factory=list)
     states: list[np.ndarray] = field(default_factory=list)
     history: list[dict] = field(default_factory=list)
+    #: limit and bifurcation points crossed (ancf_fem.critical.CriticalPoint), when monitored
+    critical_points: list = field(default_factory=list)
 
     def position(self, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:
         """Position (3,) of a material point in the final state."""
@@ -183,7 +185,8 @@ def _det_sign(F) -> int:
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
                  line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
                  q_start: np.ndarray | None = None, stream=None, progress=False, xtol: float = 1e-8,
-                 settings: NewtonSettings | None = None, stepping: LoadStepping | None = None) -> StaticResult:
+                 settings: NewtonSettings | None = None, stepping: LoadStepping | None = None,
+                 critical="auto", branch_switch: float | None = None) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
     SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
@@ -193,7 +196,14 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     converged state (the tangent predictor: the first correction solves K dz = dlam Q_ext) and iterates with the
     mixed-integration-point tangent where the elastic model has it (``Model.mixed_correction``). ``verbose``: a
     line per step to ``stream`` (stdout); ``progress``: a bar over the load factor (``progress.Bar``: True, or a
-    stream)."""
+    stream).
+
+    ``critical``: watch the tangent's inertia and locate every limit or bifurcation point crossed
+    (``ancf_fem.critical``; True, False or "auto": on up to ``critical.AUTO_LIMIT`` free coordinates);
+    they are in ``result.critical_points``. With it, a step across which the determinant changes sign is kept
+    when a bifurcation of the path is located inside it (the fundamental path continues through a bifurcation;
+    only a jump to another branch is refused). ``branch_switch``: after the first bifurcation continue on the
+    buckled branch, its mode added with this amplitude (a fraction of the model size)."""
     integer_at_least("load_steps", load_steps, 1)
     finite_positive("tol", tol)
     _check_iterations(max_iter)
@@ -222,6 +232,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
     sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if check else 0
+    monitor = _monitor(model, cond, critical, branch_switch, z)
     bar = Bar(progress, 1.0, "static", "load")
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
@@ -233,6 +244,8 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         if ok and sign:
             s_new = _det_sign(step.factorization)
             jumped = s_new != 0 and s_new != sign
+            if jumped and monitor is not None and monitor.crossed_on_path(zt, target):
+                jumped, sign = False, s_new          # a bifurcation of the path lies inside the step
             if jumped:
                 ok = entry["converged"] = False
                 entry["note"] = "converged on another branch (the tangent's determinant changed sign): step cut"
@@ -243,6 +256,10 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                       out)
         if ok:
             z, lam = zt, target
+            if monitor is not None:
+                z = monitor.after_step(z, lam)
+                if check and monitor.switched_at(lam):
+                    sign = _det_sign(eq.factor(cond.expand(z, lam), eq.residual(z, lam, True)[3])[0])
             bar.update_to(lam, f"{entry['iterations']} iterations")
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
@@ -258,10 +275,24 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                     cond.expand(z, lam))
     bar.close()
     res.state = cond.expand(z, 1.0)
+    res.critical_points = monitor.points if monitor is not None else []
     if verbose and res.history:
         its = res.iterations_per_step
         bar.write(f"  iterations per load step: {' '.join(map(str, its))} (mean {res.mean_iterations:.2f})", out)
     return res
+
+
+def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None):
+    """The path monitor of ancf_fem.critical, started at (z, lam), or None when monitoring is off."""
+    from . import critical as crit
+
+    if not crit.check_option(critical, cond.free.size):
+        if branch_switch is not None:
+            raise ValueError("branch_switch needs critical-point monitoring: pass critical=True")
+        return None
+    monitor = crit.PathMonitor(model, cond, branch_switch=branch_switch, stop_after=stop_after)
+    monitor.start(z, lam)
+    return monitor
 
 
 def _check_iterations(max_iter) -> None:
@@ -326,7 +357,8 @@ def _arc_newton(eq, z, lam, Dz, Dlam, ds, settings, qscale):
 
 def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
                     tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
-                    stream=None, progress=False, settings: NewtonSettings | None = None) -> StaticResult:
+                    stream=None, progress=False, settings: NewtonSettings | None = None, critical="auto",
+                    branch_switch: float | None = None, stop_after: int | None = None) -> StaticResult:
     """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
     unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
     limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
@@ -334,7 +366,8 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     (the path parameter is the load factor of the model's loads). The corrector runs in the library's Newton
     loop (``ancf_fem.newton``) and converges on the residual alone; ``settings`` replaces its policy.
     ``verbose``: a line per step to ``stream`` (stdout); ``progress``: a bar over the steps (``progress.Bar``: True,
-    or a stream)."""
+    or a stream). ``critical``, ``branch_switch``: as in ``solve_static`` (critical points in
+    ``result.critical_points``); ``stop_after``: stop once this many critical points are located."""
     _check_iterations(max_iter)
     model.check_supported()
     cond = model.condensation()
@@ -359,6 +392,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
         raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
     prev = dz_f / np.linalg.norm(dz_f)
     ds_min = ds * 1e-4
+    monitor = _monitor(model, cond, critical, branch_switch, z, stop_after=stop_after)
     qscale = max(1.0, float(np.max(np.abs(q))))
     bar = Bar(progress, max_steps, "arc length", "steps")
     for step in range(max_steps):
@@ -388,17 +422,27 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
             zl, okl, nl = _newton(eq, z + t * Dz, lam_max, replace(settings, line_search=True), qscale)
             if okl:
                 z, lam = zl, lam_max
+                if monitor is not None:
+                    z = monitor.after_step(z, lam)
                 res.load_factors.append(lam)
                 res.states.append(cond.expand(z, lam))
                 res.history.append({"load_factor": lam, "iterations": len(nl) - 1, "residuals": nl, "converged": True})
                 break
         prev = Dz.copy()
         z, lam = z + Dz, lam + Dlam
+        if monitor is not None:
+            zm = monitor.after_step(z, lam)
+            if zm is not z:
+                prev = zm - (z - Dz)          # switched branch: continue along it
+            z = zm
         res.load_factors.append(lam)
         res.states.append(cond.expand(z, lam))
+        if monitor is not None and monitor.done:
+            break
         ds *= min(2.0, max(0.5, math.sqrt(target_iter / max(entry["iterations"], 1))))
         if lam >= lam_max:
             break
     bar.close()
     res.state = cond.expand(z, lam)
+    res.critical_points = monitor.points if monitor is not None else []
     return res

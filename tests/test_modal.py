@@ -80,21 +80,24 @@ def test_axial_frequencies_are_exact_without_poisson_coupling():
     assert np.all(np.abs(modes.omega[idx] / exact - 1.0) < 1e-6)
 
 
-def test_square_torsion_frequencies_match_ks_G_Ip_and_st_venant_within_one_percent():
-    # A linear section field has no warping: the torsional stiffness is exactly k_s G I_p (the two
-    # transverse shears carry k_s G). For a square k_s = 0.849673 (nu = 0.3) and J/I_p = 0.843462,
-    # so GJ is lower by 0.73 % and its frequencies by 0.37 %. The element is linear in r_y, r_z, so
-    # torsion converges as (k h)^2 / 24: measured +0.04 % and +0.36 % against k_s G I_p, +0.41 % and
-    # +0.73 % against GJ. A stocky L = 0.2 m keeps bending modes out of the way.
+@pytest.mark.parametrize("torsion", ["saint-venant", "section-field"])
+def test_square_torsion_frequencies_match_st_venant_or_the_bare_section_field(torsion):
+    # The bare linear section field ("section-field") has no warping: its torsional stiffness is exactly
+    # k_s G I_p (the two transverse shears carry k_s G); for a square k_s = 0.849673 (nu = 0.3) and
+    # J/I_p = 0.843462, so GJ is lower by 0.73 % and its frequencies by 0.37 %. The default torsion model
+    # replaces the twist part of the shear gradient by G J (eq. T1 of forms.continuum). The element is
+    # linear in r_y, r_z, so torsion converges as (k h)^2 / 24: measured +0.04 % and +0.36 % against the
+    # stiffness in use. A stocky L = 0.2 m keeps bending modes out of the way.
     sec = af.Rectangle(width=0.02, height=0.02)
     L = 0.2
-    modes = af.solve_modes(cantilever(L=L, section=sec), k=12)
+    modes = af.solve_modes(cantilever(L=L, section=sec, torsion=torsion), k=12)
     idx = modes.select("torsion")[:2]
     assert idx.size == 2
     n = np.array([1, 3]) * np.pi / (2.0 * L)
     with_ks = n * np.sqrt(sec.shear_factor(STEEL.nu) * STEEL.G / STEEL.rho)
     with_J = n * np.sqrt(STEEL.G * sec.torsion_constant / (STEEL.rho * sec.Ip))
-    assert np.all(np.abs(modes.omega[idx] / with_ks - 1.0) < [0.001, 0.005])
+    exact = with_J if torsion == "saint-venant" else with_ks
+    assert np.all(np.abs(modes.omega[idx] / exact - 1.0) < [0.001, 0.005])
     assert np.all(np.abs(modes.omega[idx] / with_J - 1.0) < 0.01)
 
 
@@ -193,19 +196,21 @@ def test_cantilever_buckling_load_matches_euler_with_engesser_correction():
 
 
 @pytest.mark.filterwarnings("ignore:the .* is not symmetric")   # a dead moment is not conservative in 3D
-@pytest.mark.filterwarnings("ignore:linear buckling factors")
-def test_linear_buckling_under_a_weak_axis_end_moment_finds_no_low_factor():
-    # Bending about the weak axis cannot buckle. The full directional derivative of the tangent
-    # (initial-displacement terms included) predicted a spurious factor 0.016 here; the classical
-    # initial-stress matrix of the continuum model gives none below 100, and the nonlinear path at
-    # factor 1 is stable.
+def test_linear_buckling_under_a_weak_axis_end_moment_is_flagged_unreliable():
+    # Bending about the weak axis cannot buckle laterally (the pre-buckling curvature removes the instability).
+    # Linear buckling, which neglects the pre-buckling deformation, still finds the classical lateral-torsional
+    # factor (measured 71.8 with G J; it was above 100 only while the continuum twisted with k G I_p), at which the
+    # linear pre-buckling path would turn the sections by about 14 rad: flagged unreliable, with a warning naming
+    # method="path". The nonlinear path at factor 1 is stable.
     sec = af.Rectangle(width=0.04, height=0.01)
     beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 8, sec, STEEL, name="beam")
     model = af.Model([beam])
     model.clamp(beam, "start")
     model.moment(beam, "end", (0.0, 0.2 * STEEL.E * sec.Iy, 0.0))
-    buckling = af.solve_buckling(model, k=1)
-    assert buckling.load_factors[0] > 100.0
+    with pytest.warns(RuntimeWarning, match="unreliable.*method='path'"):
+        buckling = af.solve_buckling(model, k=1)
+    assert not buckling.reliable[0] and buckling.prebuckling_rotation[0] > 1.0
+    assert "unreliable" in buckling.table()
     modes = af.solve_modes(model, k=3, state=af.solve_static(model, load_steps=2))
     assert np.all(modes.eigenvalues > 0.0)
 
