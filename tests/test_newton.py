@@ -149,3 +149,17 @@ def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():
             exact = kernel.stress_matrix(ue, ue, ref)
             assert np.abs(got - exact).max() <= 1e-12 * np.abs(exact).max()
     assert np.unique(ref.kind).size > 1
+
+
+def test_solve_dynamic_keeps_the_former_tol_rtol_call():
+    # tol is the residual tolerance now and xtol the increment one; the former call (tol = increment, rtol =
+    # residual) still means what it meant
+    beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 2, af.Rectangle(0.02, 0.02), af.Material(E=1e6, nu=0.0, rho=1e3))
+    model = af.Model([beam])
+    model.pin(beam, "start")
+    model.gravity((0, 0, -9.81))
+    new = af.solve_dynamic(model, t_end=5e-3, dt=1e-3, tol=1e-6, xtol=1e-9)
+    old = af.solve_dynamic(model, t_end=5e-3, dt=1e-3, tol=1e-9, rtol=1e-6)
+    assert np.array_equal(new.final_state, old.final_state)
+    with pytest.raises(ValueError, match="not rtol together with xtol"):
+        af.solve_dynamic(model, t_end=5e-3, dt=1e-3, rtol=1e-6, xtol=1e-9)
