@@ -11,7 +11,8 @@ from skfem import asm
 
 from forms import cable as cable_forms
 from forms.continuum import elasticity_sets
-from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
+from forms.loads import (gravity as gravity_form, line_load, point_force_weights, point_moment, section_moment,
+                         tangent_moment)
 from forms.mass import mass as mass_form, section_inertia
 
 from . import kernel
@@ -25,6 +26,10 @@ from .quadrature import gauss_line
 from .validate import integer_in
 
 ELASTIC_MODELS = ("continuum", "structural")
+#: the rotation a point moment works on, per elastic model (docs/elastic_models.md, "Point moments"): "section"
+#: (the polar frame of r_y, r_z, ``forms.loads.section_moment``), "tangent" (bending on the tangent, torque on
+#: the section: ``forms.loads.tangent_moment``), "gradient" (the spin of [r_x r_y r_z], ``forms.loads.point_moment``)
+MOMENT_WORK = {"continuum": "section", "structural": "section", "structural-euler-bernoulli": "tangent"}
 
 
 @dataclass
@@ -587,12 +592,8 @@ class Model:
             dofs, N = p.beam.shape_at(p.s, 0)
             _, dN = p.beam.shape_at(p.s, 1)
             gd = self.offset(p.beam) + dofs[0]
-            fam = p.beam.family
-            qe = np.asarray(q)[gd].reshape(fam.ns, 3)
-            if fam.has_section:
-                Qm, dQ = point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), qe)
-            else:
-                Qm, dQ = cable_forms.point_moment(p.vector, dN[0], qe)
+            qe = np.asarray(q)[gd].reshape(p.beam.family.ns, 3)
+            Qm, dQ = self.point_moment(p, N[0], dN[0], qe)
             np.add.at(f, gd, Qm.ravel())
             if jacobian:
                 rows.append(np.repeat(gd, gd.size))
@@ -603,6 +604,25 @@ class Model:
         J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols_))), shape=(self.n, self.n))
              if vals else sp.csr_matrix((self.n, self.n)))
         return f, J
+
+    def point_moment(self, p: _PointLoad, N: np.ndarray, dN: np.ndarray, qe: np.ndarray):
+        """Generalized force (ns, 3) and Jacobian (nd, nd) of the point moment p on element coordinates qe
+        (ns, 3), N, dN the shape values and x-derivatives at its point. Which rotation the moment works on
+        (``MOMENT_WORK``, docs/elastic_models.md): the polar section frame of (r_y, r_z) in the continuum and the
+        Timoshenko structural model, the tangent (bending) and the section (torque) in the Euler-Bernoulli variant,
+        the tangent on the cable (``forms.cable.point_moment``)."""
+        fam = p.beam.family
+        if not fam.has_section:
+            return cable_forms.point_moment(p.vector, dN, qe)
+        key = self.elastic
+        if key == "structural" and self.structural_terms is not None and not self.structural_terms.shear:
+            key = "structural-euler-bernoulli"
+        work, cols = MOMENT_WORK[key], fam.scalar_columns()
+        if work == "section":
+            return section_moment(p.vector, N, cols, qe)
+        if work == "tangent":
+            return tangent_moment(p.vector, N, dN, cols, qe)
+        return point_moment(p.vector, N, dN, cols, qe)
 
     # ---- results ----------------------------------------------------------------------------
     def position(self, q, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:

@@ -143,7 +143,7 @@ def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     element ``Beam.shape_at`` assigns it to; and, separately, the point loads sitting on the beam's end node
     (their part of the first array), (nd,)."""
     from forms import cable as cable_forms
-    from forms.loads import gravity as gravity_form, line_load, point_force_weights, point_moment
+    from forms.loads import gravity as gravity_form, line_load, point_force_weights
 
     b = model.beam(beam)
     d = model._disc[b.name]
@@ -170,8 +170,7 @@ def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if p.moment:
             _, dN = b.shape_at(p.s, 1)
             qe = qb[dofs[0]].reshape(fam.ns, 3)
-            Qm, _ = (point_moment(p.vector, N[0], dN[0], fam.scalar_columns(), qe) if fam.has_section
-                     else cable_forms.point_moment(p.vector, dN[0], qe))
+            Qm, _ = model.point_moment(p, N[0], dN[0], qe)
             fe = Qm.ravel()
         else:
             w = point_force_weights(N, fam.scalar_columns(), p.y, p.z)[0]

@@ -129,27 +129,25 @@ def test_roll_up_into_two_full_circles_closes_with_uniform_curvature_structural(
     assert all(h["converged"] for h in res.history) and len(res.history) == 12
     assert max(h["iterations"] for h in res.history) <= 25       # measured 17-18
 
-    assert np.linalg.norm(res.position(beam, "end")) < 2e-3 * beam.length       # measured 4.7e-4
+    assert np.linalg.norm(res.position(beam, "end")) < 3e-4 * beam.length       # measured 9.5e-5
     qb = model.beam_state(res.state, beam).reshape(-1, 4, 3)
     assert np.abs(qb[:, 0, 1]).max() < 1e-12                      # stays in the x-z plane
     # nodal section angle (from r_z): rotates by 4 pi / elements per element, uniformly (measured within 1e-4)
     section = np.unwrap(np.arctan2(-qb[:, 3, 0], qb[:, 3, 2]))
     assert np.all(np.abs(np.diff(section) / (kappa * beam.length / elements) - 1) < 1e-3)
     assert section[-1] == pytest.approx(4 * np.pi, rel=1e-3)
-    # nodal tangent angle: the same away from the tip (measured 1e-4); the moment load acts through the mean
-    # rotation of the section field (1/2 curl), which puts part of the couple on the tip slope r_x, so the
-    # Timoshenko model shows a shear layer over the last 3-4 elements (tangent rate +5.7 % in the last one)
+    # nodal tangent angle: the same, up to the tip (measured within 1e-4): the moment works on the rotation of
+    # the section frame (forms.loads.section_moment), so no part of the couple lands on the tip slope r_x and
+    # there is no end shear layer (the former 1/2 M x grad S load made the last element's tangent rate +5.7 %)
     angle = np.unwrap(np.arctan2(qb[:, 1, 2], qb[:, 1, 0]))
     per_element = np.diff(angle) / (kappa * beam.length / elements)
-    assert np.all(np.abs(per_element[:-4] - 1) < 1e-3)
-    assert np.all(np.abs(per_element - 1) < 0.1)
-    assert angle[-1] == pytest.approx(4 * np.pi, rel=2e-3)
-    # pointwise curvature on the first three quarters (measured within -0.8 %, +2.6 %: the cubic centre line of a
-    # 22.5 degree element alone varies by 1.2 %); the last quarter holds the end layer of the moment, where the
-    # pointwise curvature of the tip element ranges from 0.5 to 1.4 times the exact value
-    s = np.linspace(0, 0.75 * beam.length, 400)
+    assert np.all(np.abs(per_element - 1) < 1e-3)
+    assert angle[-1] == pytest.approx(4 * np.pi, rel=1e-3)
+    # pointwise curvature over the whole length (measured within -0.6 %, +1.2 %: the cubic centre line of a
+    # 22.5 degree element alone varies by 1.2 %)
+    s = np.linspace(0, beam.length, 400)
     k = _tangent_curvature(beam, model.beam_state(res.state, beam), s) / kappa
-    assert np.all(np.abs(k - 1) < 3e-2)
+    assert np.all(np.abs(k - 1) < 2e-2)
     # the nodes lie on the circle of radius L / (4 pi) through the root
     centre = np.array([0.0, 0.0, 1.0 / kappa])
     assert np.abs(np.linalg.norm(qb[:, 0] - centre, axis=1) * kappa - 1).max() < 1e-2
