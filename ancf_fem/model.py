@@ -10,7 +10,7 @@ import skfem
 from skfem import asm
 
 from forms import cable as cable_forms
-from forms.continuum import elasticity_sets
+from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
 from forms.loads import (gravity as gravity_form, line_load, point_force_weights, point_moment, section_moment,
                          tangent_moment)
 from forms.mass import mass as mass_form, section_inertia
@@ -66,17 +66,43 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(beam.ndofs, beam.ndofs))
 
 
+def _quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
+    """``kernel.stress_matrix(ue, ue, ref)`` (nel, nd, nd), Kg(X:(U U^T)) x I3 with U the local coordinates of ue,
+    computed in chunks of elements that share one reference tensor where they do (no gathered copy of X per
+    element: that copy costs more than the kernel itself at 10,000 elements)."""
+    U = kernel.local_coordinates(ue, ref.positions)
+    nel, ns = U.shape[:2]
+    g = np.matmul(U, U.transpose(0, 2, 1)).reshape(nel, ns * ns)
+    out = np.zeros((nel, ns, 3, ns, 3))
+    for a in range(0, nel, chunk):
+        sl = slice(a, min(a + chunk, nel))
+        kinds = ref.kind[sl]
+        if np.all(kinds == kinds[0]):
+            Kg = g[sl] @ ref.X[kinds[0]]
+        else:
+            Kg = np.matmul(g[sl][:, None, :], ref.X[kinds])[:, 0]
+        Kg = Kg.reshape(-1, ns, ns)
+        for c in range(3):
+            out[sl, :, c, :, c] = Kg
+    return out.reshape(nel, 3 * ns, 3 * ns)
+
+
 class Model:
     """Beams, elastic model, supports and loads. Coordinates of all beams are stacked beam after beam,
     each node-major r, r_x, r_y, r_z (see ``ancf_fem.element``).
 
     ``axial_points`` (Gauss points per element) and ``section_degree`` (exactness of the section rule)
     set the quadrature of the continuum energy; the defaults, 5 and 4, integrate the St. Venant-
-    Kirchhoff energy of a straight beam exactly (a curved reference makes the integrand rational)."""
+    Kirchhoff energy of a straight beam exactly (a curved reference makes the integrand rational).
+
+    ``torsion`` (continuum model): "saint-venant" (default) gives the twist of the linear section field the
+    St. Venant stiffness G J of the section (eq. T1 of ``forms.continuum``); "section-field" keeps the bare
+    continuum energy, whose warping-free section twists with about k G I_p (Chrono's ChElementBeamANCF_3243,
+    26 G J for a 10:1 rectangle). The structural model has G J in eq. 27 and ignores the keyword."""
 
     def __init__(self, beams, elastic: str = "continuum", *, poisson_remedy: bool = True,
                  shear_correction: bool = True, axial_points: int = 5, section_degree: int = 4,
-                 rotary_inertia: bool = True,
+                 rotary_inertia: bool = True, torsion: str = "saint-venant",
                  structural_terms=None, structural_stiffness=None) -> None:
         beams = [beams] if isinstance(beams, Beam) else list(beams)
         if not beams:
@@ -100,6 +126,7 @@ class Model:
                 # r_zx.e_x without stiffness (4 zero-energy modes per element)
                 raise ValueError(f"elastic='structural' supports only the paper's element (order 3); beam(s) "
                                  f"{quintic} use the quintic element (order 5): use elastic='continuum' for them")
+        self.torsion = check_torsion(torsion)
         self.beams = beams
         self.section_degree = int(section_degree)
         self.elastic = elastic
@@ -261,12 +288,16 @@ class Model:
                 d.energy = CableEnergy(b, *gauss_line(self.axial_points))
             elif self.elastic == "continuum":
                 sets = elasticity_sets(b.material, b.section, self.poisson_remedy, self.shear_correction)
+                grads = () if self.torsion != "saint-venant" else (kernel.build_gradient_set(
+                    d.basis, q0, torsion_coefficients(b.material, b.section, self.shear_correction,
+                                                      self.section_degree), d.weights),)
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights,
-                                                                          self.section_degree))
+                                                                          self.section_degree), gradient_sets=grads)
                 ref.positions = b.family.positions
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T], b.family.positions)
                 d.reference = ref
-                d.energy = ContinuumEvaluator(ref, b, sets, self.section_degree)
+                d.energy = ContinuumEvaluator(ref, b, sets, self.section_degree,
+                                              torsion_coefficients=grads[0].A if grads else None)
             else:
                 from .structural import structural_evaluator
                 d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms,
@@ -330,7 +361,7 @@ class Model:
         for d in self._disc.values():
             de = dq[d.element_dofs]
             if d.beam.family.has_section and self.elastic == "continuum":
-                blocks.append(kernel.stress_matrix(de, de, self.reference_tensors(d.beam)))
+                blocks.append(_quadratic_stress_blocks(de, self.reference_tensors(d.beam)))
                 continue
             # any evaluator with the initial-stress matrix S(q, u) = sum_k w_k (grad e_k(q) . u) d2e_k(q): the MIP
             # change sum_k (sigma_lin - sigma(q))_k d2e_k(q), sigma_lin - sigma(q) = -w (e(q) - e(q - dq) -
@@ -355,12 +386,11 @@ class Model:
         return d.reference
 
     def stress_stiffness(self, q, u) -> sp.csr_matrix:
-        """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q
-        (the classical geometric matrix of linear buckling): the evaluator's ``stress_matrix``."""
+        """Initial-stress matrix of the stress carried by the linearized strain of the increment u at q: the
+        classical geometric matrix of linear buckling (REMEDIES.md section 3), from each beam's evaluator
+        (``ev.stress_matrix``), for every elastic model."""
         q, u = self._check_state(q), self._check_state(u)
-        Ks = [(kernel.stress_matrix(q[d.element_dofs], u[d.element_dofs], self.reference_tensors(d.beam))
-               if d.beam.family.has_section and self.elastic == "continuum" else
-               self._energy(d).stress_matrix(q[d.element_dofs], u[d.element_dofs]))
+        Ks = [self._energy(d).stress_matrix(q[d.element_dofs], u[d.element_dofs])
               for d in self._disc.values()]
         return self.pattern().matrix(Ks)
 
