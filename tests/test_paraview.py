@@ -4,6 +4,7 @@ load path: the load factors), and ParaView renders the demo's load path headless
 
 Needs Debian's ParaView (``apt-get install python3-paraview xvfb``, as .ci/run does); skips without it."""
 import json
+import os
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -88,7 +89,9 @@ def written(tmp_path_factory):
     (root / "job.json").write_text(json.dumps([files, str(image) if render else "", series, "displacement"]))
     (root / "read.py").write_text(SCRIPT)
     # pvpython needs X to render (--force-offscreen-rendering segfaults in this build): a virtual one
-    cmd = ([XVFB, "-a"] if render else []) + [PVPYTHON, str(root / "read.py"), str(root / "job.json")]
+    # -a searches upward from -n for a free display; a per-process start keeps concurrent test runs on one
+    # machine from racing for the same display number (xvfb-run's default :99)
+    cmd = ([XVFB, "-a", "-n", str(100 + os.getpid() % 800)] if render else []) + [PVPYTHON, str(root / "read.py"), str(root / "job.json")]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("PARAVIEW-JSON ")]
     assert proc.returncode == 0 and lines, f"pvpython failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
