@@ -26,7 +26,8 @@ import scipy.sparse.linalg as spla
 BACKENDS = ("auto", "cholmod", "superlu", "dense")
 
 
-def _cholmod_available() -> bool:
+def cholmod_available() -> bool:
+    """True if scikit-sparse's CHOLMOD can be imported (the 'auto' backend then prefers it)."""
     try:
         import sksparse.cholmod  # noqa: F401
     except ImportError:
@@ -118,8 +119,8 @@ class CholeskyCoordinates:
         if self.nz == 0:
             raise ValueError("the model has no free coordinates (everything is supported)")
         if backend == "auto":
-            backend = "cholmod" if _cholmod_available() else "superlu"
-        elif backend == "cholmod" and not _cholmod_available():
+            backend = "cholmod" if cholmod_available() else "superlu"
+        elif backend == "cholmod" and not cholmod_available():
             raise ValueError("backend='cholmod' needs scikit-sparse (pip install scikit-sparse; it builds against "
                              "SuiteSparse, e.g. Debian's libsuitesparse-dev); use 'superlu' or 'dense'")
         self._impl = {"cholmod": _Cholmod, "superlu": _SuperLU, "dense": _Dense}[backend](self.Mc)

@@ -428,7 +428,7 @@ class PathMonitor:
         return float(mu[index]), d * V[:, index]
 
     def _make(self, z, lam, phi, index, mu) -> CriticalPoint:
-        from .modal import _amplitude
+        from .modal import amplitude
 
         m, c = self.model, self.cond
         r, fr, _, K = self._system(z, lam)
@@ -436,7 +436,7 @@ class PathMonitor:
         ps, fs = phi / d, d * fr                           # Jacobi-scaled coordinates (as solve_buckling)
         share = abs(float(ps @ fs)) / max(float(np.linalg.norm(ps) * np.linalg.norm(fs)), 1e-300)
         mode = np.asarray(c.T @ phi)
-        mode = mode / max(float(_amplitude(m, mode[:, None])[0]), 1e-300)
+        mode = mode / max(float(amplitude(m, mode[:, None])[0]), 1e-300)
         if mode[np.argmax(np.abs(mode))] < 0.0:
             mode = -mode
         kind = "limit" if share > _LIMIT_SHARE else "bifurcation"
@@ -447,7 +447,7 @@ class PathMonitor:
         a = phi . (z - z_c) is prescribed (lambda free) from ``branch_switch`` x the model size, doubled while the
         branch's load factor stays below lam, then found by secant so that lambda(a) = lam (a stable symmetric
         branch: lambda - lambda_c grows like a^2)."""
-        from .modal import _model_size
+        from .modal import model_size
 
         self._switched = True
         cp = next((p for p in reversed(self.points) if p.kind == "bifurcation"), None)
@@ -460,7 +460,7 @@ class PathMonitor:
         # amplitude a: the largest material-point displacement along the mode (cp.mode has it 1), i.e.
         # z = z_c + a phi on the plane phi . (z - z_c) = a |phi|^2
         unit = phi
-        a = self.branch_switch * _model_size(self.model)
+        a = self.branch_switch * model_size(self.model)
         zt, lt, ok = self._solve_on_plane(zc + a * unit, cp.load_factor, phi, base + a * pp)
         prev, older, grow = None, (0.0, cp.load_factor, zc), 2.0
         while ok and lt < lam and abs(lt - lam) > self.rtol * abs(lam):
@@ -488,7 +488,7 @@ class PathMonitor:
             zt, lt = z1, l1
         if ok:
             zf, ok = self._solve_fixed_load(zt, lam)
-        if not ok or float(phi @ (zf - zc)) < 0.5 * pp * self.branch_switch * _model_size(self.model):
+        if not ok or float(phi @ (zf - zc)) < 0.5 * pp * self.branch_switch * model_size(self.model):
             warnings.warn("branch switch: no equilibrium on the buckled branch at the step's load factor; staying on "
                           "the fundamental path", RuntimeWarning, stacklevel=3)
             return z

@@ -89,14 +89,8 @@ class ElementBeam3243(Element):
     doflocs = np.array([[0.0]] * 12 + [[1.0]] * 12)
 
     def gbasis(self, mapping, X, i, tind=None):
-        if i < 0 or i >= 24:
-            self._index_error()
-        a, rem = divmod(i, 12)
-        kind, comp = divmod(rem, 3)
-        s = 4 * a + kind
-        xi = X[0][None, :] if X.ndim == 2 else X[0]
         # signed element length dx/dxi: slopes r_x stay physical gradients on any element length
-        length = mapping.DF(X, tind)[0, 0]
+        s, kind, comp, xi, length = _basis_point(self, CUBIC, mapping, X, i, tind)
         phi = [scalar_shape(xi, length, k)[s] for k in range(3)]
         return _matrix_field(phi, comp, _COLUMN[kind])
 
@@ -134,7 +128,7 @@ class Family:
     & Shabana 2006): no section vectors, so no shear, torsion or section deformation (``has_section`` False)."""
 
     def __init__(self, order: int, vectors, columns, derivatives, name: str, label: str,
-                 shear_rules=None, section_rule=None) -> None:
+                 shear_rules=None, section_rule=None, structural: bool = True) -> None:
         self.order = order
         self.name = name
         self.label = label                     # what result files call the element
@@ -147,6 +141,12 @@ class Family:
         self.element_dofs = 2 * self.per_node
         self.positions = (0, self.nvec)        # the two position functions (translation: they sum to 1)
         self.has_section = "r_y" in self.nodal_vectors
+        # the x-derivatives of r, r_y, r_z at the node (the quintic member's r_xx, r_yx, r_zx; none on the others)
+        self.curvature_vectors = tuple(v for v in self.nodal_vectors if v.endswith("x") and v != "r_x")
+        # elastic='structural' takes this member: the linked shear interpolation of ancf_fem.structural is derived
+        # for the paper's element (the cable has its own axial-and-bending energy); on the quintic element it would
+        # leave the section's tilt rates r_yx.e_x, r_zx.e_x without stiffness (4 zero-energy modes per element)
+        self.structural = bool(structural)
         # reduced axial rules (kind, points) of the structural energy: shear (main, stabilizing share) and the
         # section penalty; one polynomial degree more in the section vectors (quintic) takes two more points
         self.shear_rules = shear_rules
@@ -191,7 +191,7 @@ CUBIC = Family(3, NODAL_VECTORS, _COLUMN, (0, 1, 0, 0), "cubic", "ANCF3243 (Shab
                shear_rules=(("gauss", 1), ("gauss", 2)), section_rule=("nodes", 2))
 QUINTIC = Family(5, ("r", "r_x", "r_xx", "r_y", "r_yx", "r_z", "r_zx"), (0, 0, 0, 1, 1, 2, 2), (0, 1, 2, 0, 1, 0, 1),
                  "quintic", "ANCF quintic (r, r_x, r_xx, r_y, r_yx, r_z, r_zx)",
-                 shear_rules=(("gauss", 3), ("gauss", 4)), section_rule=("lobatto", 4))
+                 shear_rules=(("gauss", 3), ("gauss", 4)), section_rule=("lobatto", 4), structural=False)
 CABLE = Family(3, ("r", "r_x"), (0, 0), (0, 1), "cable", "ANCF cable (Gerstmayr-Shabana 2006: r, r_x)")
 FAMILIES = {3: CUBIC, 5: QUINTIC, "cable": CABLE}
 ELEMENT_NAMES = {"cubic": 3, "quintic": 5, "cable": "cable"}
@@ -207,6 +207,23 @@ def family(order) -> Family:
     return FAMILIES[key]
 
 
+def _dof_layout(fam: Family) -> tuple[list[str], np.ndarray]:
+    """scikit-fem's ``dofnames`` and ``doflocs`` of a family member: its nodal vectors' components at xi = 0, 1."""
+    return ([f"{v}^{c}" for v in fam.nodal_vectors for c in (1, 2, 3)],
+             np.array([[0.0]] * fam.per_node + [[1.0]] * fam.per_node))
+
+
+def _basis_point(element: Element, fam: Family, mapping, X, i: int, tind):
+    """Basis function i of a family member at the points X: (scalar function s, vector kind, component, xi, signed
+    element length dx/dxi); scikit-fem's index error for an i outside the element."""
+    if i < 0 or i >= fam.element_dofs:
+        element._index_error()
+    a, rem = divmod(i, fam.per_node)
+    kind, comp = divmod(rem, 3)
+    xi = X[0][None, :] if X.ndim == 2 else X[0]
+    return fam.nvec * a + kind, kind, comp, xi, mapping.DF(X, tind)[0, 0]
+
+
 class ElementBeam5(Element):
     """Higher-order member: quintic Hermite centre line (nodal r, r_x, r_xx), cubic Hermite section
     gradients (nodal r_y, r_yx, r_z, r_zx); 21 coordinates per node, value [r0 | r_y | r_z]."""
@@ -215,18 +232,11 @@ class ElementBeam5(Element):
     nodal_dofs = QUINTIC.per_node
     maxdeg = 5
     refdom = RefLine
-    dofnames = [f"{v}^{c}" for v in QUINTIC.nodal_vectors for c in (1, 2, 3)]
-    doflocs = np.array([[0.0]] * QUINTIC.per_node + [[1.0]] * QUINTIC.per_node)
+    dofnames, doflocs = _dof_layout(QUINTIC)
 
     def gbasis(self, mapping, X, i, tind=None):
         fam = self.family
-        if i < 0 or i >= fam.element_dofs:
-            self._index_error()
-        a, rem = divmod(i, fam.per_node)
-        kind, comp = divmod(rem, 3)
-        s = fam.nvec * a + kind
-        xi = X[0][None, :] if X.ndim == 2 else X[0]
-        length = mapping.DF(X, tind)[0, 0]
+        s, kind, comp, xi, length = _basis_point(self, fam, mapping, X, i, tind)
         xi, length = np.broadcast_arrays(xi, length)
         phi = [fam.shape_function(s, xi, length, k) for k in range(3)]
         return _matrix_field(phi, comp, fam.columns[kind])
@@ -245,17 +255,10 @@ class ElementCable(Element):
     nodal_dofs = CABLE.per_node
     maxdeg = 3
     refdom = RefLine
-    dofnames = [f"{v}^{c}" for v in CABLE.nodal_vectors for c in (1, 2, 3)]
-    doflocs = np.array([[0.0]] * CABLE.per_node + [[1.0]] * CABLE.per_node)
+    dofnames, doflocs = _dof_layout(CABLE)
 
     def gbasis(self, mapping, X, i, tind=None):
-        if i < 0 or i >= CABLE.element_dofs:
-            self._index_error()
-        a, rem = divmod(i, CABLE.per_node)
-        kind, comp = divmod(rem, 3)
-        s = CABLE.nvec * a + kind
-        xi = X[0][None, :] if X.ndim == 2 else X[0]
-        length = mapping.DF(X, tind)[0, 0]
+        s, kind, comp, xi, length = _basis_point(self, CABLE, mapping, X, i, tind)
         phi = [CABLE.scalar_shape(xi, length, k)[s] for k in range(3)]
         value = np.zeros((3,) + phi[0].shape)
         grad = np.zeros((3, 1) + phi[0].shape)

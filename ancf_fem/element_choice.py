@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .element import family
+
 ELEMENT_KEYS = ("beam", "cable", "auto")
 
 
@@ -31,7 +33,7 @@ def choose(scene, index: int) -> tuple[str, str]:
     """(element family name, reason) for ``scene.beams[index]``."""
     spec = scene.beams[index]
     element = getattr(spec, "element", None) or "beam"
-    beam_element = "quintic" if spec.order == 5 else "cubic"
+    beam_element = family(spec.order).name          # 'cubic' (order 3) or 'quintic' (order 5)
     if element == "cable":
         return "cable", "element = 'cable' in the scene"
     if element == "beam":
@@ -51,7 +53,7 @@ def _needs_beam(scene, spec) -> str:
     on = [name for name in ("shear", "torsion", "section_deformation") if getattr(fx, name) is not False]
     if on:
         return f"the scene calls for {', '.join(on)} (effects.{on[0]} is on)"
-    if spec.order != 3:
+    if family(spec.order).name != "cubic":
         return f"order = {spec.order} asks for the quintic element"
     if spec.kind != "straight":
         return f"the beam is curved ({spec.kind}): the cable takes a straight reference only"

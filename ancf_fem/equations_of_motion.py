@@ -57,7 +57,7 @@ class MotionSystem:
                 raise ValueError(f"joints must be Spherical or Revolute objects, got {j!r}")
             self.joints.append(j.bind(model))
         # the model's element pattern; joints add their coordinate blocks (constraint Hessians live there)
-        dofs = [d.element_dofs for d in model._disc.values()] + [j.idx[None, :] for j in self.joints]
+        dofs = [d.element_dofs for d in model.discretizations] + [j.idx[None, :] for j in self.joints]
         self.pattern = Pattern(dofs, self.n) if self.joints else model.pattern()
         self._embed = None if self.pattern is model.pattern() else self.pattern.embedding(model.pattern())
         self.reduction = Reduction(self.pattern, self.T, self.free)

@@ -85,7 +85,7 @@ def normal_stress(section, N, M2, M3, y, z) -> np.ndarray:
 def _rectangle_torsion(width: float, height: float, y, z) -> tuple[np.ndarray, np.ndarray]:
     """Prandtl stress-function gradient magnitude |grad Phi| (Phi for unit G theta, del^2 Phi = -2) at outline
     points of a width x height rectangle, and the rectangle's J = 2 int Phi; (k,) and float."""
-    from .section import _rect_torsion
+    from .section import rect_torsion
 
     long_y = width >= height
     a, c = (0.5 * width, 0.5 * height) if long_y else (0.5 * height, 0.5 * width)
@@ -100,7 +100,7 @@ def _rectangle_torsion(width: float, height: float, y, z) -> tuple[np.ndarray, n
     tol = 1e-9 * max(a, c)
     short_side = np.abs(u - a) <= tol                       # u = a: the short side (length 2c)
     g = np.where(short_side, on_short, on_long)
-    return np.clip(g, 0.0, None), _rect_torsion(width, height)
+    return np.clip(g, 0.0, None), rect_torsion(width, height)
 
 
 def _tangent(y, z, section) -> np.ndarray:

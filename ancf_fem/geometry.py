@@ -11,20 +11,11 @@ import skfem
 
 from .element import Family, family as element_family, scalar_shape
 from .material import Material
-
-
-def _vector(name: str, value, n: int = 3) -> np.ndarray:
-    try:
-        v = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}") from None
-    if v.size != n or not np.all(np.isfinite(v)):
-        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}")
-    return v
+from .validate import finite_vector
 
 
 def _unit(name: str, value) -> np.ndarray:
-    v = _vector(name, value)
+    v = finite_vector(name, value)
     n = np.linalg.norm(v)
     if n == 0.0:
         raise ValueError(f"{name} must be a nonzero vector, got {value!r}")
@@ -171,7 +162,7 @@ class Beam:
         gradient-deficient cable (r, r_x per node; isotropic sections only), whose section y axis only orients
         the tubes of the output (``meta['y_axis']``)."""
         fam = _member(order, element)
-        a, b = _vector("start", start), _vector("end", end)
+        a, b = finite_vector("start", start), finite_vector("end", end)
         L = float(np.linalg.norm(b - a))
         if not L > 0.0:
             raise ValueError(f"end must differ from start (zero-length beam), got start={a.tolist()}, end={b.tolist()}")
@@ -214,12 +205,13 @@ class Beam:
         for i, si in enumerate(s):
             ref[i, ix[0]] = position(si)
             ref[i, ix[1]], ref[i, ix[2]], ref[i, ix[3]] = (np.asarray(v, dtype=float) for v in frame(si))
-            if fam.order == 5:
+            if fam.curvature_vectors:           # r_xx, r_yx, r_zx of the quintic member
                 if derivatives is not None:
                     d = [np.asarray(v, dtype=float) for v in derivatives(si)]
                 else:
                     d = _finite_derivatives(position, frame, si, 1e-3 * L)
-                ref[i, fam.index("r_xx")], ref[i, fam.index("r_yx")], ref[i, fam.index("r_zx")] = d
+                for v, dv in zip(("r_xx", "r_yx", "r_zx"), d, strict=True):
+                    ref[i, fam.index(v)] = dv
         return cls(name, s, ref.reshape(n + 1, -1), section, material, meta or {"kind": "curve"}, fam.order)
 
     @classmethod
@@ -228,7 +220,7 @@ class Beam:
             nodes: Sequence[float] | None = None, order=3) -> "Beam":
         """A circular arc in the plane normal to ``normal``, from ``start_angle`` through ``angle`` (rad,
         signed). The section z axis is the plane normal and y = z x t (towards the centre for angle > 0)."""
-        c, nrm = _vector("center", center), _unit("normal", normal)
+        c, nrm = finite_vector("center", center), _unit("normal", normal)
         R = float(radius)
         if not (math.isfinite(R) and R > 0.0):
             raise ValueError(f"radius must be a finite positive number, got {radius!r}")
@@ -262,7 +254,7 @@ class Beam:
               nodes: Sequence[float] | None = None, order=3) -> "Beam":
         """A helix about ``axis`` through ``center``: rise ``pitch`` per turn, ``turns`` turns. The section
         frame is the Frenet frame: y along the principal normal (towards the axis), z the binormal."""
-        c, ax = _vector("center", center), _unit("axis", axis)
+        c, ax = finite_vector("center", center), _unit("axis", axis)
         R, p, nt = float(radius), float(pitch), float(turns)
         if not (math.isfinite(R) and R > 0.0):
             raise ValueError(f"radius must be a finite positive number, got {radius!r}")

@@ -63,7 +63,7 @@ class GramEnergy:
         if model.elastic != "continuum":
             raise ValueError(f"GramEnergy needs the continuum energy (a quartic in q), got elastic={model.elastic!r}")
         # the model's own reference tensors (its quadrature, built once and shared with the statics)
-        self.beams = [_BeamTensors(d.element_dofs, model.reference_tensors(d.beam)) for d in model._disc.values()]
+        self.beams = [_BeamTensors(d.element_dofs, model.reference_tensors(d.beam)) for d in model.discretizations]
         self.assembler = model.pattern()            # the model's one element pattern (ancf_fem.assembly)
 
     def _groups(self):

@@ -252,18 +252,34 @@ def initial_state(sys, t0: float, q0: np.ndarray, v0: np.ndarray | None, mass_lu
 
 
 # ---- Newmark family -----------------------------------------------------------------------------------------------
-class NewmarkFamily:
-    """Newmark, HHT-alpha and generalized-alpha in one form: Newmark updates of z, z_dot from the true
-    accelerations and the alpha-weighted equilibrium; joint forces are weighted like the other forces."""
+class _Implicit:
+    """What the implicit schemes share: the factorization kept per step size (modified Newton) and the step's
+    Newton from the constant-acceleration predictor."""
 
-    def __init__(self, sys, integrator: str, rho_inf: float, beta=None, gamma=None) -> None:
+    def __init__(self, sys) -> None:
         self.sys = sys
-        self.am, self.af, self.beta, self.gamma = alpha_parameters(integrator, rho_inf, beta, gamma)
         self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
 
     def forget(self) -> None:
         """Drop the kept factorization (a restart point: the next step starts with a fresh tangent)."""
         self._kept.clear()
+
+    def _newton(self, assemble, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
+        """``step_newton`` from the constant-acceleration predictor; (z1, lam1, extra, ok, StepInfo)."""
+        z1 = s.z + h * s.zd + 0.5 * h * h * s.zdd
+        z1, lam1, extra, ok, norms, F = step_newton(self.sys, assemble, z1, s.lam, settings, qscale, timing,
+                                                    self._kept.get(h))
+        self._kept = {h: F} if ok and F is not None else {}
+        return z1, lam1, extra, ok, StepInfo(len(norms) - 1, norms)
+
+
+class NewmarkFamily(_Implicit):
+    """Newmark, HHT-alpha and generalized-alpha in one form: Newmark updates of z, z_dot from the true
+    accelerations and the alpha-weighted equilibrium; joint forces are weighted like the other forces."""
+
+    def __init__(self, sys, integrator: str, rho_inf: float, beta=None, gamma=None) -> None:
+        super().__init__(sys)
+        self.am, self.af, self.beta, self.gamma = alpha_parameters(integrator, rho_inf, beta, gamma)
 
     def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
         sys, am, af, b, gm = self.sys, self.am, self.af, self.beta, self.gamma
@@ -306,11 +322,7 @@ class NewmarkFamily:
             extra = (zd1, zdd1, q1, v1, acc1, U1, Ff, F1, in1, Q1, Qo1, fd1)
             return r, g1, A, Bl, Gz, fscale, extra
 
-        z1 = s.z + h * s.zd + 0.5 * h * h * s.zdd        # constant-acceleration predictor
-        z1, lam1, extra, ok, norms, F = step_newton(sys, assemble, z1, s.lam, settings, qscale, timing,
-                                                    self._kept.get(h))
-        self._kept = {h: F} if ok and F is not None else {}
-        info = StepInfo(len(norms) - 1, norms)
+        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing)
         if not ok:
             return None, info
         zd1, zdd1, q1, v1, acc1, U1, Ff, F1, in1, Q1, Qo1, fd1 = extra
@@ -322,7 +334,7 @@ class NewmarkFamily:
 
 
 # ---- energy-momentum --------------------------------------------------------------------------------------------
-class EnergyMomentum:
+class EnergyMomentum(_Implicit):
     """Implicit midpoint with a discrete gradient of the strain energy:
     M (v1 - v0)/h + dU(q0, q1) + f_damp(q_mid, v_mid) - (Q(q0) + Q(q1))/2 + G_avg^T lam = 0, (q1 - q0)/h = (v0 + v1)/2.
 
@@ -336,12 +348,8 @@ class EnergyMomentum:
             raise ValueError(f"discrete_gradient must be 'gram' or 'average', got {discrete_gradient!r}")
         if discrete_gradient == "gram" and sys.gram is None:
             raise ValueError("discrete_gradient='gram' needs the continuum energy; use 'average'")
-        self.sys, self.kind = sys, discrete_gradient
-        self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
-
-    def forget(self) -> None:
-        """Drop the kept factorization (a restart point: the next step starts with a fresh tangent)."""
-        self._kept.clear()
+        super().__init__(sys)
+        self.kind = discrete_gradient
 
     def _gradient(self, q0, q1, tangent):
         if self.kind == "gram":
@@ -392,11 +400,7 @@ class EnergyMomentum:
                     Bl = (Ga @ sys.T).tocsr().T
             return r, g1, A, Bl, Gz, fscale, (zd1, q1, v1, U1, Ff, Q1, Qo1, fd)
 
-        z1 = s.z + h * s.zd + 0.5 * h * h * s.zdd
-        z1, lam1, extra, ok, norms, F = step_newton(sys, assemble, z1, s.lam, settings, qscale, timing,
-                                                    self._kept.get(h))
-        self._kept = {h: F} if ok and F is not None else {}
-        info = StepInfo(len(norms) - 1, norms)
+        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing)
         if not ok:
             return None, info
         zd1, q1, v1, U1, Ff, Q1, Qo1, fd = extra

@@ -94,13 +94,13 @@ def _symmetric(A: sp.spmatrix, name: str) -> sp.csc_matrix:
     return (0.5 * (A + A.T)).tocsc()
 
 
-def _model_size(model) -> float:
+def model_size(model) -> float:
     """Diagonal of the bounding box of all reference nodes (the length for a straight beam)."""
     pts = np.concatenate([b.reference[:, 0:3] for b in model.beams])
     return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or max(b.length for b in model.beams)
 
 
-def _amplitude(model, shapes: np.ndarray) -> np.ndarray:
+def amplitude(model, shapes: np.ndarray) -> np.ndarray:
     """Largest displacement of a material point of each column of ``shapes`` (n, k), bounded from
     above by |dr| + c (|dr_y| + |dr_z|) at the nodes, c the section's outer radius: torsion and
     section modes move the section without moving the centre line."""
@@ -190,8 +190,8 @@ class Modes:
                 raise ValueError(f"modes must hold indices in 0..{len(self) - 1}, got {i}")
         if scale is not None and not math.isfinite(float(scale)):
             raise ValueError(f"scale must be a finite number or None, got {scale!r}")
-        size = _model_size(self.model)
-        amp = _amplitude(self.model, self.shapes)
+        size = model_size(self.model)
+        amp = amplitude(self.model, self.shapes)
         t = np.arange(frames) / frames
         paths = []
         for i in idx:
@@ -424,9 +424,9 @@ def _central_step(model, q: np.ndarray, u: np.ndarray) -> float:
     """Step h of the central difference along u: h u moves material points by 1 % of the model size.
     For the continuum energy (polynomial of degree 4 in q) any h is exact and a large one only keeps
     the round-off eps |K| / h small; for other energies the error is O(h^2)."""
-    amp = float(_amplitude(model, u[:, None])[0])
+    amp = float(amplitude(model, u[:, None])[0])
     rel = 1e-2 if model.elastic == "continuum" else 1e-4
-    return rel * _model_size(model) / max(amp, 1e-300)
+    return rel * model_size(model) / max(amp, 1e-300)
 
 
 def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: float) -> sp.csr_matrix:
@@ -553,7 +553,7 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     dlam, V = 1.0 / mu[order], V[:, order]
     shapes = np.asarray(T @ V).reshape(model.n, -1)
     if shapes.shape[1]:
-        shapes = shapes / _amplitude(model, shapes)
+        shapes = shapes / amplitude(model, shapes)
         shapes *= np.where(shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])] < 0.0, -1.0, 1.0)
     retained = np.array([_retained(model, T, q, u, lam0, d, K0, v) for d, v in zip(dlam, V.T)])
     rotation = np.abs(dlam) * _prebuckling_rotation(model, q, u)

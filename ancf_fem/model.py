@@ -21,9 +21,9 @@ from .cable import CableEnergy
 from .constraints import Condensation, condense
 from .continuum_evaluator import ContinuumEvaluator
 from .element import NODAL_VECTORS, element_for
-from .geometry import Beam, _vector
+from .geometry import Beam
 from .quadrature import gauss_line
-from .validate import integer_in
+from .validate import finite_vector, integer_in
 
 ELASTIC_MODELS = ("continuum", "structural")
 #: the rotation a point moment works on, per elastic model (docs/elastic_models.md, "Point moments"): "section"
@@ -33,7 +33,7 @@ MOMENT_WORK = {"continuum": "section", "structural": "section", "structural-eule
 
 
 @dataclass
-class _Discretization:
+class Discretization:
     """What the model keeps per beam: offset of its coordinates, scikit-fem basis, element DOFs."""
 
     beam: Beam
@@ -46,7 +46,9 @@ class _Discretization:
 
 
 @dataclass
-class _PointLoad:
+class PointLoad:
+    """A point force (``moment`` False) or moment of ``vector`` at reference arc length s of a beam; a force acts at
+    the section point (y, z)."""
     beam: Beam
     s: float
     vector: np.ndarray
@@ -119,13 +121,11 @@ class Model:
         integer_in("axial_points", axial_points, 3, 20)
         integer_in("section_degree", section_degree, 0, 12)
         if elastic == "structural":
-            quintic = [b.name for b in beams if b.order == 5]
-            if quintic:
-                # the linked shear interpolation of ancf_fem.structural is derived for the paper's element;
-                # on the quintic element (cubic section vectors) it leaves the section's tilt rates r_yx.e_x,
-                # r_zx.e_x without stiffness (4 zero-energy modes per element)
+            # the family says which members the structural energy is derived for (Family.structural)
+            other = [b.name for b in beams if not b.family.structural]
+            if other:
                 raise ValueError(f"elastic='structural' supports only the paper's element (order 3); beam(s) "
-                                 f"{quintic} use the quintic element (order 5): use elastic='continuum' for them")
+                                 f"{other} use the quintic element (order 5): use elastic='continuum' for them")
         self.torsion = check_torsion(torsion)
         self.beams = beams
         self.section_degree = int(section_degree)
@@ -137,16 +137,16 @@ class Model:
         self.structural_terms = structural_terms
         self.structural_stiffness = structural_stiffness
         X, W = gauss_line(self.axial_points)
-        self._disc: dict[str, _Discretization] = {}
+        self._disc: dict[str, Discretization] = {}
         offset = 0
         for b in beams:
             basis = skfem.CellBasis(b.mesh(), element_for(b.family), quadrature=(X[None, :], W), disable_doflocs=True)
-            self._disc[b.name] = _Discretization(b, offset, basis, W, basis.element_dofs.T + offset)
+            self._disc[b.name] = Discretization(b, offset, basis, W, basis.element_dofs.T + offset)
             offset += b.ndofs
         self.n = offset
         self._fixed: dict[int, tuple[float, float]] = {}
         self._linear: list[tuple[np.ndarray, np.ndarray, float]] = []
-        self._point_loads: list[_PointLoad] = []
+        self._point_loads: list[PointLoad] = []
         self._gravity: np.ndarray | None = None
         self._line_loads: list[tuple[Beam, np.ndarray]] = []
         self._masses: dict = {}            # mass matrices assembled so far, per (rotary, translational)
@@ -169,6 +169,36 @@ class Model:
 
     def offset(self, beam) -> int:
         return self._disc[self.beam(beam).name].offset
+
+    # ---- read-only views for the layers built on the model (equations of motion, resultants, benchmarks) -----
+    def discretization(self, beam) -> Discretization:
+        """What the model keeps for one beam (basis, element DOFs, the evaluator once built)."""
+        return self._disc[self.beam(beam).name]
+
+    @property
+    def discretizations(self) -> tuple[Discretization, ...]:
+        """The per-beam discretizations, in the order of the beams (and of the global coordinates)."""
+        return tuple(self._disc.values())
+
+    def evaluator(self, beam):
+        """The element energy evaluator of a beam (the interface ``ev(qe, order)``, ``section_forces``,
+        ``stress_matrix``; built on first use)."""
+        return self._energy(self.discretization(beam))
+
+    @property
+    def gravity_acceleration(self) -> np.ndarray | None:
+        """The acceleration of gravity set by ``gravity`` (3,), or None."""
+        return self._gravity
+
+    @property
+    def line_loads(self) -> tuple[tuple[Beam, np.ndarray], ...]:
+        """(beam, load per unit reference length (3,)) of every ``line_load`` call."""
+        return tuple(self._line_loads)
+
+    @property
+    def point_loads(self) -> tuple[PointLoad, ...]:
+        """The point forces and moments (``force``, ``moment``), in the order they were added."""
+        return tuple(self._point_loads)
 
     def beam_state(self, q: np.ndarray, beam) -> np.ndarray:
         """The coordinates (12 * nodes,) of one beam in a model state (21 per node for the quintic element)."""
@@ -279,7 +309,7 @@ class Model:
                              f"system singular: {'; '.join(free)}. Add supports (clamp, pin, prescribe) or joints.")
 
     # ---- elastic energy ---------------------------------------------------------------------
-    def _energy(self, d: _Discretization):
+    def _energy(self, d: Discretization):
         if d.energy is None:
             b = d.beam
             q0 = b.reference_state()
@@ -478,7 +508,7 @@ class Model:
         names = self.beam(beam).family.nodal_vectors
         if vector not in names:
             raise ValueError(f"vector must be one of {names}, got {vector!r}")
-        self._fix(self.dofs(beam, where, "where")[vector], _vector("value", value))
+        self._fix(self.dofs(beam, where, "where")[vector], finite_vector("value", value))
 
     def constrain(self, indices, coefficients, rhs: float = 0.0) -> None:
         """General linear constraint sum_k coefficients[k] * q[indices[k]] = rhs."""
@@ -556,23 +586,23 @@ class Model:
         if (y or z) and not b.family.has_section:
             raise ValueError(f"beam {b.name!r} is a cable (no section): a force acts on its centre line only, "
                              f"got y={y!r}, z={z!r}")
-        self._point_loads.append(_PointLoad(b, s, _vector("F", F), y, z))
+        self._point_loads.append(PointLoad(b, s, finite_vector("F", F), y, z))
         self._f_dead = None
 
     def moment(self, beam, where, M) -> None:
         """Dead moment M in global axes at a centre-line point; its generalized force acts through the
         current section gradients and carries a load stiffness."""
         b = self.beam(beam)
-        self._point_loads.append(_PointLoad(b, b.arc_length(where, "where"), _vector("M", M), moment=True))
+        self._point_loads.append(PointLoad(b, b.arc_length(where, "where"), finite_vector("M", M), moment=True))
 
     def gravity(self, g) -> None:
         """Gravity acceleration g (global axes) acting on all beams as a body force."""
-        self._gravity = _vector("g", g)
+        self._gravity = finite_vector("g", g)
         self._f_dead = None
 
     def line_load(self, beam, q) -> None:
         """Distributed dead load q (force per reference length) on the centre line of a beam."""
-        self._line_loads.append((self.beam(beam), _vector("q", q)))
+        self._line_loads.append((self.beam(beam), finite_vector("q", q)))
         self._f_dead = None
 
     @property
@@ -635,7 +665,7 @@ class Model:
              if vals else sp.csr_matrix((self.n, self.n)))
         return f, J
 
-    def point_moment(self, p: _PointLoad, N: np.ndarray, dN: np.ndarray, qe: np.ndarray):
+    def point_moment(self, p: PointLoad, N: np.ndarray, dN: np.ndarray, qe: np.ndarray):
         """Generalized force (ns, 3) and Jacobian (nd, nd) of the point moment p on element coordinates qe
         (ns, 3), N, dN the shape values and x-derivatives at its point. Which rotation the moment works on
         (``MOMENT_WORK``, docs/elastic_models.md): the polar section frame of (r_y, r_z) in the continuum and the

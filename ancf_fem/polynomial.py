@@ -136,7 +136,7 @@ def beam_coefficients(model, q, beam) -> tuple[np.ndarray, np.ndarray, np.ndarra
     qb = np.asarray(model.beam_state(q, b), dtype=float)
     m = b.family.per_node
     dofs = m * np.arange(b.elements)[:, None] + np.arange(2 * m)[None, :]
-    if b.order == 5:
+    if b.family.name == "quintic":
         C = quintic_coefficients_from_nodal(qb[dofs], np.diff(b.s_nodes))
         return C[..., 0], C[..., 1], C[..., 2]
     return coefficients_from_nodal(qb[dofs], np.diff(b.s_nodes))

@@ -86,8 +86,8 @@ class SectionForces:
 
 def evaluator_section_forces(model, beam, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
     """The beam's evaluator's ``section_forces(qe, xi)``; NotImplementedError naming the model if it has none."""
-    d = model._disc[model.beam(beam).name]
-    ev = model._energy(d)
+    d = model.discretization(beam)
+    ev = model.evaluator(d.beam)
     fn = getattr(ev, "section_forces", None)
     if fn is None:
         raise NotImplementedError(f"section forces: the element evaluator of elastic model {model.elastic!r} "
@@ -125,8 +125,8 @@ def section_forces(model, q: np.ndarray, beam, s=None, method: str = "stress",
         s_arr = default_stations(b)
     else:
         s_arr = np.array([b.arc_length(v, "s") for v in np.atleast_1d(np.asarray(s, dtype=object))], dtype=float)
-    q = model._check_state(q)
-    d = model._disc[b.name]
+    q = model.check_state(q)
+    d = model.discretization(b)
     e, xi, _ = b.locate(s_arr)
     qe = np.asarray(q)[d.element_dofs]
     # one evaluator call per distinct local coordinate (a uniform sampling has a few)
@@ -146,23 +146,24 @@ def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     from forms.loads import gravity as gravity_form, line_load, point_force_weights
 
     b = model.beam(beam)
-    d = model._disc[b.name]
+    d = model.discretization(b)
     fam = b.family
     nel = b.elements
     f = np.zeros((nel, fam.element_dofs))
-    if model._gravity is not None:
+    g = model.gravity_acceleration
+    if g is not None:
         if fam.has_section:
-            f += gravity_form(b.section, b.material.rho, model._gravity).elemental(
+            f += gravity_form(b.section, b.material.rho, g).elemental(
                 d.basis, q0=d.basis.interpolate(b.reference_state())).tolocal()
         else:                                      # the cable: a centre-line body load rho A g
-            f += cable_forms.body_load(b.material.rho * b.section.area * model._gravity).elemental(d.basis).tolocal()
-    for lb, qv in model._line_loads:
+            f += cable_forms.body_load(b.material.rho * b.section.area * g).elemental(d.basis).tolocal()
+    for lb, qv in model.line_loads:
         if lb is b:
             form = line_load(qv) if fam.has_section else cable_forms.body_load(qv)
             f += form.elemental(d.basis).tolocal()
     at_end = np.zeros(fam.element_dofs)
     qb = model.beam_state(q, b)
-    for p in model._point_loads:
+    for p in model.point_loads:
         if p.beam is not b:
             continue
         dofs, N = b.shape_at(p.s, 0)
@@ -199,11 +200,11 @@ def nodal_section_forces(model, q: np.ndarray, beam, load_factor: float = 1.0) -
     factor at which q is an equilibrium state (1 for solve_static's result, the last path factor for
     solve_arclength's)."""
     b = model.beam(beam)
-    q = model._check_state(q)
-    d = model._disc[b.name]
+    q = model.check_state(q)
+    d = model.discretization(b)
     fam = b.family
     qe = np.asarray(q)[d.element_dofs]
-    _, R, _ = model._energy(d)(qe, 1)
+    _, R, _ = model.evaluator(d.beam)(qe, 1)
     f, at_end = element_loads(model, b, q)
     f, at_end = load_factor * f, load_factor * at_end
     g = (R - f).reshape(b.elements, 2, fam.nvec, 3)           # (element, node A/B, vector, component)

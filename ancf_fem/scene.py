@@ -33,7 +33,6 @@ from .modal import solve_buckling, solve_modes
 from .section import Circle, GeneralSection, Rectangle
 from .static import solve_arclength, solve_static
 
-ELEMENT_NAME = "ANCF3243 (Shabana-Yakoub)"
 
 Vector = tuple[float, float, float]
 Where = str | float

@@ -98,7 +98,7 @@ def _rect_outline(width: float, height: float, n: int) -> np.ndarray:
     return np.vstack(pieces)
 
 
-def _rect_torsion(width: float, height: float) -> float:
+def rect_torsion(width: float, height: float) -> float:
     """St. Venant torsion constant of a solid rectangle."""
     b, h = max(width, height), min(width, height)
     # sum tanh(x_n)/n^5 = sum 1/n^5 - sum (1 - tanh x_n)/n^5; the correction decays like
@@ -146,7 +146,7 @@ class Rectangle(_Symmetric):
 
     @property
     def torsion_constant(self) -> float:
-        return _rect_torsion(self.width, self.height)
+        return rect_torsion(self.width, self.height)
 
     def moment(self, m: int, n: int) -> float:
         """Exact integral of y^m z^n over the section."""

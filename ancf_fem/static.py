@@ -100,7 +100,7 @@ def scaled_solve(K: sp.spmatrix, b: np.ndarray) -> np.ndarray:
     return d * spla.spsolve((D @ K @ D).tocsc(), d * b)
 
 
-class _Equilibrium:
+class Equilibrium:
     """The reduced equilibrium of a model, T^T (dU/dq - lam Q_ext(q)) with q = cond.expand(z, lam), and its
     tangent T^T (K - lam dQ_ext/dq (+ the mixed correction)) T, factorized by the model's linear solver."""
 
@@ -148,10 +148,10 @@ class _Singular:
         raise SingularMatrix(self.message)
 
 
-class _LoadStep(Problem):
+class LoadStep(Problem):
     """Newton at a fixed load factor: x = z."""
 
-    def __init__(self, eq: _Equilibrium, lam: float) -> None:
+    def __init__(self, eq: Equilibrium, lam: float) -> None:
         self.eq, self.lam = eq, lam
         self.first = None
 
@@ -168,14 +168,14 @@ class _LoadStep(Problem):
         return float(np.linalg.norm(self.eq.residual(z, self.lam, False)[1]))
 
 
-def _newton(eq: _Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
+def _newton(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
     """Newton iterations at a fixed load factor from z; returns (z, converged, residual norms)."""
     res = _solve_step(eq, z, lam, settings, qscale)
     return res.x, res.converged, res.residuals
 
 
-def _solve_step(eq: _Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
-    return newton(_LoadStep(eq, lam), z, settings, qscale)
+def _solve_step(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
+    return newton(LoadStep(eq, lam), z, settings, qscale)
 
 
 def _det_sign(F) -> int:
@@ -221,7 +221,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         q = model.check_state(q_start, "q_start").copy()
         # prescribed coordinates ramp from the start state's values, not from the reference
         cond = cond.starting_from(q)
-    eq = _Equilibrium(model, cond, settings)
+    eq = Equilibrium(model, cond, settings)
     z = cond.reduce(q).copy()
     base = 1.0 / load_steps
     top = base if stepping.max_step is None else max(float(stepping.max_step), base)
@@ -303,7 +303,7 @@ def solve_linear(model) -> StaticResult:
     """Linear static solve about the reference configuration: K0 dq = Q_ext (small loads)."""
     model.check_supported()
     cond = model.condensation()
-    eq = _Equilibrium(model, cond, NewtonSettings())
+    eq = Equilibrium(model, cond, NewtonSettings())
     q0 = model.reference_state()
     z0 = cond.reduce(q0)
     q, r, _, data = eq.residual(z0, 1.0, True)
@@ -323,7 +323,7 @@ class _ArcCorrector(Problem):
     solves K dr = -r, K df = Q_ext with one factorization and picks the root x of |Dz + dr + x df|^2 = ds^2 that
     keeps the increment closest to the previous one."""
 
-    def __init__(self, eq: _Equilibrium, z, lam, ds) -> None:
+    def __init__(self, eq: Equilibrium, z, lam, ds) -> None:
         self.eq, self.z, self.lam, self.ds = eq, z, lam, ds
 
     def evaluate(self, x, tangent, step):
@@ -377,7 +377,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     if settings is None:
         settings = NewtonSettings(tol=float(tol), max_iter=int(max_iter))
     corrector = replace(settings, xtol=math.inf, probe=False, line_search=False, mixed=False)
-    eq = _Equilibrium(model, cond, settings)
+    eq = Equilibrium(model, cond, settings)
     q = model.reference_state()
     z = cond.reduce(q).copy()
     lam = 0.0

@@ -136,9 +136,9 @@ class StructuralEnergy:
         self.wq = Le[:, None] * np.asarray(basis.W)[None, :]                # (nel, nq)
         self.xs, ws = _gauss(2)
         self.ws = Le[:, None] * ws[None, :]
-        if self.ns != 8:
+        if not beam.family.structural:
             raise ValueError(f"the structural model is derived for the paper's element (8 scalar shape functions), "
-                             f"got {self.ns}")
+                             f"got the {beam.family.name} element ({self.ns})")
         self.wl = Le[:, None] * np.array([0.5, 0.5])[None, :]             # the section term at the two nodes
         st = self.stiffness
         per = lambda v: np.broadcast_to(np.asarray(v, dtype=float), (nel,))[:, None]   # noqa: E731

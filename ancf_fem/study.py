@@ -207,7 +207,8 @@ def scene_dict(scene) -> dict:
     raise StudyError(f"scene must be an ancf_fem.Scene, its dict or a TOML path, got {type(scene).__name__}")
 
 
-def _set_elastic(d: dict, elastic: str) -> None:
+def set_elastic(d: dict, elastic: str) -> None:
+    """Set ``effects.elastic`` of a scene table ``d``, dropping the effects the other energy owns."""
     eff = d.setdefault("effects", {})
     eff["elastic"] = elastic
     foreign = ("poisson",) if elastic == "structural" else ("axial", "bending", "torsion", "section_deformation")
@@ -265,7 +266,7 @@ def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float 
             for value in r.values:
                 d = copy.deepcopy(base)
                 if elastic is not None:
-                    _set_elastic(d, elastic)
+                    set_elastic(d, elastic)
                 note, axial = "", None
                 if r.name == "quadrature":
                     axial = int(value)
@@ -754,7 +755,8 @@ def _csv(res: StudyResult) -> str:
     return buf.getvalue()
 
 
-def _short(v, digits: int = 3) -> str:
+def short(v, digits: int = 3) -> str:
+    """A table cell: ``v`` to ``digits`` significant digits (a dash for None)."""
     if v is None:
         return "–"
     if isinstance(v, float):
@@ -809,28 +811,29 @@ def _markdown(res: StudyResult, title: str | None, level: int) -> str:
     out.append("| " + " | ".join(head) + " |")
     out.append("|" + " --- |" * len(head))
     for r in res.rows:
-        cells = [r["series"], r["parameter"], _short(r["value"], 6), _short(r.get("coordinates")), _result_text(r),
-                 _short(r.get("error")), _short(r.get("wall_time_s")), _short(r.get("repeats")),
-                 _short(r.get("iterations")), r["status"], (r.get("note") or "").replace("|", "/")]
+        cells = [r["series"], r["parameter"], short(r["value"], 6), short(r.get("coordinates")), _result_text(r),
+                 short(r.get("error")), short(r.get("wall_time_s")), short(r.get("repeats")),
+                 short(r.get("iterations")), r["status"], (r.get("note") or "").replace("|", "/")]
         if modal:
-            cells.append(", ".join(_short(e, 2) for e in (r.get("mode_errors") or [])) or "–")
+            cells.append(", ".join(short(e, 2) for e in (r.get("mode_errors") or [])) or "–")
         out.append("| " + " | ".join(cells) + " |")
-    out += ["", _fits_markdown(res)]
+    out += ["", fits_markdown(res)]
     return "\n".join(out) + "\n"
 
 
-def _fits_markdown(res: StudyResult) -> str:
+def fits_markdown(res: StudyResult) -> str:
+    """The convergence orders and cheapest settings of a study as a markdown table."""
     rows = ["| series | observed order | fitted on | error ~ time^-q | " +
             " | ".join(f"cheapest to {t:g}" for t in THRESHOLDS) + " |",
             "| --- | --- | --- | --- |" + " --- |" * len(THRESHOLDS)]
     for s, f in res.fits.items():
         cells = [s, "–" if f is None else f"{f.order:.2f}",
-                 "–" if f is None else f"{f.points} finest falling points ({', '.join(_short(v, 4) for v in f.values)})",
+                 "–" if f is None else f"{f.points} finest falling points ({', '.join(short(v, 4) for v in f.values)})",
                  "–" if f is None or f.cost_order is None else f"{f.cost_order:.2f}"]
         for t in THRESHOLDS:
             c = res.cheapest[s].get(t)
             cells.append("not reached" if c is None else
-                         f"{c['parameter']} = {_short(c['value'], 4)} ({c['coordinates']} coord.): "
+                         f"{c['parameter']} = {short(c['value'], 4)} ({c['coordinates']} coord.): "
                          f"{c['error']:.2g} in {c['wall_time_s']:.3g} s")
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)

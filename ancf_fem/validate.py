@@ -64,3 +64,14 @@ def integer_in(name: str, value, lower: int, upper: int, why: str | None = None)
 def count(name: str, value, upper: int, what: str = "the number of free coordinates") -> int:
     """A count in 1..upper (how many modes, frames, ...): ``integer_in(name, value, 1, upper, what)``."""
     return integer_in(name, value, 1, upper, what)
+
+
+def finite_vector(name: str, value, n: int = 3) -> np.ndarray:
+    """``value`` as a float array of ``n`` finite numbers, or ValueError naming ``name`` and the value."""
+    try:
+        v = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}") from None
+    if v.size != n or not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}")
+    return v

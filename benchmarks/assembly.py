@@ -33,8 +33,8 @@ def main(sizes=(10, 100, 1000, 10000)):
                 t0 = time.perf_counter()
                 model.internal(q, 2)              # builds reference data and the sparse pattern once
                 setup = time.perf_counter() - t0
-                d = model._disc[beam.name]
-                ev = model._energy(d)
+                d = model.discretization(beam)
+                ev = model.evaluator(d.beam)
                 qe = q[d.element_dofs]
                 reps = 7 if n <= 1000 else 3
                 tk = median_time(lambda: ev(qe, 2), reps) / n * 1e6
@@ -72,8 +72,8 @@ def cable(sizes=(100, 1000, 10000), repeats: int = 7):
         model = af.Model([beam])
         q = model.reference_state() + 1e-3 * rng.standard_normal(model.n)
         model.internal(q, 2)
-        d = model._disc[beam.name]
-        ev, qe = model._energy(d), q[d.element_dofs]
+        d = model.discretization(beam)
+        ev, qe = model.evaluator(d.beam), q[d.element_dofs]
         reps = repeats if n <= 1000 else 3
         tk = median_time(lambda: ev(qe, 2), reps) / n * 1e6
         tr = median_time(lambda: ev(qe, 1), reps) / n * 1e6
@@ -127,7 +127,7 @@ def newton_iteration(sizes=(100, 1000, 10000)):
     iteration of the static Newton loop (residual and tangent with the mixed correction, condensation map, banded
     or sparse factorization, solve; ``ancf_fem.newton``), for each element and model, clamped."""
     from ancf_fem.newton import NewtonSettings
-    from ancf_fem.static import _Equilibrium, _LoadStep
+    from ancf_fem.static import Equilibrium, LoadStep
 
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
     sec = af.Rectangle(width=0.01, height=0.01)         # square: the cable has one bending stiffness
@@ -142,13 +142,13 @@ def newton_iteration(sizes=(100, 1000, 10000)):
             model.clamp(beam, "start")
             q = model.reference_state() + 1e-4 * rng.standard_normal(model.n)
             model.internal(q, 2)
-            d = model._disc[beam.name]
-            ev, qe = model._energy(d), q[d.element_dofs]
+            d = model.discretization(beam)
+            ev, qe = model.evaluator(d.beam), q[d.element_dofs]
             reps = 5 if n <= 1000 else 3
             tk = median_time(lambda: ev(qe, 2), reps) / n * 1e6
             ta = median_time(lambda: model.internal_data(q, 2), reps) / n * 1e6
             cond = model.condensation()
-            prob = _LoadStep(_Equilibrium(model, cond, NewtonSettings()), 1.0)
+            prob = LoadStep(Equilibrium(model, cond, NewtonSettings()), 1.0)
             z = cond.reduce(q)
             dz = 1e-6 * rng.standard_normal(z.size)
 

@@ -16,7 +16,7 @@ import scipy.sparse.linalg as spla
 
 import ancf_fem as af
 from ancf_fem.cases import soft_pendulum
-from ancf_fem.cholesky import CholeskyCoordinates, _cholmod_available, solve_explicit_p
+from ancf_fem.cholesky import CholeskyCoordinates, cholmod_available, solve_explicit_p
 from timing import median_time
 
 T_END = 0.05
@@ -78,8 +78,8 @@ def solve_times(model, chols, repeats: int = 2000) -> dict:
 
 
 def main(sizes=(16, 64, 256), repeats: int = 5) -> None:
-    backends = (["cholmod"] if _cholmod_available() else []) + ["superlu"]
-    if not _cholmod_available():
+    backends = (["cholmod"] if cholmod_available() else []) + ["superlu"]
+    if not cholmod_available():
         print("scikit-sparse (CHOLMOD) is not installed: only the scipy fallback runs")
     rows, la_rows = [], []
     for n in sizes:

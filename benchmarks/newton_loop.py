@@ -34,13 +34,13 @@ class _Clock:
     def __init__(self, model):
         self.kernel = self.linear = 0.0
         self.evaluators = []
-        for d in model._disc.values():
-            ev = model._energy(d)
+        for d in model.discretizations:
+            ev = model.evaluator(d.beam)
             self.evaluators.append(ev)
 
     def wrap(self, model):
         clock = self
-        for d in model._disc.values():
+        for d in model.discretizations:
             ev = d.energy
 
             def timed(qe, order, _ev=ev):

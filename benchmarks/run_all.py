@@ -36,7 +36,7 @@ def side_by_side(res: study.StudyResult) -> str:
     head = [("dt [s]" if key == "value" else "coordinates")] + [f"{s}: error / time [s]" for s in series]
     out = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for v in values:
-        cells = [study._short(v, 4)]
+        cells = [study.short(v, 4)]
         for s in series:
             r = next((r for r in res.table(s) if r.get(key) == v), None)
             if r is None:
@@ -44,7 +44,7 @@ def side_by_side(res: study.StudyResult) -> str:
             elif r["status"] != "ok":
                 cells.append(r["status"])
             else:
-                e = "reference" if r.get("is_reference") else study._short(r.get("error"), 2)
+                e = "reference" if r.get("is_reference") else study.short(r.get("error"), 2)
                 cells.append(f"{e} / {r['wall_time_s']:.3g}")
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
@@ -56,7 +56,7 @@ def headline(res: study.StudyResult) -> list[str]:
     for s, f in res.fits.items():
         c3, c4 = res.cheapest[s][1e-3], res.cheapest[s][1e-4]
         fmt = (lambda c: "not reached" if c is None else
-               f"{c['parameter']} = {study._short(c['value'], 4)} ({c['coordinates']} coord., {c['wall_time_s']:.3g} s)")
+               f"{c['parameter']} = {study.short(c['value'], 4)} ({c['coordinates']} coord., {c['wall_time_s']:.3g} s)")
         lines.append(f"{s}: order {'–' if f is None else format(f.order, '.2f')}; 1e-3: {fmt(c3)}; 1e-4: {fmt(c4)}")
     return lines
 
@@ -64,7 +64,7 @@ def headline(res: study.StudyResult) -> list[str]:
 def profile_static(defn, elastic: str, elements: int, top: int = 12) -> tuple[str, float]:
     """cProfile of our static solve of a study's scene (top entries by own time) and its wall time."""
     d = study.scene_dict(defn.scene)
-    study._set_elastic(d, elastic)
+    study.set_elastic(d, elastic)
     d["beams"][0]["elements"] = elements
     d["output"] = {"vtk": False, "png": False}
     scene = af.Scene.from_dict(d)
@@ -113,7 +113,7 @@ def main(argv=None) -> int:
                 " ".join(f"![{p.stem}](results/{p.name})" for p in pngs), "",
                 "### At equal coordinates" if res.rows[0]["parameter"] != "dt" else "### At equal time steps", "",
                 side_by_side(res), "",
-                "### Convergence orders and cheapest settings", "", study._fits_markdown(res), "",
+                "### Convergence orders and cheapest settings", "", study.fits_markdown(res), "",
                 "<details><summary>Full table</summary>", "", res.markdown(defn.title, level=3), "</details>", ""]
         sections.append("\n".join(body))
     profiles = []

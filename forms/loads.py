@@ -71,9 +71,9 @@ def point_moment(Mvec: np.ndarray, N: np.ndarray, dN: np.ndarray, columns: np.nd
 def _moment_potential(inv):
     """φ = c_x·e_x + c_y·e_y + c_z·e_z of the polar frame (forms.structural) for constant vectors c_i, in the
     invariants (a, b, c, c_y·r_y, c_y·r_z, c_z·r_y, c_z·r_z, [r_y, r_z, c_x])."""
-    from .structural import _frame_scalars
+    from .structural import frame_scalars
     a, b, c, p_yy, p_yz, p_zy, p_zz, px = inv
-    s, t, f = _frame_scalars(a, b, c)
+    s, t, f = frame_scalars(a, b, c)
     return [px / s + f * ((b + s) * p_yy - c * p_yz) + f * ((a + s) * p_zz - c * p_zy)]
 
 
@@ -120,7 +120,7 @@ def section_moment(Mvec: np.ndarray, N: np.ndarray, columns: np.ndarray,
     ∂Q_a/∂X_b = ∂²φ/∂X_a∂X_b + ½ Σ_i (M × ∂e_i/∂X_b)·∂e_i/∂X_a = ∂²φ/∂X_a∂X_b + ½ M·(G_b × G_a). The Hessian of φ
     is exact (forms.jet on the frame's rotation invariants); the Jacobian is not symmetric (a dead moment is
     not conservative in 3-D)."""
-    from .structural import _pack
+    from .structural import pack_measures
     ns = N.shape[0]
     B = np.zeros((2, ns))
     B[0, columns == 1] = N[columns == 1]
@@ -132,7 +132,7 @@ def section_moment(Mvec: np.ndarray, N: np.ndarray, columns: np.ndarray,
     Q = B.T @ F
     cvec = 0.5 * np.cross(Mvec[None, :], A.T)             # c_i = ½ M × e_i (rows x, y, z)
     X = np.concatenate([[r_y, r_z], cvec])[None]          # (1, 5, 3): r_y, r_z, c_x, c_y, c_z
-    P = _pack(X, _POTENTIAL, _moment_potential, 2)
+    P = pack_measures(X, _POTENTIAL, _moment_potential, 2)
     H = P.hessian(np.ones((1, 1)))[0, :2, :, :2, :].reshape(6, 6)
     Ga = G.T                                              # (6, 3) rows G_a
     H = H + 0.5 * np.einsum("k,abk->ab", Mvec, np.cross(Ga[None, :, :], Ga[:, None, :]))

@@ -183,13 +183,17 @@ class PointMeasures(NamedTuple):
         return H + invariant_curvature(self.X, self.spec, w)
 
 
-def _frame_scalars(a, b, c):
+def frame_scalars(a, b, c):
+    """The polar frame's scalars of the section Gram entries a = r_y.r_y, b = r_z.r_z, c = r_y.r_z (jets):
+    s = sqrt(a b - c^2), t = sqrt(a + b + 2 s) and 1 / (s t) (shared with forms.loads' section moment)."""
     s = (a * b - c * c).sqrt()
     t = (a + b + 2.0 * s).sqrt()
     return s, t, (s * t).reciprocal()
 
 
-def _pack(X, spec, measures_of, order) -> PointMeasures:
+def pack_measures(X, spec, measures_of, order) -> PointMeasures:
+    """The measures ``measures_of`` (jets of the invariants ``spec`` of the points X) with their first and second
+    derivatives in X, to ``order``, as PointMeasures (shared with forms.loads' moment potential)."""
     vals, J = invariants(X, spec, order)
     jets = measures_of(Jet.seeds(vals, order) if order >= 1 else [Jet(v, order=0) for v in vals.T])
     nI = len(spec)
@@ -205,7 +209,7 @@ def _pack(X, spec, measures_of, order) -> PointMeasures:
 
 def _interior(inv):
     a, b, c, xx, ky, kz, yyx, zyx, yzx, zzx = inv
-    s, t, f = _frame_scalars(a, b, c)
+    s, t, f = frame_scalars(a, b, c)
     alpha, beta = a + s, b + s
     fx = f / xx
     K2 = fx * (beta * ky - c * kz)
@@ -219,7 +223,7 @@ def _interior(inv):
 
 def _nodal(inv):
     a, b, c, xy, xz, xyz = inv
-    s, t, f = _frame_scalars(a, b, c)
+    s, t, f = frame_scalars(a, b, c)
     return [xyz / s, f * ((b + s) * xy - c * xz), f * ((a + s) * xz - c * xy), a, b, c]
 
 
@@ -240,14 +244,14 @@ def interior_measures(X: Array, order: int = 2) -> PointMeasures:
     bad = np.flatnonzero(~(xx > 1e-24 * (np.einsum("ni,ni->n", X[:, 1], X[:, 1]) + 1e-300)))
     if bad.size:
         raise ValueError(f"degenerate centre line at point {bad[0]}: the slope r_x = {X[bad[0], 0].tolist()} is zero")
-    return _pack(X, INTERIOR, _interior, order)
+    return pack_measures(X, INTERIOR, _interior, order)
 
 
 def nodal_measures(X: Array, order: int = 2) -> PointMeasures:
     """(Γ1, Γ2, Γ3, a, b, c) at points X (n, 3, 3) = (r_x, r_y, r_z): Γ = Aᵀ r_x in the polar frame and the
     section metric a = r_y·r_y, b = r_z·r_z, c = r_y·r_z."""
     _check_section(X)
-    return _pack(X, NODAL, _nodal, order)
+    return pack_measures(X, NODAL, _nodal, order)
 
 
 def section_frame(r_y: Array, r_z: Array) -> Array:

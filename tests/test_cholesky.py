@@ -7,9 +7,9 @@ import pytest
 
 import ancf_fem as af
 from ancf_fem.cases import soft_pendulum
-from ancf_fem.cholesky import CholeskyCoordinates, _cholmod_available, solve_explicit_p
+from ancf_fem.cholesky import CholeskyCoordinates, cholmod_available, solve_explicit_p
 
-BACKENDS = [pytest.param("cholmod", marks=pytest.mark.skipif(not _cholmod_available(), reason="no scikit-sparse")),
+BACKENDS = [pytest.param("cholmod", marks=pytest.mark.skipif(not cholmod_available(), reason="no scikit-sparse")),
             "superlu", "dense"]
 
 
@@ -72,7 +72,7 @@ def test_kinetic_energy_and_virtual_work_are_invariant(backend):
 
 def test_auto_backend_is_cholmod_where_scikit_sparse_installs():
     c = CholeskyCoordinates(pendulum())
-    assert c.backend == ("cholmod" if _cholmod_available() else "superlu")
+    assert c.backend == ("cholmod" if cholmod_available() else "superlu")
 
 
 @functools.lru_cache(maxsize=None)
@@ -106,7 +106,7 @@ def test_explicit_run_refuses_a_step_above_the_critical_step():
 
 def test_without_scikit_sparse_auto_falls_back_to_superlu(monkeypatch):
     import ancf_fem.cholesky as ch
-    monkeypatch.setattr(ch, "_cholmod_available", lambda: False)
+    monkeypatch.setattr(ch, "cholmod_available", lambda: False)
     assert ch.CholeskyCoordinates(pendulum()).backend == "superlu"
     with pytest.raises(ValueError, match="scikit-sparse"):
         ch.CholeskyCoordinates(pendulum(), "cholmod")
