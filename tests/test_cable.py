@@ -124,7 +124,7 @@ def test_scikit_fem_forms_equal_the_kernel():
     model = af.Model(b)
     q = model.reference_state() + 0.05 * np.random.default_rng(11).standard_normal(model.n)
     U, R, K = model.internal(q, 2)
-    basis = model._disc[b.name].basis
+    basis = model.discretization(b).basis
     energy, residual, stiffness = cable_forms(EA, EI)
     qi = basis.interpolate(q)
     assert skfem.asm(energy, basis, q=qi) == pytest.approx(U, rel=1e-13)
@@ -165,7 +165,7 @@ def test_constant_mass_matrix_is_the_hermite_closed_form():
     np.testing.assert_allclose(M, np.kron(Mhat, np.eye(3)), rtol=0, atol=1e-13 * M.max())
     # the closed form equals scikit-fem's assembly of the mass form with the model's Gauss rule
     from forms.cable import mass as mass_form
-    Mf = skfem.asm(mass_form(rhoA), model._disc[b.name].basis).toarray()
+    Mf = skfem.asm(mass_form(rhoA), model.discretization(b).basis).toarray()
     np.testing.assert_allclose(Mf, M, rtol=0, atol=1e-14 * M.max())
     v = np.zeros((b.nodes, 2, 3))
     v[:, 0, 2] = 1.0                                            # rigid translation
@@ -242,8 +242,8 @@ def test_section_forces_of_a_small_end_moment_are_constant_and_the_frame_follows
     M = 1e-6 * EI
     model.moment(b, "end", (0, 0, M))
     res = af.solve_static(model, load_steps=1)
-    d = model._disc[b.name]
-    F, A = model._energy(d).section_forces(res.state[d.element_dofs], np.array([0.0, 0.3, 1.0]))
+    d = model.discretization(b)
+    F, A = model.evaluator(d.beam).section_forces(res.state[d.element_dofs], np.array([0.0, 0.3, 1.0]))
     assert F.shape == (4, 3, 6) and A.shape == (4, 3, 3, 3)
     np.testing.assert_allclose(F[..., 5], M, rtol=1e-6)      # constant curvature: M3 = M about b = z
     assert np.abs(F[..., [1, 2, 3]]).max() == 0.0              # no shear, no torsion in the cable

@@ -44,7 +44,7 @@ def _dilated(q0, factor):
 
 
 def _form_values(model, beam, q, remedy, tangent):
-    basis = model._disc[beam.name].basis
+    basis = model.discretization(beam).basis
     energy, residual, stiffness = continuum_forms(MAT, SEC, poisson_remedy=remedy)
     kw = dict(q=basis.interpolate(q), q0=basis.interpolate(beam.reference_state()))
     U = skfem.asm(energy, basis, **kw)

@@ -124,7 +124,7 @@ def test_branch_switch_continues_on_the_buckled_branch():
     # the elastica has 0.65 L: the coarse continuum mesh is stiff at large rotation, the known locking)
     imperfect = af.Model([beam])
     imperfect.clamp(beam, "start")
-    imperfect.force(beam, "end", model._point_loads[0].vector + np.array([0.0, 0.0, 1e-3 * abs(model._point_loads[0].vector[0])]))
+    imperfect.force(beam, "end", model.point_loads[0].vector + np.array([0.0, 0.0, 1e-3 * abs(model.point_loads[0].vector[0])]))
     w = af.solve_static(imperfect, load_steps=20, critical=False).displacement(beam, "end")[2]
     assert bent.displacement(beam, "end")[2] == pytest.approx(w, rel=0.01)
 

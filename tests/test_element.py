@@ -56,7 +56,7 @@ def test_element_declares_twelve_nodal_dofs_on_a_line():
 
 def test_global_dof_of_coordinate_k_of_node_n_is_12n_plus_k(unequal_beam):
     model = af.Model([unequal_beam])
-    basis = model._disc[unequal_beam.name].basis
+    basis = model.discretization(unequal_beam).basis
     ed = basis.element_dofs                      # (24, nel)
     t = unequal_beam.mesh().t
     for e in range(unequal_beam.elements):

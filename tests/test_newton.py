@@ -141,7 +141,7 @@ def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():
                               nodes=[0.0, 0.1, 0.3, 0.45, 0.8, 1.0])               # elements differ
     for beam in (af.Beam.arc((0, 0, 0), 1.0, 0.0, 1.5, 5, SECTION, STEEL, name="arc"), graded):
         model = af.Model([beam])
-        d = next(iter(model._disc.values()))
+        d = model.discretizations[0]
         ref = model.reference_tensors(beam)
         ue = np.random.default_rng(2).standard_normal(d.element_dofs.shape)
         for chunk in (256, 2):

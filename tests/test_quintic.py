@@ -173,7 +173,7 @@ def test_scikit_fem_continuum_forms_equal_the_kernel(kind):
     model = af.Model([beam], elastic="continuum")
     q = _deformed(model.reference_state(), 0.03, seed=11)
     U, R, K = model.internal(q, 2)
-    basis = model._disc[beam.name].basis
+    basis = model.discretization(beam).basis
     energy, residual, stiffness = continuum_forms(MAT, SEC, poisson_remedy=True)
     kw = dict(q=basis.interpolate(q), q0=basis.interpolate(beam.reference_state()))
     assert skfem.asm(energy, basis, **kw) == pytest.approx(U, rel=1e-12)

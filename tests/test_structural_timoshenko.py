@@ -143,8 +143,8 @@ def test_tangent_equals_central_differences_of_the_residual(shear):
 def test_stress_matrix_is_the_hessian_of_the_frozen_stress_work():
     # K_sigma(q, u) = d2/dq2 [sum_k sigma_k eps_k(q)] with sigma_k = omega_k (d eps_k . u) frozen at q
     model = _element_model()
-    d = next(iter(model._disc.values()))
-    ev = model._energy(d)
+    d = model.discretizations[0]
+    ev = model.evaluator(d.beam)
     rng = np.random.default_rng(6)
     qe = (model.reference_state() + 1e-2 * rng.standard_normal(model.n))[d.element_dofs]
     ue = rng.standard_normal(qe.shape)
@@ -170,9 +170,9 @@ def test_section_forces_of_a_cantilever_under_tip_force_and_torque():
     model.force(beam, "end", (0, 0.3 * P, -P))
     model.moment(beam, "end", (T, 0, 0))
     q = af.solve_static(model, load_steps=1, tol=1e-12).state
-    d = next(iter(model._disc.values()))
+    d = model.discretizations[0]
     xi = np.array([0.0, 0.5, 1.0])
-    F, A = model._energy(d).section_forces(q[d.element_dofs], xi)
+    F, A = model.evaluator(d.beam).section_forces(q[d.element_dofs], xi)
     x = (np.arange(4)[:, None] + xi[None, :]) / 4 * L
     np.testing.assert_allclose(F[..., 4] / P, L - x, atol=2e-4)            # M2 = P (L - x) about e_y
     np.testing.assert_allclose(F[..., 5] / P, 0.3 * (L - x), atol=2e-4)    # M3 about e_z
@@ -233,8 +233,8 @@ def test_compiled_element_hessians_equal_the_numpy_reference():
     if not structural_kernel.AVAILABLE:
         pytest.skip("numba is not installed: only the numpy path runs")
     model = _element_model()
-    d = next(iter(model._disc.values()))
-    ev = model._energy(d)
+    d = model.discretizations[0]
+    ev = model.evaluator(d.beam)
     qe = (model.reference_state() + 1e-2 * np.random.default_rng(8).standard_normal(model.n))[d.element_dofs]
     ev.compiled = True
     K1 = ev(qe, 2)[2]

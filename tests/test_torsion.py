@@ -81,7 +81,7 @@ def test_flat_section_forms_equal_the_kernel_and_the_tangent_its_differences(kin
     model = af.Model([beam])
     q = model.reference_state() + 0.03 * np.random.default_rng(3).standard_normal(model.n)
     U, R, K = model.internal(q, 2)
-    basis = model._disc[beam.name].basis
+    basis = model.discretization(beam).basis
     energy, residual, tangent = continuum_forms(STEEL, FLAT)
     kw = dict(q=basis.interpolate(q), q0=basis.interpolate(beam.reference_state()))
     assert skfem.asm(energy, basis, **kw) == pytest.approx(U, rel=1e-12)
