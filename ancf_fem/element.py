@@ -207,10 +207,18 @@ def family(order) -> Family:
     return FAMILIES[key]
 
 
-def _dof_layout(fam: Family) -> tuple[list[str], np.ndarray]:
-    """scikit-fem's ``dofnames`` and ``doflocs`` of a family member: its nodal vectors' components at xi = 0, 1."""
-    return ([f"{v}^{c}" for v in fam.nodal_vectors for c in (1, 2, 3)],
-             np.array([[0.0]] * fam.per_node + [[1.0]] * fam.per_node))
+class _MemberElement(Element):
+    """A scikit-fem element of a family member on the reference line: its DOF layout (``nodal_dofs``, ``dofnames``,
+    ``doflocs``: the nodal vectors' components at xi = 0 and 1) from the class's ``family``."""
+
+    refdom = RefLine
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        fam = cls.family
+        cls.nodal_dofs = fam.per_node
+        cls.dofnames = [f"{v}^{c}" for v in fam.nodal_vectors for c in (1, 2, 3)]
+        cls.doflocs = np.array([[0.0]] * fam.per_node + [[1.0]] * fam.per_node)
 
 
 def _basis_point(element: Element, fam: Family, mapping, X, i: int, tind):
@@ -224,15 +232,12 @@ def _basis_point(element: Element, fam: Family, mapping, X, i: int, tind):
     return fam.nvec * a + kind, kind, comp, xi, mapping.DF(X, tind)[0, 0]
 
 
-class ElementBeam5(Element):
+class ElementBeam5(_MemberElement):
     """Higher-order member: quintic Hermite centre line (nodal r, r_x, r_xx), cubic Hermite section
     gradients (nodal r_y, r_yx, r_z, r_zx); 21 coordinates per node, value [r0 | r_y | r_z]."""
 
     family = QUINTIC
-    nodal_dofs = QUINTIC.per_node
     maxdeg = 5
-    refdom = RefLine
-    dofnames, doflocs = _dof_layout(QUINTIC)
 
     def gbasis(self, mapping, X, i, tind=None):
         fam = self.family
@@ -245,17 +250,14 @@ class ElementBeam5(Element):
 ElementBeam3243.family = CUBIC
 
 
-class ElementCable(Element):
+class ElementCable(_MemberElement):
     """Gradient-deficient ANCF cable (Gerstmayr & Shabana 2006): nodal r, r_x (6 coordinates per node), the cubic
     Hermite centre line of the paper's element without its section vectors. The value of a basis function is the
     position vector r0 (3,), ``grad`` its x-derivative (3, 1), ``hess`` the second (3, 1, 1); slopes stay physical
     gradients on any element length (the signed length from ``mapping.DF``, as for the other members)."""
 
     family = CABLE
-    nodal_dofs = CABLE.per_node
     maxdeg = 3
-    refdom = RefLine
-    dofnames, doflocs = _dof_layout(CABLE)
 
     def gbasis(self, mapping, X, i, tind=None):
         s, kind, comp, xi, length = _basis_point(self, CABLE, mapping, X, i, tind)

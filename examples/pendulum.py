@@ -1,6 +1,7 @@
 """The soft pendulum of Berzeri & Shabana: a very flexible bar (E = 0.7 MPa) pinned at one end and released
 horizontally under gravity, integrated with the energy-momentum scheme; prints the tip position and the energy drift
 and writes the deformed tubes as a ParaView time series (.pvd)."""
+import os
 import sys
 from pathlib import Path
 
@@ -9,6 +10,7 @@ import numpy as np
 import ancf_fem as af
 from ancf_fem import output
 
+SMALL = os.environ.get("ANCF_EXAMPLES_SMALL") == "1"     # the reduced run of tests/test_examples.py
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/pendulum")
 L, A, I, rho, E, g = 1.2, 0.0018, 1.215e-8, 5540.0, 0.7e6, 9.81
 section = af.GeneralSection(area=A, Iy=I, Iz=I)
@@ -17,7 +19,7 @@ model = af.Model([beam])
 model.pin(beam, "start")
 model.gravity((0, -g, 0))
 
-sim = af.solve_dynamic(model, t_end=1.0, dt=1e-3, integrator="energy-momentum", progress=True)
+sim = af.solve_dynamic(model, t_end=0.1 if SMALL else 1.0, dt=1e-3, integrator="energy-momentum", progress=not SMALL)
 
 mgL = rho * A * L * g * L
 tip = sim.position("pendulum", "end")

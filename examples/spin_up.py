@@ -2,11 +2,13 @@
 omega_s = 6 rad/s over T_s = 15 s; prints the tip deflection in the rotating hub frame, which stays bounded and
 small (a linear theory would predict it to grow without bound)."""
 import math
+import os
 
 import numpy as np
 
 import ancf_fem as af
 
+SMALL = os.environ.get("ANCF_EXAMPLES_SMALL") == "1"     # the reduced run of tests/test_examples.py
 L, EA, EI, rhoA = 10.0, 2.8e7, 1.4e4, 1.2
 omega_s, T_s = 6.0, 15.0
 E = 2.8e10                                    # any E with the given EA and EI: A = EA / E, I = EI / E
@@ -28,9 +30,9 @@ def hub(t: float):
 
 
 # the root's r, r_y, r_z follow the hub (a clamp to a moving frame); r_x stays free as in Model.clamp
-sim = af.solve_dynamic(model, t_end=30.0, dt=0.01, integrator="generalized-alpha", rho_inf=0.8,
+sim = af.solve_dynamic(model, t_end=3.0 if SMALL else 30.0, dt=0.01, integrator="generalized-alpha", rho_inf=0.8,
                        prescribed=[af.DrivenNode("blade", "start", position=lambda t: hub(t)[0],
-                                                 rotation=lambda t: hub(t)[1])], progress=True)
+                                                 rotation=lambda t: hub(t)[1])], progress=not SMALL)
 
 tip = sim.position("blade", "end")
 angles = np.array([hub_angle(t) for t in sim.time])
