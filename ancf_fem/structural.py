@@ -62,6 +62,7 @@ from forms.structural import (StructuralStiffness, StructuralTerms, interior_mea
 
 from . import structural_kernel
 from .kernel import scalar_basis_arrays
+from .quadrature import gauss_legendre
 
 _R8 = 1.0 / (2.0 * np.sqrt(2.0))
 
@@ -88,11 +89,6 @@ def _operators_at(basis, xi) -> np.ndarray:
     xi = np.asarray(xi, dtype=float)
     b = skfem.CellBasis(basis.mesh, basis.elem, quadrature=(xi[None, :], np.ones_like(xi)), disable_doflocs=True)
     return centreline_operators(b)
-
-
-def _gauss(n: int):
-    x, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (x + 1.0), 0.5 * w
 
 
 def _to_element(H: np.ndarray, A: np.ndarray) -> np.ndarray:
@@ -134,7 +130,7 @@ class StructuralEnergy:
         self.DF = basis.mapping.DF(basis.X)[0, 0][:, 0]                     # dx/dξ (signed)
         Le = np.abs(self.DF)
         self.wq = Le[:, None] * np.asarray(basis.W)[None, :]                # (nel, nq)
-        self.xs, ws = _gauss(2)
+        self.xs, ws = gauss_legendre(2)
         self.ws = Le[:, None] * ws[None, :]
         if not beam.family.structural:
             raise ValueError(f"the structural model is derived for the paper's element (8 scalar shape functions), "
