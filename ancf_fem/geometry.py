@@ -53,7 +53,7 @@ def _perpendicular(t: np.ndarray, hint: np.ndarray | None) -> np.ndarray:
     return y / np.linalg.norm(y)
 
 
-def _plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """In-plane unit vectors (u, v) with u x v = normal."""
     u = np.array([1.0, 0.0, 0.0]) - normal[0] * normal
     if np.linalg.norm(u) < 1e-8:
@@ -227,7 +227,7 @@ class Beam:
         th0, dth = float(start_angle), float(angle)
         if not (math.isfinite(dth) and dth != 0.0 and math.isfinite(th0)):
             raise ValueError(f"angle must be a finite nonzero number, got {angle!r}")
-        u, v = _plane_basis(nrm)
+        u, v = plane_basis(nrm)
         sign = math.copysign(1.0, dth)
 
         def position(s):
@@ -262,7 +262,7 @@ class Beam:
             raise ValueError(f"pitch must be a finite number, got {pitch!r}")
         if not (math.isfinite(nt) and nt > 0.0):
             raise ValueError(f"turns must be a finite positive number, got {turns!r}")
-        u, v = _plane_basis(ax)
+        u, v = plane_basis(ax)
         b = p / (2.0 * math.pi)
         cc = math.hypot(R, b)
 

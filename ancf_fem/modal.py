@@ -420,7 +420,7 @@ class Buckling:
         return "\n".join(rows)
 
 
-def _central_step(model, q: np.ndarray, u: np.ndarray) -> float:
+def central_step(model, q: np.ndarray, u: np.ndarray) -> float:
     """Step h of the central difference along u: h u moves material points by 1 % of the model size.
     For the continuum energy (polynomial of degree 4 in q) any h is exact and a large one only keeps
     the round-off eps |K| / h small; for other energies the error is O(h^2)."""
@@ -429,7 +429,7 @@ def _central_step(model, q: np.ndarray, u: np.ndarray) -> float:
     return rel * model_size(model) / max(amp, 1e-300)
 
 
-def _geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: float) -> sp.csr_matrix:
+def geometric_stiffness(model, q: np.ndarray, u: np.ndarray, lam: float, h: float) -> sp.csr_matrix:
     """d/de of K_t(q + e u, lam + e) at e = 0 without the initial-displacement terms, K_t = d2U/dq2 - lam dQ/dq:
     the classical initial-stress matrix of the stresses of the linearized pre-buckling strain
     (``Model.stress_stiffness``, from the elastic model's evaluator; REMEDIES.md section 3) plus the load
@@ -482,7 +482,7 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     Returns the k smallest positive factors, as multiples lam0 + dlam of the model's loads.
 
     K_G is the classical initial-stress matrix of the linearized pre-buckling strain plus the load
-    stiffness of moments (``_geometric_stiffness``; REMEDIES.md section 3), for every elastic model.
+    stiffness of moments (``geometric_stiffness``; REMEDIES.md section 3), for every elastic model.
 
     Reliability. Linear buckling neglects the pre-buckling deformation; its relative error is of the order
     of the pre-buckling rotation at the critical load (for lateral-torsional buckling the pre-buckling
@@ -524,7 +524,7 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
         raise SolverError(f"the tangent stiffness about the state is singular ({exc}): the model has rigid "
                           "modes or the state is already at a stability limit") from exc
     u = np.asarray(T @ lu.solve(rhs)) + ramp
-    KG = _symmetric(T.T @ _geometric_stiffness(model, q, u, lam0, _central_step(model, q, u)) @ T,
+    KG = _symmetric(T.T @ geometric_stiffness(model, q, u, lam0, central_step(model, q, u)) @ T,
                     "the geometric stiffness")
     # K0 phi = dlam (-K_G) phi, K0 positive definite: solve -K_G phi = mu K0 phi, dlam = 1/mu, so
     # the smallest positive factors are the largest positive mu (well separated, quick to converge)
@@ -595,7 +595,7 @@ def _path_limit_estimate(model, T, K0, q, u, lam0, uz) -> float:
     It is what linear buckling cannot see: a shallow arch's snap-through (measured 1.82 against a first linear factor
     4.15). In pure bending or compression u.K1 u is about zero (no spurious value from the stretch of linearized
     rotations: it enters u.K1 u only through odd section moments)."""
-    h = _central_step(model, q, u)
+    h = central_step(model, q, u)
     Ku = (_tangent(model, q + h * u, lam0 + h) @ u - _tangent(model, q - h * u, lam0 - h) @ u) / (2.0 * h)
     a, b = float(uz @ (K0 @ uz)), float(u @ Ku)
     return a / -b if b < 0.0 else math.inf

@@ -68,7 +68,7 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(beam.ndofs, beam.ndofs))
 
 
-def _quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
+def quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
     """``kernel.stress_matrix(ue, ue, ref)`` (nel, nd, nd), Kg(X:(U U^T)) x I3 with U the local coordinates of ue,
     computed in chunks of elements that share one reference tensor where they do (no gathered copy of X per
     element: that copy costs more than the kernel itself at 10,000 elements)."""
@@ -391,7 +391,7 @@ class Model:
         for d in self._disc.values():
             de = dq[d.element_dofs]
             if d.beam.family.has_section and self.elastic == "continuum":
-                blocks.append(_quadratic_stress_blocks(de, self.reference_tensors(d.beam)))
+                blocks.append(quadratic_stress_blocks(de, self.reference_tensors(d.beam)))
                 continue
             # any evaluator with the initial-stress matrix S(q, u) = sum_k w_k (grad e_k(q) . u) d2e_k(q): the MIP
             # change sum_k (sigma_lin - sigma(q))_k d2e_k(q), sigma_lin - sigma(q) = -w (e(q) - e(q - dq) -

@@ -22,7 +22,7 @@ import ancf_fem as af  # noqa: E402
 from ancf_fem.atomic import atomic_write  # noqa: E402
 
 from test_critical import M_CR, clamped_arch, column, fork_beam  # noqa: E402
-from test_torsion import STEEL, _tip_twist  # noqa: E402
+from test_torsion import STEEL, tip_twist  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results" / "stability.md"
 
@@ -32,7 +32,7 @@ def torsion_table() -> list[str]:
     for ratio in (1, 4, 10):
         sec = af.Rectangle(width=0.01 * ratio, height=0.01)
         for n in (2, 4, 16):
-            rows.append(f"| {ratio}:1 | {n} | {_tip_twist(sec, n):.7f} | {_tip_twist(sec, n, 'section-field'):.5f} |")
+            rows.append(f"| {ratio}:1 | {n} | {tip_twist(sec, n):.7f} | {tip_twist(sec, n, 'section-field'):.5f} |")
     return rows
 
 

@@ -11,7 +11,7 @@ import scipy.optimize as so
 from scipy.spatial.transform import Rotation
 
 import ancf_fem as af
-from ancf_fem.modal import _central_step, _geometric_stiffness
+from ancf_fem.modal import central_step, geometric_stiffness
 
 STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SLENDER = af.Rectangle(width=0.02, height=0.01)     # L/h = 100 about y (height along z), 50 about z
@@ -224,10 +224,10 @@ def test_geometric_stiffness_by_central_difference_does_not_depend_on_the_step()
     model.force("beam", "end", (-PE, 0.0, 0.1 * PE))
     u = af.solve_buckling(model, k=1).prebuckling
     q = model.reference_state()
-    h = _central_step(model, q, u)
-    KG = _geometric_stiffness(model, q, u, 0.0, h)
+    h = central_step(model, q, u)
+    KG = geometric_stiffness(model, q, u, 0.0, h)
     for factor in (1e-3, 10.0):
-        other = _geometric_stiffness(model, q, u, 0.0, factor * h)
+        other = geometric_stiffness(model, q, u, 0.0, factor * h)
         assert abs(other - KG).max() < 1e-8 * abs(KG).max()
 
 

@@ -136,7 +136,7 @@ def test_modified_newton_reaches_the_full_newton_states_with_fewer_factorization
 
 def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():
     from ancf_fem import kernel
-    from ancf_fem.model import _quadratic_stress_blocks
+    from ancf_fem.model import quadratic_stress_blocks
     graded = af.Beam.straight((0, 0, 0), (1, 0, 0), 5, SECTION, STEEL, name="g",
                               nodes=[0.0, 0.1, 0.3, 0.45, 0.8, 1.0])               # elements differ
     for beam in (af.Beam.arc((0, 0, 0), 1.0, 0.0, 1.5, 5, SECTION, STEEL, name="arc"), graded):
@@ -145,7 +145,7 @@ def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():
         ref = model.reference_tensors(beam)
         ue = np.random.default_rng(2).standard_normal(d.element_dofs.shape)
         for chunk in (256, 2):
-            got = _quadratic_stress_blocks(ue, ref, chunk)
+            got = quadratic_stress_blocks(ue, ref, chunk)
             exact = kernel.stress_matrix(ue, ue, ref)
             assert np.abs(got - exact).max() <= 1e-12 * np.abs(exact).max()
     assert np.unique(ref.kind).size > 1

@@ -91,8 +91,8 @@ def _curve_callables(kind):
     if kind == "arc":
         c, R, th0 = np.zeros(3), 0.8, 0.4
         nrm = np.array([0.2, -0.3, 1.0]) / np.linalg.norm([0.2, -0.3, 1.0])
-        from ancf_fem.geometry import _plane_basis
-        u, v = _plane_basis(nrm)
+        from ancf_fem.geometry import plane_basis
+        u, v = plane_basis(nrm)
         pos = lambda s: c + R * (math.cos(th0 + s / R) * u + math.sin(th0 + s / R) * v)
 
         def frame(s):

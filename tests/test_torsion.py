@@ -13,7 +13,7 @@ STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 FLAT = af.Rectangle(width=0.1, height=0.01)           # 10:1, I_p / J = 27
 
 
-def _tip_twist(section, elements, torsion="saint-venant", L=1.0):
+def tip_twist(section, elements, torsion="saint-venant", L=1.0):
     beam = af.Beam.straight((0, 0, 0), (L, 0, 0), elements, section, STEEL, name="b")
     model = af.Model([beam], torsion=torsion)
     model.clamp(beam, "start")
@@ -30,13 +30,13 @@ def _tip_twist(section, elements, torsion="saint-venant", L=1.0):
 def test_tip_torque_twists_by_TL_over_GJ(ratio):
     # uniform torsion is in the element's space: measured 1 - 4e-8 at 4 elements for all three ratios
     section = af.Rectangle(width=0.01 * ratio, height=0.01)
-    assert _tip_twist(section, 4) == pytest.approx(1.0, rel=1e-3)
+    assert tip_twist(section, 4) == pytest.approx(1.0, rel=1e-3)
 
 
 def test_section_field_option_keeps_the_warping_free_stiffness():
     # torsion="section-field": k G I_p (Chrono's ANCF 3243 physics); for 10:1, k I_p / J = 22.7 (measured 0.0440)
     k = FLAT.shear_factor(STEEL.nu)
-    assert _tip_twist(FLAT, 16, "section-field") == pytest.approx(FLAT.torsion_constant / (k * FLAT.Ip), rel=0.02)
+    assert tip_twist(FLAT, 16, "section-field") == pytest.approx(FLAT.torsion_constant / (k * FLAT.Ip), rel=0.02)
 
 
 def test_torsion_frequencies_of_a_flat_cantilever():
