@@ -124,7 +124,7 @@ class Spherical:
         a = _node_vectors(model, self.beam, self.where, "where")
         q0 = model.reference_state()
         if self.other is None:
-            p = q0[a["r"]] if self.point is None else as_finite("point", self.point, (3,)).reshape(3)
+            p = _ground_point(self.point, q0, a)
             return _LinearJoint(a["r"], np.eye(3), p)
         b = _node_vectors(model, self.other, self.other_where, "other_where")
         _coincide(q0, a, b, model)
@@ -152,7 +152,7 @@ class Revolute:
         ax = _unit("axis", self.axis)
         c = _section_coefficients(q0[a["r_y"]], q0[a["r_z"]], ax, "axis")
         if self.other is None:
-            p = q0[a["r"]] if self.point is None else as_finite("point", self.point, (3,)).reshape(3)
+            p = _ground_point(self.point, q0, a)
             b1 = np.cross(ax, [1.0, 0.0, 0.0] if abs(ax[0]) < 0.9 else [0.0, 1.0, 0.0])
             b1 /= np.linalg.norm(b1)
             b2 = np.cross(ax, b1)
@@ -170,6 +170,11 @@ class Revolute:
         d = _section_coefficients(yB, zB, w, "in-plane normal of the axis")
         idx = np.concatenate([a["r"], a["r_y"], a["r_z"], b["r"], b["r_y"], b["r_z"]])
         return _RevoluteBetween(idx, c, d)
+
+
+def _ground_point(point, q0: np.ndarray, a: dict) -> np.ndarray:
+    """Where a joint to ground holds the node: ``point`` (3,), default the node's reference position."""
+    return q0[a["r"]] if point is None else as_finite("point", point, (3,)).reshape(3)
 
 
 def _coincide(q0, a, b, model) -> None:
