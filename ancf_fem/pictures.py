@@ -15,7 +15,7 @@ import numpy as np
 
 from .atomic import atomic_path
 from .output import sample
-from .vtk_output import merge_meshes, tube_mesh
+from .vtk_output import merge_meshes, offscreen_plotter, tube_mesh
 
 __all__ = ["FIELD_DIMENSIONS", "UNIT_NAMES", "DEFAULT_FIELDS", "default_field", "state_picture", "modes_picture",
            "load_path_plot", "motion_plot", "animation_gif", "supports", "point_loads"]
@@ -187,13 +187,6 @@ def _camera(plotter, points: np.ndarray) -> None:
     plotter.reset_camera()
 
 
-def _plotter(pv, window_size, shape=(1, 1)):
-    p = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], shape=shape,
-                   border=False)
-    p.set_background("white")
-    return p
-
-
 def _save(plotter, target: Path) -> Path:
     with atomic_path(target, suffix=".tmp.png") as tmp:
         plotter.screenshot(str(tmp))
@@ -252,9 +245,7 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
     points = np.concatenate([tube.points, ghost.points])
     size = _model_size(points)
     target = Path(path)
-    plotter = None
-    try:
-        plotter = _plotter(pv, window_size)
+    with offscreen_plotter(pv, "picture", target, window_size, border=False) as plotter:
         plotter.add_mesh(pv.from_meshio(ghost), color=_GHOST, opacity=0.2, smooth_shading=False)
         grid = pv.from_meshio(tube)
         grid.point_data[label] = values * factor
@@ -271,11 +262,6 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
         plotter.add_axes(color="black", line_width=3, viewport=(0.0, 0.0, 0.22, 0.3))
         _camera(plotter, points)
         _save(plotter, target)
-    except Exception as exc:
-        raise RuntimeError(f"pyvista could not render the picture {target} off-screen: {exc}") from exc
-    finally:
-        if plotter is not None:
-            plotter.close()
     return target
 
 
@@ -296,9 +282,7 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
     ghost = merge_meshes([tube_mesh(sample(model, q, b, resultants=False)) for b in model.beams])
     size = _model_size(ghost.points)
     target = Path(path)
-    plotter = None
-    try:
-        plotter = _plotter(pv, window_size, shape=(rows, cols))
+    with offscreen_plotter(pv, "mode grid", target, window_size, shape=(rows, cols), border=False) as plotter:
         for i in range(k):
             r = np.concatenate([model.beam_state(S[:, i], b).reshape(b.nodes, -1)[:, :3] for b in model.beams])
             amp = float(np.max(np.linalg.norm(r, axis=1))) or 1.0
@@ -317,11 +301,6 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
             plotter.add_axes(color="black", line_width=2)
             _camera(plotter, np.concatenate([tube.points, ghost.points]))
         _save(plotter, target)
-    except Exception as exc:
-        raise RuntimeError(f"pyvista could not render the mode grid {target} off-screen: {exc}") from exc
-    finally:
-        if plotter is not None:
-            plotter.close()
     return target
 
 
@@ -442,10 +421,8 @@ def animation_gif(model, states: Sequence[np.ndarray], times: Sequence[float], p
     hi = max(float(v.max()) for v in u) or 1.0
     points = np.concatenate([m.points for m in tubes])
     images = []
-    plotter = None
     name = _label("displacement", np.zeros(1), True, units)[0]
-    try:
-        plotter = _plotter(pv, window_size)
+    with offscreen_plotter(pv, "animation", path, window_size, border=False) as plotter:
         # one actor whose points and values change: a frame costs one render
         grid = pv.from_meshio(tubes[0])
         grid.point_data[name] = u[0]
@@ -461,11 +438,6 @@ def animation_gif(model, states: Sequence[np.ndarray], times: Sequence[float], p
             grid.point_data[name] = v
             text.SetText(7, f"{title + ': ' if title else ''}t = {float(times[i]):.4g} s")
             images.append(Image.fromarray(plotter.screenshot(return_img=True)))
-    except Exception as exc:
-        raise RuntimeError(f"pyvista could not render the animation {path} off-screen: {exc}") from exc
-    finally:
-        if plotter is not None:
-            plotter.close()
     target = Path(path)
     with atomic_path(target, suffix=".tmp.gif") as tmp:
         images[0].save(tmp, save_all=True, append_images=images[1:], loop=0,

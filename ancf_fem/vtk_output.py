@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -336,6 +337,22 @@ def _is_line_mesh(mesh: meshio.Mesh) -> bool:
     return all(block.type in ("line", "line3") for block in mesh.cells)
 
 
+@contextmanager
+def offscreen_plotter(pv, what: str, target, window_size, **kwargs) -> Iterator:
+    """A white off-screen pyvista plotter (``kwargs``: shape, border), closed afterwards whatever happens; any
+    failure while it renders becomes a RuntimeError naming ``what`` and ``target``."""
+    plotter = None
+    try:
+        plotter = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], **kwargs)
+        plotter.set_background("white")
+        yield plotter
+    except Exception as exc:
+        raise RuntimeError(f"pyvista could not render the {what} {target} off-screen: {exc}") from exc
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
 def snapshot_png(
     meshes: meshio.Mesh | Sequence[meshio.Mesh],
     path: str | os.PathLike[str],
@@ -383,10 +400,7 @@ def snapshot_png(
         values = [None] * len(mesh_list)
 
     target = Path(path)
-    plotter = None
-    try:
-        plotter = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])])
-        plotter.set_background("white")
+    with offscreen_plotter(pv, "snapshot", target, window_size) as plotter:
         for mesh, vals in zip(mesh_list, values):
             grid = pv.from_meshio(mesh)
             style: dict[str, object] = {}
@@ -410,9 +424,4 @@ def snapshot_png(
             plotter.screenshot(str(tmp))
             if not tmp.is_file() or tmp.stat().st_size == 0:
                 raise RuntimeError("pyvista produced no image")
-    except Exception as exc:
-        raise RuntimeError(f"pyvista could not render the snapshot {target} off-screen: {exc}") from exc
-    finally:
-        if plotter is not None:
-            plotter.close()
     return target
