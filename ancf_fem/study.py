@@ -207,6 +207,25 @@ def scene_dict(scene) -> dict:
     raise StudyError(f"scene must be an ancf_fem.Scene, its dict or a TOML path, got {type(scene).__name__}")
 
 
+def _per_node(d: dict, element: str) -> int:
+    """Coordinates per node of ``element`` on the (first) beam of scene dict ``d``: the peers' from
+    ``peers.PEER_ELEMENTS``; ours from the element family the scene runs (the cubic beam 12, the quintic 21, the
+    cable 6; ``element = 'auto'`` resolved by ``element_choice``)."""
+    if element in PEERS:
+        return {"exudyn-cable": 6, "exudyn-beam": 9}[element]
+    if element == CABLE:
+        return 6
+    from .element import FAMILIES
+    from .element_choice import choose
+    b = d["beams"][0]
+    key = b.get("element") or "beam"
+    if key == "auto":
+        key = {"cubic": "beam", "quintic": "beam"}.get(choose(Scene.from_dict(copy.deepcopy(d)), 0)[0], "cable")
+    if key == "cable":
+        return FAMILIES["cable"].per_node
+    return FAMILIES[5 if int(b.get("order") or 3) == 5 else 3].per_node
+
+
 def _set_elastic(d: dict, elastic: str) -> None:
     eff = d.setdefault("effects", {})
     eff["elastic"] = elastic
@@ -236,7 +255,10 @@ def _apply(d: dict, name: str, value) -> str:
 def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float = math.inf, n_modes: int = 4,
            equal_coordinates: bool = True) -> list[Case]:
     """The cases of a study: the product of the variations, plus the peer elements (each a series) at the same
-    refinements. A peer varied by elements gets the element count with as many coordinates as ours where one exists."""
+    refinements. A peer varied by elements gets the element count with as many coordinates as ours where one exists
+    (ours: the scene's beam element, its coordinates per node from the element family: 12 cubic, 21 quintic, 6
+    cable); so does our cable (series "ours cable", one series: it has no elastic model to vary) when the study
+    also runs our beam element."""
     base = scene_dict(scene)
     varies = [parse_vary(v) if isinstance(v, str) else v for v in varies]
     names = [v.name for v in varies]
@@ -258,10 +280,15 @@ def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float 
         if p not in element_values:
             element_values.append(p)
     cases: list[Case] = []
+    # equal coordinates: the reference is our beam element of the scene (12 per node cubic, 21 quintic; 6 where
+    # the scene's beam is a cable) when it is in the study, else our cable (6 per node)
+    ref_per_node = _per_node(base, OURS) if OURS in element_values else _per_node(base, CABLE)
     for element in element_values:
         ours_like = element in (OURS, CABLE)
-        for elastic in (elastic_values if ours_like else (None,)):
-            series = (f"ours {elastic}" if element == OURS else f"cable ({elastic})" if element == CABLE else element)
+        # the cable has no section: one energy (axial strain and bending) whichever elastic model is asked for
+        elastics = (elastic_values[:1] if element == CABLE else elastic_values) if ours_like else (None,)
+        for elastic in elastics:
+            series = f"ours {elastic}" if element == OURS else "ours cable" if element == CABLE else element
             for value in r.values:
                 d = copy.deepcopy(base)
                 if elastic is not None:
@@ -271,20 +298,20 @@ def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float 
                     axial = int(value)
                 elif r.name != "case":
                     note = _apply(d, r.name, value)
-                if element in PEERS and equal_coordinates and len(d["beams"]) == 1:
-                    from .peers import peer_elements
-                    n = int(d["beams"][0]["elements"])
-                    m = peer_elements(n, element)
-                    if m is None:
-                        per = 6 if element == "exudyn-cable" else 9
-                        m = max(1, round(12 * (n + 1) / per) - 1)
-                        note = "no element count with equal coordinates: the nearest"
-                    for b in d["beams"]:
-                        b["elements"] = m
                 if element == CABLE:                  # our cable: the same scene, every beam on the r, r_x element
                     for b in d["beams"]:
                         b["element"] = "cable"
-                per_node = {OURS: 12, CABLE: 6, "exudyn-cable": 6, "exudyn-beam": 9}[element]
+                per_node = _per_node(d, element)
+                if (element in PEERS or (element == CABLE and OURS in element_values)) and equal_coordinates \
+                        and len(d["beams"]) == 1 and per_node != ref_per_node:
+                    total = ref_per_node * (int(d["beams"][0]["elements"]) + 1)
+                    m = total // per_node - 1 if total % per_node == 0 and total // per_node >= 2 else None
+                    if m is None:
+                        m = max(1, round(total / per_node) - 1)
+                        note = "; ".join(x for x in (note, "no element count with equal coordinates: the nearest")
+                                         if x)
+                    for b in d["beams"]:
+                        b["elements"] = m
                 coords = sum(per_node * (int(b["elements"]) + 1) for b in d["beams"])
                 cases.append(Case(len(cases), series, r.name, value, element, elastic or "", d, axial, int(repeats),
                                   float(max_repeat_time), int(n_modes), note, coords))
@@ -717,8 +744,8 @@ def cheapest_settings(rows: list[dict], thresholds=THRESHOLDS) -> dict[float, di
     for thr in thresholds:
         good = [r for r in ok if r["error"] <= thr]
         best = min(good, key=lambda r: r["wall_time_s"]) if good else None
-        out[thr] = None if best is None else {k: best[k] for k in ("parameter", "value", "coordinates", "error",
-                                                                   "wall_time_s")}
+        out[thr] = None if best is None else {k: best.get(k) for k in ("parameter", "value", "coordinates", "error",
+                                                                       "wall_time_s", "elements_used")}
     return out
 
 
@@ -819,6 +846,16 @@ def _markdown(res: StudyResult, title: str | None, level: int) -> str:
     return "\n".join(out) + "\n"
 
 
+def _setting(c: dict) -> str:
+    """A row's setting: the refinement, and the elements the series ran with where that differs from its value
+    (a peer or our cable at equal coordinates)."""
+    text = f"{c['parameter']} = {_short(c['value'], 4)}"
+    used = c.get("elements_used")
+    if c["parameter"] == "elements" and used is not None and int(used) != int(c["value"]):
+        text += f" (ran {used})"
+    return text
+
+
 def _fits_markdown(res: StudyResult) -> str:
     rows = ["| series | observed order | fitted on | error ~ time^-q | " +
             " | ".join(f"cheapest to {t:g}" for t in THRESHOLDS) + " |",
@@ -830,8 +867,7 @@ def _fits_markdown(res: StudyResult) -> str:
         for t in THRESHOLDS:
             c = res.cheapest[s].get(t)
             cells.append("not reached" if c is None else
-                         f"{c['parameter']} = {_short(c['value'], 4)} ({c['coordinates']} coord.): "
-                         f"{c['error']:.2g} in {c['wall_time_s']:.3g} s")
+                         f"{_setting(c)} ({c['coordinates']} coord.): {c['error']:.2g} in {c['wall_time_s']:.3g} s")
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
 

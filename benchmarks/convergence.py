@@ -1,5 +1,6 @@
 """The convergence studies that matter: small-load cantilever, elastica, roll-up, cantilever frequencies and the soft
-pendulum, each for both elastic models and beside Exudyn's ANCF cable and ANCF beam at equal coordinates.
+pendulum, each for both elastic models of the 24-coordinate element and our gradient-deficient cable, beside Exudyn's
+ANCF cable and ANCF beam at equal coordinates.
 
 Every study is a scene (the TOML layout, as a dict), what to vary, and its reference. ``python
 benchmarks/convergence.py NAME`` runs one and prints its table; ``benchmarks/run_all.py`` runs them all and writes
@@ -64,12 +65,13 @@ def definitions() -> list[Definition]:
     alpha = 3.0
     u, w = 0.2544202, 0.6032534                      # REFERENCE.md section 2, PL^2/EI = 3
     both = "elastic=continuum,structural"
+    cable = "element=beam,cable"           # our cable beside the 24-coordinate element (one series: no shear)
     return [
         Definition(
             "cantilever", "Small-load cantilever: tip deflection vs PL^3/3EI + PL/(k_s G A)",
             cantilever(b, loads=[{"kind": "force", "beam": "arm", "at": "end", "vector": [0.0, 0.0, -small]}],
                        analysis={"kind": "static", "load_steps": 1}, title="small-load cantilever"),
-            [f"elements={ELEMENTS}", both],
+            [f"elements={ELEMENTS}", both, cable],
             why="Steel, L = 1 m, 10 mm square, P = 0.01 N (PL^2/EI = 5.7e-5): the linear closed form with the "
                 "Timoshenko shear term is exact to 1e-9; the cable, which has no shear, is compared with PL^3/3EI."),
         Definition(
@@ -77,7 +79,7 @@ def definitions() -> list[Definition]:
             cantilever(b, loads=[{"kind": "force", "beam": "arm", "at": "end",
                                   "vector": [0.0, 0.0, -alpha * EI]}],
                        analysis={"kind": "static", "load_steps": 10}, title="elastica PL^2/EI = 3"),
-            [f"elements={ELEMENTS}", both],
+            [f"elements={ELEMENTS}", both, cable],
             reference=study.Reference([1.0 - u, 0.0, -w], "REFERENCE.md section 2 table (alpha = 3)"),
             why="Same beam, dead tip force PL^2/EI = 3 in 10 load steps. The table is inextensible and unshearable: "
                 "the extension P/EA of this section leaves a floor near 2e-5."),
@@ -86,7 +88,7 @@ def definitions() -> list[Definition]:
             cantilever(b, loads=[{"kind": "moment", "beam": "arm", "at": "end",
                                   "vector": [0.0, -2.0 * math.pi * EI, 0.0]}],
                        analysis={"kind": "static", "load_steps": 4}, title="roll-up M = 2 pi EI / L"),
-            [f"elements={ELEMENTS}", both],
+            [f"elements={ELEMENTS}", both, cable],
             why="Dead end moment about the fixed axis -y (bending in the x-z plane) in 4 load steps; the exact "
                 "shape is a full circle, so the error is the gap between tip and clamp over L. Exudyn's cable has "
                 "no rotation coordinates: its moment is the virtual work M . (r_x x dr_x) / |r_x|^2, a load user "
@@ -94,13 +96,13 @@ def definitions() -> list[Definition]:
         Definition(
             "frequencies", "Cantilever frequencies, bending modes 1-4 vs Euler-Bernoulli",
             cantilever(0.002, analysis={"kind": "modal"}, title="cantilever frequencies (2 mm square, L/h = 500)"),
-            [f"elements={ELEMENTS},191", both],
+            [f"elements={ELEMENTS},191", both, cable],
             why="Steel, L = 1 m, 2 mm square (L/h = 500), both bending planes; error: the largest relative error over "
                 "modes 1-4. The section is slender so that shear and rotary inertia, which Euler-Bernoulli leaves "
                 "out, stay below 1e-4 for mode 4 (at L/h = 100 they would be 2e-3 and hide the discretization)."),
         Definition(
             "pendulum", "Soft pendulum (Berzeri-Shabana): time-step convergence of the tip at t = 1 s",
-            soft_pendulum(8), ["dt=0.02,0.01,...,0.000625", both],
+            soft_pendulum(8), ["dt=0.02,0.01,...,0.000625", both, cable],
             why="8 elements (108 coordinates; the cable at 17 elements and the ANCF beam at 11 have as many), "
                 "generalized-alpha with spectral radius 0.8 (the ANCF beam 0.6, which it needs); reference: each "
                 "series' own finest step, so the error is the time discretization error only."),

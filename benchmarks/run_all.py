@@ -1,21 +1,31 @@
-"""Run every convergence study of benchmarks/convergence.py (ours, both elastic models, and Exudyn's cable and beam
-where it is installed) one case at a time, and write benchmarks/RESULTS.md with the plots in benchmarks/results/.
+"""Run every convergence study of benchmarks/convergence.py (ours: both elastic models of the 24-coordinate element
+and our cable; Exudyn's cable and beam where it is installed) one case at a time, issue 13's absolute targets
+(benchmarks/targets.py) and the Newton-loop table, and write benchmarks/RESULTS.md with the plots and tables in
+benchmarks/results/.
 
     python benchmarks/run_all.py [--repeats 3] [--max-repeat-time 2] [--only NAME ...]
+
+BLAS runs single-threaded (OPENBLAS_NUM_THREADS=1, set here before numpy is imported; an explicit value in the
+environment is kept): on this shared 2-core machine BLAS threads make the small dense solves and eigensolves 10-100 x
+slower (a 102 x 102 eigh: 80 ms with threads, 0.9 ms without), and Exudyn runs single-threaded too.
 """
 from __future__ import annotations
 
-import argparse
-import cProfile
-import io
 import os
-import platform
-import pstats
-import sys
-import time
-from pathlib import Path
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import cProfile  # noqa: E402
+import io  # noqa: E402
+import platform  # noqa: E402
+import pstats  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -56,16 +66,130 @@ def headline(res: study.StudyResult) -> list[str]:
     for s, f in res.fits.items():
         c3, c4 = res.cheapest[s][1e-3], res.cheapest[s][1e-4]
         fmt = (lambda c: "not reached" if c is None else
-               f"{c['parameter']} = {study._short(c['value'], 4)} ({c['coordinates']} coord., {c['wall_time_s']:.3g} s)")
+               f"{study._setting(c)} ({c['coordinates']} coord., {c['wall_time_s']:.3g} s)")
         lines.append(f"{s}: order {'–' if f is None else format(f.order, '.2f')}; 1e-3: {fmt(c3)}; 1e-4: {fmt(c4)}")
     return lines
 
 
-def profile_static(defn, elastic: str, elements: int, top: int = 12) -> tuple[str, float]:
-    """cProfile of our static solve of a study's scene (top entries by own time) and its wall time."""
+OURS = ("ours continuum", "ours structural", "ours cable")
+#: where the physics of a study differs between the elements (the headline's reasons)
+PHYSICS = {
+    "cantilever": "the cables have no shear: they are compared with PL^3/3EI, the beams with PL^3/3EI + PL/(k_s G A) "
+                  "(their shear part is 8e-5 of the deflection); the cubic Hermite cable is exact for a tip force",
+    "elastica": "the reference is inextensible and unshearable; the beams' shear and extension P/GA, P/EA leave a "
+                "floor near 2e-5, the cables' extension alone",
+    "rollup": "pure bending: the same physics for all elements (no shear force); Exudyn's cable takes the moment "
+              "through a Python load user function (PEERS.md)",
+    "frequencies": "the reference is Euler-Bernoulli (no shear, no rotary inertia): the cables have neither, the "
+                   "beams both (below 1e-4 for mode 4 at L/h = 500)",
+    "pendulum": "each series' own finest time step is its reference: the time discretization error of different "
+                "spatial models (Exudyn's ANCFBeam runs at spectral radius 0.6, the others 0.8)",
+}
+
+
+def _where(res: study.StudyResult, series: str, c: dict | None) -> str:
+    if c is None:
+        return "not reached"
+    if c["parameter"] == "dt":
+        return f"dt = {study._short(c['value'], 3)}"
+    return f"{c.get('elements_used') or c['value']} el., {c['coordinates']} coord."
+
+
+def _ratio(a: dict | None, b: dict | None) -> float | None:
+    if a is None or b is None or not b["wall_time_s"]:
+        return None
+    return a["wall_time_s"] / b["wall_time_s"]
+
+
+def _r(x: float | None) -> str:
+    return "–" if x is None else (f"**{x:.2g}**" if x > 1 else f"{x:.2g}")
+
+
+def headline_table(heads) -> tuple[list[str], list[str]]:
+    """The headline: per study and threshold, the fastest of our series (element and model) to the error, its time,
+    each Exudyn element's time in the same run and the ratio ours / Exudyn; beside it the like-for-like ratios
+    (our cable / Exudyn's cable, our structural model / Exudyn's ANCFBeam). Returns the table and one line per ratio
+    above 1 with its reason."""
+    out = ["| study | error | best of ours | time [s] | exudyn-cable [s] | ours / exudyn-cable | exudyn-beam [s] | "
+           "ours / exudyn-beam | ours cable / exudyn-cable | ours structural / exudyn-beam |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    over = []
+    for defn, res in heads:
+        for thr in (1e-3, 1e-4):
+            c = {s: res.cheapest.get(s, {}).get(thr) for s in res.series}
+            ours = [s for s in OURS if c.get(s) is not None]
+            best = min(ours, key=lambda s: c[s]["wall_time_s"]) if ours else None
+            cb, cc = c.get("exudyn-beam"), c.get("exudyn-cable")
+            tb = None if best is None else c[best]
+            r_cable, r_beam = _ratio(tb, cc), _ratio(tb, cb)
+            like_c, like_b = _ratio(c.get("ours cable"), cc), _ratio(c.get("ours structural"), cb)
+            t = lambda x: "not reached" if x is None else f"{x['wall_time_s']:.3g}"  # noqa: E731
+            out.append(f"| {defn.name} | {thr:g} | "
+                       + ("not reached" if best is None else f"{best} ({_where(res, best, tb)})")
+                       + f" | {t(tb)} | {t(cc)} ({_where(res, 'exudyn-cable', cc)}) | {_r(r_cable)} | "
+                       f"{t(cb)} ({_where(res, 'exudyn-beam', cb)}) | {_r(r_beam)} | {_r(like_c)} | {_r(like_b)} |")
+            what = PHYSICS.get(defn.name, "")
+            if best is None:
+                over.append(f"{defn.name}, {thr:g}: none of our series reaches the error in the studied range.")
+            for peer, ratio in (("exudyn-cable", r_cable), ("exudyn-beam", r_beam)):
+                if ratio is None or ratio <= 1:
+                    continue
+                same = (best == "ours cable") == (peer == "exudyn-cable")
+                if same:
+                    why = (f"the same physics ({best} against {peer}): ours is slower, x {ratio:.2g}")
+                else:
+                    why = (f"the physics differs ({best} against {peer}: "
+                           + ("a cable against a beam with shear and a section" if peer == "exudyn-beam" else
+                              "a beam with shear and a section against a cable") + f"; {what}); ours x {ratio:.2g}")
+                over.append(f"{defn.name}, {thr:g}, best of ours / {peer} = {ratio:.2g}: {why}.")
+            for name, ratio, peer in (("ours cable", like_c, "exudyn-cable"), ("ours structural", like_b, "exudyn-beam")):
+                if ratio is not None and ratio > 1 and name != best:
+                    note = "the same element" if name == "ours cable" else \
+                        "both with shear and torsion (Exudyn's ANCFBeam: linear in x, section vectors r_y, r_z)"
+                    over.append(f"{defn.name}, {thr:g}, like for like {name} / {peer} = {ratio:.2g} ({note}): "
+                                f"ours is slower.")
+    return out, over
+
+
+def every_series_table(heads) -> list[str]:
+    """Every series' time to 1e-3 and 1e-4 (the setting in brackets), one row per study and threshold."""
+    names = list(OURS) + list(study.PEERS)
+    out = ["| study | error | " + " | ".join(names) + " |", "|" + " --- |" * (len(names) + 2)]
+    for defn, res in heads:
+        for thr in (1e-3, 1e-4):
+            cells = []
+            for s in names:
+                c = res.cheapest.get(s, {}).get(thr) if s in res.series else None
+                cells.append("–" if s not in res.series else "not reached" if c is None else
+                             f"{c['wall_time_s']:.3g} s ({_where(res, s, c)})")
+            out.append(f"| {defn.name} | {thr:g} | " + " | ".join(cells) + " |")
+    return out
+
+
+def _profile_summary(text: str, wall: float) -> str:
+    """The element kernel's share of a profiled solve and the top three entries by own time."""
+    rows = []
+    for ln in text.splitlines()[1:]:
+        parts = ln.split(None, 5)
+        if len(parts) == 6:
+            try:
+                rows.append((float(parts[1]), float(parts[3]), parts[5]))
+            except ValueError:
+                pass
+    kernel = sum(cum for _, cum, name in rows if "cable.py" in name and "__call__" in name)
+    top = ", ".join(f"{name.rsplit('/', 1)[-1]} {own:.3f} s" for own, _, name in rows[:3])
+    return (f"the cable kernel (ancf_fem/cable.py __call__) {100 * kernel / wall:.0f} % of the {wall:.3f} s; "
+            f"top entries by own time: {top}")
+
+
+def profile_static(defn, elastic: str, elements: int, top: int = 12, element: str | None = None) -> tuple[str, float]:
+    """cProfile of our static solve of a study's scene (top entries by own time) and its wall time; ``element``
+    'cable' runs it on our cable."""
     d = study.scene_dict(defn.scene)
     study._set_elastic(d, elastic)
     d["beams"][0]["elements"] = elements
+    if element:
+        d["beams"][0]["element"] = element
     d["output"] = {"vtk": False, "png": False}
     scene = af.Scene.from_dict(d)
     model = scene.build_model()
@@ -88,7 +212,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--max-repeat-time", type=float, default=2.0)
-    ap.add_argument("--only", nargs="*", default=None)
+    ap.add_argument("--target-repeats", type=int, default=9)
+    ap.add_argument("--only", nargs="*", default=None,
+                    help="study names, and/or 'targets', 'newton' (the profiles run with 'elastica')")
     args = ap.parse_args(argv)
     RESULTS.mkdir(exist_ok=True)
     have_exudyn = peers.exudyn_available()
@@ -117,38 +243,57 @@ def main(argv=None) -> int:
                 "<details><summary>Full table</summary>", "", res.markdown(defn.title, level=3), "</details>", ""]
         sections.append("\n".join(body))
     profiles = []
-    if not args.only or "elastica" in args.only:
-        defn = next(d for d in convergence.definitions() if d.name == "elastica")
-        for elastic in ("continuum", "structural"):
-            text, wall = profile_static(defn, elastic, 23)
-            profiles.append((elastic, text, wall))
+    for name, label, elastic, n, element in (("elastica", "elastica, continuum, 23 elements", "continuum", 23, None),
+                                             ("elastica", "elastica, structural, 23 elements", "structural", 23, None),
+                                             ("elastica", "elastica, cable, 23 elements", "continuum", 23, "cable"),
+                                             ("rollup", "roll-up, cable, 11 elements", "continuum", 11, "cable")):
+        if args.only and name not in args.only:
+            continue
+        defn = next(d for d in convergence.definitions() if d.name == name)
+        text, wall = profile_static(defn, elastic, n, element=element)
+        profiles.append((label, text, wall))
+    targets_rows = None
+    if not args.only or "targets" in args.only:
+        import targets
+        print("== targets", file=sys.stderr, flush=True)
+        targets_rows = targets.rows(args.target_repeats)
     loop = None
     if not args.only or "newton" in args.only:
         import newton_loop
         print("== newton loop", file=sys.stderr, flush=True)
         loop = newton_loop.table()
     total = time.perf_counter() - t_all
-    write_results(heads, sections, profiles, total, have_exudyn, args, loop)
+    write_results(heads, sections, profiles, total, have_exudyn, args, loop, targets_rows)
     print(f"wrote {HERE / 'RESULTS.md'} in {total:.0f} s", file=sys.stderr)
     return 0
 
 
-def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None) -> None:
+def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None, targets_rows=None) -> None:
     try:
         import exudyn
         exu_version = exudyn.__version__
     except ImportError:
         exu_version = None
+    try:
+        load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        load = "unknown"
+    blas = os.environ.get("OPENBLAS_NUM_THREADS")
     out = ["# Convergence and cost: ancf-fem against references and peers", "",
            "Written by `python benchmarks/run_all.py` (do not edit by hand). Every study varies one setting, runs "
            "the scene for both elastic models of the 24-coordinate element (continuum: St. Venant-Kirchhoff over the "
-           "section with the Poisson-locking remedy; structural: paper eq. 27) and, at equal coordinates, for "
-           "Exudyn's 12-coordinate ANCF cable and 18-coordinate ANCF beam, and measures the error against the "
-           "reference named in each table and the wall time.", "",
+           "section with the Poisson-locking remedy and St. Venant torsion; structural: paper eq. 27 with the polar "
+           "section frame and Timoshenko shear), for our gradient-deficient cable (r, r_x: 6 coordinates per node; "
+           "axial strain and bending only) and, at equal coordinates, for Exudyn's 12-coordinate ANCF cable and "
+           "18-coordinate ANCF beam, and measures the error against the reference named in each table and the wall "
+           "time.", "",
            f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy "
            f"{np.__version__}, ancf-fem {af.__version__}"
            + (f", Exudyn {exu_version}" if exu_version else ", Exudyn not installed (peer columns missing)")
-           + f". Total run time {total:.0f} s.", "",
+           + f". Total run time {total:.0f} s; load average at the end (1 / 5 / 15 min): {load}.", "",
+           f"BLAS: OPENBLAS_NUM_THREADS={blas} (run_all.py sets 1 before numpy is imported unless the environment "
+           "gives a value): with BLAS threads the small dense solves and eigensolves are 10-100 x slower on this "
+           "shared 2-core machine; Exudyn runs single-threaded as well.", "",
            f"Timing: one case at a time (jobs = 1), median of up to {args.repeats} solves per case (fewer once a "
            f"case's solves passed {args.max_repeat_time:g} s), measured inside the process that ran the case. Ours: "
            "the analysis (`Scene.run`'s solve time: assembly of the forms it needs and the solver); Exudyn: "
@@ -156,8 +301,35 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
            "with other work, so single timings can scatter by a factor of two; compare orders of magnitude.", "",
            "Errors: static and dynamic positions |x - x_ref| / |x_ref - x_0| (relative to the reference "
            "displacement; for the small-load closed form the deflection component); frequencies: the largest "
-           "relative error over bending modes 1-4 of both planes.", "",
-           "## Headlines", ""]
+           "relative error over bending modes 1-4 of both planes. Equal coordinates: the refinement value is the "
+           "element count of our 24-coordinate element (12 per node); our cable and Exudyn's elements run the count "
+           "with as many coordinates (cable 2n + 1, ANCFBeam (4n + 1) / 3).", ""]
+    if heads:
+        table, over = headline_table(heads)
+        out += ["## Headline: time to 1e-3 and 1e-4, the best of ours against Exudyn in the same run", "",
+                "Per study and error: the fastest of our series that reaches it (element and model named, with its "
+                "setting), its wall time, each Exudyn element's time to the same error and the ratio ours / Exudyn "
+                "(bold: above 1, ours slower); the last two columns compare like with like. Within the studied "
+                "refinements (elements 2-95, 191 for the frequencies; dt 0.02-0.000625 s), so a time is that of the "
+                "cheapest studied setting, not of the exact error.", ""] + table + [""]
+        out += ["### Rows with a ratio above 1, and why", ""]
+        out += [f"- {line}" for line in over] or ["- none"]
+        for label, text, wall in profiles:
+            if "cable" in label:
+                out.append(f"- Where our cable's time goes ({label}, profiled below): {_profile_summary(text, wall)}.")
+        out += ["", "Physics per study: " + "; ".join(f"**{k}**: {v}" for k, v in PHYSICS.items()) + ".", ""]
+        out += ["### Every series' time to the error (cheapest studied setting)", ""] + every_series_table(heads) + [""]
+    if targets_rows:
+        import targets
+        out += ["## Issue 13's absolute targets", "",
+                "`OPENBLAS_NUM_THREADS=1 python benchmarks/targets.py` (steel, L = 1 m, 10 mm square, clamped): the "
+                "whole user-side run (model built, supported, loaded, solved) through the Python API, median and "
+                f"min-max of {args.target_repeats} runs; the fewest load steps (and, for the elastica, elements) "
+                "that reach the error, found in the same run. Frequencies: largest relative error of bending modes "
+                "1-4 against Euler-Bernoulli (the structural model has shear and rotary inertia, which Euler-Bernoulli "
+                "leaves out: about 2e-3 for mode 4 at L/h = 100).", ""] \
+            + targets.markdown(targets_rows, args.target_repeats) + [""]
+    out += ["## Headlines per study (orders and cheapest settings)", ""]
     for defn, res in heads:
         out.append(f"**{defn.title}**")
         out.append("")
@@ -165,13 +337,11 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
         out.append("")
     out += sections
     if profiles:
-        out += ["## Where we are slower", "",
-                "At equal coordinates Exudyn's cable is one to three orders of magnitude faster (tables above). A "
-                "profile of our elastica solve at 23 elements (288 coordinates, 10 load steps), top entries by own "
-                "time:", ""]
+        out += ["## Profiles of our static solves", "",
+                "cProfile of our solves of the study scenes (elastica: 10 load steps; roll-up: 4), top entries by "
+                "own time (the profiler's overhead inflates the wall time):", ""]
         for elastic, text, wall in profiles:
             out += [f"### {elastic} ({wall:.2f} s with the profiler)", "", "```", text, "```", ""]
-        out += [WHY, ""]
     if loop:
         out += ["## The Newton loop: where an iteration's time goes, and how many iterations", "",
                 "`python benchmarks/newton_loop.py` (steel, L = 1 m, 10 mm square, clamped, 10 load steps; medians of 3). "
@@ -181,49 +351,7 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
                 "\"approximate mixed\": its second-order form from the evaluator's initial-stress matrix (opt-in); "
                 "\"displacement\": the plain tangent, as before issue 13 (then 9-13 iterations per step and about 12 ms per iteration at 8 "
                 "continuum elements, of which 0.8 ms kernel).", ""] + loop + [""]
-    out += [FINDINGS]
-    (HERE / "RESULTS.md").write_text("\n".join(out))
-
-
-WHY = """Why. Continuum: no single hot spot; the time is spread over scipy.sparse bookkeeping (thousands of
-matrix constructions and format checks per solve: assembly from triplets, the condensation T^T K T, products),
-SuperLU and the vectorized kernel, each called per Newton iteration and again in the line search. That is a fixed
-cost of some milliseconds per iteration, where Exudyn's compiled element loop with a reused sparsity pattern takes
-tens of microseconds; it grows slowly with the element count. Structural: one function,
-`forms/structural.py:_invariant_curvature` (the dense product of the invariants' second derivatives with the
-derivative map `Mc`, about 3 ms per call), takes 40 % of the solve (a third to a half between runs), and `structural_density` around it most of
-the rest: the structural energy is several times dearer per iteration than the continuum one, although it needs far
-fewer elements for the same error."""
-
-
-FINDINGS = """## Findings in the core (slow or wrong), with reproduction
-
-1. **The structural energy has no shear flexibility under a tip force.** The small-load cantilever converges to
-   PL^3/3EI exactly (95 elements: -8e-8 relative), not to PL^3/3EI + PL/(k_s G A): the shear part of the deflection
-   is missing (measured/expected shear part -0.001; the continuum model gives 0.64 and rising, Exudyn's ANCFBeam
-   0.80). Its error therefore stalls at the shear ratio 7.7e-5 for L/h = 100 (larger for stockier beams).
-   Reproduce: `python benchmarks/convergence.py cantilever` (ours structural rows), or `ancf study` on the same
-   scene with `--vary elements=23,47,95 --vary elastic=structural`.
-2. **The structural soft pendulum runs away.** With generalized-alpha (rho_inf 0.8 or 0.5) and 8 elements the
-   structural pendulum stretches far more than the continuum one (distance tip-pin at t = 0.5 s: 1.59 m against 1.33
-   m, for a 1.2 m rod, at dt = 5e-3; the energy is conserved to 1e-2 J, so it is not the integrator), and after
-   about 0.8-0.98 s the energy check stops the run at every dt from 0.02 to 0.00125 s; at dt = 0.000625 s it
-   completes in 1648 steps (20-50 s between runs) with the tip 4.95 m below the pin. The continuum model and both Exudyn elements
-   keep the tip-pin distance within 2 % of L (dt <= 0.01 s). Reproduce: `python benchmarks/convergence.py pendulum`, or
-   `af.solve_dynamic(model, t_end=0.5, dt=5e-3)` on `Model([Beam.straight((0,0,0), (1.2,0,0), 8,
-   Rectangle(0.2, 0.009), Material(E=0.7e6, nu=0, rho=5540))], elastic="structural")` pinned at the start, gravity
-   (0, 0, -9.81), against `elastic="continuum"`.
-3. **The structural energy is slow**: `_invariant_curvature` (above) is a third to a half of every structural solve.
-4. **The dense modal solver is used where the sparse one is faster**: `modal.DENSE_LIMIT = 600` free coordinates
-   sends the 47-element cantilever (567 free) to the dense shift-invert (about 1 s), while 95 elements (1143 free)
-   go to eigsh and take 0.3 s (frequencies table: time falls from 576 to 1152 coordinates).
-5. **One or two axial Gauss points make the continuum model singular** (zero-energy modes): Newton fails at the first
-   load step (`ancf study SCENE --vary quadrature=1,2,3,5`: 1 and 2 fail, 3 and 5 agree to 1e-11 on a linear
-   problem). `Model(axial_points=...)` accepts 1..20 without saying so.
-6. **The continuum element locks in slender bending**: at L/h = 500 (frequencies) it needs 191 elements for 1e-4
-   where the structural energy needs 95, and in the roll-up it does not reach 1e-4 at 95 elements. This is the
-   known behaviour of the linear section field, not a bug, but it is what the accuracy costs.
-"""
+    study._write_text(HERE / "RESULTS.md", "\n".join(out))  # whole or not at all
 
 
 if __name__ == "__main__":

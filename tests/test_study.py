@@ -146,11 +146,28 @@ def test_study_refuses_two_refinements_and_dt_on_a_static_scene():
 
 def test_cable_rows_run_our_cable_against_the_closed_form_without_shear():
     res = study.run_study(cantilever(), ["elements=2", "element=beam,cable"], repeats=1, jobs=1)
-    cable = res.table("cable (continuum)")
-    assert cable and all(r["status"] == "ok" and r["coordinates"] == 18 for r in cable)
+    cable = res.table("ours cable")
+    # at equal coordinates with ours: 5 cable elements have as many (36) as 2 of the 24-coordinate element
+    assert cable and all(r["status"] == "ok" and r["coordinates"] == 36 for r in cable)
     assert "PL^3/3EI (no shear" in cable[0]["reference_source"]
     assert cable[0]["error"] < 1e-6          # cubic Hermite is exact for the small-load cantilever (measured 2e-9)
     assert res.table("ours continuum")[0]["status"] == "ok"
+
+
+def test_equal_coordinates_count_the_coordinates_per_node_of_the_element_that_runs():
+    # quintic: 21 per node, 2 elements 63 coordinates; the cable (6) matches with 63 / 6 - 1 = 9.5: the nearest
+    d = cantilever()
+    d["beams"][0]["order"] = 5
+    cases = study.family(d, ["elements=2,3"], peers=("exudyn-cable", "exudyn-beam"))
+    by = {(c.series, c.value): c for c in cases}
+    assert by[("ours continuum", 2)].coordinates == 63 and by[("ours continuum", 3)].coordinates == 84
+    assert by[("exudyn-cable", 3)].coordinates == 84 and by[("exudyn-cable", 3)].scene["beams"][0]["elements"] == 13
+    assert by[("exudyn-beam", 2)].coordinates == 63 and by[("exudyn-beam", 2)].scene["beams"][0]["elements"] == 6
+    assert "nearest" in by[("exudyn-cable", 2)].note
+    # a study of our cable alone: it is the reference, and Exudyn's cable runs the same element counts
+    cases = study.family(cantilever(), ["elements=4", "element=cable"], peers=("exudyn-cable",))
+    assert [(c.series, c.scene["beams"][0]["elements"], c.coordinates) for c in cases] == \
+        [("ours cable", 4, 30), ("exudyn-cable", 4, 30)]
 
 
 def test_quadrature_sets_the_models_axial_points():
