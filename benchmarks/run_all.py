@@ -135,8 +135,11 @@ def headline_table(heads) -> tuple[list[str], list[str]]:
                 if ratio is None or ratio <= 1:
                     continue
                 same = (best == "ours cable") == (peer == "exudyn-cable")
-                if same:
-                    why = (f"the same physics ({best} against {peer}): ours is slower, x {ratio:.2g}")
+                if same and peer == "exudyn-cable":
+                    why = f"the same element and physics ({best} against {peer}): ours is slower, x {ratio:.2g}"
+                elif same:
+                    why = (f"comparable physics ({best} against {peer}: beams with shear, torsion and section "
+                           f"vectors; {what}): ours is slower, x {ratio:.2g}")
                 else:
                     why = (f"the physics differs ({best} against {peer}: "
                            + ("a cable against a beam with shear and a section" if peer == "exudyn-beam" else
