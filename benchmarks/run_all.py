@@ -32,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import convergence  # noqa: E402
 import ancf_fem as af  # noqa: E402
 from ancf_fem import peers, study  # noqa: E402
+from ancf_fem.atomic import atomic_write  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -46,7 +47,7 @@ def side_by_side(res: study.StudyResult) -> str:
     head = [("dt [s]" if key == "value" else "coordinates")] + [f"{s}: error / time [s]" for s in series]
     out = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for v in values:
-        cells = [study._short(v, 4)]
+        cells = [study.short(v, 4)]
         for s in series:
             r = next((r for r in res.table(s) if r.get(key) == v), None)
             if r is None:
@@ -54,7 +55,7 @@ def side_by_side(res: study.StudyResult) -> str:
             elif r["status"] != "ok":
                 cells.append(r["status"])
             else:
-                e = "reference" if r.get("is_reference") else study._short(r.get("error"), 2)
+                e = "reference" if r.get("is_reference") else study.short(r.get("error"), 2)
                 cells.append(f"{e} / {r['wall_time_s']:.3g}")
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
@@ -66,7 +67,7 @@ def headline(res: study.StudyResult) -> list[str]:
     for s, f in res.fits.items():
         c3, c4 = res.cheapest[s][1e-3], res.cheapest[s][1e-4]
         fmt = (lambda c: "not reached" if c is None else
-               f"{study._setting(c)} ({c['coordinates']} coord., {c['wall_time_s']:.3g} s)")
+               f"{study.setting(c)} ({c['coordinates']} coord., {c['wall_time_s']:.3g} s)")
         lines.append(f"{s}: order {'–' if f is None else format(f.order, '.2f')}; 1e-3: {fmt(c3)}; 1e-4: {fmt(c4)}")
     return lines
 
@@ -91,7 +92,7 @@ def _where(res: study.StudyResult, series: str, c: dict | None) -> str:
     if c is None:
         return "not reached"
     if c["parameter"] == "dt":
-        return f"dt = {study._short(c['value'], 3)}"
+        return f"dt = {study.short(c['value'], 3)}"
     return f"{c.get('elements_used') or c['value']} el., {c['coordinates']} coord."
 
 
@@ -189,7 +190,7 @@ def profile_static(defn, elastic: str, elements: int, top: int = 12, element: st
     """cProfile of our static solve of a study's scene (top entries by own time) and its wall time; ``element``
     'cable' runs it on our cable."""
     d = study.scene_dict(defn.scene)
-    study._set_elastic(d, elastic)
+    study.set_elastic(d, elastic)
     d["beams"][0]["elements"] = elements
     if element:
         d["beams"][0]["element"] = element
@@ -242,7 +243,7 @@ def main(argv=None) -> int:
                 " ".join(f"![{p.stem}](results/{p.name})" for p in pngs), "",
                 "### At equal coordinates" if res.rows[0]["parameter"] != "dt" else "### At equal time steps", "",
                 side_by_side(res), "",
-                "### Convergence orders and cheapest settings", "", study._fits_markdown(res), "",
+                "### Convergence orders and cheapest settings", "", study.fits_markdown(res), "",
                 "<details><summary>Full table</summary>", "", res.markdown(defn.title, level=3), "</details>", ""]
         sections.append("\n".join(body))
     profiles = []
@@ -354,7 +355,8 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
                 "\"approximate mixed\": its second-order form from the evaluator's initial-stress matrix (opt-in); "
                 "\"displacement\": the plain tangent, as before issue 13 (then 9-13 iterations per step and about 12 ms per iteration at 8 "
                 "continuum elements, of which 0.8 ms kernel).", ""] + loop + [""]
-    study._write_text(HERE / "RESULTS.md", "\n".join(out))  # whole or not at all
+    text = "\n".join(out).encode()
+    atomic_write(HERE / "RESULTS.md", lambda fh: fh.write(text))      # whole or not at all
 
 
 if __name__ == "__main__":
