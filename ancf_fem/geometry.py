@@ -11,15 +11,7 @@ import skfem
 
 from .element import Family, family as element_family, scalar_shape
 from .material import Material
-from .validate import finite_vector
-
-
-def _unit(name: str, value) -> np.ndarray:
-    v = finite_vector(name, value)
-    n = np.linalg.norm(v)
-    if n == 0.0:
-        raise ValueError(f"{name} must be a nonzero vector, got {value!r}")
-    return v / n
+from .validate import finite_vector, unit_vector
 
 
 def _elements(value) -> int:
@@ -169,7 +161,7 @@ class Beam:
         n = _elements(elements)
         f = _node_fractions(n, nodes)
         t = (b - a) / L
-        y = _perpendicular(t, None if y_axis is None else _unit("y_axis", y_axis))
+        y = _perpendicular(t, None if y_axis is None else unit_vector("y_axis", y_axis))
         z = np.cross(t, y)
         ref = np.zeros((n + 1, fam.nvec, 3))
         ref[:, fam.index("r")] = a + np.outer(f * L, t)
@@ -220,7 +212,7 @@ class Beam:
             nodes: Sequence[float] | None = None, order=3) -> "Beam":
         """A circular arc in the plane normal to ``normal``, from ``start_angle`` through ``angle`` (rad,
         signed). The section z axis is the plane normal and y = z x t (towards the centre for angle > 0)."""
-        c, nrm = finite_vector("center", center), _unit("normal", normal)
+        c, nrm = finite_vector("center", center), unit_vector("normal", normal)
         R = float(radius)
         if not (math.isfinite(R) and R > 0.0):
             raise ValueError(f"radius must be a finite positive number, got {radius!r}")
@@ -254,7 +246,7 @@ class Beam:
               nodes: Sequence[float] | None = None, order=3) -> "Beam":
         """A helix about ``axis`` through ``center``: rise ``pitch`` per turn, ``turns`` turns. The section
         frame is the Frenet frame: y along the principal normal (towards the axis), z the binormal."""
-        c, ax = finite_vector("center", center), _unit("axis", axis)
+        c, ax = finite_vector("center", center), unit_vector("axis", axis)
         R, p, nt = float(radius), float(pitch), float(turns)
         if not (math.isfinite(R) and R > 0.0):
             raise ValueError(f"radius must be a finite positive number, got {radius!r}")

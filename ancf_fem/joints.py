@@ -9,20 +9,13 @@ from typing import Callable
 import numpy as np
 
 from .rotations import as_finite, skew
+from .validate import unit_vector
 
 
 def _node_vectors(model, beam, where, name: str) -> dict[str, np.ndarray]:
     b = model.beam(beam)
     b.node_at(where, name)                # joints act on nodes: raise early if ``where`` is not one
     return model.dofs(b, where)
-
-
-def _unit(name: str, value) -> np.ndarray:
-    v = as_finite(name, value, (3,)).reshape(3)
-    n = float(np.linalg.norm(v))
-    if n == 0.0:
-        raise ValueError(f"{name} must be a nonzero vector, got {value!r}")
-    return v / n
 
 
 def _section_coefficients(r_y: np.ndarray, r_z: np.ndarray, axis: np.ndarray, name: str) -> np.ndarray:
@@ -149,7 +142,7 @@ class Revolute:
     def bind(self, model) -> BoundJoint:
         a = _node_vectors(model, self.beam, self.where, "where")
         q0 = model.reference_state()
-        ax = _unit("axis", self.axis)
+        ax = unit_vector("axis", self.axis)
         c = _section_coefficients(q0[a["r_y"]], q0[a["r_z"]], ax, "axis")
         if self.other is None:
             p = _ground_point(self.point, q0, a)

@@ -75,3 +75,12 @@ def finite_vector(name: str, value, n: int = 3) -> np.ndarray:
     if v.size != n or not np.all(np.isfinite(v)):
         raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}")
     return v
+
+
+def unit_vector(name: str, value) -> np.ndarray:
+    """``value`` (3 finite numbers, not all zero) scaled to unit length, or ValueError naming ``name``."""
+    v = finite_vector(name, value)
+    n = float(np.linalg.norm(v))
+    if n == 0.0:
+        raise ValueError(f"{name} must be a nonzero vector, got {value!r}")
+    return v / n
