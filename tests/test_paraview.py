@@ -91,8 +91,14 @@ def written(tmp_path_factory):
     # pvpython needs X to render (--force-offscreen-rendering segfaults in this build): a virtual one
     # -a searches upward from -n for a free display; a per-process start keeps concurrent test runs on one
     # machine from racing for the same display number (xvfb-run's default :99)
-    cmd = ([XVFB, "-a", "-n", str(100 + os.getpid() % 800)] if render else []) + [PVPYTHON, str(root / "read.py"), str(root / "job.json")]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    job = [PVPYTHON, str(root / "read.py"), str(root / "job.json")]
+    for attempt in range(2):
+        cmd = ([XVFB, "-a", "-n", str(100 + (os.getpid() + 401 * attempt) % 800)] if render else []) + job
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+        # a virtual X server that lost its connection on a loaded machine is the environment, not the files:
+        # one more try on another display; a second failure reports both streams below
+        if proc.returncode == 0 or "bad X server connection" not in proc.stdout + proc.stderr:
+            break
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("PARAVIEW-JSON ")]
     assert proc.returncode == 0 and lines, f"pvpython failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
     return runs, json.loads(lines[-1][len("PARAVIEW-JSON "):]), image if render else None
