@@ -17,9 +17,21 @@ bracket width bounds the error by 1e-4 of the step's rise). The mode phi is the 
 limit point if the load does work on the mode, |phi . f| > 1e-2 |phi| |f| (Jacobi-scaled coordinates) (at a limit point K_t dz/ds = f dlambda/ds
 forces dlambda/ds = 0 exactly when phi . f != 0), else a bifurcation.
 
-Cost. The inertia is counted from a sparse symmetric L D L^T (``negative_count``: one sparse factorization, like
-a Newton iteration's). Monitoring adds one tangent assembly and one factorization per converged step, and the
-location work only where the count changes; switched off it costs nothing (no call at all).
+Cost. Dead loads: the inertia is counted from a sparse symmetric L D L^T (``negative_count``: one sparse
+factorization, like a Newton iteration's; Newton's own banded LU pivots by rows and tells only the determinant's
+sign, not the inertia, so it cannot stand in). Moments (a tangent that is not symmetric): the per-step detector is
+the determinant's sign of the tangent at the converged state, from the solver's own factorization (the banded LAPACK
+LU or SuperLU of ``Model.linear_solver``, the matrix Newton factorizes, assembled into its fixed pattern): one
+residual-and-tangent evaluation and one cheap factorization per converged step, no eigensolver. The real
+eigenvalues (dense ``scipy.linalg.eig`` up to DENSE_LIMIT, else shift-invert Arnoldi) are computed only after the
+sign flipped, to count and locate the crossing, each state's eigenpairs once (kept for the step). The location work
+is done only where the count (or the sign) changes; switched off, monitoring costs nothing (no call at all).
+
+What the determinant's sign cannot see (moments): it flips where an odd number of real eigenvalues crosses zero
+between two converged steps; an even number within one step (two simultaneous crossings, or one eigenvalue crossing
+and crossing back) leaves it unchanged and is not reported. A complex pair passing the imaginary axis (a flutter-
+type loss of stability under a non-conservative load) never changes it: a static path monitor does not see it.
+Shorter load steps separate crossings that are close in load.
 """
 from __future__ import annotations
 
@@ -48,7 +60,11 @@ class CriticalPoint:
     material-point displacement of 1, kind ("limit" or "bifurcation"), ``load_share`` |phi.f| / (|phi| |f|), the
     number of negative tangent eigenvalues just before it (``index``) and the residual smallest scaled eigenvalue.
     ``located`` is False where the location did not converge (a trial equilibrium failed, or the eigenvalue jumped
-    instead of passing zero): the point is then only bracketed by the step, its load factor an estimate."""
+    instead of passing zero): the point is then only bracketed by the step, its load factor an estimate.
+
+    Under moments (a tangent that is not symmetric) points are detected by the determinant's sign between converged
+    steps: an even number of real eigenvalues crossing zero within one step leaves it unchanged and reports nothing
+    (shorter steps separate them); under dead loads the inertia counts every crossing."""
 
     load_factor: float
     state: np.ndarray
@@ -182,7 +198,7 @@ class PathMonitor:
     added with amplitude ``branch_switch`` x the model size and equilibrium re-solved at the step's load factor)."""
 
     def __init__(self, model, cond, *, rtol: float = 1e-4, branch_switch: float | None = None,
-                 stop_after: int | None = None, tol: float = 1e-9, max_iter: int = 30) -> None:
+                 stop_after: int | None = None, tol: float = 1e-9, max_iter: int = 30, equilibrium=None) -> None:
         if not (math.isfinite(rtol) and 0.0 < rtol < 1.0):
             raise ValueError(f"rtol must lie in (0, 1), got {rtol!r}")
         if branch_switch is not None and not (math.isfinite(branch_switch) and branch_switch > 0.0):
@@ -199,6 +215,13 @@ class PathMonitor:
         self._switched = False
         self._switch_lam: float | None = None
         self._pending = None             # (z, lam, count, points) located by crossed_on_path, not yet committed
+        # the static solver's ancf_fem.static.Equilibrium: its assembly and linear solver give the determinant's
+        # sign at a converged state cheaply (moments); None: a sparse LU of the tangent assembled here
+        self.equilibrium = equilibrium
+        self._eigen: dict = {}           # (lam, z bytes) -> real eigenpairs of the tangent, kept for one step
+        #: real eigensolves of the tangent done (moments), and determinant signs taken
+        self.eigen_solves = 0
+        self.sign_checks = 0
 
     @property
     def done(self) -> bool:
@@ -213,7 +236,11 @@ class PathMonitor:
             f, dF = m.external_force(q, jacobian=True)
         else:
             f, dF = m.external_force(q), None
-        _, dU, K = m.internal(q, 2 if tangent else 1)
+        if self.equilibrium is not None:          # the solver's kept evaluation (the same numbers as m.internal)
+            _, dU, data = self.equilibrium.internal_data(q, 2 if tangent else 1)
+            K = m.pattern().csr(data) if data is not None else None
+        else:
+            _, dU, K = m.internal(q, 2 if tangent else 1)
         r = c.T.T @ (dU - lam * f)
         if not tangent:
             return r, c.T.T @ f, None, None
@@ -269,14 +296,37 @@ class PathMonitor:
         """Inertia at (z, lam) (symmetric tangent) or the number of negative real eigenvalues of the tangent (not
         symmetric), or None (with a warning) where it cannot be had: monitoring never fails a solve."""
         try:
-            K = self._tangent(z, lam)
             if self.symmetric:
-                return negative_count(_scaled(K)[0])
-            return det_parity(K)
+                return negative_count(_scaled(self._tangent(z, lam))[0])
+            self.sign_checks += 1
+            s = self._solver_sign(z, lam)
+            if s != 0:
+                return 0 if s > 0 else 1
+            return det_parity(self._tangent(z, lam))
         except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
             warnings.warn(f"critical-point monitoring skipped at load factor {lam:.6g}: {exc}", RuntimeWarning,
                           stacklevel=4)
             return None
+
+    def _solver_sign(self, z: np.ndarray, lam: float) -> int:
+        """sign(det K_t) at (z, lam) from the static solver's own assembly and factorization (the exact tangent:
+        no mixed-point correction without an increment), or 0 where there is none (or a zero pivot)."""
+        eq = self.equilibrium
+        if eq is None:
+            return 0
+        q, _, _, data = eq.residual(z, lam, True)
+        F = eq.factor(q, data)[0]
+        return int(F.det_sign()) if hasattr(F, "det_sign") else 0
+
+    def _real_pairs(self, z: np.ndarray, lam: float, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """_real_eigenpairs of the tangent at (z, lam), each state's once within a step (the dense route returns
+        all of them, whatever k)."""
+        key = (float(lam), z.tobytes(), k if z.size > DENSE_LIMIT else 0)
+        hit = self._eigen.get(key)
+        if hit is None:
+            self.eigen_solves += 1
+            hit = self._eigen[key] = _real_eigenpairs(self._tangent(z, lam), k)
+        return hit[0].copy(), hit[1].copy()
 
     def start(self, z: np.ndarray, lam: float) -> None:
         c = self._count(z, lam)
@@ -314,6 +364,7 @@ class PathMonitor:
             self.start(z, lam)
             return z
         z0, lam0, c0 = self._last
+        self._eigen = {}
         pending, self._pending = self._pending, None
         if pending is not None and pending[1] == lam and np.array_equal(pending[0], z):
             c1, located = pending[2], True
@@ -325,8 +376,8 @@ class PathMonitor:
         crossed = c1 > c0 if self.symmetric else c1 != c0
         if crossed and not self.done and not self.symmetric and not located:
             # the determinant's sign flipped: count the negative real eigenvalues at both ends
-            c0r = int(np.sum(_real_eigenpairs(self._tangent(z0, lam0), _SPARSE_K)[0] < 0.0))
-            c1r = int(np.sum(_real_eigenpairs(self._tangent(z, lam), _SPARSE_K)[0] < 0.0))
+            c0r = int(np.sum(self._real_pairs(z0, lam0, _SPARSE_K)[0] < 0.0))
+            c1r = int(np.sum(self._real_pairs(z, lam, _SPARSE_K)[0] < 0.0))
             crossed = c1r > c0r
             c0_loc, c1_loc = c0r, c1r
         else:
@@ -347,6 +398,7 @@ class PathMonitor:
                     self._last = None
                     return z
         self._last = (z.copy(), float(lam), c1)
+        self._eigen = {}
         return z
 
     def _point(self, z0, dz, t, guess):
@@ -417,13 +469,12 @@ class PathMonitor:
     def _mu(self, z, lam, index):
         """The (index+1)-th smallest eigenvalue of the scaled tangent at (z, lam) and its vector in z-coordinates
         (not symmetric: of the real eigenvalues of the tangent itself, in ascending order)."""
-        K = self._tangent(z, lam)
         if not self.symmetric:
-            mu, V = _real_eigenpairs(K, max(_SPARSE_K, index + 2))
+            mu, V = self._real_pairs(z, lam, max(_SPARSE_K, index + 2))
             if mu.size <= index:
                 raise ValueError("no real eigenvalue of the tangent near zero to follow")
             return float(mu[index]), V[:, index]
-        A, d = _scaled(K)
+        A, d = _scaled(self._tangent(z, lam))
         mu, V = _smallest(A, index + 1)
         return float(mu[index]), d * V[:, index]
 

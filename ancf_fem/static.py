@@ -108,12 +108,28 @@ class Equilibrium:
         self.model, self.cond, self.settings = model, cond, settings
         self.red = model.reduction()
         self.solver = model.linear_solver()
+        self._memo = None
+
+    def internal_data(self, q, order: int):
+        """model.internal_data(q, order), the last second-order evaluation kept (read-only) for the same q: the
+        path monitor's tangent at a converged state is the one the next load step's first iteration needs (dead
+        loads and no prescribed ramp give the same q), so monitoring adds no kernel evaluation there."""
+        if order < 2:
+            return self.model.internal_data(q, order)
+        key = q.tobytes()
+        if self._memo is not None and self._memo[0] == key:
+            return self._memo[1]
+        out = self.model.internal_data(q, order)
+        for a in out[1:]:
+            a.flags.writeable = False
+        self._memo = (key, out)
+        return out
 
     def residual(self, z, lam, tangent: bool, step=None):
         """(q, reduced residual r, reduced load T^T Q_ext, reduced tangent data or None)."""
         m, cond, red = self.model, self.cond, self.red
         q = cond.expand(z, lam)
-        _, dU, data = m.internal_data(q, 2 if tangent else 1)
+        _, dU, data = self.internal_data(q, 2 if tangent else 1)
         J = None
         if tangent and m.has_moments:
             f, J = m.external_force(q, jacobian=True)
@@ -232,7 +248,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
     sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if check else 0
-    monitor = _monitor(model, cond, critical, branch_switch, z)
+    monitor = _monitor(model, cond, critical, branch_switch, z, eq=eq)
     bar = Bar(progress, 1.0, "static", "load")
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
@@ -282,15 +298,16 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     return res
 
 
-def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None):
-    """The path monitor of ancf_fem.critical, started at (z, lam), or None when monitoring is off."""
+def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None, eq=None):
+    """The path monitor of ancf_fem.critical, started at (z, lam), or None when monitoring is off. ``eq``: the
+    solve's Equilibrium, whose assembly and linear solver give the monitor the determinant's sign cheaply."""
     from . import critical as crit
 
     if not crit.check_option(critical, cond.free.size):
         if branch_switch is not None:
             raise ValueError("branch_switch needs critical-point monitoring: pass critical=True")
         return None
-    monitor = crit.PathMonitor(model, cond, branch_switch=branch_switch, stop_after=stop_after)
+    monitor = crit.PathMonitor(model, cond, branch_switch=branch_switch, stop_after=stop_after, equilibrium=eq)
     monitor.start(z, lam)
     return monitor
 
@@ -392,7 +409,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
         raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
     prev = dz_f / np.linalg.norm(dz_f)
     ds_min = ds * 1e-4
-    monitor = _monitor(model, cond, critical, branch_switch, z, stop_after=stop_after)
+    monitor = _monitor(model, cond, critical, branch_switch, z, stop_after=stop_after, eq=eq)
     qscale = max(1.0, float(np.max(np.abs(q))))
     bar = Bar(progress, max_steps, "arc length", "steps")
     for step in range(max_steps):
