@@ -8,7 +8,6 @@ loads: inertia per step).
 """
 from __future__ import annotations
 
-import math
 import os
 import statistics
 import sys
@@ -20,26 +19,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import ancf_fem as af  # noqa: E402
 from ancf_fem import critical  # noqa: E402
+from ancf_fem.cases import steel_cantilever  # noqa: E402
 
-MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
-SEC = af.Rectangle(width=0.01, height=0.01)
-EI = MAT.E * SEC.Iy
 
 
 def _model(n: int, element, elastic: str, load: str):
-    b = af.Beam.straight((0, 0, 0), (1, 0, 0), n, SEC, MAT, element=element)
-    m = af.Model([b], elastic=elastic)
-    m.clamp(b, "start")
-    if load == "moment":
-        m.moment(b, "end", (0, -2 * math.pi * EI, 0))
-    else:
-        m.force(b, "end", (0, 0, -3 * EI))
-    return m
+    return steel_cantilever(n, elastic, element, load=load)[0]
 
 
-CASES = (("cable roll-up, 16 el., 1 step", (16, "cable", "continuum", "moment"), 1),
-         ("cable roll-up, 16 el., 4 steps", (16, "cable", "continuum", "moment"), 4),
-         ("structural elastica, 11 el., 10 steps", (11, None, "structural", "force"), 10))
+CASES = (("cable roll-up, 16 el., 1 step", (16, "cable", "continuum", "rollup"), 1),
+         ("cable roll-up, 16 el., 4 steps", (16, "cable", "continuum", "rollup"), 4),
+         ("structural elastica, 11 el., 10 steps", (11, None, "structural", "elastica"), 10))
 
 
 def _counting():

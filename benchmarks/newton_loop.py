@@ -3,28 +3,19 @@
 mixed-integration-point tangent (the default) and with the displacement tangent. Per Newton iteration: the whole
 loop, the element kernel's residual + tangent, the rest of the assembly (scatter, condensation, loads) and the
 factorization + solve. Medians of 3 runs; the machine may be loaded."""
-import math
 import sys
 import time
 
 import numpy as np
 
 import ancf_fem as af
+from ancf_fem.cases import steel_cantilever
 
-MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
-SEC = af.Rectangle(width=0.01, height=0.01)
-EI = MAT.E * SEC.Iy
 KINDS = (("continuum", "cubic"), ("structural", "cubic"), ("continuum", "cable"))
 
 
 def _case(case: str, elastic: str, element: str, n: int):
-    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), n, SEC, MAT, name="arm", element=element)
-    model = af.Model([beam], elastic=elastic)
-    model.clamp(beam, "start")
-    if case == "roll-up":
-        model.moment(beam, "end", (0, -2.0 * math.pi * EI, 0))
-    else:
-        model.force(beam, "end", (0, 0, -3.0 * EI))
+    model, beam = steel_cantilever(n, elastic, element, load="rollup" if case == "roll-up" else "elastica")
     return beam, model
 
 

@@ -27,35 +27,24 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import ancf_fem as af  # noqa: E402
+from ancf_fem.cases import ELASTICA_3, steel_cantilever  # noqa: E402
 from ancf_fem.errors import SolverError  # noqa: E402
 
-MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
-SEC = af.Rectangle(width=0.01, height=0.01)
-EI = MAT.E * SEC.Iy
-U, W = 0.2544202, 0.6032534                    # REFERENCE.md section 2, PL^2/EI = 3
+U, W = ELASTICA_3
 BETA_L = np.array([1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349])
 #: (label, Beam.straight element, Model elastic)
 CHOICES = (("ours cable", "cable", "continuum"), ("ours structural", None, "structural"))
 
 
-def _clamped(n: int, element, elastic: str):
-    b = af.Beam.straight((0, 0, 0), (1, 0, 0), n, SEC, MAT, element=element)
-    m = af.Model([b], elastic=elastic)
-    m.clamp(b, "start")
-    return b, m
-
-
 def rollup(n: int, steps: int, element, elastic: str) -> float:
     """Tip gap / L under the roll-up moment (bending in the x-z plane)."""
-    b, m = _clamped(n, element, elastic)
-    m.moment(b, "end", (0, -2 * math.pi * EI, 0))
+    m, b = steel_cantilever(n, elastic, element, load="rollup")
     return float(np.linalg.norm(af.solve_static(m, load_steps=steps).position(b, "end")))
 
 
 def elastica(n: int, steps: int, element, elastic: str) -> float:
     """|x_tip - x_ref| / |x_ref - x_0| (the study's error) against the elastica table."""
-    b, m = _clamped(n, element, elastic)
-    m.force(b, "end", (0, 0, -3 * EI))
+    m, b = steel_cantilever(n, elastic, element, load="elastica")
     tip = np.asarray(af.solve_static(m, load_steps=steps).position(b, "end"))
     ref = np.array([1 - U, 0.0, -W])
     return float(np.linalg.norm(tip - ref) / np.linalg.norm(ref - np.array([1.0, 0, 0])))
@@ -64,9 +53,10 @@ def elastica(n: int, steps: int, element, elastic: str) -> float:
 def frequencies(n: int, element, elastic: str) -> float:
     """Largest relative error of bending modes 1-4 (one plane: the square section's two are equal) against
     Euler-Bernoulli."""
-    b, m = _clamped(n, element, elastic)
+    m, b = steel_cantilever(n, elastic, element)
     modes = af.solve_modes(m, k=12)
-    exact = BETA_L ** 2 * np.sqrt(EI / (MAT.rho * SEC.area))
+    EI, rhoA = b.material.E * b.section.Iy, b.material.rho * b.section.area
+    exact = BETA_L ** 2 * np.sqrt(EI / rhoA)
     sel = modes.select("bending-y")[:4]
     return float(np.max(np.abs(np.asarray(modes.omega)[sel] / exact - 1)))
 
