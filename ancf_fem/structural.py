@@ -163,11 +163,10 @@ class StructuralEnergy:
         self.eps0 = ref["eps"]
 
     # ---- strains --------------------------------------------------------------------------
-    def _strains(self, qe: np.ndarray, order: int, Ag=None, xg=None) -> dict:
+    def _strains(self, qe: np.ndarray, order: int) -> dict:
         """All active strains of the elements (nel, nε) and, for order >= 1, their gradients (nel, nε, nd),
-        with what the Hessian contraction needs. Ag, xg: other interior points (section forces)."""
-        Ag = self.Ag if Ag is None else Ag
-        xg = self.xg if xg is None else np.asarray(xg, dtype=float)
+        with what the Hessian contraction needs."""
+        Ag, xg = self.Ag, self.xg
         nel, nq = Ag.shape[:2]
         Q = qe.reshape(nel, self.ns, 3)
         Xg = np.einsum("eqks,esc->eqkc", Ag, Q).reshape(nel * nq, 6, 3)
@@ -181,25 +180,24 @@ class StructuralEnergy:
         ml, Gl = mn, (Gn if order >= 1 else None)                        # section term at the nodes
         lin = lambda x, A, B: (1.0 - x)[None, :] * A[:, None] + x[None, :] * B[:, None]   # noqa: E731
         eps, grads = [], []
-        g2h, g3h = lin(xg, mn[:, 0, 1], mn[:, 1, 1]), lin(xg, mn[:, 0, 2], mn[:, 1, 2])
+        DF = self.DF[:, None]
+        (g1h, g2h, g3h), u_lin, K2, K3 = _linked(mg, mn, xg, self.DF, self.timoshenko)
         if order >= 1:
             lin_g = lambda x, GA, GB: ((1.0 - x)[None, :, None] * GA[:, None] + x[None, :, None] * GB[:, None])  # noqa: E731
             dg2h, dg3h = lin_g(xg, Gn[:, 0, 1], Gn[:, 1, 1]), lin_g(xg, Gn[:, 0, 2], Gn[:, 1, 2])
             out.update(Gg=Gg, Gn=Gn, Gl=Gl, dg2h=dg2h, dg3h=dg3h)
-        DF = self.DF[:, None]
         for name in self.blocks:
             if name == "axial":
-                u = mg[..., 3] - (g2h**2 + g3h**2 if self.timoshenko else 0.0)
                 # u <= 0: a section sheared by 90 degrees or more against the slope, reachable only through
                 # a failed iterate: its energy is not defined, so it comes out NaN (solvers reject the step)
-                u = np.where(u > 0.0, u, np.nan)
+                u = np.where(u_lin > 0.0, u_lin, np.nan)
                 # the sign of Γ1 (an element turned inside out, reachable only through u = 0) from the
                 # nodal Γ1; piecewise constant, so it does not enter the derivatives
                 if self.green:
                     ax = 0.5 * u / self.u0                   # d eps / du = 1 / (2 u0), d2 eps / du2 = 0
                     du_coef = 0.5 / self.u0
                 else:
-                    ax = np.where(lin(xg, mn[:, 0, 0], mn[:, 1, 0]) < 0.0, -1.0, 1.0) * np.sqrt(u)
+                    ax = np.where(g1h < 0.0, -1.0, 1.0) * np.sqrt(u)
                     du_coef = 0.5 / ax
                 out.update(ax=ax, u=u, du_coef=du_coef, g2h=g2h, g3h=g3h)
                 eps.append(ax)
@@ -212,10 +210,7 @@ class StructuralEnergy:
                     grads.append(Gg[:, :, 0])
             elif name in ("bend2", "bend3"):
                 j, node, sign = (1, 2, 1.0) if name == "bend2" else (2, 1, -1.0)
-                e = mg[..., j]
-                if self.timoshenko:
-                    e = e + sign * (mn[:, 1, node] - mn[:, 0, node])[:, None] / DF
-                eps.append(e)
+                eps.append(K2 if name == "bend2" else K3)
                 if order >= 1:
                     g = Gg[:, :, j]
                     if self.timoshenko:
@@ -360,19 +355,31 @@ class StructuralEnergy:
         mg = interior_measures(X.reshape(nel * m, 6, 3), 0).values.reshape(nel, m, 4)
         Xn = np.einsum("eqks,esc->eqkc", self.An, Q).reshape(nel * 2, 3, 3)
         mn = nodal_measures(Xn, 0).values.reshape(nel, 2, 6)
-        g2 = (1.0 - xi)[None, :] * mn[:, 0, 1][:, None] + xi[None, :] * mn[:, 1, 1][:, None]
-        g3 = (1.0 - xi)[None, :] * mn[:, 0, 2][:, None] + xi[None, :] * mn[:, 1, 2][:, None]
-        g1 = (1.0 - xi)[None, :] * mn[:, 0, 0][:, None] + xi[None, :] * mn[:, 1, 0][:, None]
-        DF = self.DF[:, None]
-        u = mg[..., 3] - ((g2**2 + g3**2) if self.timoshenko else 0.0)
-        if self.timoshenko:
-            K2 = mg[..., 1] + (mn[:, 1, 2] - mn[:, 0, 2])[:, None] / DF
-            K3 = mg[..., 2] - (mn[:, 1, 1] - mn[:, 0, 1])[:, None] / DF
-        else:
-            K2, K3 = mg[..., 1], mg[..., 2]
-        ax = np.where(g1 < 0.0, -1.0, 1.0) * np.sqrt(u)
+        (g1, g2, g3), u, K2, K3 = _linked(mg, mn, xi, self.DF, self.timoshenko)
+        ax = np.where(g1 < 0.0, -1.0, 1.0) * np.sqrt(np.where(u > 0.0, u, np.nan))   # as the energy: NaN past 90°
         return {"ax": ax, "u": u, "g2": g2, "g3": g3, "K1": mg[..., 0], "K2": K2, "K3": K3,
                 "frame": section_frame(X[:, :, 1], X[:, :, 2])}
+
+
+
+def _along(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Linear interpolation (nel, m, ...) between the node-0 values a (nel, ...) and node-1 values b at local x (m,)."""
+    x = x.reshape((1, -1) + (1,) * (a.ndim - 1))
+    return (1.0 - x) * a[:, None] + x * b[:, None]
+
+
+def _linked(mg: np.ndarray, mn: np.ndarray, x: np.ndarray, DF: np.ndarray, timoshenko: bool):
+    """The assumed-strain measures at local points x from the interior measures mg (nel, m, 4: K1, K2cl, K3cl,
+    r_x.r_x) and the nodal ones mn (nel, 2, 6: Γ1, Γ2, Γ3, ...): the interpolated nodal strains Γh (3 arrays
+    (nel, m)), u = r_x.r_x - Γ2h^2 - Γ3h^2 (Γ1^2) and the linked curvatures K2 = K2cl + Γ3h', K3 = K3cl - Γ2h'
+    (Euler-Bernoulli: u = r_x.r_x, K = Kcl)."""
+    gh = [_along(x, mn[:, 0, k], mn[:, 1, k]) for k in range(3)]
+    if not timoshenko:
+        return gh, mg[..., 3], mg[..., 1], mg[..., 2]
+    u = mg[..., 3] - (gh[1] ** 2 + gh[2] ** 2)
+    K2 = mg[..., 1] + ((mn[:, 1, 2] - mn[:, 0, 2]) / DF)[:, None]
+    K3 = mg[..., 2] - ((mn[:, 1, 1] - mn[:, 0, 1]) / DF)[:, None]
+    return gh, u, K2, K3
 
 
 def structural_evaluator(basis, q0_beam: np.ndarray, beam, stiffness: StructuralStiffness | None = None,
