@@ -123,9 +123,6 @@ class Reduction:
         self.indices = rb.astype(np.int32)
         self.P = sp.csr_matrix((w, (red.reshape(-1), k)), shape=(uniq.size, pattern.nnz))
         self.pattern = pattern
-        self.diagonal_positions = np.full(self.nz, -1, dtype=np.int64)
-        on_diag = np.flatnonzero(ra == rb)
-        self.diagonal_positions[ra[on_diag]] = on_diag
 
     @property
     def nnz(self) -> int:
@@ -171,7 +168,7 @@ class Reduction:
         return data + np.bincount(pos, weights=E.data, minlength=self.nnz)
 
 
-def _permutation_parity(p: np.ndarray) -> int:
+def permutation_parity(p: np.ndarray) -> int:
     """+1 for an even permutation, -1 for an odd one (n minus the number of cycles)."""
     p = np.asarray(p, dtype=np.int64)
     seen = np.zeros(p.size, bool)
@@ -216,7 +213,7 @@ class SolverChoice:
     the entries; a mesh with long-range coupling (beams joined far apart in the numbering) goes to SuperLU."""
 
     band_fill: float = 16.0
-    jacobi: bool = True          # symmetric Jacobi scaling D A D, D = |diag A|^-1/2 (see ``static.scaled_solve``)
+    jacobi: bool = True          # symmetric Jacobi scaling D A D, D = |diag A|^-1/2 (slope and position coordinates of slender beams differ in stiffness by (L/h)^2)
 
 
 class LinearSolver:
@@ -283,5 +280,5 @@ class LinearSolver:
             raise SingularMatrix(str(exc)) from exc
 
         def det_sign():
-            return np.prod(np.sign(lu.U.diagonal())) * _permutation_parity(lu.perm_r) * _permutation_parity(lu.perm_c)
+            return np.prod(np.sign(lu.U.diagonal())) * permutation_parity(lu.perm_r) * permutation_parity(lu.perm_c)
         return Factorization("sparse", lu.solve, scale, det_sign)

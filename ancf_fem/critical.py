@@ -44,14 +44,17 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .assembly import permutation_parity
+
 #: dense fallbacks (inertia if the sparse L D L^T breaks down, eigenpairs) up to this many free coordinates
 DENSE_LIMIT = 1500
 #: "auto" monitoring is on up to this many free coordinates
 AUTO_LIMIT = 600
 #: eigenvalues counted by the sparse route (a step that crosses more is reported as crossing this many)
 _SPARSE_K = 6
-#: share of the load's work on the mode above which a critical point is a limit point
-_LIMIT_SHARE = 1e-2
+#: share of the load's work on the mode above which a critical point is a limit point (solve_buckling flags a
+#: linear factor with such a mode too)
+LOAD_SHARE_LIMIT = 1e-2
 
 
 @dataclass
@@ -146,21 +149,6 @@ def _smallest(A: sp.csc_matrix, k: int) -> tuple[np.ndarray, np.ndarray]:
     return mu[order], V[:, order]
 
 
-def _permutation_sign(p: np.ndarray) -> int:
-    seen = np.zeros(p.size, bool)
-    sign = 1
-    for i in range(p.size):
-        if not seen[i]:
-            j, length = i, 0
-            while not seen[j]:
-                seen[j] = True
-                j = p[j]
-                length += 1
-            if length % 2 == 0:
-                sign = -sign
-    return sign
-
-
 def det_parity(K: sp.spmatrix) -> int:
     """0 if det K > 0, 1 if det K < 0 (the parity of the number of negative real eigenvalues of a real matrix),
     from one sparse LU: sign det = sign(prod diag U) sign(P_r) sign(P_c)."""
@@ -171,7 +159,7 @@ def det_parity(K: sp.spmatrix) -> int:
     d = lu.U.diagonal()
     if np.any(d == 0.0):
         raise ValueError("the tangent is singular")
-    sign = (-1) ** int(np.sum(d < 0.0)) * _permutation_sign(lu.perm_r) * _permutation_sign(lu.perm_c)
+    sign = (-1) ** int(np.sum(d < 0.0)) * permutation_parity(lu.perm_r) * permutation_parity(lu.perm_c)
     return 0 if sign > 0 else 1
 
 
@@ -490,7 +478,7 @@ class PathMonitor:
         mode = mode / max(float(amplitude(m, mode[:, None])[0]), 1e-300)
         if mode[np.argmax(np.abs(mode))] < 0.0:
             mode = -mode
-        kind = "limit" if share > _LIMIT_SHARE else "bifurcation"
+        kind = "limit" if share > LOAD_SHARE_LIMIT else "bifurcation"
         return CriticalPoint(float(lam), c.expand(z, lam), mode, kind, share, int(index), mu)
 
     def _switch(self, z: np.ndarray, lam: float) -> np.ndarray:

@@ -11,6 +11,7 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .critical import LOAD_SHARE_LIMIT
 from .errors import SolverError
 from .quadrature import gauss_legendre
 from .static import StaticResult
@@ -27,21 +28,17 @@ class ModalSettings:
     ``dense_limit``: up to this many free coordinates the dense solver runs by default (measured: shift-invert
     eigsh is faster from about 100 free coordinates); ``dense_max``: dense solves beyond this size would need
     gigabytes, so a failing sparse solve raises instead of falling back; ``rigid_share``: a mode whose M-norm lies
-    to this fraction in the rigid-body motions of its state is "rigid"; ``retained_limit``: a buckling factor whose
-    linearized-path tangent keeps more than this share of the stiffness is suspect."""
+    to this fraction in the rigid-body motions of its state is "rigid"."""
 
     dense_limit: int = 150
     dense_max: int = 8000
     rigid_share: float = 1.0 - 1e-4
-    retained_limit: float = 0.1
 
 
 _DEFAULTS = ModalSettings()
 #: the defaults under their former module names
 DENSE_LIMIT = _DEFAULTS.dense_limit
 _DENSE_MAX = _DEFAULTS.dense_max
-_RIGID_SHARE = _DEFAULTS.rigid_share
-_RETAINED_LIMIT = _DEFAULTS.retained_limit
 
 
 # ---- shared helpers -------------------------------------------------------------------------
@@ -465,7 +462,6 @@ def _prebuckling_rotation(model, q: np.ndarray, u: np.ndarray) -> float:
 #: linear buckling neglects the pre-buckling deformation: a factor whose pre-buckling rotation exceeds this is flagged
 ROTATION_LIMIT = 0.05
 #: ... and a mode on which the load does work (a limit point: |phi.f| / (|phi| |f|) above this, scaled coordinates)
-LOAD_SHARE_LIMIT = 1e-2
 #: ... and a factor at which the pre-buckling path has lost this share of its own stiffness (second-order estimate)
 SOFTENING_LIMIT = 0.05
 
@@ -555,12 +551,12 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     if shapes.shape[1]:
         shapes = shapes / amplitude(model, shapes)
         shapes *= np.where(shapes[np.argmax(np.abs(shapes), axis=0), np.arange(shapes.shape[1])] < 0.0, -1.0, 1.0)
-    retained = np.array([_retained(model, T, q, u, lam0, d, K0, v) for d, v in zip(dlam, V.T)])
-    rotation = np.abs(dlam) * _prebuckling_rotation(model, q, u)
     limit = lam0 + _path_limit_estimate(model, T, K0, q, u, lam0, lu.solve(rhs))
-    if route == "path":
+    if route == "path":          # the path's critical points replace the linear diagnostics below
         first = min(float(dlam[0]) + lam0 if dlam.size else math.inf, limit)
         return _path_buckling(model, k, q, u, first, path_limit)
+    retained = np.array([_retained(model, T, q, u, lam0, d, K0, v) for d, v in zip(dlam, V.T)])
+    rotation = np.abs(dlam) * _prebuckling_rotation(model, q, u)
     # the load's share in each mode (Jacobi-scaled coordinates, as in ancf_fem.critical): a loaded mode is a
     # limit point, which comes from the nonlinearity of the pre-buckling path that linear buckling drops
     d = np.abs(K0.diagonal())

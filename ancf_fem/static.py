@@ -7,8 +7,6 @@ import sys
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 
 from .assembly import Factorization, SingularMatrix
@@ -88,16 +86,6 @@ class LoadStepping:
     min_step: float = 1e-5
     max_step: float | None = None
     stay_on_branch: bool = True
-
-
-def scaled_solve(K: sp.spmatrix, b: np.ndarray) -> np.ndarray:
-    """Solve K x = b with symmetric Jacobi scaling D K D (D = |diag K|^-1/2): slope and position
-    coordinates of slender beams differ in stiffness by (L/h)^2, and scaling cuts the condition number
-    by one to two orders of magnitude before the sparse LU."""
-    d = np.abs(K.diagonal())
-    d = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
-    D = sp.diags(d)
-    return d * spla.spsolve((D @ K @ D).tocsc(), d * b)
 
 
 class Equilibrium:
