@@ -26,7 +26,6 @@ import numpy as np
 
 from .element import family
 
-ELEMENT_KEYS = ("beam", "cable", "auto")
 
 
 def choose(scene, index: int) -> tuple[str, str]:

@@ -11,7 +11,7 @@ from skfem import asm
 
 from forms import cable as cable_forms
 from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
-from forms.loads import (gravity as gravity_form, line_load, point_force_weights, point_moment, section_moment,
+from forms.loads import (gravity as gravity_form, line_load, point_force_weights, section_moment,
                          tangent_moment)
 from forms.mass import mass as mass_form, section_inertia
 
@@ -28,7 +28,8 @@ from .validate import finite_vector, integer_in
 ELASTIC_MODELS = ("continuum", "structural")
 #: the rotation a point moment works on, per elastic model (docs/elastic_models.md, "Point moments"): "section"
 #: (the polar frame of r_y, r_z, ``forms.loads.section_moment``), "tangent" (bending on the tangent, torque on
-#: the section: ``forms.loads.tangent_moment``), "gradient" (the spin of [r_x r_y r_z], ``forms.loads.point_moment``)
+#: the section: ``forms.loads.tangent_moment``); ``forms.loads.point_moment`` (the spin of [r_x r_y r_z], Chrono's
+#: load) stays as the test oracle of the former load
 MOMENT_WORK = {"continuum": "section", "structural": "section", "structural-euler-bernoulli": "tangent"}
 
 
@@ -62,10 +63,8 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
     Me = np.stack([np.kron(rho_a * cable_forms.hermite_mass(l), np.eye(3)) for l in np.diff(beam.s_nodes)])
-    nd = element_dofs.shape[1]
-    rows = np.repeat(element_dofs, nd, axis=1).ravel()
-    cols = np.tile(element_dofs, (1, nd)).ravel()
-    return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(beam.ndofs, beam.ndofs))
+    pattern = Pattern([element_dofs], beam.ndofs)
+    return pattern.csr(pattern.data([Me]))
 
 
 def quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
@@ -482,7 +481,7 @@ class Model:
                 self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
             return
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
-        if self.elastic == "structural" and self.structural_terms is not None and not self.structural_terms.shear:
+        if self.euler_bernoulli:
             # Euler-Bernoulli variant: the section is tied to the tangent only through the nodal shear
             # tie, so a clamp must also hold the direction of r_x (no root shear in that theory)
             q0 = self.reference_state()
@@ -665,6 +664,11 @@ class Model:
              if vals else sp.csr_matrix((self.n, self.n)))
         return f, J
 
+    @property
+    def euler_bernoulli(self) -> bool:
+        """True for the structural model with shear switched off (its Euler-Bernoulli variant)."""
+        return self.elastic == "structural" and self.structural_terms is not None and not self.structural_terms.shear
+
     def point_moment(self, p: PointLoad, N: np.ndarray, dN: np.ndarray, qe: np.ndarray):
         """Generalized force (ns, 3) and Jacobian (nd, nd) of the point moment p on element coordinates qe
         (ns, 3), N, dN the shape values and x-derivatives at its point. Which rotation the moment works on
@@ -674,15 +678,11 @@ class Model:
         fam = p.beam.family
         if not fam.has_section:
             return cable_forms.point_moment(p.vector, dN, qe)
-        key = self.elastic
-        if key == "structural" and self.structural_terms is not None and not self.structural_terms.shear:
-            key = "structural-euler-bernoulli"
+        key = "structural-euler-bernoulli" if self.euler_bernoulli else self.elastic
         work, cols = MOMENT_WORK[key], fam.scalar_columns()
         if work == "section":
             return section_moment(p.vector, N, cols, qe)
-        if work == "tangent":
-            return tangent_moment(p.vector, N, dN, cols, qe)
-        return point_moment(p.vector, N, dN, cols, qe)
+        return tangent_moment(p.vector, N, dN, cols, qe)
 
     # ---- results ----------------------------------------------------------------------------
     def position(self, q, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:

@@ -212,13 +212,8 @@ def nodal_section_forces(model, q: np.ndarray, beam, load_factor: float = 1.0) -
     end = g[-1, 1] + at_end.reshape(2, fam.nvec, 3)[1]
     force = np.concatenate([-g[:, 0, 0], end[None, 0]])
     moment = np.concatenate([-_moment_of(v[:, 0], g[:, 0]), _moment_of(v[-1, 1], end)[None]])
-    try:       # the evaluator's own section frame (a cable has only a display frame)
-        _, A = evaluator_section_forces(model, b, qe, np.array([0.0, 1.0]))
-        frame = np.concatenate([A[:, 0], A[-1:, 1]])
-    except NotImplementedError:      # the section triad of the nodal r_y, r_z (eqs. 5-7)
-        from .continuum_evaluator import frame_matrix
-        nodes = np.asarray(q)[d.offset:d.offset + b.ndofs].reshape(b.nodes, fam.nvec, 3)
-        frame = frame_matrix(nodes[:, fam.index("r_y")], nodes[:, fam.index("r_z")])
+    _, A = evaluator_section_forces(model, b, qe, np.array([0.0, 1.0]))     # the evaluator's own section frame
+    frame = np.concatenate([A[:, 0], A[-1:, 1]])
     F = np.concatenate([np.einsum("mki,mk->mi", frame, force), np.einsum("mki,mk->mi", frame, moment)], axis=1)
     return SectionForces(b.name, b.s_nodes.copy(), *(F[:, k].copy() for k in range(6)), frame=frame,
                          elastic=model.elastic)
@@ -232,10 +227,7 @@ def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int
     axial_stress, shear_stress, von_mises."""
     from .fibre_stress import fibre_stresses
 
-    try:
-        sf = section_forces(model, q, beam, s)
-    except NotImplementedError:
-        return None
+    sf = section_forces(model, q, beam, s)
     st = fibre_stresses(sf, model.beam(beam).section, outline_points)
     line = {"axial_force": sf.N, "shear_force": sf.shear_force, "shear_force_n": sf.Q2, "shear_force_b": sf.Q3,
             "torque": sf.T, "bending_moment": sf.bending_moment, "bending_moment_n": sf.M2,
@@ -253,10 +245,7 @@ def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | No
     from .fibre_stress import fibre_stresses
 
     b = model.beam(beam)
-    try:
-        sf = section_forces(model, q, b, default_stations(b, per_element))
-    except NotImplementedError:
-        return None
+    sf = section_forces(model, q, b, default_stations(b, per_element))
     st = fibre_stresses(sf, b.section)
     stress_units = unit_names(units, {"axial_max": "stress", "shear_max": "stress", "von_mises_max": "stress"})
     out = {"section_forces": {**{k: v for k, v in sf.as_dict().items() if k != "units"},
@@ -281,14 +270,7 @@ def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None
 
     from .atomic import atomic_path
 
-    data = []
-    for b in model.beams:
-        try:
-            data.append((b.name, section_forces(model, q, b, default_stations(b, per_element))))
-        except NotImplementedError:
-            continue
-    if not data:
-        return None
+    data = [(b.name, section_forces(model, q, b, default_stations(b, per_element))) for b in model.beams]
     u = unit_names(units, UNITS)
     fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
     styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}

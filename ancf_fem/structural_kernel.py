@@ -5,6 +5,7 @@ coordinates, K_e += (A ⊗ I3)ᵀ H (A ⊗ I3), in one loop without temporaries.
 tests/test_structural_timoshenko.py compares the two. Used when numba imports; ``ANCF_NO_NUMBA=1`` turns it off."""
 from __future__ import annotations
 
+import functools
 import os
 
 import numpy as np
@@ -19,10 +20,14 @@ except ImportError:          # the numpy reference path runs instead
 AVAILABLE = numba is not None
 
 
+@functools.lru_cache(maxsize=None)
 def spec_array(spec) -> np.ndarray:
-    """Invariant specification as integers (nI, 4): kind (0 dot, 1 triple product), i, j, k."""
-    return np.array([(0 if s[0] == "dot" else 1, s[1], s[2], s[3] if len(s) > 3 else -1) for s in spec],
-                    dtype=np.int64)
+    """Invariant specification as integers (nI, 4): kind (0 dot, 1 triple product), i, j, k (cached: the specs
+    are the module constants of forms.structural, asked for on every tangent; read-only)."""
+    out = np.array([(0 if s[0] == "dot" else 1, s[1], s[2], s[3] if len(s) > 3 else -1) for s in spec],
+                   dtype=np.int64)
+    out.setflags(write=False)
+    return out
 
 
 if AVAILABLE:

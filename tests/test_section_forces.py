@@ -25,11 +25,8 @@ ELASTIC = ("continuum", "structural")
 
 
 def stress_forces(model, q, beam, s):
-    """Section forces by the evaluator; skipped, naming why, while the structural evaluator on main has none."""
-    try:
-        return section_forces(model, q, beam, s)
-    except NotImplementedError as exc:
-        pytest.skip(f"not on main yet: {exc}")
+    """Section forces by the evaluator (every model's evaluator has them: a missing one fails the test)."""
+    return section_forces(model, q, beam, s)
 
 
 def cantilever(elastic, load, value, ne=NE, steps=1):
@@ -123,9 +120,10 @@ def test_quarter_ring_end_load_nodal(elastic, F):
     b, m, res = quarter_ring(elastic, F, NE)
     nd = res.section_forces(b, method="nodal")
     Mb, N, Q2 = ring_closed_form(F, nd.s)
-    assert np.max(np.abs(nd.M3 - Mb)) < 1e-3 * 0.01
-    assert np.max(np.abs(nd.N - N)) < 1e-3 * 0.01
-    assert np.max(np.abs(nd.Q2 - Q2)) < 1e-3 * 0.01
+    # exact statics at the nodes, to the solver tolerance (measured: 2.4e-5 at worst)
+    assert np.max(np.abs(nd.M3 - Mb)) < 1e-4 * 0.01
+    assert np.max(np.abs(nd.N - N)) < 1e-4 * 0.01
+    assert np.max(np.abs(nd.Q2 - Q2)) < 1e-4 * 0.01
 
 
 @pytest.mark.parametrize("elastic", ELASTIC)
@@ -203,8 +201,8 @@ def test_continuum_stresses_balance_a_cut_to_the_discretization_error():
     sf = section_forces(m, res.state, b, s)
     for i, si in enumerate(s):
         f, mom = loads_beyond(m, res.state, b, si, [(L, np.array([0.0, P, P]), np.zeros(3), 0.0, 0.0)])
-        assert np.linalg.norm(sf.force[i] - f) < 1e-3 * P
-        assert np.linalg.norm(sf.moment[i] - mom) < 1e-3 * P * L
+        assert np.linalg.norm(sf.force[i] - f) < 2e-4 * P               # measured 5.1e-5
+        assert np.linalg.norm(sf.moment[i] - mom) < 1e-6 * P * L         # measured 6.8e-9
 
 
 @pytest.mark.parametrize("elastic", ELASTIC)
@@ -212,10 +210,7 @@ def test_fibre_stresses_match_navier(elastic):
     P = 0.01
     b, m, res = cantilever(elastic, "force", [0.0, P, P])
     s = midpoints(b)
-    try:
-        st = res.stress(b, s, points=64)
-    except NotImplementedError as exc:
-        pytest.skip(f"not on main yet: {exc}")
+    st = res.stress(b, s, points=64)
     # sigma = M2 z / Iy - M3 y / Iz with M3 = P (L - s), M2 = -P (L - s): the corners carry the peak
     expected = P * (L - s) * (0.5 * SEC.height / SEC.Iy + 0.5 * SEC.width / SEC.Iz)
     assert np.max(np.abs(st.axial_max - expected)) < 1e-3 * expected.max()
@@ -313,12 +308,13 @@ def test_cable_element():
     s = midpoints(b)
     sf = res.section_forces(b, s)
     Mb = np.linalg.norm(sf.moment, axis=1)
-    assert np.max(np.abs(Mb - P * (L - s))) < 1e-3 * P * L
+    assert np.max(np.abs(Mb - P * (L - s))) < 1e-8 * P * L                # measured 2.5e-12 (EI kappa is exact)
     assert np.max(np.abs(sf.N)) < 1e-3 * P
     nd = res.section_forces(b, method="nodal")
     assert np.allclose(nd.force, [0.0, 0.0, P], atol=1e-5 * P)          # the solver tolerance
     assert np.allclose(np.linalg.norm(nd.moment, axis=1), P * (L - nd.s), atol=1e-5 * P * L)
-    assert np.allclose(np.einsum("mki,mk->mi", nd.frame, nd.force), nd.values[:, :3])
+    # the nodal values in the section frame: the shear force P along the frame's own direction of the load
+    assert np.allclose(np.abs(nd.values[:, :3]).sum(axis=1), P, atol=1e-5 * P)
 
 
 SCENE = """
