@@ -1,18 +1,18 @@
 """ancf-fem: large-rotation, large-deformation 3D beams with the absolute nodal coordinate formulation
 (Shabana & Yakoub 2000) as scikit-fem elements and forms."""
-from .element import ElementBeam3243, ElementBeam5, NODAL_VECTORS, family as element_family, vector_index
-from .geometry import Beam
-from .material import Material
-from .modal import Buckling, Modes, solve_buckling, solve_modes
+from .fe.element import ElementBeam3243, ElementBeam5, NODAL_VECTORS, family as element_family, vector_index
+from .fe.geometry import Beam
+from .fe.material import Material
+from .solvers.modal import Buckling, Modes, solve_buckling, solve_modes
 from .model import Model
-from .section import Circle, GeneralSection, Rectangle
-from .damping import KelvinVoigt, Rayleigh
-from .dynamics import DynamicResult, StepControl, critical_time_step, rigid_state, solve_dynamic
-from .joints import DrivenNode, Revolute, Spherical
+from .fe.section import Circle, GeneralSection, Rectangle
+from .energy.damping import KelvinVoigt, Rayleigh
+from .solvers.dynamics import DynamicResult, StepControl, critical_time_step, rigid_state, solve_dynamic
+from .solvers.joints import DrivenNode, Revolute, Spherical
 from .errors import SolverError
-from .scene import Scene, SceneError
-from .newton import NewtonResult, NewtonSettings
-from .static import LoadStepping, StaticResult, solve_arclength, solve_linear, solve_static
+from .app.scene import Scene, SceneError
+from .solvers.newton import NewtonResult, NewtonSettings
+from .solvers.static import LoadStepping, StaticResult, solve_arclength, solve_linear, solve_static
 
 __all__ = ["Beam", "Circle", "ElementBeam3243", "ElementBeam5", "element_family", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
            "Rectangle", "SolverError", "StaticResult", "solve_arclength", "solve_linear", "solve_static", "vector_index"]
@@ -20,8 +20,8 @@ __all__ += ["DrivenNode", "DynamicResult", "KelvinVoigt", "Rayleigh", "Revolute"
             "critical_time_step", "rigid_state", "solve_dynamic"]
 __all__ += ["Buckling", "Modes", "solve_buckling", "solve_modes"]
 __all__ += ["LoadStepping", "NewtonResult", "NewtonSettings", "StepControl"]
-from .polynomial import beam_coefficients, coefficients_from_nodal, evaluate_polynomial, nodal_from_coefficients  # noqa: E402
-from .cholesky import CholeskyCoordinates, CholeskyRun, solve_explicit_p  # noqa: E402
+from .post.polynomial import beam_coefficients, coefficients_from_nodal, evaluate_polynomial, nodal_from_coefficients  # noqa: E402
+from .solvers.cholesky import CholeskyCoordinates, CholeskyRun, solve_explicit_p  # noqa: E402
 
 __all__ += ["beam_coefficients", "coefficients_from_nodal", "evaluate_polynomial", "nodal_from_coefficients",
             "CholeskyCoordinates", "CholeskyRun", "solve_explicit_p"]

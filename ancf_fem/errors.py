@@ -1,5 +1,5 @@
 """The library's exceptions, in one place (every other module imports them from here; the old import paths,
-``ancf_fem.static.SolverError`` and ``ancf_fem.scene.SceneError``, re-export them).
+``ancf_fem.solvers.static.SolverError`` and ``ancf_fem.app.scene.SceneError``, re-export them).
 
 - ``SolverError``: a solver that did not converge or blew up; carries the ``history`` of what it did and the
   last good ``state``. Never a silently wrong result.

@@ -15,14 +15,14 @@ from forms.loads import (gravity as gravity_form, line_load, point_force_weights
                          tangent_moment)
 from forms.mass import mass as mass_form, section_inertia
 
-from . import kernel
-from .assembly import LinearSolver, Pattern, Reduction
-from .cable import CableEnergy
-from .constraints import Condensation, condense
-from .continuum_evaluator import ContinuumEvaluator
-from .element import NODAL_VECTORS, element_for
-from .geometry import Beam
-from .quadrature import gauss_line
+from .energy import kernel
+from .fe.assembly import LinearSolver, Pattern, Reduction
+from .energy.cable import CableEnergy
+from .fe.constraints import Condensation, condense
+from .energy.continuum_evaluator import ContinuumEvaluator
+from .fe.element import NODAL_VECTORS, element_for
+from .fe.geometry import Beam
+from .fe.quadrature import gauss_line
 from .validate import finite_vector, integer_in
 
 ELASTIC_MODELS = ("continuum", "structural")
@@ -90,7 +90,7 @@ def quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray
 
 class Model:
     """Beams, elastic model, supports and loads. Coordinates of all beams are stacked beam after beam,
-    each node-major r, r_x, r_y, r_z (see ``ancf_fem.element``).
+    each node-major r, r_x, r_y, r_z (see ``ancf_fem.fe.element``).
 
     ``axial_points`` (Gauss points per element) and ``section_degree`` (exactness of the section rule)
     set the quadrature of the continuum energy; the defaults, 5 and 4, integrate the St. Venant-
@@ -328,13 +328,13 @@ class Model:
                 d.energy = ContinuumEvaluator(ref, b, sets, self.section_degree,
                                               torsion_coefficients=grads[0].A if grads else None)
             else:
-                from .structural import structural_evaluator
+                from .energy.structural import structural_evaluator
                 d.energy = structural_evaluator(d.basis, q0, b, self.structural_stiffness, self.structural_terms,
                                                 self.shear_correction)
         return d.energy
 
     def pattern(self) -> Pattern:
-        """The sparsity pattern and scatter map of the element blocks (built once; ``ancf_fem.assembly``)."""
+        """The sparsity pattern and scatter map of the element blocks (built once; ``ancf_fem.fe.assembly``)."""
         if self._pattern is None:
             self._pattern = Pattern([d.element_dofs for d in self._disc.values()], self.n)
         return self._pattern

@@ -1,5 +1,5 @@
 """Time residual + exact tangent per element (kernel and full sparse assembly) of the continuum energy and of the
-structural energy (eq. 27, ancf_fem/structural.py), for 10 to 10,000 elements, against the scikit-fem form assembly
+structural energy (eq. 27, ancf_fem/energy/structural.py), for 10 to 10,000 elements, against the scikit-fem form assembly
 of the continuum energy (the readable oracle) where affordable. The structural/continuum column is the ratio of
 the kernel times (issue 13 asks for at most 1.5)."""
 import sys
@@ -125,9 +125,9 @@ def cable(sizes=(100, 1000, 10000), repeats: int = 7):
 def newton_iteration(sizes=(100, 1000, 10000)):
     """Per element: the kernel's residual + tangent, the same assembled on the model's pattern, and one whole
     iteration of the static Newton loop (residual and tangent with the mixed correction, condensation map, banded
-    or sparse factorization, solve; ``ancf_fem.newton``), for each element and model, clamped."""
-    from ancf_fem.newton import NewtonSettings
-    from ancf_fem.static import Equilibrium, LoadStep
+    or sparse factorization, solve; ``ancf_fem.solvers.newton``), for each element and model, clamped."""
+    from ancf_fem.solvers.newton import NewtonSettings
+    from ancf_fem.solvers.static import Equilibrium, LoadStep
 
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
     sec = af.Rectangle(width=0.01, height=0.01)         # square: the cable has one bending stiffness

@@ -15,8 +15,8 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import ancf_fem as af
-from ancf_fem.cases import soft_pendulum
-from ancf_fem.cholesky import CholeskyCoordinates, cholmod_available, solve_explicit_p
+from ancf_fem.app.cases import soft_pendulum
+from ancf_fem.solvers.cholesky import CholeskyCoordinates, cholmod_available, solve_explicit_p
 from timing import median_time
 
 T_END = 0.05

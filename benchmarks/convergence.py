@@ -11,7 +11,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 
-from ancf_fem import study
+from ancf_fem.app import study
 
 E, NU, RHO = 2.1e11, 0.3, 7850.0
 #: ours with n elements has 12 (n + 1) coordinates; n + 1 = 3 * 2^k also gives whole element counts for the cable

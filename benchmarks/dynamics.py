@@ -6,7 +6,7 @@ import time
 import numpy as np
 
 import ancf_fem as af
-from ancf_fem.cases import soft_pendulum
+from ancf_fem.app.cases import soft_pendulum
 
 
 

@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 
-from ancf_fem.material import Material
-from ancf_fem.scene import Effects, Scene, Straight, Support
-from ancf_fem.section import Rectangle
+from ancf_fem.fe.material import Material
+from ancf_fem.app.scene import Effects, Scene, Straight, Support
+from ancf_fem.fe.section import Rectangle
 from timing import median_time
 
 STRUCTURAL_TERMS = ("axial", "shear", "bending", "torsion", "section_deformation")

@@ -14,7 +14,7 @@ import warnings  # noqa: E402
 import numpy as np  # noqa: E402
 
 import ancf_fem as af  # noqa: E402
-from ancf_fem.cases import ELASTICA_3, steel_cantilever  # noqa: E402
+from ancf_fem.app.cases import ELASTICA_3, steel_cantilever  # noqa: E402
 from timing import median_time  # noqa: E402
 
 CHOICES = (("continuum", None), ("structural", None), ("continuum", "cable"))

@@ -18,8 +18,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import ancf_fem as af  # noqa: E402
-from ancf_fem import critical  # noqa: E402
-from ancf_fem.cases import steel_cantilever  # noqa: E402
+from ancf_fem.solvers import critical  # noqa: E402
+from ancf_fem.app.cases import steel_cantilever  # noqa: E402
 
 
 

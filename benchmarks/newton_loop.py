@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 import ancf_fem as af
-from ancf_fem.cases import steel_cantilever
+from ancf_fem.app.cases import steel_cantilever
 
 KINDS = (("continuum", "cubic"), ("structural", "cubic"), ("continuum", "cable"))
 

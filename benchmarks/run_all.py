@@ -31,8 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import convergence  # noqa: E402
 import ancf_fem as af  # noqa: E402
-from ancf_fem import peers, study  # noqa: E402
-from ancf_fem.atomic import atomic_write  # noqa: E402
+from ancf_fem.app import peers, study  # noqa: E402
+from ancf_fem.io.atomic import atomic_write  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -182,7 +182,7 @@ def _profile_summary(text: str, wall: float) -> str:
                 pass
     kernel = sum(cum for _, cum, name in rows if "cable.py" in name and "__call__" in name)
     top = ", ".join(f"{name.rsplit('/', 1)[-1]} {own:.3f} s" for own, _, name in rows[:3])
-    return (f"the cable kernel (ancf_fem/cable.py __call__) {100 * kernel / wall:.0f} % of the {wall:.3f} s; "
+    return (f"the cable kernel (ancf_fem/energy/cable.py __call__) {100 * kernel / wall:.0f} % of the {wall:.3f} s; "
             f"top entries by own time: {top}")
 
 

@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import ancf_fem as af  # noqa: E402
-from ancf_fem.atomic import atomic_write  # noqa: E402
+from ancf_fem.io.atomic import atomic_write  # noqa: E402
 
 from test_critical import M_CR, clamped_arch, column, fork_beam  # noqa: E402
 from test_torsion import STEEL, tip_twist  # noqa: E402

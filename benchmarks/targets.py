@@ -27,7 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import ancf_fem as af  # noqa: E402
-from ancf_fem.cases import ELASTICA_3, steel_cantilever  # noqa: E402
+from ancf_fem.app.cases import ELASTICA_3, steel_cantilever  # noqa: E402
 from ancf_fem.errors import SolverError  # noqa: E402
 
 U, W = ELASTICA_3

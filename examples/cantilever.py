@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 
 import ancf_fem as af
-from ancf_fem import output, pictures
+from ancf_fem.io import output
+from ancf_fem.io import pictures
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/cantilever")
 mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)

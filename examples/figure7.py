@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 import ancf_fem as af
-from ancf_fem import output
-from ancf_fem.polynomial import coefficients_from_nodal, evaluate_polynomial, nodal_from_coefficients, table
+from ancf_fem.io import output
+from ancf_fem.post.polynomial import coefficients_from_nodal, evaluate_polynomial, nodal_from_coefficients, table
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/figure7")
 out.mkdir(parents=True, exist_ok=True)
@@ -78,7 +78,7 @@ for name, (a, b, c) in FIGURE7.items():
 try:
     import pyvista as pv
 
-    from ancf_fem.vtk_output import tube_mesh
+    from ancf_fem.io.vtk_output import tube_mesh
 
     plotter = pv.Plotter(off_screen=True, window_size=[1400, 700], shape=(1, 2))
     for i, (name, model) in enumerate(models.items()):

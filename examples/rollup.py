@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 import ancf_fem as af
-from ancf_fem import output
+from ancf_fem.io import output
 
 SMALL = os.environ.get("ANCF_EXAMPLES_SMALL") == "1"     # the reduced run of tests/test_examples.py
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/rollup")

@@ -4,8 +4,8 @@ import sys
 from pathlib import Path
 
 import ancf_fem as af
-from ancf_fem.cli import summary
-from ancf_fem.scene import Analysis, Effects, Load, Output, Scene, Straight, Support
+from ancf_fem.app.cli import summary
+from ancf_fem.app.scene import Analysis, Effects, Load, Output, Scene, Straight, Support
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/frame_static")
 

@@ -1,6 +1,6 @@
 """The gradient-deficient ANCF cable (Gerstmayr & Shabana 2006, Nonlinear Dyn. 45:109-130; nodal r, r_x) as
 scikit-fem forms: its elastic energy with residual and tangent, mass, gravity and line loads, and the generalized
-force of a point moment. The readable definition; ``ancf_fem.cable`` is the vectorized hot path, tested equal.
+force of a point moment. The readable definition; ``ancf_fem.energy.cable`` is the vectorized hot path, tested equal.
 
 Strain measures, with a = r_x = dr/dx and b = r_xx on the straight reference (x the reference arc length, so that
 |r_x| = 1 there) -- the elastic-line measures of Gerstmayr & Shabana, written as those of an extensible

@@ -1,7 +1,7 @@
 """Pointwise measures of the structural energy (paper eq. 27): the polar section frame, the nodal shear
 and the centre-line curvatures, as exact functions of the nodal/interpolated vectors with exact first
 and second derivatives. The element energy that combines them (the linked Timoshenko interpolation)
-is ``ancf_fem.structural``.
+is ``ancf_fem.energy.structural``.
 
 Section frame (refines eqs. 5-7). Eqs. 5-7 build the triad by Gram-Schmidt with r_y first, so the
 frame depends on which section vector is taken first and on the roll of the reference pair as soon as
@@ -27,7 +27,7 @@ Measures at a point X = (r_x, r_y, r_z, r_yx, r_zx, r_xx) (``interior``), per un
   with f = 1/(s t), α = a + s, β = b + s and ' = d/dx);
 - K2cl = κ·e_y, K3cl = κ·e_z with κ = r_x × r_xx / (r_x·r_x), the rotation rate of the unit tangent
   (bending measured on the cubic centre line, eq. 27's second derivatives);
-- xx = r_x·r_x (the axial strain is built from it and the shear, see ancf_fem.structural).
+- xx = r_x·r_x (the axial strain is built from it and the shear, see ancf_fem.energy.structural).
 At a node X = (r_x, r_y, r_z) (``nodal``): Γ = Aᵀ r_x = (r_x·e_x, r_x·e_y, r_x·e_z) and the section metric
 (a, b, c) of the section-4 assumption (the section keeps its shape, h ≈ 0).
 """
@@ -69,7 +69,7 @@ class StructuralTerms:
 
     ``shear`` False selects the Euler-Bernoulli variant: the centre line takes no shear deformation
     (bending on the centre line without the linked shear correction, axial strain |r_x| - |r_x0|)
-    and the section stays tied to the tangent at the nodes by the nodal shear energy (ancf_fem.structural)."""
+    and the section stays tied to the tangent at the nodes by the nodal shear energy (ancf_fem.energy.structural)."""
 
     axial: bool = True      # EA Γ1²
     shear: bool = True      # GAy Γ2² + GAz Γ3² (Timoshenko); off: Euler-Bernoulli
@@ -165,7 +165,7 @@ class PointMeasures(NamedTuple):
 
     def hessian_parts(self, c: Array) -> tuple[Array, Array]:
         """(Σ_m c_m ∂²m/∂I² (n, nI, nI), Σ_m c_m ∂m/∂I (n, nI)): with the invariants' Jacobian and curvature
-        they make the Hessian over X (``hessian``; ancf_fem.structural_kernel fuses the rest)."""
+        they make the Hessian over X (``hessian``; ancf_fem.energy.structural_kernel fuses the rest)."""
         n, nI = self.J.shape[:2]
         M = np.zeros((n, nI, nI))
         for k, jet in enumerate(self.jets):

@@ -7,7 +7,7 @@ import skfem
 from scipy.spatial.transform import Rotation
 
 import ancf_fem as af
-from ancf_fem.element import CABLE, CUBIC, QUINTIC, ElementCable, family
+from ancf_fem.fe.element import CABLE, CUBIC, QUINTIC, ElementCable, family
 from forms.cable import cable_forms, hermite_mass, point_moment
 
 MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
@@ -118,7 +118,7 @@ def test_tangent_equals_central_differences_of_the_residual_and_the_residual_tho
 
 
 def test_scikit_fem_forms_equal_the_kernel():
-    """forms.cable (strain-measure derivatives, scikit-fem assembly) and ancf_fem.cable (invariants, shared
+    """forms.cable (strain-measure derivatives, scikit-fem assembly) and ancf_fem.energy.cable (invariants, shared
     Hermite rows, matrix products) are two derivations of the same energy."""
     b = _cable(3, start=(0, 0, 0), end=(1.0, 0.3, 0.2), nodes=[0, 0.3, 0.6, 1])
     model = af.Model(b)
@@ -307,7 +307,7 @@ def test_dynamics_vibrate_at_the_modal_frequency_and_conserve_momentum(integrato
 
 
 def test_output_tubes_carry_a_rotation_minimizing_display_frame():
-    from ancf_fem import output
+    from ancf_fem.io import output
     b, model = _clamped(8)
     model.moment(b, "end", (0, 0, np.pi * EI))
     res = af.solve_static(model, load_steps=1)
@@ -361,7 +361,7 @@ def test_result_json_names_the_element_that_ran_and_why(tmp_path, element, order
 
 
 def test_auto_gives_the_first_reason_that_keeps_the_beam():
-    from ancf_fem.element_choice import choose
+    from ancf_fem.app.element_choice import choose
     for kw, why in ((dict(width=0.02), "not isotropic"), (dict(moment=(1.0, 0, 1.0)), "along the beam axis"),
                     (dict(order=5), "quintic")):
         name, reason = choose(af.Scene.from_dict(_scene(**kw)), 0)
@@ -369,7 +369,7 @@ def test_auto_gives_the_first_reason_that_keeps_the_beam():
 
 
 def test_auto_keeps_the_beam_where_the_continuum_energy_or_shear_is_asked_for():
-    from ancf_fem.element_choice import choose
+    from ancf_fem.app.element_choice import choose
     assert choose(af.Scene.from_dict(_scene(effects={"elastic": "continuum"})), 0)[0] == "cubic"
     fx = {"elastic": "structural", "torsion": False, "section_deformation": False}
     name, why = choose(af.Scene.from_dict(_scene(effects=fx)), 0)
@@ -379,7 +379,7 @@ def test_auto_keeps_the_beam_where_the_continuum_energy_or_shear_is_asked_for():
 
 
 def test_self_checks_know_the_cable_and_the_quintic_element():
-    from ancf_fem import selfcheck
+    from ancf_fem.app import selfcheck
     for element, zeros in (("cable", 5), ("quintic", 6)):
         b = af.Beam.straight((0, 0, 0), (1.0, 0.2, 0.1), 3, SEC, MAT, element=element)
         model = af.Model(b)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem.cases import soft_pendulum
-from ancf_fem.cholesky import CholeskyCoordinates, cholmod_available, solve_explicit_p
+from ancf_fem.app.cases import soft_pendulum
+from ancf_fem.solvers.cholesky import CholeskyCoordinates, cholmod_available, solve_explicit_p
 
 BACKENDS = [pytest.param("cholmod", marks=pytest.mark.skipif(not cholmod_available(), reason="no scikit-sparse")),
             "superlu", "dense"]
@@ -105,7 +105,7 @@ def test_explicit_run_refuses_a_step_above_the_critical_step():
 
 
 def test_without_scikit_sparse_auto_falls_back_to_superlu(monkeypatch):
-    import ancf_fem.cholesky as ch
+    import ancf_fem.solvers.cholesky as ch
     monkeypatch.setattr(ch, "cholmod_available", lambda: False)
     assert ch.CholeskyCoordinates(pendulum()).backend == "superlu"
     with pytest.raises(ValueError, match="scikit-sparse"):

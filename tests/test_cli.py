@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem import selfcheck
-from ancf_fem.cli import main
-from ancf_fem.scene import Scene
+from ancf_fem.app import selfcheck
+from ancf_fem.app.cli import main
+from ancf_fem.app.scene import Scene
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
 
@@ -61,7 +61,7 @@ def test_demo_writes_a_png(demo):
 def test_demo_png_shows_the_ghost_the_coloured_field_with_its_scale_and_the_axes(demo):
     from PIL import Image
 
-    from ancf_fem.pictures import default_field
+    from ancf_fem.io.pictures import default_field
 
     tube = meshio.read(demo / "cantilever_tube.vtu")
     field = default_field(tube.point_data)                  # the colour field is one the tube file carries
@@ -158,7 +158,7 @@ def test_run_refuses_a_bad_scene_naming_key_and_value(tmp_path, capsys):
 
 
 def test_run_names_an_unavailable_analysis_with_exit_code_3(tmp_path, monkeypatch, capsys):
-    from ancf_fem import scene as scene_module
+    from ancf_fem.app import scene as scene_module
 
     def unavailable(model, **kw):
         raise af.errors.AnalysisUnavailable("solve_dynamic is not available here")

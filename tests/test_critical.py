@@ -1,4 +1,4 @@
-"""Critical points on the nonlinear path (ancf_fem.critical) and linear buckling that agrees with it (ancf_fem.modal):
+"""Critical points on the nonlinear path (ancf_fem.solvers.critical) and linear buckling that agrees with it (ancf_fem.solvers.modal):
 lateral-torsional buckling, the Euler column, a clamped shallow arch's limit point, branch switching, bad input."""
 import warnings
 
@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 import ancf_fem as af
-from ancf_fem import critical
+from ancf_fem.solvers import critical
 
 STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 

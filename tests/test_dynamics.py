@@ -14,10 +14,10 @@ from scipy.interpolate import CubicHermiteSpline
 from scipy.special import ellipk
 
 import ancf_fem as af
-from ancf_fem.equations_of_motion import MotionSystem
-from ancf_fem.gram_energy import GramEnergy
+from ancf_fem.solvers.equations_of_motion import MotionSystem
+from ancf_fem.energy.gram_energy import GramEnergy
 from ancf_fem.model import gauss_line
-from ancf_fem.rotations import from_axis_angle
+from ancf_fem.fe.rotations import from_axis_angle
 from forms.damping import kelvin_voigt
 
 G_ACC = 9.81

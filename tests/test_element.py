@@ -5,7 +5,7 @@ import skfem
 from skfem import BilinearForm, asm
 
 import ancf_fem as af
-from ancf_fem.element import NODAL_VECTORS, ElementBeam3243, scalar_shape
+from ancf_fem.fe.element import NODAL_VECTORS, ElementBeam3243, scalar_shape
 
 MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SEC = af.Rectangle(width=0.02, height=0.01)

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from ancf_fem import kinematics as kin
-from ancf_fem.rotations import from_axis_angle, random_rotation
+from ancf_fem.post import kinematics as kin
+from ancf_fem.fe.rotations import from_axis_angle, random_rotation
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import ancf_fem as af
-from ancf_fem.element import scalar_columns
+from ancf_fem.fe.element import scalar_columns
 from forms.loads import point_moment
 
 RHO = 7850.0

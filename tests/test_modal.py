@@ -1,4 +1,4 @@
-"""Natural frequencies and linear buckling (ancf_fem.modal) against beam theory (REFERENCE.md sections 4-5)."""
+"""Natural frequencies and linear buckling (ancf_fem.solvers.modal) against beam theory (REFERENCE.md sections 4-5)."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -11,7 +11,7 @@ import scipy.optimize as so
 from scipy.spatial.transform import Rotation
 
 import ancf_fem as af
-from ancf_fem.modal import central_step, geometric_stiffness
+from ancf_fem.solvers.modal import central_step, geometric_stiffness
 
 STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SLENDER = af.Rectangle(width=0.02, height=0.01)     # L/h = 100 about y (height along z), 50 about z

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem.element import CABLE, CUBIC, QUINTIC
+from ancf_fem.fe.element import CABLE, CUBIC, QUINTIC
 
 MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SEC = af.Rectangle(width=0.02, height=0.01)

@@ -7,8 +7,8 @@ import pytest
 import scipy.sparse as sp
 
 import ancf_fem as af
-from ancf_fem.assembly import LinearSolver, Pattern, SolverChoice
-from ancf_fem.newton import NewtonSettings
+from ancf_fem.fe.assembly import LinearSolver, Pattern, SolverChoice
+from ancf_fem.solvers.newton import NewtonSettings
 
 STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SECTION = af.Rectangle(width=0.01, height=0.01)
@@ -135,7 +135,7 @@ def test_modified_newton_reaches_the_full_newton_states_with_fewer_factorization
 
 
 def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():
-    from ancf_fem import kernel
+    from ancf_fem.energy import kernel
     from ancf_fem.model import quadratic_stress_blocks
     graded = af.Beam.straight((0, 0, 0), (1, 0, 0), 5, SECTION, STEEL, name="g",
                               nodes=[0.0, 0.1, 0.3, 0.45, 0.8, 1.0])               # elements differ

@@ -14,8 +14,8 @@ import meshio
 import numpy as np
 import pytest
 
-from ancf_fem.demo import demo_scene
-from ancf_fem.scene import Scene
+from ancf_fem.app.demo import demo_scene
+from ancf_fem.app.scene import Scene
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
 PVPYTHON = shutil.which("pvpython")

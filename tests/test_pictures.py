@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem import pictures, progress
-from ancf_fem.output import write_path
+from ancf_fem.io import pictures
+from ancf_fem.io import progress
+from ancf_fem.io.output import write_path
 
 
 def cantilever(elements: int = 2, clamp: bool = True, element: str | None = None):

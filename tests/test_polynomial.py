@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem.polynomial import (beam_coefficients, coefficients_from_nodal, evaluate_polynomial,
+from ancf_fem.post.polynomial import (beam_coefficients, coefficients_from_nodal, evaluate_polynomial,
                                  nodal_from_coefficients, nodal_map, polynomial_triad)
-from ancf_fem.rotations import from_axis_angle
+from ancf_fem.fe.rotations import from_axis_angle
 
 DEGREE = np.array([0, 1, 0, 0, 1, 1, 2, 3])          # power of x in each term of eq. 1
 FIGURE7 = {
@@ -123,7 +123,7 @@ def test_coefficients_of_a_rigid_rotation_are_the_rotated_axes():
 
 def test_quintic_polynomial_view_round_trips_and_equals_the_element_field():
     # the quintic member: eq. 1 with n = 9 plus the x^2, x^3 section terms of its cubic section gradients
-    from ancf_fem.polynomial import (QUINTIC_TERMS, beam_coefficients as coefficients, evaluate_quintic,
+    from ancf_fem.post.polynomial import (QUINTIC_TERMS, beam_coefficients as coefficients, evaluate_quintic,
                                      quintic_coefficients_from_nodal, quintic_nodal_from_coefficients)
     rng = np.random.default_rng(11)
     e, l = rng.standard_normal((6, 42)), rng.uniform(0.05, 5.0, 6)

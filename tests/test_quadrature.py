@@ -1,8 +1,8 @@
-"""The quadrature rules of ancf_fem.quadrature: exact to their stated degree on [0, 1], not one degree more."""
+"""The quadrature rules of ancf_fem.fe.quadrature: exact to their stated degree on [0, 1], not one degree more."""
 import numpy as np
 import pytest
 
-from ancf_fem.quadrature import gauss3, gauss_legendre, gauss_lobatto
+from ancf_fem.fe.quadrature import gauss3, gauss_legendre, gauss_lobatto
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 5, 8])

@@ -5,7 +5,7 @@ import skfem
 from scipy.spatial.transform import Rotation
 
 import ancf_fem as af
-from ancf_fem.element import CUBIC, QUINTIC, ElementBeam5, family
+from ancf_fem.fe.element import CUBIC, QUINTIC, ElementBeam5, family
 from forms.continuum import continuum_forms
 
 MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
@@ -91,7 +91,7 @@ def _curve_callables(kind):
     if kind == "arc":
         c, R, th0 = np.zeros(3), 0.8, 0.4
         nrm = np.array([0.2, -0.3, 1.0]) / np.linalg.norm([0.2, -0.3, 1.0])
-        from ancf_fem.geometry import plane_basis
+        from ancf_fem.fe.geometry import plane_basis
         u, v = plane_basis(nrm)
         pos = lambda s: c + R * (math.cos(th0 + s / R) * u + math.sin(th0 + s / R) * v)
 
@@ -293,7 +293,7 @@ def test_quintic_buckling_load_of_a_cantilever_is_euler():
 
 
 def test_output_sampling_and_mixed_cubic_quintic_joint():
-    from ancf_fem import output
+    from ancf_fem.io import output
     a = af.Beam.straight((0, 0, 0), (0.5, 0, 0), 2, SEC, MAT, name="a")
     b = af.Beam.straight((0.5, 0, 0), (1.0, 0, 0), 1, SEC, MAT, name="b", order=5)
     model = af.Model([a, b], elastic="continuum")

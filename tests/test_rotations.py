@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ancf_fem import rotations as rot
+from ancf_fem.fe import rotations as rot
 
 RNG_SEED = 20000
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem.reference import elastica_tip
-from ancf_fem import scene as scene_module
-from ancf_fem.scene import Load, Progress, Scene, SceneError
+from ancf_fem.app.reference import elastica_tip
+from ancf_fem.app import scene as scene_module
+from ancf_fem.app.scene import Load, Progress, Scene, SceneError
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
 
@@ -337,7 +337,7 @@ def test_a_python_scene_is_checked_the_same_way():
 def test_the_runner_calls_every_solver_directly_with_keywords(monkeypatch, tmp_path):
     """One runner per analysis kind of the format; each calls its solver by name, model first and the rest
     by keyword (no dispatch through importlib or inspect.signature)."""
-    from ancf_fem.scene_schema import ANALYSIS_PARAMETERS
+    from ancf_fem.io.scene_schema import ANALYSIS_PARAMETERS
     assert set(scene_module._RUNNERS) == set(ANALYSIS_PARAMETERS)
     source = Path(scene_module.__file__).read_text()
     assert "importlib" not in source and "inspect" not in source

@@ -1,4 +1,4 @@
-"""The scene format as typed models (ancf_fem/scene_schema.py): the JSON Schema that ``ancf schema`` prints is
+"""The scene format as typed models (ancf_fem/io/scene_schema.py): the JSON Schema that ``ancf schema`` prints is
 the committed docs/scene.schema.json and validates every example scene; the models round-trip every example;
 misspellings get a "did you mean"; the Python objects of a scene have exactly the keys of the format."""
 import contextlib
@@ -12,10 +12,10 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from ancf_fem import scene as scene_module
-from ancf_fem import scene_schema as schema
-from ancf_fem.cli import main, schema_text
-from ancf_fem.scene import Scene, SceneError, Straight
+from ancf_fem.app import scene as scene_module
+from ancf_fem.io import scene_schema as schema
+from ancf_fem.app.cli import main, schema_text
+from ancf_fem.app.scene import Scene, SceneError, Straight
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples" / "scenes").glob("*.toml"))

@@ -1,11 +1,11 @@
-"""Tests for ancf_fem.section: moments, torsion and shear constants, quadrature rules, validation."""
+"""Tests for ancf_fem.fe.section: moments, torsion and shear constants, quadrature rules, validation."""
 
 import math
 
 import numpy as np
 import pytest
 
-from ancf_fem.section import Circle, GeneralSection, Rectangle
+from ancf_fem.fe.section import Circle, GeneralSection, Rectangle
 
 RATIOS = [1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 10.0]
 BETA = [0.140577, 0.195761, 0.228682, 0.263317, 0.280813, 0.291317, 0.312325]

@@ -1,4 +1,4 @@
-"""Section forces and fibre stresses (ancf_fem.resultants, ancf_fem.fibre_stress, the evaluators'
+"""Section forces and fibre stresses (ancf_fem.post.resultants, ancf_fem.post.fibre_stress, the evaluators'
 section_forces) against closed forms of small-load statics and exact statics of the deformed configuration.
 
 Closed forms (small loads, reference geometry; the part beyond a cut carries the loads F_k at x_k, so the
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem.fibre_stress import fibre_stresses, shear_stress
-from ancf_fem.resultants import nodal_section_forces, section_forces
+from ancf_fem.post.fibre_stress import fibre_stresses, shear_stress
+from ancf_fem.post.resultants import nodal_section_forces, section_forces
 
 STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 SEC = af.Rectangle(0.02, 0.03)          # width along y, height along z: the two planes differ
@@ -276,7 +276,7 @@ def test_continuum_evaluator_interface_and_energy_consistency():
 def test_result_api_vtk_and_units(tmp_path):
     import meshio
 
-    from ancf_fem.output import write_state
+    from ancf_fem.io.output import write_state
     b, m, res = cantilever("continuum", "force", [0.0, 0.01, 0.0], ne=4)
     sf = res.section_forces(b)
     assert np.allclose(sf.s, np.linspace(0.0, L, 9))       # nodes and midpoints
@@ -414,7 +414,7 @@ def test_nodal_values_at_the_path_load_factor():
 @pytest.mark.parametrize("element", ("cubic", "cable"))
 def test_element_loads_assemble_to_the_model_loads(element):
     """The element loads of the member end forces are the model's own external force, element by element."""
-    from ancf_fem.resultants import element_loads
+    from ancf_fem.post.resultants import element_loads
 
     sec = af.Circle(0.02)
     b = af.Beam.straight([0, 0, 0], [L, 0.2, 0.1], 3, sec, STEEL, element=element)
@@ -437,7 +437,7 @@ def test_element_loads_assemble_to_the_model_loads(element):
 def test_navier_stress_reproduces_the_resultants_for_a_skew_section():
     """sigma = N/A + a z + b y integrates back to N, M2 = int z sigma and M3 = -int y sigma, also for a
     section with a product moment (Iyz != 0), on the section's own quadrature rule."""
-    from ancf_fem.fibre_stress import normal_stress
+    from ancf_fem.post.fibre_stress import normal_stress
 
     sec = af.GeneralSection(area=6e-4, Iy=4.5e-8, Iz=2.0e-8, Iyz=1.2e-8, J=3e-8)
     y, z, w = sec.rule(4)

@@ -1,4 +1,4 @@
-"""The structural model's Timoshenko shear (assumed nodal shear with linked curvature, ancf_fem/structural.py)
+"""The structural model's Timoshenko shear (assumed nodal shear with linked curvature, ancf_fem/energy/structural.py)
 against closed forms, its Euler-Bernoulli variant, and the evaluator interface (section_forces, stress_matrix)."""
 import numpy as np
 import pytest
@@ -229,7 +229,7 @@ def test_green_axial_strain_tangent_and_reference():
 
 
 def test_compiled_element_hessians_equal_the_numpy_reference():
-    from ancf_fem import structural_kernel
+    from ancf_fem.energy import structural_kernel
     if not structural_kernel.AVAILABLE:
         pytest.skip("numba is not installed: only the numpy path runs")
     model = _element_model()

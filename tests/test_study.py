@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem import study
-from ancf_fem.cli import main
+from ancf_fem.app import study
+from ancf_fem.app.cli import main
 
 E, B, L = 2.1e11, 0.01, 1.0
 I = B**4 / 12
@@ -221,7 +221,7 @@ def test_dask_scheduler_runs_the_same_sweep(tiny):
 
 
 def test_library_does_not_import_the_peers_or_dask():
-    code = ("import sys, ancf_fem, ancf_fem.study, ancf_fem.peers, ancf_fem.cli; "
+    code = ("import sys, ancf_fem, ancf_fem.app.study, ancf_fem.app.peers, ancf_fem.app.cli; "
             "bad = [m for m in ('exudyn', 'dask', 'distributed') if m in sys.modules]; print(bad); "
             "sys.exit(1 if bad else 0)")
     assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0

@@ -1,4 +1,4 @@
-"""Tests for the VTK/ParaView output of ANCF beams (ancf_fem.vtk_output)."""
+"""Tests for the VTK/ParaView output of ANCF beams (ancf_fem.io.vtk_output)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import meshio
 import numpy as np
 import pytest
 
-from ancf_fem import vtk_output
-from ancf_fem.vtk_output import (
+from ancf_fem.io import vtk_output
+from ancf_fem.io.vtk_output import (
     BeamSamples,
     PvdWriter,
     centreline_mesh,

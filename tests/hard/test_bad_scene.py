@@ -1,5 +1,5 @@
 """Hard cases: bad input through the scene file. TOML text written to tmp_path and read by ``Scene.from_toml`` or run
-by ``ancf run`` (``ancf_fem.cli.main``): NaN and infinity in every number of the format (TOML spells them nan, +inf,
+by ``ancf run`` (``ancf_fem.app.cli.main``): NaN and infinity in every number of the format (TOML spells them nan, +inf,
 -inf), zero-length beams, duplicated nodes, non-positive moduli, densities and section sizes, Poisson ratios outside
 (-1, 0.5), a ``units`` key, loads and supports on beams that do not exist, an unsupported static scene, and a Newton
 failure at a load step. Bad input must stop the run before anything is assembled, with a SceneError (exit code 2)
@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem.cli import main
-from ancf_fem.scene import Scene, SceneError
+from ancf_fem.app.cli import main
+from ancf_fem.app.scene import Scene, SceneError
 
 BASE = """\
 title = "bad-scene base"

@@ -27,7 +27,8 @@ import numpy as np
 import pytest
 
 import ancf_fem as af
-from ancf_fem import dynamics, stream
+from ancf_fem.solvers import dynamics
+from ancf_fem.io import stream
 
 MODEL_SOURCE = textwrap.dedent("""
     import ancf_fem as af
@@ -209,7 +210,7 @@ def test_ancf_run_killed_while_writing_leaves_only_complete_result_files(tmp_pat
     scene = tmp_path / "pendulum.toml"
     scene.write_text(SCENE)
     out = tmp_path / "out"
-    script = (f"import sys; from ancf_fem.cli import main; "
+    script = (f"import sys; from ancf_fem.app.cli import main; "
               f"sys.exit(main(['run', {str(scene)!r}, '--out', {str(out)!r}, '--quiet']))")
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     pvd = out / "model.pvd"

@@ -3,7 +3,7 @@ under a small tip load (tip deflection 1e-3 L), with both elastic models.
 
 Each case checks the tip deflection against PL^3/(3EI) + PL/(k_s G A) (REFERENCE.md section 1) to 1 %, that
 Newton needs at most 6 iterations, the equilibrium residual after the solve, and the condition number of the
-condensed iteration matrix with and without the symmetric Jacobi scaling of ``ancf_fem.assembly.LinearSolver``.
+condensed iteration matrix with and without the symmetric Jacobi scaling of ``ancf_fem.fe.assembly.LinearSolver``.
 
 The residual floor: the internal force is EA times a strain that is computed from absolute coordinates of size
 L, so its round-off is about eps * EA * (L / l_e) = eps * EA * N_el whatever the load. The load that gives a

@@ -1,0 +1,1 @@
+"""The vectorized element evaluators: energies, forces and tangents over all elements at once."""

@@ -1,0 +1,1 @@
+"""The finite-element layer: the element family, beams, sections, materials, quadrature, supports, assembly and rotations."""

@@ -1,0 +1,1 @@
+"""Post-processing: section forces, fibre stresses, section kinematics and the polynomial view."""

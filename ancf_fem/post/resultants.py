@@ -1,0 +1,299 @@
+"""Section forces along a beam from the energy that ran: N, Q2, Q3, T, M2, M3 on the current section triad
+(t_s, n_s, b_s), from each element evaluator's ``section_forces`` (``ancf_fem.energy.continuum_evaluator`` for
+the continuum model, the structural and cable evaluators for theirs).
+
+Sign convention: the force and moment that the part of the beam at larger s exerts on the part at smaller s,
+the moment about the current centre-line point. So N > 0 is tension, and at a cut of a structure in
+equilibrium (f, m) equal the loads on the part beyond the cut, sum F_k and sum (x_k - r(s)) x F_k + M_k.
+Q2, M2 act along / about n_s (the section y axis), Q3, M3 along / about b_s (z), T about t_s.
+
+Units are those of the model's input: force and force x length (``UNITS``); a scene with a declared unit
+system names them (``unit_names``)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: the six resultants in the order of the evaluator interface
+NAMES = ("N", "Q2", "Q3", "T", "M2", "M3")
+UNITS = {"s": "length", "N": "force", "Q2": "force", "Q3": "force", "T": "force*length",
+         "M2": "force*length", "M3": "force*length", "force": "force", "moment": "force*length"}
+_SYSTEMS = {"SI": {"length": "m", "force": "N", "force*length": "N m", "stress": "Pa"},
+            "mm-N-t-s": {"length": "mm", "force": "N", "force*length": "N mm", "stress": "MPa"}}
+
+
+def unit_names(system: str | None, units: dict[str, str]) -> dict[str, str]:
+    """The units dict with the names of a declared unit system ('SI', 'mm-N-t-s'); unchanged for None."""
+    names = _SYSTEMS.get(system or "", {})
+    return {k: names.get(v, v) for k, v in units.items()}
+
+
+@dataclass
+class SectionForces:
+    """Resultants of one beam at reference arc lengths ``s`` (m,): N, Q2, Q3, T, M2, M3 (m,) each, the
+    section triad ``frame`` (m, 3, 3) (columns t_s, n_s, b_s in global axes) and the same force and moment
+    as global vectors ``force``, ``moment`` (m, 3). ``units`` names the unit of every array."""
+
+    beam: str
+    s: np.ndarray
+    N: np.ndarray
+    Q2: np.ndarray
+    Q3: np.ndarray
+    T: np.ndarray
+    M2: np.ndarray
+    M3: np.ndarray
+    frame: np.ndarray
+    elastic: str = ""
+
+    @property
+    def units(self) -> dict[str, str]:
+        return dict(UNITS)
+
+    @property
+    def values(self) -> np.ndarray:
+        """(m, 6) in the order N, Q2, Q3, T, M2, M3."""
+        return np.stack([getattr(self, k) for k in NAMES], axis=-1)
+
+    @property
+    def force(self) -> np.ndarray:
+        return np.einsum("mij,mj->mi", self.frame, self.values[:, :3])
+
+    @property
+    def moment(self) -> np.ndarray:
+        return np.einsum("mij,mj->mi", self.frame, self.values[:, 3:])
+
+    @property
+    def shear_force(self) -> np.ndarray:
+        """|Q| = sqrt(Q2^2 + Q3^2)."""
+        return np.hypot(self.Q2, self.Q3)
+
+    @property
+    def bending_moment(self) -> np.ndarray:
+        """|M_b| = sqrt(M2^2 + M3^2)."""
+        return np.hypot(self.M2, self.M3)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in NAMES + ("s", "force", "moment"):
+            raise KeyError(f"section forces hold {NAMES + ('s', 'force', 'moment')}, not {name!r}")
+        return getattr(self, name)
+
+    def as_dict(self) -> dict:
+        """Plain arrays by name (result.json)."""
+        return {"s": self.s, **{k: getattr(self, k) for k in NAMES}, "units": self.units}
+
+
+def evaluator_section_forces(model, beam, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
+    """The beam's evaluator's ``section_forces(qe, xi)``; NotImplementedError naming the model if it has none."""
+    d = model.discretization(beam)
+    ev = model.evaluator(d.beam)
+    fn = getattr(ev, "section_forces", None)
+    if fn is None:
+        raise NotImplementedError(f"section forces: the element evaluator of elastic model {model.elastic!r} "
+                                  f"(beam {d.beam.name!r}) has no section_forces")
+    return fn(qe, xi)
+
+
+def default_stations(beam, per_element: int = 2) -> np.ndarray:
+    """Default arc lengths: the nodes and ``per_element - 1`` equally spaced points inside each element."""
+    s = beam.s_nodes
+    inner = (s[:-1, None] + np.outer(np.diff(s), np.arange(per_element) / per_element)).ravel()
+    return np.append(inner, s[-1])
+
+
+METHODS = ("stress", "nodal")
+
+
+def section_forces(model, q: np.ndarray, beam, s=None, method: str = "stress",
+                   load_factor: float = 1.0) -> SectionForces:
+    """Section forces of a beam in state q.
+
+    ``method`` "stress" (constitutive): the element evaluator's ``section_forces`` at reference arc lengths
+    ``s`` ('start', 'end' or numbers; None: the nodes and the element midpoints); a point on a node takes the
+    element that starts there (the last element at the end), as these are element-wise fields, not continuous
+    across nodes. "nodal" (equilibrium): ``nodal_section_forces`` at the nodes (``s`` must be None), with the
+    model's loads times ``load_factor`` (the factor at which q is in equilibrium)."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "nodal":
+        if s is not None:
+            raise ValueError("method='nodal' gives the section forces at the nodes: pass s=None")
+        return nodal_section_forces(model, q, beam, load_factor)
+    b = model.beam(beam)
+    if s is None:
+        s_arr = default_stations(b)
+    else:
+        s_arr = np.array([b.arc_length(v, "s") for v in np.atleast_1d(np.asarray(s, dtype=object))], dtype=float)
+    q = model.check_state(q)
+    d = model.discretization(b)
+    e, xi, _ = b.locate(s_arr)
+    qe = np.asarray(q)[d.element_dofs]
+    # one evaluator call per distinct local coordinate (a uniform sampling has a few)
+    keys, inverse = np.unique(np.round(xi, 14), return_inverse=True)
+    F6, A = evaluator_section_forces(model, b, qe, keys)
+    F = F6[e, inverse.reshape(-1)]
+    frame = A[e, inverse.reshape(-1)]
+    return SectionForces(b.name, s_arr, *(F[:, k].copy() for k in range(6)), frame=frame, elastic=model.elastic)
+
+
+def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The model's external generalized loads of each element of a beam, (nel, nd): distributed (gravity and
+    line loads, the consistent vectors of ``forms.loads``) plus the point forces and moments, each in the
+    element ``Beam.shape_at`` assigns it to; and, separately, the point loads sitting on the beam's end node
+    (their part of the first array), (nd,)."""
+    from forms import cable as cable_forms
+    from forms.loads import gravity as gravity_form, line_load, point_force_weights
+
+    b = model.beam(beam)
+    d = model.discretization(b)
+    fam = b.family
+    nel = b.elements
+    f = np.zeros((nel, fam.element_dofs))
+    g = model.gravity_acceleration
+    if g is not None:
+        if fam.has_section:
+            f += gravity_form(b.section, b.material.rho, g).elemental(
+                d.basis, q0=d.basis.interpolate(b.reference_state())).tolocal()
+        else:                                      # the cable: a centre-line body load rho A g
+            f += cable_forms.body_load(b.material.rho * b.section.area * g).elemental(d.basis).tolocal()
+    for lb, qv in model.line_loads:
+        if lb is b:
+            form = line_load(qv) if fam.has_section else cable_forms.body_load(qv)
+            f += form.elemental(d.basis).tolocal()
+    at_end = np.zeros(fam.element_dofs)
+    qb = model.beam_state(q, b)
+    for p in model.point_loads:
+        if p.beam is not b:
+            continue
+        dofs, N = b.shape_at(p.s, 0)
+        e = int(dofs[0, 0] // fam.per_node)
+        if p.moment:
+            _, dN = b.shape_at(p.s, 1)
+            qe = qb[dofs[0]].reshape(fam.ns, 3)
+            Qm, _ = model.point_moment(p, N[0], dN[0], qe)
+            fe = Qm.ravel()
+        else:
+            w = point_force_weights(N, fam.scalar_columns(), p.y, p.z)[0]
+            fe = np.outer(w, p.vector).ravel()
+        f[e] += fe
+        if abs(p.s - b.s_nodes[-1]) <= 1e-12 * b.length:
+            at_end += fe
+    return f, at_end
+
+
+def _moment_of(v: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Moment sum_k v_k x g_k of generalized forces g on the gradient vectors v (their virtual work under a
+    rigid rotation), (..., nvec, 3) without the position vector."""
+    return np.sum(np.cross(v[..., 1:, :], g[..., 1:, :]), axis=-2)
+
+
+def nodal_section_forces(model, q: np.ndarray, beam, load_factor: float = 1.0) -> SectionForces:
+    """Section forces at the nodes of a beam by equilibrium of the elements (member end forces): the force
+    and moment (about the node) that the part beyond node i exerts through the node, from the generalized
+    internal force of the element starting there minus its own external load, -(dU_e/dq_A - f_e,A); at the
+    end node, the element ending there, dU_e/dq_B - f_e,B plus the point loads on the end. Point loads at a
+    node count as beyond the cut; support reactions and joint forces at an interior node as before it (they
+    act on the node, not on the element after it); at the end node everything there is beyond. This is exact statics of the discrete model for any element energy (its
+    translation and rotation invariance): at every node the values balance the loads beyond, in the
+    deformed configuration, to the solver's tolerance. The loads are the model's times ``load_factor``, the
+    factor at which q is an equilibrium state (1 for solve_static's result, the last path factor for
+    solve_arclength's)."""
+    b = model.beam(beam)
+    q = model.check_state(q)
+    d = model.discretization(b)
+    fam = b.family
+    qe = np.asarray(q)[d.element_dofs]
+    _, R, _ = model.evaluator(d.beam)(qe, 1)
+    f, at_end = element_loads(model, b, q)
+    f, at_end = load_factor * f, load_factor * at_end
+    g = (R - f).reshape(b.elements, 2, fam.nvec, 3)           # (element, node A/B, vector, component)
+    v = qe.reshape(b.elements, 2, fam.nvec, 3)
+    end = g[-1, 1] + at_end.reshape(2, fam.nvec, 3)[1]
+    force = np.concatenate([-g[:, 0, 0], end[None, 0]])
+    moment = np.concatenate([-_moment_of(v[:, 0], g[:, 0]), _moment_of(v[-1, 1], end)[None]])
+    _, A = evaluator_section_forces(model, b, qe, np.array([0.0, 1.0]))     # the evaluator's own section frame
+    frame = np.concatenate([A[:, 0], A[-1:, 1]])
+    F = np.concatenate([np.einsum("mki,mk->mi", frame, force), np.einsum("mki,mk->mi", frame, moment)], axis=1)
+    return SectionForces(b.name, b.s_nodes.copy(), *(F[:, k].copy() for k in range(6)), frame=frame,
+                         elastic=model.elastic)
+
+
+def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int = 32):
+    """VTK fields at stations s of a beam: (line fields (n,) or (n, 3), surface fields (n, outline_points)),
+    or None where the elastic model's evaluator has no section forces. Line: axial_force, shear_force (|Q|)
+    with shear_force_n, shear_force_b (Q2, Q3), torque, bending_moment (|M_b|) with bending_moment_n,
+    bending_moment_b (M2, M3), section_force and section_moment (global vectors), von_mises_max; surface:
+    axial_stress, shear_stress, von_mises."""
+    from .fibre_stress import fibre_stresses
+
+    sf = section_forces(model, q, beam, s)
+    st = fibre_stresses(sf, model.beam(beam).section, outline_points)
+    line = {"axial_force": sf.N, "shear_force": sf.shear_force, "shear_force_n": sf.Q2, "shear_force_b": sf.Q3,
+            "torque": sf.T, "bending_moment": sf.bending_moment, "bending_moment_n": sf.M2,
+            "bending_moment_b": sf.M3, "section_force": sf.force, "section_moment": sf.moment,
+            "von_mises_max": st.von_mises_max}
+    return line, {"axial_stress": st.axial, "shear_stress": st.shear, "von_mises": st.von_mises}
+
+
+def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | None = None,
+               load_factor: float | None = None) -> dict | None:
+    """The section forces and peak fibre stresses of a beam for result.json: arrays at the nodes and element
+    midpoints (method 'stress'), with their units, and, for a state in equilibrium with the loads times
+    ``load_factor`` (not None), the nodal equilibrium values (method 'nodal', same units); None where the
+    elastic model's evaluator has no section forces."""
+    from .fibre_stress import fibre_stresses
+
+    b = model.beam(beam)
+    sf = section_forces(model, q, b, default_stations(b, per_element))
+    st = fibre_stresses(sf, b.section)
+    stress_units = unit_names(units, {"axial_max": "stress", "shear_max": "stress", "von_mises_max": "stress"})
+    out = {"section_forces": {**{k: v for k, v in sf.as_dict().items() if k != "units"},
+                              "units": unit_names(units, {k: UNITS[k] for k in ("s",) + NAMES})}}
+    if load_factor is not None:
+        nodal = nodal_section_forces(model, q, b, load_factor)
+        out["section_forces_nodal"] = {k: v for k, v in nodal.as_dict().items() if k != "units"}
+    out["stress"] = {"s": sf.s, "axial_max": st.axial_max, "shear_max": st.shear_max,
+                     "von_mises_max": st.von_mises_max, "units": stress_units}
+    return out
+
+
+def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None = None, per_element: int = 8,
+         load_factor: float | None = 1.0):
+    """PNG of the section forces of every beam against s (matplotlib, off-screen, written whole): one panel
+    for the forces N, Q2, Q3 and one for the moments T, M2, M3 (lines: method 'stress'; dots: the nodal
+    equilibrium values for the loads times ``load_factor``, none for None); None where no beam has section
+    forces."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..io.atomic import atomic_path
+
+    data = [(b.name, section_forces(model, q, b, default_stations(b, per_element))) for b in model.beams]
+    u = unit_names(units, UNITS)
+    fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
+    styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
+    for name, sf in data:
+        label = f"{name}: " if len(data) > 1 else ""
+        nodal = None if load_factor is None else nodal_section_forces(model, q, name, load_factor)
+        for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
+            for k in keys:
+                (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")
+                if nodal is not None:
+                    ax.plot(nodal.s, nodal[k], "o", ms=3, color=line.get_color())
+    ax_f.set_ylabel(f"force [{u['N']}]")
+    ax_m.set_ylabel(f"moment [{u['M2']}]")
+    ax_m.set_xlabel(f"s [{u['s']}]")
+    for ax in (ax_f, ax_m):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=3)
+    note = "lines: from the stresses" + ("; dots: nodal equilibrium (member end forces)" if load_factor is not None else "")
+    fig.suptitle(f"{title or 'section forces'}\n{note}", fontsize=10)
+    target = Path(path)
+    try:
+        with atomic_path(target, suffix=".tmp.png") as tmp:
+            fig.savefig(tmp, dpi=100, format="png")
+    finally:
+        plt.close(fig)
+    return target

@@ -1,0 +1,457 @@
+"""Time-step schemes on a MotionSystem: the Newmark family (Newmark, HHT-alpha, Chung-Hulbert generalized-alpha),
+the energy-momentum scheme (implicit midpoint with a discrete gradient) and explicit central differences."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..fe.assembly import SingularMatrix
+from .newton import Evaluation, NewtonSettings, Problem, newton
+from ..fe.quadrature import gauss3
+
+INTEGRATORS = ("generalized-alpha", "hht", "newmark", "explicit", "energy-momentum")
+
+
+@dataclass
+class State:
+    """Everything a step needs from the previous one (reduced z-space and full q-space)."""
+
+    t: float
+    z: np.ndarray            # (nz,) free coordinates
+    zd: np.ndarray           # (nz,) their rates
+    zdd: np.ndarray          # (nz,) accelerations (mean acceleration of the last step for energy-momentum)
+    lam: np.ndarray          # (m,) joint multipliers
+    q: np.ndarray            # (n,) full state, velocity, acceleration
+    v: np.ndarray
+    acc: np.ndarray
+    U: float                 # strain energy
+    F: np.ndarray            # (nz,) reduced force T^T (dU + f_damp - Q + G^T lam): the alpha-averaged term
+    inertia: np.ndarray      # (nz,) T^T M acc
+    Q: np.ndarray            # (n,) total external force at q
+    Q_other: np.ndarray      # (n,) non-gravity part of it (its work is booked)
+    f_damp: np.ndarray       # (n,) damping force
+    reaction: np.ndarray     # (k,) generalized force of the drivers on the driven coordinates
+    d: np.ndarray            # (k,) driven coordinates
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+
+    @classmethod
+    def from_arrays(cls, data: dict) -> "State":
+        kw = {}
+        for f in fields(cls):
+            a = np.asarray(data[f.name])
+            kw[f.name] = float(a) if f.name in ("t", "U") else a.copy()
+        return cls(**kw)
+
+
+@dataclass
+class StepInfo:
+    iterations: int = 0
+    residuals: list = field(default_factory=list)
+    dW_ext: float = 0.0
+    dW_diss: float = 0.0
+
+
+def dynamic_settings(tol: float = 1e-8, xtol: float = 1e-10, max_iter: int = 25, reuse: bool = True,
+                     contraction: float = 0.25) -> NewtonSettings:
+    """The Newton policy of an implicit time step: residual tolerance ``tol`` (relative to the force scale of the
+    step), increment tolerance ``xtol`` (relative to the coordinate scale), no line search (a time step is cut
+    instead), no energy test, and modified Newton across steps (``reuse``: the iteration matrix of the last
+    refresh is kept while every iteration cuts the residual by ``contraction`` or better; see ``step_newton``)."""
+    return NewtonSettings(tol=tol, xtol=xtol, max_iter=max_iter, line_search=False, energy_tol=0.0, mixed=False,
+                          reuse=reuse, contraction=contraction)
+
+
+def alpha_parameters(integrator: str, rho_inf: float, beta: float | None = None,
+                     gamma: float | None = None) -> tuple[float, float, float, float]:
+    """(alpha_m, alpha_f, beta, gamma) of the weighted equilibrium
+    (1 - alpha_m) M a_{n+1} + alpha_m M a_n + (1 - alpha_f) F_{n+1} + alpha_f F_n = 0."""
+    if not (isinstance(rho_inf, (int, float)) and math.isfinite(rho_inf) and 0.0 <= rho_inf <= 1.0):
+        raise ValueError(f"rho_inf must be a number in [0, 1], got {rho_inf!r}")
+    if integrator == "generalized-alpha":          # Chung & Hulbert 1993
+        am, af = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0), rho_inf / (rho_inf + 1.0)
+        g = 0.5 - am + af
+        return am, af, 0.25 * (1.0 - am + af) ** 2, g
+    if integrator == "hht":                        # Hilber, Hughes & Taylor 1977: alpha in [-1/3, 0]
+        if rho_inf < 0.5:
+            raise ValueError(f"rho_inf must lie in [0.5, 1] for HHT-alpha (alpha >= -1/3), got {rho_inf!r}")
+        a = (rho_inf - 1.0) / (rho_inf + 1.0)
+        return 0.0, -a, 0.25 * (1.0 - a) ** 2, 0.5 - a
+    if integrator == "newmark":                   # average acceleration unless told otherwise
+        g = 0.5 if gamma is None else float(gamma)
+        b = 0.25 * (g + 0.5) ** 2 if beta is None else float(beta)
+        if not (math.isfinite(g) and g >= 0.5):
+            raise ValueError(f"gamma must be a finite number >= 0.5 (unconditional stability needs it), got {gamma!r}")
+        if not (math.isfinite(b) and b > 0.0):
+            raise ValueError(f"beta must be a finite positive number (beta = 0 is explicit), got {beta!r}")
+        return 0.0, 0.0, b, g
+    raise ValueError(f"integrator {integrator!r} is not a Newmark-family scheme")
+
+
+class _Timer:
+    def __init__(self, timing: dict, key: str) -> None:
+        self.timing, self.key = timing, key
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc):
+        self.timing[self.key] += time.perf_counter() - self.t0
+
+
+def new_timing() -> dict:
+    return {"assembly": 0.0, "factorization": 0.0, "solve": 0.0, "factorizations": 0}
+
+
+class _Saddle:
+    """Factorization of the saddle-point matrix [[A, kappa B], [kappa G, 0]] of a step with joints (SuperLU)."""
+
+    kind = "saddle"
+
+    def __init__(self, S: sp.csc_matrix) -> None:
+        self.lu = spla.splu(S)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self.lu.solve(b)
+
+
+class _StepProblem(Problem):
+    """One implicit time step for ``ancf_fem.solvers.newton``: x = (z, lam), r(z, lam) = 0 and g(z) = 0. ``assemble(z, lam,
+    tangent)`` returns (r, g, A, B_lam, G_z, force scale, extra) with A the reduced iteration-matrix data. The
+    multipliers are scaled by kappa (the mean iteration-matrix diagonal, fixed with each factorization) so that
+    the saddle-point system stays well conditioned."""
+
+    def __init__(self, sys, assemble, qscale: float, timing: dict, settings: NewtonSettings) -> None:
+        self.sys, self.assemble, self.qscale, self.timing, self.settings = sys, assemble, qscale, timing, settings
+        self.nz = sys.nz
+
+    def evaluate(self, x, tangent, step):
+        nz, sys = self.nz, self.sys
+        with _Timer(self.timing, "assembly"):
+            r, g, A, Bl, Gz, fscale, extra = self.assemble(x[:nz], x[nz:], tangent)
+        rn = float(np.linalg.norm(r))
+        gn = float(np.max(np.abs(g))) if g.size else 0.0
+        side_ok = gn <= self.settings.xtol * self.qscale
+        F, floor_scale = None, 0.0
+        if tangent and math.isfinite(rn) and math.isfinite(gn):
+            with _Timer(self.timing, "factorization"):
+                F = self._factor(A, Bl, Gz)
+            self.timing["factorizations"] += 1
+            rowsum = np.bincount(sys.reduction.rows, weights=np.abs(A), minlength=nz) if A.size else np.zeros(1)
+            floor_scale = float(rowsum.max()) * self.qscale
+        kappa = getattr(F, "kappa", 1.0) if F is not None else 1.0
+        self.g = g
+        norm = rn if math.isfinite(gn) else math.nan
+        return Evaluation(np.concatenate([r, g]) if g.size else r, norm, fscale, F, floor_scale, side_ok, extra)
+
+    def _factor(self, A, Bl, Gz):
+        sys = self.sys
+        diag = np.abs(sys.solver.diagonal(A))
+        kappa = float(np.mean(diag)) if diag.size and np.mean(diag) > 0 else 1.0
+        try:
+            if Gz is None or Gz.shape[0] == 0:
+                F = sys.solver.factor(A)
+            else:
+                K = sys.reduction.csr(A)
+                F = _Saddle(sp.bmat([[K, kappa * Bl], [kappa * Gz, None]], format="csc"))
+        except (SingularMatrix, RuntimeError) as exc:
+            F = _FailedFactor(str(exc))
+        F.kappa = kappa
+        return F
+
+    def correction(self, x, ev, F):
+        nz = self.nz
+        kappa = getattr(F, "kappa", 1.0)
+        rhs = -ev.r.copy()
+        if rhs.size > nz:
+            rhs[nz:] *= kappa
+        with _Timer(self.timing, "solve"):
+            dx = F.solve(rhs)
+        if dx.size > nz:
+            dx[nz:] *= kappa
+        return dx
+
+    def size(self, dx):
+        return float(np.max(np.abs(dx[:self.nz]))) if self.nz else 0.0
+
+
+class _FailedFactor:
+    def __init__(self, message: str) -> None:
+        self.message = message
+
+    def solve(self, b):
+        raise SingularMatrix(self.message)
+
+
+def step_newton(sys, assemble, z, lam, settings: NewtonSettings, qscale: float, timing: dict, kept=None):
+    """Newton on one time step (``ancf_fem.solvers.newton``) from (z, lam). With ``settings.reuse`` (modified Newton) the
+    factorization ``kept`` of an earlier step with the same step size serves until an iteration contracts the
+    residual by less than ``settings.contraction``, which refreshes it at the current iterate; a step that fails on
+    a kept factorization is retried once with a fresh one. Returns (z, lam, extra, ok, residuals, factorization)."""
+    prob = _StepProblem(sys, assemble, qscale, timing, settings)
+    x0 = np.concatenate([z, lam])
+    res = newton(prob, x0, settings, qscale, kept)
+    if not res.converged and kept is not None:
+        res = newton(prob, x0, settings, qscale, None)
+    nz = sys.nz
+    return res.x[:nz], res.x[nz:], res.extra, res.converged, res.residuals, res.factorization
+
+
+# ---- initial state ----------------------------------------------------------------------------------------------
+def initial_state(sys, t0: float, q0: np.ndarray, v0: np.ndarray | None, mass_lu, qscale: float) -> State:
+    """A consistent start: q0, v0 checked against supports, drivers and joints; accelerations and multipliers from
+    M a + G^T lam = Q - dU - f_damp, G a = -G c_ddot - G'[v] v."""
+    c, cd, cdd, d = sys.offsets(t0)
+    z = sys.coordinates(q0)
+    q = sys.expand(z, c)
+    bad = np.flatnonzero(np.abs(q - q0) > 1e-8 * qscale)
+    if bad.size:
+        i = int(bad[np.argmax(np.abs(q - q0)[bad])])
+        raise ValueError(f"q0 violates the supports or driven nodes at coordinate {i}: q0[{i}] = {q0[i]:.9g}, "
+                         f"required {q[i]:.9g} (at t = {t0:g})")
+    if v0 is None:
+        zd = np.zeros(sys.nz)
+        v = sys.expand(zd, cd)
+    else:
+        zd = sys.coordinates(v0)
+        v = sys.expand(zd, cd)
+        vscale = max(float(np.max(np.abs(v0))) if v0.size else 0.0, 1e-300)
+        bad = np.flatnonzero(np.abs(v - v0) > 1e-8 * vscale)
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"v0 violates the supports or driven nodes at coordinate {i}: v0[{i}] = {v0[i]:.9g}, "
+                             f"required {v[i]:.9g}")
+    g, G = sys.constraints(q)
+    if sys.m and np.max(np.abs(g)) > 1e-8 * qscale:
+        raise ValueError(f"q0 violates the joints: max |g| = {np.max(np.abs(g)):.3e}")
+    if sys.m and np.max(np.abs(G @ v)) > 1e-8 * max(float(np.max(np.abs(v))), 1e-300):
+        raise ValueError(f"v0 violates the joints at velocity level: max |G v| = {np.max(np.abs(G @ v)):.3e}")
+    U, dU, _ = sys.model.internal(q, 1)
+    Q, Qo, _ = sys.external(q, False)
+    fd, _, _ = sys.damping_force(q, v, False)
+    rhs = sys.reduce_vector(Q - dU - fd - sys.M @ cdd)
+    lam = np.zeros(sys.m)
+    if sys.m:
+        Gz = (G @ sys.T).tocsr()
+        S = sp.bmat([[sys.Mz, Gz.T], [Gz, None]], format="csc")
+        x = spla.splu(S).solve(np.concatenate([rhs, -(G @ cdd) - sys.curvature(q, v)]))
+        zdd, lam = x[:sys.nz], x[sys.nz:]
+    else:
+        zdd = mass_lu.solve(rhs) if sys.nz else np.zeros(0)
+    acc = sys.expand(zdd, cdd)
+    Ff = dU + fd - Q + (G.T @ lam if sys.m else 0.0)
+    reaction = sys.Td.T @ (sys.M @ acc + Ff) if d.size else np.zeros(0)
+    return State(t0, z, zd, zdd, lam, q, v, acc, U, sys.reduce_vector(Ff), sys.reduce_vector(sys.M @ acc),
+                 Q, Qo, fd, reaction, d)
+
+
+# ---- Newmark family -----------------------------------------------------------------------------------------------
+class _Implicit:
+    """What the implicit schemes share: the factorization kept per step size (modified Newton) and the step's
+    Newton from the constant-acceleration predictor."""
+
+    def __init__(self, sys) -> None:
+        self.sys = sys
+        self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
+
+    def forget(self) -> None:
+        """Drop the kept factorization (a restart point: the next step starts with a fresh tangent)."""
+        self._kept.clear()
+
+    def _newton(self, assemble, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
+        """``step_newton`` from the constant-acceleration predictor; (z1, lam1, extra, ok, StepInfo)."""
+        z1 = s.z + h * s.zd + 0.5 * h * h * s.zdd
+        z1, lam1, extra, ok, norms, F = step_newton(self.sys, assemble, z1, s.lam, settings, qscale, timing,
+                                                    self._kept.get(h))
+        self._kept = {h: F} if ok and F is not None else {}
+        return z1, lam1, extra, ok, StepInfo(len(norms) - 1, norms)
+
+
+class NewmarkFamily(_Implicit):
+    """Newmark, HHT-alpha and generalized-alpha in one form: Newmark updates of z, z_dot from the true
+    accelerations and the alpha-weighted equilibrium; joint forces are weighted like the other forces."""
+
+    def __init__(self, sys, integrator: str, rho_inf: float, beta=None, gamma=None) -> None:
+        super().__init__(sys)
+        self.am, self.af, self.beta, self.gamma = alpha_parameters(integrator, rho_inf, beta, gamma)
+
+    def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
+        sys, am, af, b, gm = self.sys, self.am, self.af, self.beta, self.gamma
+        t1 = s.t + h
+        c1, cd1, cdd1, d1 = sys.offsets(t1)
+        base = s.z + h * s.zd + h * h * (0.5 - b) * s.zdd
+        cm = (1.0 - am) / ((1.0 - af) * b * h * h)
+        cv = gm / (b * h)
+        M = sys.M
+
+        def assemble(z1, lam1, tangent):
+            zdd1 = (z1 - base) / (b * h * h)
+            zd1 = s.zd + h * ((1.0 - gm) * s.zdd + gm * zdd1)
+            q1, v1, acc1 = sys.expand(z1, c1), sys.expand(zd1, cd1), sys.expand(zdd1, cdd1)
+            U1, dU1, Kd = sys.model.internal_data(q1, 2 if tangent else 1)
+            Q1, Qo1, dQ1 = sys.external(q1, tangent)
+            fd1, Jq, Jv = sys.damping_force(q1, v1, tangent)
+            g1, G1 = sys.constraints(q1)
+            Ff = dU1 + fd1 - Q1 + (G1.T @ lam1 if sys.m else 0.0)
+            F1 = sys.reduce_vector(Ff)
+            in1 = sys.reduce_vector(M @ acc1)
+            r = ((1.0 - am) * in1 + am * s.inertia + (1.0 - af) * F1 + af * s.F) / (1.0 - af)
+            fscale = float(np.linalg.norm(in1) + np.linalg.norm(sys.reduce_vector(dU1)) +
+                           np.linalg.norm(sys.reduce_vector(Q1)) + np.linalg.norm(s.F) + np.linalg.norm(s.inertia))
+            A = Bl = Gz = None
+            if tangent:
+                extra_m = None
+                data = cm * sys.M_data + sys.model_data(Kd)
+                if Jq is not None:
+                    data = data + Jq
+                if Jv is not None:
+                    data = data + cv * Jv
+                for E in (None if dQ1 is None else -dQ1, sys.constraint_hessian(q1, lam1)):
+                    if E is not None:
+                        extra_m = E if extra_m is None else extra_m + E
+                A = sys.iteration_data(data, extra_m)
+                if sys.m:
+                    Gz = (G1 @ sys.T).tocsr()
+                    Bl = Gz.T
+            extra = (zd1, zdd1, q1, v1, acc1, U1, Ff, F1, in1, Q1, Qo1, fd1)
+            return r, g1, A, Bl, Gz, fscale, extra
+
+        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing)
+        if not ok:
+            return None, info
+        zd1, zdd1, q1, v1, acc1, U1, Ff, F1, in1, Q1, Qo1, fd1 = extra
+        reaction = sys.Td.T @ (M @ acc1 + Ff) if d1.size else np.zeros(0)
+        dq = q1 - s.q
+        info.dW_ext = 0.5 * float((s.Q_other + Qo1) @ dq) + 0.5 * float((s.reaction + reaction) @ (d1 - s.d))
+        info.dW_diss = 0.5 * float((s.f_damp + fd1) @ dq)
+        return State(t1, z1, zd1, zdd1, lam1, q1, v1, acc1, U1, F1, in1, Q1, Qo1, fd1, reaction, d1), info
+
+
+# ---- energy-momentum --------------------------------------------------------------------------------------------
+class EnergyMomentum(_Implicit):
+    """Implicit midpoint with a discrete gradient of the strain energy:
+    M (v1 - v0)/h + dU(q0, q1) + f_damp(q_mid, v_mid) - (Q(q0) + Q(q1))/2 + G_avg^T lam = 0, (q1 - q0)/h = (v0 + v1)/2.
+
+    ``discrete_gradient="gram"`` (continuum model): dU = Kg(g_mid) Q_mid per element, exact for the energy
+    (U1 - U0 = dU . (q1 - q0)) and for angular momentum. ``"average"``: the averaged vector field
+    int_0^1 dU/dq(q0 + s (q1 - q0)) ds with 3-point Gauss, exact in energy for the quartic continuum energy, not
+    exactly momentum-conserving (any elastic model; three tangent assemblies per iteration)."""
+
+    def __init__(self, sys, discrete_gradient: str = "gram") -> None:
+        if discrete_gradient not in ("gram", "average"):
+            raise ValueError(f"discrete_gradient must be 'gram' or 'average', got {discrete_gradient!r}")
+        if discrete_gradient == "gram" and sys.gram is None:
+            raise ValueError("discrete_gradient='gram' needs the continuum energy; use 'average'")
+        super().__init__(sys)
+        self.kind = discrete_gradient
+
+    def _gradient(self, q0, q1, tangent):
+        if self.kind == "gram":
+            return self.sys.gram.discrete_gradient(q0, q1, tangent, data=True)
+        dq = q1 - q0
+        dU, J = np.zeros_like(q0), None
+        for s, w in zip(*gauss3()):
+            _, g, K = self.sys.model.internal_data(q0 + s * dq, 2 if tangent else 1)
+            dU += w * g
+            if tangent:
+                J = (w * s) * K if J is None else J + (w * s) * K
+        return self.sys.model.internal(q1, 0)[0], dU, J
+
+    def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
+        sys, M = self.sys, self.sys.M
+        t1 = s.t + h
+        c1, cd1, cdd1, d1 = sys.offsets(t1)
+
+        def assemble(z1, lam1, tangent):
+            q1 = sys.expand(z1, c1)
+            zd1 = 2.0 * (z1 - s.z) / h - s.zd
+            v1 = sys.expand(zd1, cd1)
+            U1, dU, J = self._gradient(s.q, q1, tangent)
+            qm, vm = 0.5 * (s.q + q1), (q1 - s.q) / h
+            fd, Jq, Jv = sys.damping_force(qm, vm, tangent)
+            Q1, Qo1, dQ1 = sys.external(q1, tangent)
+            g1, G1 = sys.constraints(q1)
+            Ga, Ha = sys.averaged_constraints(s.q, q1, lam1) if sys.m else (None, None)
+            inertia = M @ (v1 - s.v) / h
+            Ff = inertia + dU + fd - 0.5 * (s.Q + Q1) + (Ga.T @ lam1 if sys.m else 0.0)
+            r = sys.reduce_vector(Ff)
+            fscale = float(np.linalg.norm(sys.reduce_vector(inertia)) + np.linalg.norm(sys.reduce_vector(dU)) +
+                           np.linalg.norm(sys.reduce_vector(0.5 * (s.Q + Q1))))
+            A = Bl = Gz = None
+            if tangent:
+                Jd, extra_m = sys.model_data(J), None    # model-pattern data (the Gram form and the averaged tangent)
+                data = (2.0 / (h * h)) * sys.M_data + (Jd if Jd is not None else 0.0)
+                if Jq is not None:
+                    data = data + 0.5 * Jq
+                if Jv is not None:
+                    data = data + Jv / h
+                for E in (None if dQ1 is None else -0.5 * dQ1, Ha):
+                    if E is not None:
+                        extra_m = E if extra_m is None else extra_m + E
+                A = sys.iteration_data(data, extra_m)
+                if sys.m:
+                    Gz = (G1 @ sys.T).tocsr()
+                    Bl = (Ga @ sys.T).tocsr().T
+            return r, g1, A, Bl, Gz, fscale, (zd1, q1, v1, U1, Ff, Q1, Qo1, fd)
+
+        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing)
+        if not ok:
+            return None, info
+        zd1, q1, v1, U1, Ff, Q1, Qo1, fd = extra
+        dq = q1 - s.q
+        reaction = sys.Td.T @ Ff if d1.size else np.zeros(0)
+        info.dW_ext = 0.5 * float((s.Q_other + Qo1) @ dq) + float(reaction @ (d1 - s.d))
+        info.dW_diss = float(fd @ dq)
+        zdd1 = (zd1 - s.zd) / h
+        acc1 = (v1 - s.v) / h
+        return State(t1, z1, zd1, zdd1, lam1, q1, v1, acc1, U1, sys.reduce_vector(Ff), sys.reduce_vector(M @ acc1),
+                     Q1, Qo1, fd, reaction, d1), info
+
+
+# ---- explicit ---------------------------------------------------------------------------------------------------
+class CentralDifference:
+    """Explicit central differences (velocity form): z_dot_{n+1/2} = z_dot_n + h/2 a_n, z_{n+1} = z_n + h z_dot_{n+1/2},
+    M_z a_{n+1} = T^T (Q - dU - f_damp(q_{n+1}, v_{n+1/2}) - M c_ddot), z_dot_{n+1} = z_dot_{n+1/2} + h/2 a_{n+1}.
+    The reduced mass matrix is factorized once. Stable for h <= 2 / omega_max (undamped)."""
+
+    def __init__(self, sys, mass_lu) -> None:
+        if sys.m:
+            raise ValueError("the explicit scheme does not take joints (Lagrange multipliers); use supports "
+                             "(condensation) or an implicit integrator")
+        self.sys, self.lu = sys, mass_lu
+
+    def forget(self) -> None:
+        """Nothing is kept between explicit steps but the mass factorization."""
+
+    def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
+        sys, M = self.sys, self.sys.M
+        t1 = s.t + h
+        c1, cd1, cdd1, d1 = sys.offsets(t1)
+        zd_half = s.zd + 0.5 * h * s.zdd
+        z1 = s.z + h * zd_half
+        q1 = sys.expand(z1, c1)
+        with _Timer(timing, "assembly"):
+            U1, dU1, _ = sys.model.internal(q1, 1)
+            Q1, Qo1, _ = sys.external(q1, False)
+            fd1, _, _ = sys.damping_force(q1, sys.expand(zd_half, cd1), False)
+            rhs = sys.reduce_vector(Q1 - dU1 - fd1 - M @ cdd1)
+        with _Timer(timing, "solve"):
+            zdd1 = self.lu.solve(rhs)
+        zd1 = zd_half + 0.5 * h * zdd1
+        v1, acc1 = sys.expand(zd1, cd1), sys.expand(zdd1, cdd1)
+        Ff = dU1 + fd1 - Q1
+        reaction = sys.Td.T @ (M @ acc1 + Ff) if d1.size else np.zeros(0)
+        info = StepInfo(0, [float(np.linalg.norm(rhs))])
+        if not np.all(np.isfinite(zdd1)):
+            return None, info
+        dq = q1 - s.q
+        info.dW_ext = 0.5 * float((s.Q_other + Qo1) @ dq) + 0.5 * float((s.reaction + reaction) @ (d1 - s.d))
+        info.dW_diss = 0.5 * float((s.f_damp + fd1) @ dq)
+        return State(t1, z1, zd1, zdd1, s.lam, q1, v1, acc1, U1, sys.reduce_vector(Ff), sys.reduce_vector(M @ acc1),
+                     Q1, Qo1, fd1, reaction, d1), info

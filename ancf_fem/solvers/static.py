@@ -1,0 +1,453 @@
+"""Static equilibrium: Newton's method with load stepping, step cut-back and line search, and the
+linear solve about the reference configuration."""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+
+from ..fe.assembly import Factorization, SingularMatrix
+from ..errors import SolverError  # noqa: F401  (re-exported: ancf_fem.solvers.static.SolverError)
+from .newton import Evaluation, NewtonSettings, Problem, newton
+from ..io.progress import Bar
+from ..validate import finite_positive, integer_at_least
+
+
+@dataclass
+class StaticResult:
+    """Converged static state and how it was reached."""
+
+    model: object
+    state: np.ndarray
+    load_factors: list[float] = field(default_factory=list)
+    states: list[np.ndarray] = field(default_factory=list)
+    history: list[dict] = field(default_factory=list)
+    #: limit and bifurcation points crossed (ancf_fem.solvers.critical.CriticalPoint), when monitored
+    critical_points: list = field(default_factory=list)
+
+    def position(self, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+        """Position (3,) of a material point in the final state."""
+        return self.model.position(self.state, beam, where, y, z)
+
+    def displacement(self, beam, where) -> np.ndarray:
+        return self.position(beam, where) - self.model.position(self.model.reference_state(), beam, where)
+
+    def write_path(self, directory, stem: str = "path", per_element: int = 8):
+        """The load path as ``stem.pvd`` with a .vtu frame per converged step (``output.write_path``)."""
+        from ..io.output import write_path
+        return write_path(self.model, self.states, self.load_factors, directory, stem, per_element)
+
+    @property
+    def iterations(self) -> int:
+        return sum(h["iterations"] for h in self.history if h["converged"])
+
+    def section_forces(self, beam, s=None, method: str = "stress"):
+        """Section forces N, Q2, Q3, T, M2, M3 of a beam in the final state (``ancf_fem.post.resultants``); the
+        nodal method balances the loads at the final load factor."""
+        from ..post.resultants import section_forces
+        lam = self.load_factors[-1] if self.load_factors else 0.0
+        return section_forces(self.model, self.state, beam, s, method, lam)
+
+    def stress(self, beam, s=None, points: int = 32, method: str = "stress"):
+        """Fibre stresses on the surface of a beam in the final state (``ancf_fem.post.fibre_stress``)."""
+        from ..post.fibre_stress import fibre_stresses
+        return fibre_stresses(self.section_forces(beam, s, method), self.model.beam(beam).section, points)
+
+    @property
+    def iterations_per_step(self) -> list[int]:
+        """Newton iterations (linear solves) of every converged load step, in order."""
+        return [int(h["iterations"]) for h in self.history if h["converged"]]
+
+    @property
+    def mean_iterations(self) -> float:
+        """Mean Newton iterations per converged load step (0 without steps)."""
+        its = self.iterations_per_step
+        return float(np.mean(its)) if its else 0.0
+
+
+@dataclass(frozen=True)
+class LoadStepping:
+    """Load-step control of ``solve_static``. A step that fails is cut by ``cut`` (down to ``min_step``, then
+    SolverError); after a step converged in at most ``grow_below`` iterations the step grows by ``growth``, up to
+    ``max_step`` (None: 1 / load_steps, the user's step; a larger value lets easy paths take fewer, longer steps).
+
+    ``stay_on_branch``: a step whose converged tangent has a determinant of the other sign than the last converged
+    state's is refused and cut like a failed one. Under load control the path cannot pass a critical point (the
+    tangent would be singular there), so a sign change means Newton jumped to another, unstable branch (e.g. the
+    near-straight equilibrium of an imperfect column above its buckling load) rather than following the path. Only
+    for models under dead loads (a symmetric tangent); moments carry a non-symmetric load stiffness."""
+
+    cut: float = 0.5
+    growth: float = 2.0
+    grow_below: int = 4
+    min_step: float = 1e-5
+    max_step: float | None = None
+    stay_on_branch: bool = True
+
+
+class Equilibrium:
+    """The reduced equilibrium of a model, T^T (dU/dq - lam Q_ext(q)) with q = cond.expand(z, lam), and its
+    tangent T^T (K - lam dQ_ext/dq (+ the mixed correction)) T, factorized by the model's linear solver."""
+
+    def __init__(self, model, cond, settings: NewtonSettings) -> None:
+        self.model, self.cond, self.settings = model, cond, settings
+        self.red = model.reduction()
+        self.solver = model.linear_solver()
+        self._memo = None
+
+    def internal_data(self, q, order: int):
+        """model.internal_data(q, order), the last second-order evaluation kept (read-only) for the same q: the
+        path monitor's tangent at a converged state is the one the next load step's first iteration needs (dead
+        loads and no prescribed ramp give the same q), so monitoring adds no kernel evaluation there."""
+        if order < 2:
+            return self.model.internal_data(q, order)
+        key = q.tobytes()
+        if self._memo is not None and self._memo[0] == key:
+            return self._memo[1]
+        out = self.model.internal_data(q, order)
+        for a in out[1:]:
+            a.flags.writeable = False
+        self._memo = (key, out)
+        return out
+
+    def residual(self, z, lam, tangent: bool, step=None):
+        """(q, reduced residual r, reduced load T^T Q_ext, reduced tangent data or None)."""
+        m, cond, red = self.model, self.cond, self.red
+        q = cond.expand(z, lam)
+        _, dU, data = self.internal_data(q, 2 if tangent else 1)
+        J = None
+        if tangent and m.has_moments:
+            f, J = m.external_force(q, jacobian=True)
+        else:
+            f = m.external_force(q)
+        r, fr = red.vector(dU - lam * f), red.vector(f)
+        if not tangent:
+            return q, r, fr, None
+        if self.settings.mixed and step is not None:
+            c = m.mixed_correction(cond.T @ step, q, self.settings.mixed_approximate)
+            if c is not None:
+                data = data + c
+        rd = red.data_with(data, None if J is None else -lam * J)
+        return q, r, fr, rd
+
+    def factor(self, q, data):
+        rowsum = np.bincount(self.red.rows, weights=np.abs(data), minlength=self.red.nz)
+        scale = float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
+        try:
+            return self.solver.factor(data), scale
+        except SingularMatrix as exc:
+            return _Singular(str(exc)), scale
+
+
+class _Singular:
+    """A factorization that failed: solving with it raises (Newton reports a singular iteration matrix)."""
+
+    def __init__(self, message: str) -> None:
+        self.message = message
+
+    def solve(self, b):
+        raise SingularMatrix(self.message)
+
+
+class LoadStep(Problem):
+    """Newton at a fixed load factor: x = z."""
+
+    def __init__(self, eq: Equilibrium, lam: float) -> None:
+        self.eq, self.lam = eq, lam
+        self.first = None
+
+    def evaluate(self, z, tangent, step):
+        q, r, fr, data = self.eq.residual(z, self.lam, tangent, step)
+        rn = float(np.linalg.norm(r))
+        if self.first is None:
+            self.first = rn
+        scale = max(self.lam * float(np.linalg.norm(fr)), self.first, 1e-300)
+        F, fs = self.eq.factor(q, data) if tangent else (None, 0.0)
+        return Evaluation(r, rn, scale, F, fs)
+
+    def residual_norm(self, z):
+        return float(np.linalg.norm(self.eq.residual(z, self.lam, False)[1]))
+
+
+def _newton(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
+    """Newton iterations at a fixed load factor from z; returns (z, converged, residual norms)."""
+    res = _solve_step(eq, z, lam, settings, qscale)
+    return res.x, res.converged, res.residuals
+
+
+def _solve_step(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
+    return newton(LoadStep(eq, lam), z, settings, qscale)
+
+
+def _det_sign(F) -> int:
+    return F.det_sign() if isinstance(F, Factorization) else 0
+
+
+def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
+                 line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
+                 q_start: np.ndarray | None = None, stream=None, progress=False, xtol: float = 1e-8,
+                 settings: NewtonSettings | None = None, stepping: LoadStepping | None = None,
+                 critical="auto", branch_switch: float | None = None) -> StaticResult:
+    """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
+    coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
+    SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
+    the first residual of the step) together with a small increment (max |dz| <= xtol, or the energy test of
+    ``NewtonSettings``). ``settings`` (NewtonSettings) and ``stepping`` (LoadStepping) replace the policy
+    wholesale; the keywords above are shortcuts for their common fields. Each load step starts from the last
+    converged state (the tangent predictor: the first correction solves K dz = dlam Q_ext) and iterates with the
+    mixed-integration-point tangent where the elastic model has it (``Model.mixed_correction``). ``verbose``: a
+    line per step to ``stream`` (stdout); ``progress``: a bar over the load factor (``progress.Bar``: True, or a
+    stream).
+
+    ``critical``: watch the tangent's inertia and locate every limit or bifurcation point crossed
+    (``ancf_fem.solvers.critical``; True, False or "auto": on up to ``critical.AUTO_LIMIT`` free coordinates);
+    they are in ``result.critical_points``. With it, a step across which the determinant changes sign is kept
+    when a bifurcation of the path is located inside it (the fundamental path continues through a bifurcation;
+    only a jump to another branch is refused). ``branch_switch``: after the first bifurcation continue on the
+    buckled branch, its mode added with this amplitude (a fraction of the model size)."""
+    integer_at_least("load_steps", load_steps, 1)
+    finite_positive("tol", tol)
+    _check_iterations(max_iter)
+    finite_positive("min_step", min_step)
+    model.check_supported()
+    if settings is None:
+        settings = NewtonSettings(tol=float(tol), xtol=float(xtol), max_iter=int(max_iter), line_search=bool(line_search))
+    if stepping is None:
+        stepping = LoadStepping(min_step=float(min_step))
+    out = stream if stream is not None else sys.stdout
+    cond = model.condensation()
+    if q_start is None:
+        q = model.reference_state()
+    else:
+        q = model.check_state(q_start, "q_start").copy()
+        # prescribed coordinates ramp from the start state's values, not from the reference
+        cond = cond.starting_from(q)
+    eq = Equilibrium(model, cond, settings)
+    z = cond.reduce(q).copy()
+    base = 1.0 / load_steps
+    top = base if stepping.max_step is None else max(float(stepping.max_step), base)
+    lam, dlam = 0.0, base
+    res = StaticResult(model, q.copy())
+    qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    # the sign test needs a symmetric tangent (its determinant's sign then counts negative eigenvalues): dead loads
+    # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
+    check = stepping.stay_on_branch and not model.has_moments
+    sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if check else 0
+    monitor = _monitor(model, cond, critical, branch_switch, z, eq=eq)
+    bar = Bar(progress, 1.0, "static", "load")
+    while lam < 1.0 - 1e-14:
+        target = min(1.0, lam + dlam)
+        step = _solve_step(eq, z.copy(), target, settings, qscale)
+        zt, ok, norms = step.x, step.converged, step.residuals
+        it = len(norms) - 1
+        entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok}
+        jumped = False
+        if ok and sign:
+            s_new = _det_sign(step.factorization)
+            jumped = s_new != 0 and s_new != sign
+            if jumped and monitor is not None and monitor.crossed_on_path(zt, target):
+                jumped, sign = False, s_new          # a bifurcation of the path lies inside the step
+            if jumped:
+                ok = entry["converged"] = False
+                entry["note"] = "converged on another branch (the tangent's determinant changed sign): step cut"
+        res.history.append(entry)
+        if verbose:
+            bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
+                      f"{'' if ok else ('  (jumped to another branch, cutting step)' if jumped else '  (not converged, cutting step)')}",
+                      out)
+        if ok:
+            z, lam = zt, target
+            if monitor is not None:
+                z = monitor.after_step(z, lam)
+                if check and monitor.switched_at(lam):
+                    sign = _det_sign(eq.factor(cond.expand(z, lam), eq.residual(z, lam, True)[3])[0])
+            bar.update_to(lam, f"{entry['iterations']} iterations")
+            res.load_factors.append(lam)
+            res.states.append(cond.expand(z, lam))
+            if it <= stepping.grow_below and dlam < top:
+                dlam = min(stepping.growth * dlam, top)
+        else:
+            dlam *= stepping.cut
+            if dlam < stepping.min_step:
+                bar.close()
+                raise SolverError(
+                    f"static solve failed at load factor {target:.6g} (step {dlam / stepping.cut:.3g} after "
+                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history,
+                    cond.expand(z, lam))
+    bar.close()
+    res.state = cond.expand(z, 1.0)
+    res.critical_points = monitor.points if monitor is not None else []
+    if verbose and res.history:
+        its = res.iterations_per_step
+        bar.write(f"  iterations per load step: {' '.join(map(str, its))} (mean {res.mean_iterations:.2f})", out)
+    return res
+
+
+def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None, eq=None):
+    """The path monitor of ancf_fem.solvers.critical, started at (z, lam), or None when monitoring is off. ``eq``: the
+    solve's Equilibrium, whose assembly and linear solver give the monitor the determinant's sign cheaply."""
+    from . import critical as crit
+
+    if not crit.check_option(critical, cond.free.size):
+        if branch_switch is not None:
+            raise ValueError("branch_switch needs critical-point monitoring: pass critical=True")
+        return None
+    monitor = crit.PathMonitor(model, cond, branch_switch=branch_switch, stop_after=stop_after, equilibrium=eq)
+    monitor.start(z, lam)
+    return monitor
+
+
+def _check_iterations(max_iter) -> None:
+    integer_at_least("max_iter", max_iter, 1)
+
+
+def solve_linear(model) -> StaticResult:
+    """Linear static solve about the reference configuration: K0 dq = Q_ext (small loads)."""
+    model.check_supported()
+    cond = model.condensation()
+    eq = Equilibrium(model, cond, NewtonSettings())
+    q0 = model.reference_state()
+    z0 = cond.reduce(q0)
+    q, r, _, data = eq.residual(z0, 1.0, True)
+    dz = eq.factor(q, data)[0].solve(-r)
+    res = StaticResult(model, cond.expand(z0 + dz, 1.0), [1.0])
+    res.states.append(res.state)
+    res.history.append({"load_factor": 1.0, "iterations": 1, "residuals": [float(np.linalg.norm(r))], "converged": True})
+    return res
+
+
+class _NoRoot(ValueError):
+    """The arc-length constraint has no real root along the corrections (the step is too long)."""
+
+
+class _ArcCorrector(Problem):
+    """Crisfield's cylindrical arc-length corrector from the converged (z, lam): x = (Dz, Dlam); each correction
+    solves K dr = -r, K df = Q_ext with one factorization and picks the root x of |Dz + dr + x df|^2 = ds^2 that
+    keeps the increment closest to the previous one."""
+
+    def __init__(self, eq: Equilibrium, z, lam, ds) -> None:
+        self.eq, self.z, self.lam, self.ds = eq, z, lam, ds
+
+    def evaluate(self, x, tangent, step):
+        Dz, Dlam = x[:-1], float(x[-1])
+        q, r, fr, data = self.eq.residual(self.z + Dz, self.lam + Dlam, tangent)
+        scale = max(abs(self.lam + Dlam) * float(np.linalg.norm(fr)), 1e-300)
+        F, fs = self.eq.factor(q, data) if tangent else (None, 0.0)
+        return Evaluation(r, float(np.linalg.norm(r)), scale, F, fs, extra=fr)
+
+    def correction(self, x, ev, F):
+        Dz = x[:-1]
+        dr, df = F.solve(-ev.r), F.solve(ev.extra)
+        a = df @ df
+        b = 2.0 * df @ (Dz + dr)
+        c = (Dz + dr) @ (Dz + dr) - self.ds * self.ds
+        disc = b * b - 4.0 * a * c
+        if disc < 0.0:
+            raise _NoRoot("no real root of the arc-length constraint")
+        roots = [(-b + sgn * math.sqrt(disc)) / (2.0 * a) for sgn in (1.0, -1.0)]
+        t = max(roots, key=lambda t: (Dz + dr + t * df) @ Dz)
+        return np.concatenate([dr + t * df, [t]])
+
+    def size(self, dx):
+        return 0.0                      # the corrector stops on the residual alone
+
+
+def _arc_newton(eq, z, lam, Dz, Dlam, ds, settings, qscale):
+    res = newton(_ArcCorrector(eq, z, lam, ds), np.concatenate([Dz, [Dlam]]), settings, qscale)
+    return res.x[:-1], float(res.x[-1]), res.converged, res.residuals
+
+
+def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
+                    tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
+                    stream=None, progress=False, settings: NewtonSettings | None = None, critical="auto",
+                    branch_switch: float | None = None, stop_after: int | None = None) -> StaticResult:
+    """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
+    unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
+    limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
+    step length adapts to the iteration count. Prescribed coordinates must be at their reference values
+    (the path parameter is the load factor of the model's loads). The corrector runs in the library's Newton
+    loop (``ancf_fem.solvers.newton``) and converges on the residual alone; ``settings`` replaces its policy.
+    ``verbose``: a line per step to ``stream`` (stdout); ``progress``: a bar over the steps (``progress.Bar``: True,
+    or a stream). ``critical``, ``branch_switch``: as in ``solve_static`` (critical points in
+    ``result.critical_points``); ``stop_after``: stop once this many critical points are located."""
+    _check_iterations(max_iter)
+    model.check_supported()
+    cond = model.condensation()
+    if np.any(cond.target != cond.base):
+        raise ValueError("solve_arclength follows load paths: prescribed coordinates must equal their reference values")
+    out = stream if stream is not None else sys.stdout
+    if settings is None:
+        settings = NewtonSettings(tol=float(tol), max_iter=int(max_iter))
+    corrector = replace(settings, xtol=math.inf, probe=False, line_search=False, mixed=False)
+    eq = Equilibrium(model, cond, settings)
+    q = model.reference_state()
+    z = cond.reduce(q).copy()
+    lam = 0.0
+    res = StaticResult(model, q.copy())
+    q0, _, fr, data = eq.residual(z, 0.0, True)
+    if not np.any(fr):
+        raise ValueError("solve_arclength follows the path of the model's loads, and the model has none "
+                         "(add force, moment, gravity or line_load)")
+    dz_f = eq.factor(q0, data)[0].solve(fr)
+    ds = float(arc_length) if arc_length is not None else float(np.linalg.norm(dz_f)) * lam_max / 10.0
+    if not (math.isfinite(ds) and ds > 0):
+        raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
+    prev = dz_f / np.linalg.norm(dz_f)
+    ds_min = ds * 1e-4
+    monitor = _monitor(model, cond, critical, branch_switch, z, stop_after=stop_after, eq=eq)
+    qscale = max(1.0, float(np.max(np.abs(q))))
+    bar = Bar(progress, max_steps, "arc length", "steps")
+    for step in range(max_steps):
+        qs, _, fr, data = eq.residual(z, lam, True)
+        dz_f = eq.factor(qs, data)[0].solve(fr)
+        sign = 1.0 if dz_f @ prev >= 0.0 else -1.0
+        dlam = sign * ds / np.linalg.norm(dz_f)
+        Dz, Dlam, ok, norms = _arc_newton(eq, z, lam, dlam * dz_f, dlam, ds, corrector, qscale)
+        entry = {"load_factor": lam + Dlam, "iterations": len(norms) - 1, "residuals": norms,
+                 "converged": ok, "arc_length": ds}
+        res.history.append(entry)
+        if verbose:
+            bar.write(f"  arc step {step:3d}  load {lam + Dlam:9.5f}  iterations {entry['iterations']:3d}  "
+                      f"|r| {norms[-1]:.3e}{'' if ok else '  (not converged, halving arc length)'}", out)
+        bar.update_to(step + 1, f"load factor {lam + Dlam:.4g}")
+        if not ok:
+            ds *= 0.5
+            if ds < ds_min:
+                bar.close()
+                raise SolverError(f"arc-length solve failed at load factor {lam:.6g}: arc length {ds * 2:.3g} "
+                                  f"did not converge ({len(norms) - 1} iterations, residual {norms[-1]:.3e})",
+                                  res.history, cond.expand(z, lam))
+            continue
+        if lam + Dlam > lam_max and lam < lam_max:
+            # land exactly on lam_max: Newton at fixed load from the interpolated state
+            t = (lam_max - lam) / Dlam
+            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, replace(settings, line_search=True), qscale)
+            if okl:
+                z, lam = zl, lam_max
+                if monitor is not None:
+                    z = monitor.after_step(z, lam)
+                res.load_factors.append(lam)
+                res.states.append(cond.expand(z, lam))
+                res.history.append({"load_factor": lam, "iterations": len(nl) - 1, "residuals": nl, "converged": True})
+                break
+        prev = Dz.copy()
+        z, lam = z + Dz, lam + Dlam
+        if monitor is not None:
+            zm = monitor.after_step(z, lam)
+            if zm is not z:
+                prev = zm - (z - Dz)          # switched branch: continue along it
+            z = zm
+        res.load_factors.append(lam)
+        res.states.append(cond.expand(z, lam))
+        if monitor is not None and monitor.done:
+            break
+        ds *= min(2.0, max(0.5, math.sqrt(target_iter / max(entry["iterations"], 1))))
+        if lam >= lam_max:
+            break
+    bar.close()
+    res.state = cond.expand(z, lam)
+    res.critical_points = monitor.points if monitor is not None else []
+    return res
