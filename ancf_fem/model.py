@@ -366,45 +366,58 @@ class Model:
         U, R, data = self.internal_data(q, order)
         return U, R, (self.pattern().csr(data) if data is not None else None)
 
-    def mixed_correction(self, dq, q=None, approximate: bool = False) -> np.ndarray | None:
-        """Pattern data of the change of the tangent by the mixed-integration-point Newton step (Magisano,
-        Leonetti & Garcea 2017, CMAME 313:986) after the increment dq, or None where the elastic model has none.
+    def mixed_data(self, q, dq, approximate: bool = False, base=None):
+        """U, dU/dq (n,) and the mixed-integration-point tangent as pattern data at q after the Newton increment dq
+        (Magisano, Leonetti & Garcea 2017, CMAME 313:986), or None where a beam's energy has none (then the
+        caller uses the plain tangent).
 
         Newton on the mixed form (displacements and the stresses at the integration points as independent
         unknowns, the stresses condensed point by point) has the right-hand side of the displacement method but
-        the geometric stiffness of the stress C (E(q_k) + dE[dq]) extrapolated with the *linearized* strain
-        increment, not of the stress C E(q_k + dq). With the Green strain quadratic in q, E(q + dq) = E(q) +
-        dE[dq] + E2(dq) with E2(dq) = dE_dq[dq] / 2, so the change is -1/2 of the initial-stress matrix of dq's
-        linearized strain about dq itself: ``-stress_matrix(dq, dq) / 2``. A rotation increment, whose linearized
-        strain is zero and quadratic strain is the spurious stretch that makes the displacement iterations
-        zig-zag through axial residuals, then carries no axial stress into the next tangent.
+        the geometric stiffness of the stress of the *linearized* strain of the last increment, sigma_lin =
+        C (E(q - dq) + dE(q - dq)[dq]), not of the stress C E(q) of the strain reached. A rotation increment, whose
+        linearized strain is zero and whose exact strain is the spurious stretch that makes the displacement
+        iterations zig-zag through axial residuals, then carries no axial stress into the next tangent.
 
-        That is exact for the continuum energy. For other evaluators (``approximate=True``, at the state q) the
-        change is taken to second order from their initial-stress matrix; it costs two ``stress_matrix`` calls per
-        iteration, about two kernel evaluations (measured, benchmarks/newton_loop.py: it saves a quarter of the
-        structural iterations but costs more time than it saves, and adds iterations to the cable's roll-up).
-        None when a beam has no such correction (then the plain tangent is used)."""
+        Continuum energy: the Green strain is quadratic in q, E(q) = E(q - dq) + dE[dq] + E2(dq) with E2(dq) =
+        dE_dq[dq] / 2, so the change of the tangent is -1/2 of the initial-stress matrix of dq's linearized strain
+        about dq itself (``quadratic_stress_blocks``), for any base state. Structural and cable energies (sums of
+        1/2 k eps(q)^2 over strain measures): the evaluator's ``mixed(qe, dqe)``, exact for them. For another
+        evaluator with only ``stress_matrix``, ``approximate=True`` takes the change to second order,
+        -(S(q, dq) - S(q - dq, dq)) / 2 (two initial-stress matrices more per iteration).
+
+        ``base``: the state q_p whose linearized strain the stresses extrapolate by dq (default q - dq); a predicted
+        start differs from it (``ancf_fem.solvers.predictor``). Continuum: with D = q - q_p, sigma_lin - C E(q) =
+        C (dE(q_p)[dq - D] - E2(D)), i.e. the change S(q_p, dq - D) - S(D, D) / 2."""
+        q = self._check_state(q)
         dq = np.asarray(dq, dtype=float)
-        q = None if q is None else np.asarray(q, dtype=float)
-        blocks = []
+        qp = None if base is None else self._check_state(base, "base")
+        U = 0.0
+        R, Ks = [], []
         for d in self._disc.values():
-            de = dq[d.element_dofs]
-            if d.beam.family.has_section and self.elastic == "continuum":
-                blocks.append(quadratic_stress_blocks(de, self.reference_tensors(d.beam)))
-                continue
-            # any evaluator with the initial-stress matrix S(q, u) = sum_k w_k (grad e_k(q) . u) d2e_k(q): the MIP
-            # change sum_k (sigma_lin - sigma(q))_k d2e_k(q), sigma_lin - sigma(q) = -w (e(q) - e(q - dq) -
-            # grad e(q - dq) dq), is to second order -(S(q, dq) - S(q - dq, dq)) / 2 (exact for strains quadratic
-            # in q, where it is the formula above)
             ev = self._energy(d)
-            if not approximate or q is None or not hasattr(ev, "stress_matrix"):
+            qe, de = q[d.element_dofs], dq[d.element_dofs]
+            pe = None if qp is None else qp[d.element_dofs]
+            if d.beam.family.has_section and self.elastic == "continuum":
+                Ue, Re, Ke = ev(qe, 2)
+                D = de if pe is None else qe - pe
+                Ke = Ke - 0.5 * quadratic_stress_blocks(D, self.reference_tensors(d.beam))
+                if pe is not None:
+                    Ke = Ke + ev.stress_matrix(pe, de - D)
+            elif hasattr(ev, "mixed"):
+                Ue, Re, Ke = ev.mixed(qe, de) if pe is None else ev.mixed(qe, de, pe)
+            elif approximate and hasattr(ev, "stress_matrix") and pe is None:
+                try:
+                    Ue, Re, Ke = ev(qe, 2)
+                    Ke = Ke - 0.5 * (ev.stress_matrix(qe, de) - ev.stress_matrix(qe - de, de))
+                except NotImplementedError:
+                    return None
+            else:
                 return None
-            qe = q[d.element_dofs]
-            try:
-                blocks.append(ev.stress_matrix(qe, de) - ev.stress_matrix(qe - de, de))
-            except NotImplementedError:
-                return None
-        return -0.5 * self.pattern().data(blocks)
+            U += float(np.sum(Ue))
+            R.append(Re)
+            Ks.append(Ke)
+        pattern = self.pattern()
+        return U, pattern.vector(R), pattern.data(Ks)
 
     def reference_tensors(self, beam) -> kernel.ReferenceTensors:
         """The continuum kernel's reference tensors of a beam (built on first use, then kept)."""

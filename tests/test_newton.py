@@ -82,40 +82,70 @@ def test_settings_validate_and_name_the_field():
 
 
 # ---- iterations per load step (issue 13): measured at 16 elements ---------------------------------------------------
-def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up_continuum():
-    # the mixed-integration-point tangent takes the zig-zag through axial residuals out of the iterations:
-    # measured 4.0 (elastica, 10 steps; 7.5 with the displacement tangent) and 5.0 (roll-up, 20 steps of 18 degrees;
-    # 6.0 at 10 steps, 11.6 with the displacement tangent)
-    beam, model = _cantilever()
-    model.force(beam, "end", (0, 0, -3.0 * EI))
+# measured means (10 load steps; before: the displacement tangent and no predictor / the mixed tangent alone / both
+# with the path predictor): continuum elastica 7.5 / 4.0 / 3.1, roll-up 11.6 / 6.0 / 4.2; structural 7.4 / 4.2 /
+# 3.1 and 12.0 / 7.0 / 4.3; cable 5.9 / 4.0 / 3.1 and 6.0 / 6.0 / 4.2
+@pytest.mark.parametrize("elastic, element", [("continuum", None), ("structural", None), ("continuum", "cable")])
+@pytest.mark.parametrize("load", ["elastica", "rollup"])
+def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up(elastic, element, load):
+    from ancf_fem.app.cases import ELASTICA_3, steel_cantilever
+    model, beam = steel_cantilever(16, elastic, element, load=load)
     res = af.solve_static(model, load_steps=10)
-    assert res.mean_iterations <= 5 and len(res.iterations_per_step) == 10
+    # every step converged from its predicted start (no retry, no cut) in at most 5 iterations on average
+    assert len(res.history) == 10 and all(h["converged"] and h["predictor"] for h in res.history[1:])
+    assert res.mean_iterations <= 4.5
     tip = res.position(beam, "end")
-    # REFERENCE.md section 2; 16 continuum elements are 5e-3 L off (the convergence study in RESULTS.md)
-    assert tip[0] == pytest.approx(1 - 0.2544202, abs=1e-2) and -tip[2] == pytest.approx(0.6032534, abs=1e-2)
-    plain = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed=False))
-    assert plain.mean_iterations >= res.mean_iterations + 2                   # measured 7.5
-    assert np.abs(plain.state - res.state).max() < 1e-9                        # the same solution
-
-    beam, model = _cantilever()
-    model.moment(beam, "end", (0, -2.0 * math.pi * EI, 0))
-    res = af.solve_static(model, load_steps=20)
-    assert res.mean_iterations <= 5 and len(res.iterations_per_step) == 20
-    assert np.linalg.norm(res.position(beam, "end")) < 0.2                     # closing into a circle (16 elements)
+    if load == "elastica":       # REFERENCE.md section 2 (16 continuum elements are 5e-3 L off: RESULTS.md)
+        assert tip[0] == pytest.approx(1 - ELASTICA_3[0], abs=1e-2) and -tip[2] == pytest.approx(ELASTICA_3[1], abs=1e-2)
+    else:                        # closing into a circle (16 continuum elements lock: 0.17 L, README)
+        assert np.linalg.norm(tip) < (0.2 if elastic == "continuum" and element is None else 1e-3)
 
 
-def test_iterations_per_load_step_structural_elastica():
-    # the structural evaluator's initial-stress matrix gives the mixed correction to second order only (its strains
-    # are not quadratic in q); on request it cuts the elastica from 7.4 to 5.5 iterations per step (roll-up at 10
-    # steps: 12.0 to 8.0), but each iteration then costs two more strain evaluations, so it is off by default
-    beam, model = _cantilever("structural")
-    model.force(beam, "end", (0, 0, -3.0 * EI))
-    plain = af.solve_static(model, load_steps=10)
-    assert plain.mean_iterations <= 8
-    assert plain.position(beam, "end")[0] == pytest.approx(1 - 0.2544202, abs=2e-3)
-    mixed = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed_approximate=True))
-    assert mixed.mean_iterations <= 6 and mixed.mean_iterations <= plain.mean_iterations - 1.5
-    assert np.abs(mixed.state - plain.state).max() < 1e-9
+@pytest.mark.parametrize("elastic, element", [("continuum", None), ("structural", None), ("continuum", "cable")])
+def test_mixed_tangent_and_predictor_reach_the_states_of_the_displacement_newton(elastic, element):
+    # the same equilibrium path, step by step, as Newton from the converged state with the displacement tangent
+    # (8 elements, the roll-up in 10 steps); measured differences 3e-13 (continuum), 8e-13 (structural), 7e-15
+    # (cable). In 5 steps of 72 degrees the same holds (3e-15, 6e-15, 2e-15), but the structural model's first step
+    # from the straight beam fails with the mixed tangent (30 iterations) and is cut, which the plain tangent does
+    # not need: 65 iterations in all against 95 (benchmarks/newton_loop.py)
+    from ancf_fem.app.cases import steel_cantilever
+    from ancf_fem.solvers.static import LoadStepping
+    model, beam = steel_cantilever(8, elastic, element, load="rollup")
+    for steps in (10,):
+        res = af.solve_static(model, load_steps=steps, critical=False)
+        plain = af.solve_static(model, load_steps=steps, critical=False, settings=NewtonSettings(mixed=False),
+                                stepping=LoadStepping(predictor=False))
+        common = [lam for lam in res.load_factors if lam in plain.load_factors]
+        assert len(common) == steps and common[-1] == res.load_factors[-1] == plain.load_factors[-1]
+        assert max(np.abs(res.states[res.load_factors.index(lam)] - plain.states[plain.load_factors.index(lam)]).max()
+                   for lam in common) < 1e-11
+        # every attempt counted, the failed ones too
+        assert sum(h["iterations"] for h in res.history) < 0.75 * sum(h["iterations"] for h in plain.history)
+
+
+def test_mixed_tangent_equals_the_plain_tangent_plus_the_stress_change_structural_and_cable():
+    # ev.mixed(q, dq): the tangent at q with the stresses of the linearized strain of dq at q - dq (Magisano et al.
+    # 2017); checked against its definition through the initial-stress matrix G(s) = sum s_k d2e_k: the difference
+    # from the plain tangent is G at q of s_lin - s(q), which for s = omega e is linear in s
+    from ancf_fem.app.cases import steel_cantilever
+    rng = np.random.default_rng(4)
+    for elastic, element in (("structural", None), ("continuum", "cable")):
+        model, beam = steel_cantilever(3, elastic, element)
+        d = model.discretizations[0]
+        ev = model.evaluator(beam)
+        q = model.reference_state() + 1e-2 * rng.standard_normal(model.n)
+        qe = q[d.element_dofs]
+        dq = 1e-2 * rng.standard_normal(qe.shape)
+        U, R, K = ev(qe, 2)
+        Um, Rm, Km = ev.mixed(qe, dq)
+        assert np.array_equal(U, Um) and np.abs(Rm - R).max() <= 1e-12 * np.abs(R).max()
+        # s_lin - s(q) = -omega (e(q) - e(q - dq) - grad e(q - dq) dq): second order in dq, so halving dq quarters it
+        small = ev.mixed(qe, 0.5 * dq)[2] - K
+        big = Km - K
+        assert np.abs(big).max() > 1e-8 * np.abs(K).max()
+        assert np.abs(small).max() / np.abs(big).max() == pytest.approx(0.25, abs=0.03)
+        # and a state reached by dq from base qe - dq equals the default base
+        assert np.abs(ev.mixed(qe, dq, qe - dq)[2] - Km).max() <= 1e-12 * np.abs(Km).max()
 
 
 # ---- modified Newton in dynamics -------------------------------------------------------------------------------------

@@ -207,6 +207,23 @@ class CableEnergy:
         s = de * self.D[None, :] * self.w.reshape(-1)[:, None]
         return self._assemble(self._G(X, s[:, 0], s[:, 1:]), nel)
 
+    def mixed(self, qe: np.ndarray, dqe: np.ndarray, base: np.ndarray | None = None):
+        """(U, dU/dqe, mixed tangent) at qe after the Newton increment dqe: the mixed-integration-point tangent
+        (Magisano, Leonetti & Garcea 2017, CMAME 313:986), exact for this energy of strain measures e = (eps,
+        kappa): the iteration matrix B^T D B + G(s_lin) with the stresses s_lin = D (e(X_p) + B(X_p) dX) of the
+        linearized strain at the previous iterate X_p = X - dX instead of D e(X), i.e. the plain tangent plus
+        G(s_lin - D e(X)) (see ``StructuralEnergy.mixed`` for the argument; ``base``: X_p's coordinates, default
+        qe - dqe)."""
+        qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
+        U, R, K = self(qe, 2)
+        X, dX = self._points(qe, self.S), self._points(dqe, self.S).reshape(-1, 6)
+        Xp = X - dX.reshape(X.shape) if base is None else self._points(np.asarray(base, dtype=float), self.S)
+        ep, kp = self.strains(Xp)
+        lin = np.concatenate([ep[:, None], kp], axis=1) + np.einsum("pkx,px->pk", self._B(Xp, ep, kp), dX)
+        e, k = self.strains(X)
+        s = (lin - np.concatenate([e[:, None], k], axis=1)) * self.D[None, :] * self.w.reshape(-1)[:, None]
+        return U, R, K + self._assemble(self._G(X, s[:, 0], s[:, 1:]), qe.shape[0])
+
     def section_forces(self, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
         """(F, A): F (nel, m, 6) = (N, Q2, Q3, T, M2, M3) at local points xi (m,) in [0, 1], A (nel, m, 3, 3) the
         display frame (t, n, b) there. N = EA eps and the bending moment m = EI kappa resolved on n and b (M2, M3);

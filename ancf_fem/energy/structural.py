@@ -325,6 +325,31 @@ class StructuralEnergy:
         K = self._curvature(S, sig)
         return 0.5 * (K + K.transpose(0, 2, 1))
 
+    def mixed(self, qe: np.ndarray, dqe: np.ndarray, base: np.ndarray | None = None):
+        """(U, dU/dqe, mixed tangent) at qe after the Newton increment dqe: the mixed-integration-point tangent
+        (Magisano, Leonetti & Garcea 2017, CMAME 313:986, sections 3-4), derived exactly for this energy.
+
+        With the stress resultants σ_k at the strain points as independent unknowns, Π(q, σ) = Σ_k [σ_k δε_k(q)
+        - σ_k² / (2 ω_k)] - W_ext. Newton on (q, σ) with σ condensed point by point has the displacement method's
+        right-hand side and the iteration matrix Σ ω ∇ε ∇εᵀ + Σ σ_k ∇²ε_k, where σ is the stress of the last mixed
+        iterate: the stress of the *linearized* strain at the previous iterate q_p = qe - dqe,
+        σ_k = ω_k (δε_k(q_p) + ∇ε_k(q_p)·dqe), not ω_k δε_k(qe). A rotation increment, whose linearized axial and
+        shear strain is zero while its exact strain is the spurious stretch of a straight chord, then carries no
+        axial force into the next tangent: the zig-zag of the displacement iterations through axial residuals
+        goes. ``base``: the state q_p whose linearized strain the stresses extrapolate by dqe (default qe - dqe; a
+        predictor's start differs). One first-order strain evaluation at q_p more than ``__call__``."""
+        qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
+        P = self._strains(qe - dqe if base is None else np.asarray(base, dtype=float), 1)
+        sig_lin = self.omega * (P["eps"] - self.eps0 + np.einsum("ekd,ed->ek", P["V"], dqe))
+        S = self._strains(qe, 2)
+        delta = S["eps"] - self.eps0
+        sig = self.omega * delta
+        V = S["V"]
+        U = 0.5 * np.einsum("ek,ek->e", sig, delta)
+        R = np.einsum("ek,ekd->ed", sig, V)
+        K = np.matmul(V.transpose(0, 2, 1) * self.omega[:, None, :], V) + self._curvature(S, sig_lin)
+        return U, R, 0.5 * (K + K.transpose(0, 2, 1))
+
     def section_forces(self, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
         """Section forces F (nel, m, 6) = (N, Q2, Q3, T, M2, M3) at local points xi (m,) in [0, 1], in the
         polar section frame, and that frame A (nel, m, 3, 3) with columns (e_x, e_y, e_z) in global axes.

@@ -34,9 +34,9 @@ class NewtonSettings:
 
     ``reuse`` (modified Newton): keep the last factorization while the residual contracts by at least
     ``contraction`` per iteration; when it does not, refresh (a new tangent at the current iterate). ``mixed``:
-    the mixed-integration-point tangent where the problem offers it exactly (``Model.mixed_correction``: the
-    continuum energy); ``mixed_approximate`` also where only its second-order form exists (structural, cable: fewer
-    iterations, but dearer ones, see benchmarks/newton_loop.py). ``probe``: once
+    the mixed-integration-point tangent where the problem offers it (``Model.mixed_data``: exact for the continuum,
+    structural and cable energies); ``mixed_approximate`` also for an evaluator that has only an initial-stress
+    matrix (its second-order form, two ``stress_matrix`` calls per iteration). ``probe``: once
     the increment test holds, evaluate the residual alone first (the tangent only if that is not yet converged)."""
 
     tol: float = 1e-8
@@ -122,10 +122,11 @@ class Problem:
 
 
 def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: float,
-           factorization: Factorization | None = None) -> NewtonResult:
+           factorization: Factorization | None = None, increment=None) -> NewtonResult:
     """Newton's method on problem from x0 (see NewtonSettings for the tests). ``factorization``: a factorization to
     start from when ``settings.reuse`` (modified Newton across calls, e.g. time steps); the result hands back the
-    one in use, for the next call."""
+    one in use, for the next call. ``increment``: what led to x0 (a predictor's step, or any object the problem's
+    ``evaluate`` understands), handed to the first evaluation in place of the last correction (for mixed tangents)."""
     x = np.array(x0, dtype=float, copy=True)
     out = NewtonResult(x, False)
     norms = out.residuals
@@ -134,7 +135,7 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
     step = math.inf
     e0 = None
     energy = math.inf
-    dx_last = None
+    dx_last = increment
     pending = None                      # the line search's accepted trial: this iteration's evaluation
     for it in range(settings.max_iter + 1):
         # a residual-only evaluation first when the last correction was already small (the final test) or when a

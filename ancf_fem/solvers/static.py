@@ -12,6 +12,7 @@ import numpy as np
 from ..fe.assembly import Factorization, SingularMatrix
 from ..errors import SolverError  # noqa: F401  (re-exported: ancf_fem.solvers.static.SolverError)
 from .newton import Evaluation, NewtonSettings, Problem, newton
+from .predictor import PathPredictor, Prediction
 from ..io.progress import Bar
 from ..validate import finite_positive, integer_at_least
 
@@ -78,7 +79,13 @@ class LoadStepping:
     state's is refused and cut like a failed one. Under load control the path cannot pass a critical point (the
     tangent would be singular there), so a sign change means Newton jumped to another, unstable branch (e.g. the
     near-straight equilibrium of an imperfect column above its buckling load) rather than following the path. Only
-    for models under dead loads (a symmetric tangent); moments carry a non-symmetric load stiffness."""
+    for models under dead loads (a symmetric tangent); moments carry a non-symmetric load stiffness.
+
+    ``predictor``: start each step after the first at the path extrapolated from the converged states
+    (``ancf_fem.solvers.predictor``: the tangent from the factorization the last step ended with, a
+    back-substitution instead of Newton's first tangent and factorization, and the curvature from the state before);
+    a step that fails, jumps branch or ends farther from the predicted start than from the converged state is
+    solved again from the converged state before it is cut. False: every step starts at the converged state."""
 
     cut: float = 0.5
     growth: float = 2.0
@@ -86,6 +93,7 @@ class LoadStepping:
     min_step: float = 1e-5
     max_step: float | None = None
     stay_on_branch: bool = True
+    predictor: bool = True
 
 
 class Equilibrium:
@@ -117,7 +125,14 @@ class Equilibrium:
         """(q, reduced residual r, reduced load T^T Q_ext, reduced tangent data or None)."""
         m, cond, red = self.model, self.cond, self.red
         q = cond.expand(z, lam)
-        _, dU, data = self.internal_data(q, 2 if tangent else 1)
+        mixed = None
+        if tangent and self.settings.mixed and step is not None:
+            if isinstance(step, Prediction):        # a predicted start: the stresses of its tangent part
+                mixed = m.mixed_data(q, cond.T @ step.stress_increment, self.settings.mixed_approximate,
+                                     base=cond.expand(step.base, lam))
+            else:
+                mixed = m.mixed_data(q, cond.T @ step, self.settings.mixed_approximate)
+        _, dU, data = mixed if mixed is not None else self.internal_data(q, 2 if tangent else 1)
         J = None
         if tangent and m.has_moments:
             f, J = m.external_force(q, jacobian=True)
@@ -126,10 +141,6 @@ class Equilibrium:
         r, fr = red.vector(dU - lam * f), red.vector(f)
         if not tangent:
             return q, r, fr, None
-        if self.settings.mixed and step is not None:
-            c = m.mixed_correction(cond.T @ step, q, self.settings.mixed_approximate)
-            if c is not None:
-                data = data + c
         rd = red.data_with(data, None if J is None else -lam * J)
         return q, r, fr, rd
 
@@ -155,9 +166,9 @@ class _Singular:
 class LoadStep(Problem):
     """Newton at a fixed load factor: x = z."""
 
-    def __init__(self, eq: Equilibrium, lam: float) -> None:
+    def __init__(self, eq: Equilibrium, lam: float, first: float | None = None) -> None:
         self.eq, self.lam = eq, lam
-        self.first = None
+        self.first = first              # the residual norm the step starts from (its force scale)
 
     def evaluate(self, z, tangent, step):
         q, r, fr, data = self.eq.residual(z, self.lam, tangent, step)
@@ -178,8 +189,11 @@ def _newton(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings
     return res.x, res.converged, res.residuals
 
 
-def _solve_step(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
-    return newton(LoadStep(eq, lam), z, settings, qscale)
+def _solve_step(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float,
+                prediction: Prediction | None = None):
+    if prediction is None:
+        return newton(LoadStep(eq, lam), z, settings, qscale)
+    return newton(LoadStep(eq, lam, prediction.start_norm), prediction.z, settings, qscale, increment=prediction)
 
 
 def _det_sign(F) -> int:
@@ -197,8 +211,9 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     the first residual of the step) together with a small increment (max |dz| <= xtol, or the energy test of
     ``NewtonSettings``). ``settings`` (NewtonSettings) and ``stepping`` (LoadStepping) replace the policy
     wholesale; the keywords above are shortcuts for their common fields. Each load step starts from the last
-    converged state (the tangent predictor: the first correction solves K dz = dlam Q_ext) and iterates with the
-    mixed-integration-point tangent where the elastic model has it (``Model.mixed_correction``). ``verbose``: a
+    converged state moved along the extrapolated path (``ancf_fem.solvers.predictor``, ``LoadStepping.predictor``:
+    the tangent K^-1 Q_ext from the factorization the last step ended with, and the curvature from the state before)
+    and iterates with the mixed-integration-point tangent (``Model.mixed_data``). ``verbose``: a
     line per step to ``stream`` (stdout); ``progress``: a bar over the load factor (``progress.Bar``: True, or a
     stream).
 
@@ -238,22 +253,37 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if check else 0
     monitor = _monitor(model, cond, critical, branch_switch, z, eq=eq)
     bar = Bar(progress, 1.0, "static", "load")
+    predictor = PathPredictor(stepping.predictor)
+    predictor.record(z, lam, None)
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
-        step = _solve_step(eq, z.copy(), target, settings, qscale)
-        zt, ok, norms = step.x, step.converged, step.residuals
-        it = len(norms) - 1
-        entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok}
-        jumped = False
-        if ok and sign:
-            s_new = _det_sign(step.factorization)
-            jumped = s_new != 0 and s_new != sign
-            if jumped and monitor is not None and monitor.crossed_on_path(zt, target):
-                jumped, sign = False, s_new          # a bifurcation of the path lies inside the step
-            if jumped:
+        pred = predictor.predict(eq, z, lam, target)
+        for start in ((pred, None) if pred is not None else (None,)):
+            # a step that fails from the predicted start is solved again from the converged state before it is cut
+            step = _solve_step(eq, z.copy(), target, settings, qscale, start)
+            zt, ok, norms = step.x, step.converged, step.residuals
+            it = len(norms) - 1
+            entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok,
+                     "factorizations": step.factorizations, "predictor": start is not None}
+            jumped = False
+            if not ok and start is not None:
+                entry["note"] = "not converged from the predicted start: again from the converged state"
+            elif ok and start is not None and start.missed(zt, z):
                 ok = entry["converged"] = False
-                entry["note"] = "converged on another branch (the tangent's determinant changed sign): step cut"
-        res.history.append(entry)
+                entry["note"] = ("converged farther from the predicted start than from the converged state: again "
+                                 "from the converged state")
+            if ok and sign:
+                s_new = _det_sign(step.factorization)
+                jumped = s_new != 0 and s_new != sign
+                if jumped and monitor is not None and monitor.crossed_on_path(zt, target):
+                    jumped, sign = False, s_new          # a bifurcation of the path lies inside the step
+                if jumped:
+                    ok = entry["converged"] = False
+                    entry["note"] = "converged on another branch (the tangent's determinant changed sign)" + \
+                        (": again from the converged state" if start is not None else ": step cut")
+            res.history.append(entry)
+            if ok:
+                break
         if verbose:
             bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
                       f"{'' if ok else ('  (jumped to another branch, cutting step)' if jumped else '  (not converged, cutting step)')}",
@@ -264,6 +294,8 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                 z = monitor.after_step(z, lam)
                 if check and monitor.switched_at(lam):
                     sign = _det_sign(eq.factor(cond.expand(z, lam), eq.residual(z, lam, True)[3])[0])
+            # a switched branch has no factorization of its own yet: the next step starts at its state
+            predictor.record(z, lam, step.factorization if z is zt else None)
             bar.update_to(lam, f"{entry['iterations']} iterations")
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
