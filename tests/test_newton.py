@@ -93,7 +93,7 @@ def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up
     res = af.solve_static(model, load_steps=10)
     # every step converged from its predicted start (no retry, no cut) in at most 5 iterations on average
     assert len(res.history) == 10 and all(h["converged"] and h["predictor"] for h in res.history[1:])
-    assert res.mean_iterations <= 4.5
+    assert res.mean_iterations <= 5
     tip = res.position(beam, "end")
     if load == "elastica":       # REFERENCE.md section 2 (16 continuum elements are 5e-3 L off: RESULTS.md)
         assert tip[0] == pytest.approx(1 - ELASTICA_3[0], abs=1e-2) and -tip[2] == pytest.approx(ELASTICA_3[1], abs=1e-2)
