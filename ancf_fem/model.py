@@ -250,10 +250,11 @@ class Model:
                 return f"beam {d.beam.name!r} node {node} {d.beam.family.nodal_vectors[k // 3]}[{k % 3}]"
         return f"coordinate {i}"
 
-    def rigid_modes(self) -> tuple[np.ndarray, list[str]]:
-        """The 6 infinitesimal rigid-body modes of every beam about the reference, (n, 6 * beams), and
-        their names: translations along x, y, z and rotations about the axes through the origin."""
-        q0 = self.reference_state()
+    def rigid_modes(self, q=None) -> tuple[np.ndarray, list[str]]:
+        """The 6 infinitesimal rigid-body modes of every beam about the reference (or about the state ``q``),
+        (n, 6 * beams), and their names: translations along x, y, z and rotations about the axes through the
+        origin."""
+        q0 = self.reference_state() if q is None else self._check_state(q)
         modes, names = [], []
         for d in self._disc.values():
             sl = slice(d.offset, d.offset + d.beam.ndofs)
@@ -272,6 +273,36 @@ class Model:
                 names.append(f"rotation about {axis} of beam {d.beam.name!r}")
         return np.array(modes).T, names
 
+    def _constraint_rows(self, R: np.ndarray) -> np.ndarray:
+        """The supports and linear constraints applied to the columns of R (motions (n, k)): (rows, k)."""
+        rows = [R[sorted(self._fixed)]] if self._fixed else []
+        for idx, coef, _ in self._linear:
+            rows.append((coef @ R[idx])[None, :])
+        return np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+
+    def spin_modes(self, q) -> np.ndarray:
+        """The infinitesimal rigid motions about the state q that the supports and constraints leave free,
+        (n, k) with orthonormal columns (k = 0 for a supported model whose beams all have a section). On a
+        supported model these are the spins of cables: a clamp holds a cable's r and the direction of r_x, so
+        the turn of the whole cable about the clamped tangent is free; on the straight reference it moves no
+        coordinate (``free_rigid_modes`` leaves it out), but on a cable curved off that axis it moves every
+        node out of the plane of bending, and no energy of the cable resists it (no torsion). It is the
+        torsion the cable leaves out, not a deformation of the rod (``critical.PathMonitor`` excludes it)."""
+        if all(b.family.has_section for b in self.beams):
+            return np.zeros((self.n, 0))
+        R, _ = self.rigid_modes(q)
+        scale = float(np.max(np.linalg.norm(R, axis=0)))          # a unit translation of every node
+        A = self._constraint_rows(R)
+        if A.shape[0]:
+            _, sv, Vt = np.linalg.svd(A)
+            rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
+            R = R @ Vt[rank:].T
+        if R.shape[1] == 0:
+            return R
+        U, s, _ = np.linalg.svd(R, full_matrices=False)
+        # on the straight reference the spin is the zero vector (to round-off): no motion
+        return U[:, s > 1e-9 * scale]
+
     def free_rigid_modes(self) -> list[str]:
         """Rigid-body motions that the supports and constraints leave free (an unsupported static model
         is singular): empty for a supported model, else one description per free mode."""
@@ -279,10 +310,7 @@ class Model:
         # a straight cable's spin about its own axis moves no coordinate: not a motion to support
         moves = np.linalg.norm(R, axis=0) > 1e-12 * max(float(np.abs(R).max()), 1e-300)
         R, names = R[:, moves], [nm for nm, k in zip(names, moves) if k]
-        rows = [R[sorted(self._fixed)]] if self._fixed else []
-        for idx, coef, _ in self._linear:
-            rows.append((coef @ R[idx])[None, :])
-        A = np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+        A = self._constraint_rows(R)
         scale = np.linalg.norm(R, axis=0)
         A = A / scale
         _, sv, Vt = np.linalg.svd(A) if A.shape[0] else (None, np.zeros(0), np.eye(R.shape[1]))

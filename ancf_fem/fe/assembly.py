@@ -239,12 +239,35 @@ class LinearSolver:
         if self.kind == "banded":
             self._ab_shape = (2 * self.kl + self.ku + 1, self.n)
             self._ab_index = (self.kl + self.ku + rows - cols) * self.n + cols
+            upper = cols >= rows                       # the upper band, LAPACK's symmetric band storage
+            self._upper = np.flatnonzero(upper)
+            self._sb_index = (self.ku + rows[upper] - cols[upper]) * self.n + cols[upper]
 
     def diagonal(self, data: np.ndarray) -> np.ndarray:
         d = np.zeros(self.n)
         has = self._diag >= 0
         d[has] = data[self._diag[has]]
         return d
+
+    def positive_definite(self, data: np.ndarray) -> bool | None:
+        """Whether the symmetric matrix with this pattern and ``data`` (its upper band is read) is positive definite:
+        LAPACK's banded Cholesky dpbtrf of the Jacobi-scaled matrix succeeds exactly then (a non-positive pivot
+        stops it). None where the solver is not banded (no test as cheap as that). A positive definite tangent has
+        no negative eigenvalue: the inertia count of a stable state at the cost of one banded Cholesky, about a
+        third of the banded LU's work (Golub & Van Loan, 4.3.5)."""
+        if self.kind != "banded" or self.kl != self.ku:
+            return None
+        d = self.diagonal(data)
+        if self.n == 0:
+            return True
+        if not np.all(d > 0.0):
+            return False
+        scale = 1.0 / np.sqrt(d)
+        up = self._upper
+        ab = np.zeros((self.ku + 1, self.n))
+        ab.ravel()[self._sb_index] = data[up] * (scale[self.rows[up]] * scale[self.cols[up]])
+        _, info = lapack.dpbtrf(ab, lower=0, overwrite_ab=1)
+        return info == 0
 
     def factor(self, data: np.ndarray, jacobi: bool | None = None) -> Factorization:
         """Factorize the matrix with this pattern and ``data``; raises SingularMatrix on a zero pivot."""

@@ -285,7 +285,11 @@ class PathMonitor:
         symmetric), or None (with a warning) where it cannot be had: monitoring never fails a solve."""
         try:
             if self.symmetric:
-                return negative_count(_scaled(self._tangent(z, lam))[0])
+                if self._stable(z, lam):
+                    return 0
+                K = self._tangent(z, lam)
+                count = negative_count(_scaled(K)[0])
+                return count - self._spin_negatives(z, lam, K) if count else 0
             self.sign_checks += 1
             s = self._solver_sign(z, lam)
             if s != 0:
@@ -304,7 +308,47 @@ class PathMonitor:
             return 0
         q, _, _, data = eq.residual(z, lam, True)
         F = eq.factor(q, data)[0]
-        return int(F.det_sign()) if hasattr(F, "det_sign") else 0
+        if not hasattr(F, "det_sign"):
+            return 0
+        sign = int(F.det_sign())
+        S = self._spins(z, lam)
+        if sign and S.shape[1]:
+            # the tangent with the spins held: det [[K, S], [S^T, 0]] = det K det(-S^T K^-1 S)
+            X = np.column_stack([F.solve(S[:, j]) for j in range(S.shape[1])])
+            sign *= 1 if np.linalg.det(S.T @ X) >= 0.0 else -1
+        return sign
+
+    def _stable(self, z: np.ndarray, lam: float) -> bool:
+        """Whether the (symmetric) tangent at (z, lam) is positive definite by the solver's banded Cholesky
+        (``LinearSolver.positive_definite``): then no eigenvalue is negative and the count is 0 without a sparse
+        L D L^T. False where it is not, or where there is no such test (then the count decides)."""
+        eq = self.equilibrium
+        if eq is None:
+            return False
+        data = eq.residual(z, lam, True)[3]
+        return bool(eq.solver.positive_definite(data))
+
+    def _spins(self, z: np.ndarray, lam: float) -> np.ndarray:
+        """The cables' free spins at (z, lam) in reduced coordinates, (nz, k) (``Model.spin_modes``; k = 0 for
+        beams with a section). A cable has no torsion: turning it about a clamped tangent costs no energy, and a
+        moment about a fixed axis (or a dead load) gives that turn a stiffness of either sign (under the roll-up's
+        end moment M: -M sin(2 theta) / 2 at tip rotation theta, zero at theta = pi/2, pi, 3 pi/2). The rod the
+        cable stands for holds the turn by its torsional stiffness, so the monitor watches the tangent with the
+        spins held (the bordered tangent [[K, S], [S^T, 0]]): their crossings are not critical points of the
+        rod."""
+        return self.cond.reduce(self.model.spin_modes(self.cond.expand(z, lam)))
+
+    def _spin_negatives(self, z: np.ndarray, lam: float, K) -> int:
+        """Negative eigenvalues of the symmetric tangent K that the cables' spins carry: the inertia of K on the
+        subspace S^T dz = 0 is In(K) - In(S^T K^-1 S) (Haynsworth; the bordered matrix has the inertia of both
+        K with -S^T K^-1 S, and of that subspace with k positive and k negative), so the count drops by the
+        negative eigenvalues of S^T K^-1 S."""
+        S = self._spins(z, lam)
+        if not S.shape[1]:
+            return 0
+        lu = spla.splu(sp.csc_matrix(K))
+        G = S.T @ lu.solve(S)
+        return int(np.sum(np.linalg.eigvalsh(0.5 * (G + G.T)) < 0.0))
 
     def _real_pairs(self, z: np.ndarray, lam: float, k: int) -> tuple[np.ndarray, np.ndarray]:
         """_real_eigenpairs of the tangent at (z, lam), each state's once within a step (the dense route returns
