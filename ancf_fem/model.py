@@ -11,8 +11,6 @@ from skfem import asm
 
 from forms import cable as cable_forms
 from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
-from forms.loads import (gravity as gravity_form, line_load, point_force_weights, section_moment,
-                         tangent_moment)
 from forms.mass import mass as mass_form, section_inertia
 
 from .energy import kernel
@@ -22,14 +20,16 @@ from .fe.constraints import Condensation, condense
 from .energy.continuum_evaluator import ContinuumEvaluator
 from .fe.element import NODAL_VECTORS, element_for
 from .fe.geometry import Beam
+from .fe.loads import Gravity, LineLoad, Load, MOMENT_LOADS, PointForce, PointMoment
 from .fe.quadrature import gauss_line
 from .validate import finite_vector, integer_in
 
 ELASTIC_MODELS = ("continuum", "structural")
 #: the rotation a point moment works on, per elastic model (docs/elastic_models.md, "Point moments"): "section"
-#: (the polar frame of r_y, r_z, ``forms.loads.section_moment``), "tangent" (bending on the tangent, torque on
-#: the section: ``forms.loads.tangent_moment``); ``forms.loads.point_moment`` (the spin of [r_x r_y r_z], Chrono's
-#: load) stays as the test oracle of the former load
+#: (the polar frame of r_y, r_z, ``fe.loads.SectionMoment``), "tangent" (bending on the tangent, torque on
+#: the section: ``fe.loads.TangentMoment``; the cable's moments always work on its tangent);
+#: ``forms.loads.point_moment`` (the spin of [r_x r_y r_z], Chrono's load) stays as the test oracle of the
+#: former load
 MOMENT_WORK = {"continuum": "section", "structural": "section", "structural-euler-bernoulli": "tangent"}
 
 
@@ -44,18 +44,6 @@ class Discretization:
     element_dofs: np.ndarray            # (nel, 24) global indices ((nel, 42) for the quintic element)
     energy: object = None               # element energy evaluator (built on first use)
     reference: object = None            # continuum reference tensors (kernel.ReferenceTensors)
-
-
-@dataclass
-class PointLoad:
-    """A point force (``moment`` False) or moment of ``vector`` at reference arc length s of a beam; a force acts at
-    the section point (y, z)."""
-    beam: Beam
-    s: float
-    vector: np.ndarray
-    y: float = 0.0
-    z: float = 0.0
-    moment: bool = False
 
 
 def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp.csr_matrix:
@@ -145,9 +133,7 @@ class Model:
         self.n = offset
         self._fixed: dict[int, tuple[float, float]] = {}
         self._linear: list[tuple[np.ndarray, np.ndarray, float]] = []
-        self._point_loads: list[PointLoad] = []
-        self._gravity: np.ndarray | None = None
-        self._line_loads: list[tuple[Beam, np.ndarray]] = []
+        self._loads: list[Load] = []       # the load items (fe.loads), in the order they were added
         self._masses: dict = {}            # mass matrices assembled so far, per (rotary, translational)
         self._f_dead = None
         self._pattern = None
@@ -185,19 +171,26 @@ class Model:
         return self._energy(self.discretization(beam))
 
     @property
+    def loads(self) -> tuple[Load, ...]:
+        """The load items (``ancf_fem.fe.loads``: PointForce, SectionMoment/TangentMoment, LineLoad, Gravity per
+        beam), in the order they were added."""
+        return tuple(self._loads)
+
+    @property
     def gravity_acceleration(self) -> np.ndarray | None:
         """The acceleration of gravity set by ``gravity`` (3,), or None."""
-        return self._gravity
+        return next((ld.acceleration for ld in self._loads if isinstance(ld, Gravity)), None)
 
     @property
     def line_loads(self) -> tuple[tuple[Beam, np.ndarray], ...]:
         """(beam, load per unit reference length (3,)) of every ``line_load`` call."""
-        return tuple(self._line_loads)
+        return tuple((ld.beam, ld.vector) for ld in self._loads if isinstance(ld, LineLoad))
 
     @property
-    def point_loads(self) -> tuple[PointLoad, ...]:
-        """The point forces and moments (``force``, ``moment``), in the order they were added."""
-        return tuple(self._point_loads)
+    def point_loads(self) -> tuple[PointForce | PointMoment, ...]:
+        """The point forces and moments (``force``, ``moment``: items with ``beam``, ``s``, ``vector``, ``y``, ``z``,
+        ``moment``), in the order they were added."""
+        return tuple(ld for ld in self._loads if isinstance(ld, (PointForce, PointMoment)))
 
     def beam_state(self, q: np.ndarray, beam) -> np.ndarray:
         """The coordinates (12 * nodes,) of one beam in a model state (21 per node for the quintic element)."""
@@ -575,6 +568,11 @@ class Model:
         return self._condensation
 
     # ---- loads ------------------------------------------------------------------------------
+    def _add_load(self, load: Load) -> None:
+        self._loads.append(load)
+        if not load.depends_on_state:
+            self._f_dead = None
+
     def force(self, beam, where, F, y: float = 0.0, z: float = 0.0) -> None:
         """Dead force F (global axes) at the material point (s, y, z) of a beam (s: 'start', 'end', number)."""
         b = self.beam(beam)
@@ -585,82 +583,73 @@ class Model:
         if (y or z) and not b.family.has_section:
             raise ValueError(f"beam {b.name!r} is a cable (no section): a force acts on its centre line only, "
                              f"got y={y!r}, z={z!r}")
-        self._point_loads.append(PointLoad(b, s, finite_vector("F", F), y, z))
-        self._f_dead = None
+        self._add_load(PointForce(self._disc[b.name], s, finite_vector("F", F), y, z))
 
     def moment(self, beam, where, M) -> None:
         """Dead moment M in global axes at a centre-line point; its generalized force acts through the
-        current section gradients and carries a load stiffness."""
+        current section gradients and carries a load stiffness. Which rotation it works on (``MOMENT_WORK``,
+        docs/elastic_models.md): the polar section frame of (r_y, r_z) in the continuum and the Timoshenko
+        structural model, the tangent (bending) and the section (torque) in the Euler-Bernoulli variant, the
+        tangent on the cable."""
         b = self.beam(beam)
-        self._point_loads.append(PointLoad(b, b.arc_length(where, "where"), finite_vector("M", M), moment=True))
+        s = b.arc_length(where, "where")
+        key = "structural-euler-bernoulli" if self.euler_bernoulli else self.elastic
+        work = MOMENT_WORK[key] if b.family.has_section else "tangent"
+        self._add_load(MOMENT_LOADS[work](self._disc[b.name], s, finite_vector("M", M)))
 
     def gravity(self, g) -> None:
-        """Gravity acceleration g (global axes) acting on all beams as a body force."""
-        self._gravity = finite_vector("g", g)
+        """Gravity acceleration g (global axes) acting on all beams as a body force (a second call replaces it)."""
+        g = finite_vector("g", g)
+        self._loads = [ld for ld in self._loads if not isinstance(ld, Gravity)]
+        for d in self._disc.values():
+            self._add_load(Gravity(d, g))
         self._f_dead = None
 
     def line_load(self, beam, q) -> None:
         """Distributed dead load q (force per reference length) on the centre line of a beam."""
-        self._line_loads.append((self.beam(beam), finite_vector("q", q)))
-        self._f_dead = None
+        b = self.beam(beam)
+        self._add_load(LineLoad(self._disc[b.name], finite_vector("q", q)))
 
     @property
     def has_moments(self) -> bool:
-        return any(p.moment for p in self._point_loads)
+        """Whether a load depends on the state (the point moments): then ``external_force`` has a Jacobian."""
+        return any(ld.depends_on_state for ld in self._loads)
 
     def dead_load(self) -> np.ndarray:
-        """The state-independent generalized external force (n,), assembled once."""
+        """The state-independent generalized external force (n,), summed once over the dead load items."""
         if self._f_dead is None:
             f = np.zeros(self.n)
-            for p in self._point_loads:
-                if p.moment:
-                    continue
-                dofs, N = p.beam.shape_at(p.s)
-                w = point_force_weights(N, p.beam.family.scalar_columns(), p.y, p.z)[0]
-                np.add.at(f, self.offset(p.beam) + dofs[0], np.outer(w, p.vector).ravel())
-            f += self.gravity_force()
-            for d in self._disc.values():
-                for lb, qv in self._line_loads:
-                    if lb is d.beam:
-                        form = line_load(qv) if d.beam.family.has_section else cable_forms.body_load(qv)
-                        f[d.offset:d.offset + d.beam.ndofs] += asm(form, d.basis)
+            for ld in self._loads:
+                if not ld.depends_on_state:
+                    ld.add_force(f)
             self._f_dead = f
         return self._f_dead
 
     def gravity_force(self) -> np.ndarray:
         """The gravity part of the dead load (n,): int rho S^T g dV (zero without gravity)."""
         f = np.zeros(self.n)
-        if self._gravity is not None:
-            for d in self._disc.values():
-                b = d.beam
-                if not b.family.has_section:
-                    f[d.offset:d.offset + b.ndofs] = asm(cable_forms.body_load(b.material.rho * b.section.area
-                                                                               * self._gravity), d.basis)
-                    continue
-                f[d.offset:d.offset + b.ndofs] = asm(gravity_form(b.section, b.material.rho, self._gravity), d.basis,
-                                                     q0=d.basis.interpolate(b.reference_state()))
+        for ld in self._loads:
+            if isinstance(ld, Gravity):
+                ld.add_force(f)
         return f
 
     def external_force(self, q, jacobian: bool = False):
-        """Generalized external force Q_ext(q) (n,) and, if asked, dQ_ext/dq (sparse; moments only)."""
+        """Generalized external force Q_ext(q) (n,): the dead loads' sum plus the state-dependent loads (point
+        moments) at q; and, if asked, dQ_ext/dq (sparse: the state-dependent loads' Jacobians, else empty)."""
         f = self.dead_load().copy()
-        rows, cols_, vals = [], [], []
-        for p in self._point_loads:
-            if not p.moment:
-                continue
-            dofs, N = p.beam.shape_at(p.s, 0)
-            _, dN = p.beam.shape_at(p.s, 1)
-            gd = self.offset(p.beam) + dofs[0]
-            qe = np.asarray(q)[gd].reshape(p.beam.family.ns, 3)
-            Qm, dQ = self.point_moment(p, N[0], dN[0], qe)
-            np.add.at(f, gd, Qm.ravel())
-            if jacobian:
-                rows.append(np.repeat(gd, gd.size))
-                cols_.append(np.tile(gd, gd.size))
-                vals.append(dQ.ravel())
+        live = [ld for ld in self._loads if ld.depends_on_state]
+        for ld in live:
+            ld.add_force(f, q)
         if not jacobian:
             return f
-        J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols_))), shape=(self.n, self.n))
+        rows, cols, vals = [], [], []
+        for ld in live:
+            e, J = ld.jacobian(q)
+            dofs = ld.disc.element_dofs[e]
+            rows.append(np.broadcast_to(dofs[:, :, None], J.shape).ravel())
+            cols.append(np.broadcast_to(dofs[:, None, :], J.shape).ravel())
+            vals.append(J.ravel())
+        J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(self.n, self.n))
              if vals else sp.csr_matrix((self.n, self.n)))
         return f, J
 
@@ -668,21 +657,6 @@ class Model:
     def euler_bernoulli(self) -> bool:
         """True for the structural model with shear switched off (its Euler-Bernoulli variant)."""
         return self.elastic == "structural" and self.structural_terms is not None and not self.structural_terms.shear
-
-    def point_moment(self, p: PointLoad, N: np.ndarray, dN: np.ndarray, qe: np.ndarray):
-        """Generalized force (ns, 3) and Jacobian (nd, nd) of the point moment p on element coordinates qe
-        (ns, 3), N, dN the shape values and x-derivatives at its point. Which rotation the moment works on
-        (``MOMENT_WORK``, docs/elastic_models.md): the polar section frame of (r_y, r_z) in the continuum and the
-        Timoshenko structural model, the tangent (bending) and the section (torque) in the Euler-Bernoulli variant,
-        the tangent on the cable (``forms.cable.point_moment``)."""
-        fam = p.beam.family
-        if not fam.has_section:
-            return cable_forms.point_moment(p.vector, dN, qe)
-        key = "structural-euler-bernoulli" if self.euler_bernoulli else self.elastic
-        work, cols = MOMENT_WORK[key], fam.scalar_columns()
-        if work == "section":
-            return section_moment(p.vector, N, cols, qe)
-        return tangent_moment(p.vector, N, dN, cols, qe)
 
     # ---- results ----------------------------------------------------------------------------
     def position(self, q, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:

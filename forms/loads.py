@@ -108,28 +108,26 @@ def section_spin(r_y: np.ndarray, r_z: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return A, G
 
 
-def section_moment(Mvec: np.ndarray, N: np.ndarray, columns: np.ndarray,
-                   qe: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Generalized force (ns, 3) and its exact Jacobian dQ/de (3 ns, 3 ns) of a dead moment M (global axes)
-    at a centre-line point that works on the rotation of the polar section frame of (r_y, r_z) there:
-    δW = M·δθ with δθ = G [δr_y; δr_z] (``section_spin``), so Q_(r_y, r_z) = Gᵀ M, spread on the shape
-    functions of r_y and r_z at the point (N: (ns,) values there; columns: scalar_columns of the family).
-
-    Jacobian. With ∂e_i/∂X_a = G_a × e_i (X = (r_y, r_z), G_a the columns of G), Q_a = M·G_a =
-    ½ Σ_i (M × e_i)·∂e_i/∂X_a = ∂φ/∂X_a at c_i = ½ M × e_i held fixed, φ = Σ_i c_i·e_i(X); so
-    ∂Q_a/∂X_b = ∂²φ/∂X_a∂X_b + ½ Σ_i (M × ∂e_i/∂X_b)·∂e_i/∂X_a = ∂²φ/∂X_a∂X_b + ½ M·(G_b × G_a). The Hessian of φ
-    is exact (forms.jet on the frame's rotation invariants); the Jacobian is not symmetric (a dead moment is
-    not conservative in 3-D)."""
-    from .structural import pack_measures
-    ns = N.shape[0]
-    B = np.zeros((2, ns))
+def section_rows(N: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """B (2, ns): the rows that give (r_y, r_z) = B qe at a centre-line point from the shape values N (ns,) there
+    (columns: ``scalar_columns`` of the family; the functions of column 1 interpolate r_y, of column 2 r_z)."""
+    B = np.zeros((2, N.shape[0]))
     B[0, columns == 1] = N[columns == 1]
     B[1, columns == 2] = N[columns == 2]
+    return B
+
+
+def _section_moment(Mvec: np.ndarray, B: np.ndarray, qe: np.ndarray, jacobian: bool):
+    """(Q (ns, 3), J (3 ns, 3 ns) or None, G (3, 6)) of ``section_moment`` on the rows B (``section_rows``), with
+    the spin matrix G of the point (``tangent_moment`` adds the turn of its moment through G)."""
+    ns = B.shape[1]
     r_y, r_z = B @ qe
     A, G = section_spin(r_y, r_z)
-    Mvec = np.asarray(Mvec, dtype=float)
     F = (G.T @ Mvec).reshape(2, 3)                        # forces on r_y and r_z
     Q = B.T @ F
+    if not jacobian:
+        return Q, None, G
+    from .structural import pack_measures
     cvec = 0.5 * np.cross(Mvec[None, :], A.T)             # c_i = ½ M × e_i (rows x, y, z)
     X = np.concatenate([[r_y, r_z], cvec])[None]          # (1, 5, 3): r_y, r_z, c_x, c_y, c_z
     P = pack_measures(X, _POTENTIAL, _moment_potential, 2)
@@ -138,14 +136,30 @@ def section_moment(Mvec: np.ndarray, N: np.ndarray, columns: np.ndarray,
     H = H + 0.5 * np.einsum("k,abk->ab", Mvec, np.cross(Ga[None, :, :], Ga[:, None, :]))
     # (G_b × G_a) at [a, b]: np.cross(Ga[None, :], Ga[:, None]) [a, b] = G_b × G_a
     J = np.einsum("is,icjd,jt->sctd", B, H.reshape(2, 3, 2, 3), B).reshape(3 * ns, 3 * ns)
+    return Q, J, G
+
+
+def section_moment(Mvec: np.ndarray, N: np.ndarray, columns: np.ndarray,
+                   qe: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Generalized force (ns, 3) and its exact Jacobian dQ/de (3 ns, 3 ns) (None for ``jacobian=False``) of a dead
+    moment M (global axes) at a centre-line point that works on the rotation of the polar section frame of
+    (r_y, r_z) there: δW = M·δθ with δθ = G [δr_y; δr_z] (``section_spin``), so Q_(r_y, r_z) = Gᵀ M, spread on the
+    shape functions of r_y and r_z at the point (N: (ns,) values there; columns: scalar_columns of the family).
+
+    Jacobian. With ∂e_i/∂X_a = G_a × e_i (X = (r_y, r_z), G_a the columns of G), Q_a = M·G_a =
+    ½ Σ_i (M × e_i)·∂e_i/∂X_a = ∂φ/∂X_a at c_i = ½ M × e_i held fixed, φ = Σ_i c_i·e_i(X); so
+    ∂Q_a/∂X_b = ∂²φ/∂X_a∂X_b + ½ Σ_i (M × ∂e_i/∂X_b)·∂e_i/∂X_a = ∂²φ/∂X_a∂X_b + ½ M·(G_b × G_a). The Hessian of φ
+    is exact (forms.jet on the frame's rotation invariants); the Jacobian is not symmetric (a dead moment is
+    not conservative in 3-D)."""
+    Q, J, _ = _section_moment(np.asarray(Mvec, dtype=float), section_rows(N, columns), qe, jacobian)
     return Q, J
 
 
 def tangent_moment(Mvec: np.ndarray, N: np.ndarray, dN: np.ndarray, columns: np.ndarray,
-                   qe: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Generalized force (ns, 3) and exact Jacobian (3 ns, 3 ns) of a dead moment M at a centre-line point of
-    a beam whose section is tied to the tangent t = r_x / |r_x| (the Euler-Bernoulli variant): bending works on
-    the turn of the tangent, the torque on the section's spin about t,
+                   qe: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Generalized force (ns, 3) and exact Jacobian (3 ns, 3 ns) (None for ``jacobian=False``) of a dead moment M
+    at a centre-line point of a beam whose section is tied to the tangent t = r_x / |r_x| (the Euler-Bernoulli
+    variant): bending works on the turn of the tangent, the torque on the section's spin about t,
 
         δW = M·(t × δt) + (M·t) t·δθ_s,      δθ_s = G [δr_y; δr_z] (``section_spin``).
 
@@ -154,18 +168,18 @@ def tangent_moment(Mvec: np.ndarray, N: np.ndarray, dN: np.ndarray, columns: np.
     ``section_moment`` with the moment m = (M·t) t, plus its dependence on r_x through t:
     ∂m/∂r_x = (t Mᵀ + (M·t) I)(I - t tᵀ) / |r_x|."""
     from . import cable
+    Mvec = np.asarray(Mvec, dtype=float)
     dNc = np.where(columns == 0, dN, 0.0)                 # at y = z = 0 only r0' feeds r_x
-    Q1, J1 = cable.point_moment(np.asarray(Mvec, dtype=float), dNc, qe)
+    Q1, J1 = cable.point_moment(Mvec, dNc, qe)
     a = dNc @ qe
     la = np.linalg.norm(a)
     t = a / la
     mt = float(np.dot(Mvec, t))
-    Q2, J2 = section_moment(mt * t, N, columns, qe)
+    B = section_rows(N, columns)
+    Q2, J2, G = _section_moment(mt * t, B, qe, jacobian)
+    if not jacobian:
+        return Q1 + Q2, None
     ns = N.shape[0]
-    B = np.zeros((2, ns))
-    B[0, columns == 1] = N[columns == 1]
-    B[1, columns == 2] = N[columns == 2]
-    _, G = section_spin(*(B @ qe))
     GB = np.einsum("is,ick->sck", B, G.T.reshape(2, 3, 3))             # ∂Q2_(s,c) / ∂m_k
     Dm = (np.outer(t, Mvec) + mt * np.eye(3)) @ (np.eye(3) - np.outer(t, t)) / la
     J3 = np.einsum("sck,kd,t->sctd", GB, Dm, dNc).reshape(3 * ns, 3 * ns)

@@ -1,4 +1,4 @@
-"""The point moment's work (forms.loads.section_moment, tangent_moment; Model.point_moment): end moment on stocky
+"""The point moment's work (forms.loads.section_moment, tangent_moment; the items of ancf_fem.fe.loads): end moment on stocky
 (L/h = 5) and slender cantilevers in both planes, the roll-up into a circle, the exact load Jacobian and the work
 M·δθ in a rigid rotation. The exact answer under a pure end moment is the Euler-Bernoulli one for every model (no
 shear force): tip deflection M L²/2EI, section rotation and tip slope M L/EI."""

@@ -110,7 +110,7 @@ def supports(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
 def point_loads(model, q: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """The point loads as (kind, position in state q, vector): "force" or "moment"."""
     out = []
-    for p in getattr(model, "_point_loads", ()):
+    for p in model.point_loads:
         where = model.position(q, p.beam, float(p.s), p.y, p.z)
         out.append(("moment" if p.moment else "force", where, np.asarray(p.vector, dtype=float)))
     return out

@@ -138,47 +138,21 @@ def section_forces(model, q: np.ndarray, beam, s=None, method: str = "stress",
 
 
 def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The model's external generalized loads of each element of a beam, (nel, nd): distributed (gravity and
-    line loads, the consistent vectors of ``forms.loads``) plus the point forces and moments, each in the
-    element ``Beam.shape_at`` assigns it to; and, separately, the point loads sitting on the beam's end node
-    (their part of the first array), (nd,)."""
-    from forms import cable as cable_forms
-    from forms.loads import gravity as gravity_form, line_load, point_force_weights
-
+    """The model's external generalized loads of each element of a beam, (nel, nd): the element blocks of the
+    model's own load items (``Model.loads``, ``ancf_fem.fe.loads``: gravity and line loads on every element, the
+    point forces and moments on the element ``Beam.shape_at`` assigns them to) at state q; and, separately, the
+    point loads sitting on the beam's end node (their part of the first array), (nd,)."""
     b = model.beam(beam)
-    d = model.discretization(b)
-    fam = b.family
-    nel = b.elements
-    f = np.zeros((nel, fam.element_dofs))
-    g = model.gravity_acceleration
-    if g is not None:
-        if fam.has_section:
-            f += gravity_form(b.section, b.material.rho, g).elemental(
-                d.basis, q0=d.basis.interpolate(b.reference_state())).tolocal()
-        else:                                      # the cable: a centre-line body load rho A g
-            f += cable_forms.body_load(b.material.rho * b.section.area * g).elemental(d.basis).tolocal()
-    for lb, qv in model.line_loads:
-        if lb is b:
-            form = line_load(qv) if fam.has_section else cable_forms.body_load(qv)
-            f += form.elemental(d.basis).tolocal()
-    at_end = np.zeros(fam.element_dofs)
-    qb = model.beam_state(q, b)
-    for p in model.point_loads:
-        if p.beam is not b:
+    f = np.zeros((b.elements, b.family.element_dofs))
+    at_end = np.zeros(b.family.element_dofs)
+    q = np.asarray(q)
+    for load in model.loads:
+        if load.beam is not b:
             continue
-        dofs, N = b.shape_at(p.s, 0)
-        e = int(dofs[0, 0] // fam.per_node)
-        if p.moment:
-            _, dN = b.shape_at(p.s, 1)
-            qe = qb[dofs[0]].reshape(fam.ns, 3)
-            Qm, _ = model.point_moment(p, N[0], dN[0], qe)
-            fe = Qm.ravel()
-        else:
-            w = point_force_weights(N, fam.scalar_columns(), p.y, p.z)[0]
-            fe = np.outer(w, p.vector).ravel()
-        f[e] += fe
-        if abs(p.s - b.s_nodes[-1]) <= 1e-12 * b.length:
-            at_end += fe
+        e, F = load.force(q)
+        np.add.at(f, e, F)
+        if load.s is not None and abs(load.s - b.s_nodes[-1]) <= 1e-12 * b.length:
+            at_end += F.sum(axis=0)
     return f, at_end
 
 
