@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -337,13 +338,35 @@ def _is_line_mesh(mesh: meshio.Mesh) -> bool:
     return all(block.type in ("line", "line3") for block in mesh.cells)
 
 
+_WINDOW_VARIABLE = "VTK_DEFAULT_OPENGL_WINDOW"
+
+
+def _headless_window_hint() -> bool:
+    """On Linux without an X or Wayland display VTK's render-window factory tries X first, prints
+    "bad X server connection" and only then falls back to EGL; naming EGL up front (VTK's own
+    ``VTK_DEFAULT_OPENGL_WINDOW`` switch) skips the failed attempt and its warning. A value the user set
+    is kept. Returns whether the hint was set here."""
+    if (not sys.platform.startswith("linux") or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+            or _WINDOW_VARIABLE in os.environ):
+        return False
+    os.environ[_WINDOW_VARIABLE] = "vtkEGLRenderWindow"
+    return True
+
+
 @contextmanager
 def offscreen_plotter(pv, what: str, target, window_size, **kwargs) -> Iterator:
     """A white off-screen pyvista plotter (``kwargs``: shape, border), closed afterwards whatever happens; any
     failure while it renders becomes a RuntimeError naming ``what`` and ``target``."""
     plotter = None
     try:
-        plotter = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], **kwargs)
+        hinted = _headless_window_hint()
+        try:
+            plotter = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], **kwargs)
+        except Exception:
+            if not hinted:
+                raise
+            os.environ.pop(_WINDOW_VARIABLE, None)      # no EGL here: let VTK choose as it would have
+            plotter = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], **kwargs)
         plotter.set_background("white")
         yield plotter
     except Exception as exc:
