@@ -137,6 +137,7 @@ class Model:
         self._masses: dict = {}            # mass matrices assembled so far, per (rotary, translational)
         self._f_dead = None
         self._pattern = None
+        self._load_positions: dict = {}    # (load, elements) -> positions of its Jacobian blocks in pattern()
         self._condensation = None
         self._reduction = None
         self._solver = None
@@ -680,6 +681,29 @@ class Model:
         J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(self.n, self.n))
              if vals else sp.csr_matrix((self.n, self.n)))
         return f, J
+
+    def external_data(self, q) -> tuple[np.ndarray, np.ndarray | None]:
+        """Q_ext(q) (n,) and dQ_ext/dq as data on ``pattern()``, or None without state-dependent loads: what
+        ``external_force(q, jacobian=True)`` gives, without a sparse matrix per call (a state-dependent load acts
+        on element blocks, so its Jacobian lies on the element pattern; the positions are found once per load)."""
+        f = self.dead_load().copy()
+        live = [ld for ld in self._loads if ld.depends_on_state]
+        if not live:
+            return f, None
+        pattern = self.pattern()
+        data = np.zeros(pattern.nnz)
+        for ld in live:
+            e, F, J = ld.force_and_jacobian(q)
+            dofs = ld.disc.element_dofs[e]
+            np.add.at(f, dofs, F)
+            key = (id(ld), e.tobytes())
+            pos = self._load_positions.get(key)
+            if pos is None:
+                pos = self._load_positions[key] = pattern.positions(
+                    np.broadcast_to(dofs[:, :, None], J.shape).ravel(),
+                    np.broadcast_to(dofs[:, None, :], J.shape).ravel())
+            data += np.bincount(pos, weights=J.ravel(), minlength=pattern.nnz)
+        return f, data
 
     @property
     def euler_bernoulli(self) -> bool:

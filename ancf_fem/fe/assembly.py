@@ -68,6 +68,14 @@ class Pattern:
         w = np.concatenate([np.ravel(b) for b in local]) if isinstance(local, (list, tuple)) else np.ravel(local)
         return np.bincount(self.flat, weights=w, minlength=self.n)
 
+    def positions(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Positions in the CSR data of the entries (rows, cols); ValueError if one is outside the pattern."""
+        key = np.asarray(rows, dtype=np.int64) * self.n + np.asarray(cols, dtype=np.int64)
+        pos = np.minimum(np.searchsorted(self.keys, key), max(self.keys.size - 1, 0))
+        if self.keys.size == 0 or np.any(self.keys[pos] != key):
+            raise ValueError("entries outside the element coupling pattern")
+        return pos
+
     def embedding(self, sub: "Pattern") -> np.ndarray:
         """Positions in this pattern's data of the entries of ``sub`` (a sub-pattern on the same n)."""
         pos = np.searchsorted(self.keys, sub.keys)

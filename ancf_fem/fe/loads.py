@@ -50,6 +50,11 @@ class Load:
         """(elements (k,), dF/dqe (k, nd, nd)) of a state-dependent load."""
         raise NotImplementedError(f"{type(self).__name__} is a dead load: its force does not depend on the state")
 
+    def force_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(elements (k,), F (k, nd), dF/dqe (k, nd, nd)) of a state-dependent load in one evaluation."""
+        e, F = self.force(q)
+        return e, F, self.jacobian(q)[1]
+
     def add_force(self, f: np.ndarray, q: np.ndarray | None = None) -> None:
         """Add the force to a global vector f (n,)."""
         e, F = self.force(q)
@@ -154,6 +159,10 @@ class PointMoment(_Point):
     def jacobian(self, q: np.ndarray):
         _, J = self._work(self._coordinates(q), True)
         return self.element, J[None]
+
+    def force_and_jacobian(self, q: np.ndarray):
+        Q, J = self._work(self._coordinates(q), True)
+        return self.element, Q.reshape(1, -1), J[None]
 
     def _coordinates(self, q) -> np.ndarray:
         if q is None:

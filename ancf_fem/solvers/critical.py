@@ -52,6 +52,9 @@ DENSE_LIMIT = 1500
 AUTO_LIMIT = 600
 #: eigenvalues counted by the sparse route (a step that crosses more is reported as crossing this many)
 _SPARSE_K = 6
+#: share of a crossing mode in the span of the cables' spins above which it is a cable's spin, not a critical
+#: point of the rod (at a spin crossing the eigenvector is the spin itself: measured share 1 - 3e-7 in the roll-up)
+SPIN_SHARE = 0.99
 #: share of the load's work on the mode above which a critical point is a limit point (solve_buckling flags a
 #: linear factor with such a mode too)
 LOAD_SHARE_LIMIT = 1e-2
@@ -287,9 +290,7 @@ class PathMonitor:
             if self.symmetric:
                 if self._stable(z, lam):
                     return 0
-                K = self._tangent(z, lam)
-                count = negative_count(_scaled(K)[0])
-                return count - self._spin_negatives(z, lam, K) if count else 0
+                return negative_count(_scaled(self._tangent(z, lam))[0])
             self.sign_checks += 1
             s = self._solver_sign(z, lam)
             if s != 0:
@@ -308,15 +309,7 @@ class PathMonitor:
             return 0
         q, _, _, data = eq.residual(z, lam, True)
         F = eq.factor(q, data)[0]
-        if not hasattr(F, "det_sign"):
-            return 0
-        sign = int(F.det_sign())
-        S = self._spins(z, lam)
-        if sign and S.shape[1]:
-            # the tangent with the spins held: det [[K, S], [S^T, 0]] = det K det(-S^T K^-1 S)
-            X = np.column_stack([F.solve(S[:, j]) for j in range(S.shape[1])])
-            sign *= 1 if np.linalg.det(S.T @ X) >= 0.0 else -1
-        return sign
+        return int(F.det_sign()) if hasattr(F, "det_sign") else 0
 
     def _stable(self, z: np.ndarray, lam: float) -> bool:
         """Whether the (symmetric) tangent at (z, lam) is positive definite by the solver's banded Cholesky
@@ -325,30 +318,54 @@ class PathMonitor:
         eq = self.equilibrium
         if eq is None:
             return False
-        data = eq.residual(z, lam, True)[3]
-        return bool(eq.solver.positive_definite(data))
+        return bool(eq.solver.positive_definite(eq.residual(z, lam, True)[3]))
 
+    # ---- the cable's spin ---------------------------------------------------------------------
     def _spins(self, z: np.ndarray, lam: float) -> np.ndarray:
-        """The cables' free spins at (z, lam) in reduced coordinates, (nz, k) (``Model.spin_modes``; k = 0 for
-        beams with a section). A cable has no torsion: turning it about a clamped tangent costs no energy, and a
-        moment about a fixed axis (or a dead load) gives that turn a stiffness of either sign (under the roll-up's
-        end moment M: -M sin(2 theta) / 2 at tip rotation theta, zero at theta = pi/2, pi, 3 pi/2). The rod the
-        cable stands for holds the turn by its torsional stiffness, so the monitor watches the tangent with the
-        spins held (the bordered tangent [[K, S], [S^T, 0]]): their crossings are not critical points of the
-        rod."""
-        return self.cond.reduce(self.model.spin_modes(self.cond.expand(z, lam)))
+        """Orthonormal basis (nz, k) of the cables' free spins at (z, lam) in reduced coordinates
+        (``Model.spin_modes``; k = 0 without cables)."""
+        S = self.cond.reduce(self.model.spin_modes(self.cond.expand(z, lam)))
+        return np.linalg.qr(S)[0] if S.shape[1] else S
 
-    def _spin_negatives(self, z: np.ndarray, lam: float, K) -> int:
-        """Negative eigenvalues of the symmetric tangent K that the cables' spins carry: the inertia of K on the
-        subspace S^T dz = 0 is In(K) - In(S^T K^-1 S) (Haynsworth; the bordered matrix has the inertia of both
-        K with -S^T K^-1 S, and of that subspace with k positive and k negative), so the count drops by the
-        negative eigenvalues of S^T K^-1 S."""
-        S = self._spins(z, lam)
+    def _is_spin(self, z: np.ndarray, lam: float, phi: np.ndarray, S: np.ndarray | None = None) -> bool:
+        """Whether the mode phi (reduced coordinates) at (z, lam) is a cable's spin: its share in the span of the
+        spins (``S``, from ``_spins`` when not given) at least SPIN_SHARE."""
+        S = self._spins(z, lam) if S is None else S
         if not S.shape[1]:
-            return 0
-        lu = spla.splu(sp.csc_matrix(K))
-        G = S.T @ lu.solve(S)
-        return int(np.sum(np.linalg.eigvalsh(0.5 * (G + G.T)) < 0.0))
+            return False
+        return float(np.linalg.norm(S.T @ phi)) >= SPIN_SHARE * max(float(np.linalg.norm(phi)), 1e-300)
+
+    def _near_zero(self, z: np.ndarray, lam: float) -> np.ndarray:
+        """The eigenvector (reduced coordinates) of the tangent's real eigenvalue nearest zero at (z, lam)."""
+        if self.symmetric:
+            A, d = _scaled(self._tangent(z, lam))
+            mu, V = sl.eigh(A.toarray()) if A.shape[0] <= DENSE_LIMIT else _smallest(A, _SPARSE_K)
+            return d * V[:, int(np.argmin(np.abs(mu)))]
+        mu, V = self._real_pairs(z, lam, _SPARSE_K)
+        if not mu.size:
+            return np.zeros(z.size)
+        return V[:, int(np.argmin(np.abs(mu)))]
+
+    def _spin_crossing(self, z0, lam0, z1, lam1) -> bool:
+        """Whether the eigenvalue that crossed zero within the step is a cable's spin, judged at the step's ends:
+        the eigenvector of the real eigenvalue nearest zero is a spin at either end. A cable has no torsion, so
+        turning it about a clamped tangent costs no energy once it is curved off that axis, and the loads alone
+        give the turn a stiffness, of either sign (the roll-up's end moment M: s^T K s / s^T s of order
+        -M sin(2 theta) / 2 at tip rotation theta, an eigenvalue of the tangent crossing zero at theta = pi/2
+        and 3 pi/2 with the spin as its eigenvector, to 3e-7). The rod the cable stands for holds that turn by
+        its torsional stiffness (the structural model, with G J, has no crossing there): such a crossing is a
+        point of the torsion-free cable, not a critical point of the rod, and it is neither located nor
+        reported. Where neither end tells (a long step), the crossing is located and its mode judged there."""
+        for z, lam in ((z1, lam1), (z0, lam0)):
+            S = self._spins(z, lam)
+            if S.shape[1] and self._is_spin(z, lam, self._near_zero(z, lam), S):
+                return True
+        return False
+
+    def _not_spins(self, points: list[CriticalPoint]) -> list[CriticalPoint]:
+        """The located points whose mode is not a cable's spin (see _spin_crossing)."""
+        return [p for p in points if not self._is_spin(self.cond.reduce(p.state), p.load_factor,
+                                                        self.cond.reduce(p.mode))]
 
     def _real_pairs(self, z: np.ndarray, lam: float, k: int) -> tuple[np.ndarray, np.ndarray]:
         """_real_eigenpairs of the tangent at (z, lam), each state's once within a step (the dense route returns
@@ -376,13 +393,18 @@ class PathMonitor:
         c1 = self._count(z1, lam1)
         if c1 is None or c1 <= c0 or not self.symmetric:
             return False
+        if self._spin_crossing(z0, lam0, z1, lam1):        # the path goes on: a cable's spin turned
+            self._pending = (z1.copy(), float(lam1), c1, [])
+            return True
         try:
             with warnings.catch_warnings():      # a failed location is an answer here (a jump), not a warning
                 warnings.simplefilter("ignore", RuntimeWarning)
                 points, ok = self._locate(z0, lam0, c0, z1, lam1, c1)
         except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError):
             return False
-        ok = ok and bool(points) and all(p.kind == "bifurcation" for p in points)
+        rod = self._not_spins(points)
+        ok = ok and bool(points) and (not rod or all(p.kind == "bifurcation" for p in rod))
+        points = rod
         if ok:
             self._pending = (z1.copy(), float(lam1), c1, points)
         return ok
@@ -414,15 +436,19 @@ class PathMonitor:
             c0_loc, c1_loc = c0r, c1r
         else:
             c0_loc, c1_loc = c0, c1
+        if crossed and not self.done and not located and self._spin_crossing(z0, lam0, z, lam):
+            crossed = False                                  # a cable's spin: no critical point of the rod
         if crossed and not self.done:
             if not located:
                 try:
                     points, _ = self._locate(z0, lam0, c0_loc, z, lam, c1_loc)
-                    self.points.extend(points)
+                    rod = self._not_spins(points)
+                    self.points.extend(rod)
+                    crossed = bool(rod) or not points
                 except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError) as exc:
                     warnings.warn(f"critical point between load factors {lam0:.6g} and {lam:.6g} not located: {exc}",
                                   RuntimeWarning, stacklevel=3)
-            if self.branch_switch is not None and not self._switched:
+            if crossed and self.branch_switch is not None and not self._switched:
                 z = self._switch(z, lam)
                 self._switch_lam = lam
                 c1 = self._count(z, lam)

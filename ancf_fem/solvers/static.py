@@ -120,18 +120,19 @@ class Equilibrium:
         _, dU, data = self.internal_data(q, 2 if tangent else 1)
         J = None
         if tangent and m.has_moments:
-            f, J = m.external_force(q, jacobian=True)
+            f, J = m.external_data(q)             # the load stiffness as data on the element pattern
         else:
             f = m.external_force(q)
         r, fr = red.vector(dU - lam * f), red.vector(f)
         if not tangent:
             return q, r, fr, None
+        if J is not None:
+            data = data - lam * J
         if self.settings.mixed and step is not None:
             c = m.mixed_correction(cond.T @ step, q, self.settings.mixed_approximate)
             if c is not None:
                 data = data + c
-        rd = red.data_with(data, None if J is None else -lam * J)
-        return q, r, fr, rd
+        return q, r, fr, red.data(data)
 
     def factor(self, q, data):
         rowsum = np.bincount(self.red.rows, weights=np.abs(data), minlength=self.red.nz)
