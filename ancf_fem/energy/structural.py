@@ -49,16 +49,18 @@ shear and its x-derivative, which is not derived here.
 Every strain is a function of a few basic measures (the interior set at the Gauss points, the nodal set
 at the two nodes) whose exact gradients and Hessians come from forms.structural; the element tangent is
 Σ ω ∇ε ∇εᵀ + Σ σ ∇²ε (σ = ω δ), assembled for all elements and points in one vectorized pass (one point set at
-the Gauss points, one at the nodes); the per-point Hessians and their mapping to the element coordinates run
-compiled (ancf_fem.energy.structural_kernel, numba) when numba imports, the numpy path being the reference.
+the Gauss points, one at the nodes). When numba imports, the whole evaluation (energy, gradient, Hessian,
+initial-stress matrix) runs as one compiled pass over all points of all elements
+(ancf_fem.energy.structural_kernel, the same chain rule written out); this numpy path, forward jets over the
+invariants, is the reference it is tested against (``ANCF_NO_NUMBA=1`` selects it; ``ev.compiled = False`` too).
 """
 from __future__ import annotations
 
 import numpy as np
 import skfem
 
-from forms.structural import (StructuralStiffness, StructuralTerms, interior_measures, nodal_measures,
-                              section_frame)
+from forms.structural import (INTERIOR, NODAL, StructuralStiffness, StructuralTerms, interior_measures,
+                              nodal_measures, section_frame)
 
 from . import structural_kernel
 from .kernel import scalar_basis_arrays
@@ -161,6 +163,18 @@ class StructuralEnergy:
             self.u0 = ref["u"]                                              # Γ1,0² at the Gauss points
             ref = self._strains(self.q0e, 0)
         self.eps0 = ref["eps"]
+        # the compiled kernel's view of the same data (structural_kernel.evaluate)
+        starts = dict(zip(self.blocks, np.cumsum([0] + ref["sizes"][:-1])))
+        self.offsets = np.array([starts.get(b, -1) for b in structural_kernel.BLOCKS], dtype=np.int64)
+        self.spec_i, self.spec_n = structural_kernel.spec_array(INTERIOR), structural_kernel.spec_array(NODAL)
+        self.u0_c = np.ascontiguousarray(np.broadcast_to(self.u0, self.wq.shape), dtype=float)
+        self.omega = np.ascontiguousarray(self.omega)
+        self.xs = np.ascontiguousarray(self.xs, dtype=float)
+        self.DF = np.ascontiguousarray(self.DF, dtype=float)
+        self.eps0_c = np.ascontiguousarray(self.eps0, dtype=float)
+        if structural_kernel.AVAILABLE:
+            # the reference strains as the kernel rounds them, so that the reference is stress-free to the bit
+            self.eps0_c = self._compiled(self.q0e, 0)[3]
 
     # ---- strains --------------------------------------------------------------------------
     def _strains(self, qe: np.ndarray, order: int) -> dict:
@@ -293,15 +307,15 @@ class StructuralEnergy:
         return K
 
     def _block(self, P, c: np.ndarray, A: np.ndarray) -> np.ndarray:
-        """Σ_points (A ⊗ I3)ᵀ [Σ_m c_m ∂²m/∂X²] (A ⊗ I3): compiled when numba is there, else numpy."""
-        if self.compiled:
-            return structural_kernel.element_hessians(P, c, A)
+        """Σ_points (A ⊗ I3)ᵀ [Σ_m c_m ∂²m/∂X²] (A ⊗ I3) (the numpy reference)."""
         nel, npt, nv = A.shape[:3]
         return _to_element(P.hessian(c).reshape(nel, npt, nv, 3, nv, 3), A)
 
     # ---- the evaluator interface ------------------------------------------------------------
     def __call__(self, qe: np.ndarray, order: int = 2):
         """(U (nel,), dU/dqe (nel, nd), d2U/dqe2 (nel, nd, nd)); None for the orders not asked for."""
+        if self.compiled:
+            return self._compiled(qe, order)[:3]
         S = self._strains(np.asarray(qe, dtype=float), order)
         delta = S["eps"] - self.eps0
         sig = self.omega * delta
@@ -320,10 +334,20 @@ class StructuralEnergy:
         """Initial-stress matrix Σ_k ω_k (∇ε_k·ue) ∂²ε_k/∂q² at qe (nel, nd, nd): the stresses of the
         linearized strain of the increment ue, frozen, times the curvature of the strains (the classical
         geometric matrix of linear buckling, REMEDIES.md section 3)."""
+        if self.compiled:
+            return self._compiled(qe, 2, ue)[2]
         S = self._strains(np.asarray(qe, dtype=float), 2)
         sig = self.omega * np.einsum("ekd,ed->ek", S["V"], np.asarray(ue, dtype=float))
         K = self._curvature(S, sig)
         return 0.5 * (K + K.transpose(0, 2, 1))
+
+    def _compiled(self, qe: np.ndarray, order: int, ue: np.ndarray | None = None):
+        qe = np.asarray(qe, dtype=float)
+        out = structural_kernel.evaluate(self, qe, order, ue)
+        if out[4] != structural_kernel.OK:
+            self._strains(qe, 0)              # raises the numpy path's message naming the point
+            raise ValueError("degenerate section or centre line")
+        return out
 
     def section_forces(self, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
         """Section forces F (nel, m, 6) = (N, Q2, Q3, T, M2, M3) at local points xi (m,) in [0, 1], in the
