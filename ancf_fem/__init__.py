@@ -25,7 +25,7 @@ from .solvers.cholesky import CholeskyCoordinates, CholeskyRun, solve_explicit_p
 
 __all__ += ["beam_coefficients", "coefficients_from_nodal", "evaluate_polynomial", "nodal_from_coefficients",
             "CholeskyCoordinates", "CholeskyRun", "solve_explicit_p"]
-__version__ = "0.1.0"
+from .version import __version__  # noqa: E402
 __all__ += ["Scene", "SceneError"]
 from forms.structural import StructuralStiffness, StructuralTerms  # noqa: E402  (switches of the structural energy)
 

@@ -50,7 +50,7 @@ from __future__ import annotations
 import numpy as np
 from skfem import BilinearForm, LinearForm, Functional
 
-from .field import gradient, inverse3, section_triad
+from .field import gradient, inverse3, reference_map
 
 VOIGT = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
 #: torsion models of the continuum energy: eq. (T1) of the module docstring, or the bare section field
@@ -128,18 +128,12 @@ def stress_tensor(sig: np.ndarray) -> np.ndarray:
 
 
 # ---- readable definition with scikit-fem forms (the test oracle) -----------------------------------
-def _points(kind: str, section, degree: int = 4):
+def section_points(kind: str, section, degree: int = 4) -> list[tuple[float, float, float]]:
+    """The points (y, z, weight) of an integration set: the section rule exact to ``degree`` for a 'section'
+    set, the centre line carrying the area for an 'axial' one (``elasticity_sets``)."""
     if kind == "section":
-        return zip(*section.rule(degree))
-    return [(0.0, 0.0, section.area)]
-
-
-def _frames(q0, y, z):
-    """T = J0^-1 R0 (3, 3, ...) and det J0 at a section point of the reference field q0."""
-    J0 = gradient(q0, y, z)
-    R0 = section_triad(q0[:, 1], q0[:, 2])
-    J0inv, det = inverse3(J0)
-    return np.einsum("ik...,kj...->ij...", J0inv, R0), det
+        return [(float(y), float(z), float(w)) for y, z, w in zip(*section.rule(degree))]
+    return [(0.0, 0.0, float(section.area))]
 
 
 def _strain_and_variation(J, dJ, T):
@@ -159,7 +153,7 @@ def _mul(A, B):
 
 def shear_gradient_frames(q0):
     """T = J0^-1 R0 at the centre line, its derivatives dT/dy, dT/dz (each (3, 3, ...)) and det J0 there."""
-    T, det = _frames(q0, 0.0, 0.0)
+    T, det = reference_map(q0, 0.0, 0.0)
     J00 = gradient(q0, 0.0, 0.0)
     J0inv, _ = inverse3(J00)
     dT = [-_mul(J0inv, _mul(gradient(q0, 1.0, 0.0) - J00, T)), -_mul(J0inv, _mul(gradient(q0, 0.0, 1.0) - J00, T))]
@@ -202,14 +196,14 @@ def continuum_forms(material, section, poisson_remedy: bool = True, shear_correc
 
     def points():
         for kind, D in sets:
-            for y, z, wa in _points(kind, section, section_degree):
+            for y, z, wa in section_points(kind, section, section_degree):
                 yield D, float(y), float(z), float(wa)
 
     @Functional
     def energy(w):
         out = 0.0
         for D, y, z, wa in points():
-            T, det = _frames(w["q0"], y, z)
+            T, det = reference_map(w["q0"], y, z)
             F = np.moveaxis(np.einsum("ik...,kj...->ij...", gradient(w["q"], y, z), T), (0, 1), (-2, -1))
             eps = strain_voigt(F)
             out = out + 0.5 * wa * det * np.einsum("...a,ab,...b->...", eps, D, eps)
@@ -223,7 +217,7 @@ def continuum_forms(material, section, poisson_remedy: bool = True, shear_correc
     def residual(v, w):
         out = 0.0
         for D, y, z, wa in points():
-            T, det = _frames(w["q0"], y, z)
+            T, det = reference_map(w["q0"], y, z)
             F, _, deps = _strain_and_variation(gradient(w["q"], y, z), gradient(v, y, z), T)
             sig = strain_voigt(F) @ D
             out = out + wa * det * np.sum(sig * deps, axis=-1)
@@ -237,7 +231,7 @@ def continuum_forms(material, section, poisson_remedy: bool = True, shear_correc
     def tangent(u, v, w):
         out = 0.0
         for D, y, z, wa in points():
-            T, det = _frames(w["q0"], y, z)
+            T, det = reference_map(w["q0"], y, z)
             J = gradient(w["q"], y, z)
             F, dFu, du = _strain_and_variation(J, gradient(u, y, z), T)
             _, dFv, dv = _strain_and_variation(J, gradient(v, y, z), T)

@@ -6,8 +6,8 @@ import numpy as np
 from skfem import Functional, LinearForm
 
 from .continuum import (VOIGT, check_torsion, elasticity_sets, shear_gradient_bilinear, shear_gradient_field,
-                        shear_gradient_frames, torsion_coefficients)
-from .field import gradient, inverse3, section_triad
+                        section_points, shear_gradient_frames, torsion_coefficients)
+from .field import gradient, reference_map
 
 
 def _voigt_rate(F: np.ndarray, dF: np.ndarray) -> np.ndarray:
@@ -36,13 +36,10 @@ def kelvin_voigt(material, section, eta: float, poisson_remedy: bool = True,
         hdot = shear_gradient_bilinear(F, dF, *shear_gradient_field(w["qdot"], T, dT))
         dh = None if test is None else shear_gradient_bilinear(F, dF, *shear_gradient_field(test, T, dT))
         return det, hdot, dh
-    points = [(D, float(y), float(z), float(wa)) for kind, D in sets
-              for y, z, wa in (zip(*section.rule(4)) if kind == "section" else [(0.0, 0.0, section.area)])]
+    points = [(D, y, z, wa) for kind, D in sets for y, z, wa in section_points(kind, section)]
 
     def frames(w, y, z):
-        J0 = gradient(w["q0"], y, z)
-        J0inv, det = inverse3(J0)
-        T = np.einsum("ik...,kj...->ij...", J0inv, section_triad(w["q0"][:, 1], w["q0"][:, 2]))
+        T, det = reference_map(w["q0"], y, z)
         F = np.einsum("ik...,kj...->ij...", gradient(w["q"], y, z), T)
         Fdot = np.einsum("ik...,kj...->ij...", gradient(w["qdot"], y, z), T)
         move = lambda a: np.moveaxis(a, (0, 1), (-2, -1))  # noqa: E731

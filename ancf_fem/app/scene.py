@@ -21,6 +21,7 @@ from ..fe.element import NODAL_VECTORS
 from ..fe.geometry import Beam
 from ..fe.material import Material
 from ..model import Model
+from ..version import __version__
 from ..io import pictures
 from ..io.output import write_json, write_path, write_series, write_state
 from .reference import elastica_tip
@@ -421,7 +422,6 @@ class Scene:
                    "loads": [ld.kind for ld in self.loads]}
         if self.analysis.kind in ("static", "arclength", "buckling"):
             effects.pop("rotary_inertia")  # no mass in these analyses: the switch has nothing to act on
-        from .. import __version__
         # which member of the element family ran each beam, and why (element_choice)
         elements = [{"beam": b.name, "element": b.family.label, "reason": element_choice.choose(self, i)[1]}
                     for i, b in enumerate(model.beams)]
@@ -691,11 +691,9 @@ def _section_forces_png(scene: Scene, model: Model, q: np.ndarray, directory: Pa
                         load_factor: float, files: dict[str, Path]) -> dict[str, Path]:
     """Add the PNG of the section forces against s (static analyses, ``output.png``)."""
     if scene.output.png:
-        from ..post.resultants import plot as plot_resultants
-        p = plot_resultants(model, q, directory / f"{scene.output.stem}_section_forces.png", title, scene.units,
-                            load_factor=load_factor)
-        if p is not None:
-            files["section_forces_png"] = p
+        files["section_forces_png"] = pictures.section_forces_plot(
+            model, q, directory / f"{scene.output.stem}_section_forces.png", title=title, units=scene.units,
+            load_factor=load_factor)
     return files
 
 

@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from forms.continuum import strain_voigt, stress_tensor
+from forms.continuum import section_points, strain_voigt, stress_tensor
+from forms.field import section_frame
 
 from . import kernel
-from ..post.kinematics import section_triad
 
 
 def field_vectors(beam, qe: np.ndarray, xi: np.ndarray) -> dict[str, np.ndarray]:
@@ -48,11 +48,6 @@ def field_vectors(beam, qe: np.ndarray, xi: np.ndarray) -> dict[str, np.ndarray]
 
     return {"r": interp(N0, 0), "r_x": interp(N1, 0), "r_y": interp(N0, 1), "r_z": interp(N0, 2),
             "r_yx": interp(N1, 1), "r_zx": interp(N1, 2)}
-
-
-def frame_matrix(r_y: np.ndarray, r_z: np.ndarray) -> np.ndarray:
-    """Section triad (..., 3, 3) with columns t_s, n_s, b_s (eqs. 5-7)."""
-    return np.stack(section_triad(r_y, r_z), axis=-1)
 
 
 class ContinuumEvaluator:
@@ -78,17 +73,15 @@ class ContinuumEvaluator:
         return kernel.stress_matrix(qe, ue, self.ref)
 
     def _points(self):
-        sec = self.beam.section
         for kind, D in self.sets:
-            pts = zip(*sec.rule(self.section_degree)) if kind == "section" else [(0.0, 0.0, sec.area)]
-            for y, z, w in pts:
-                yield D, float(y), float(z), float(w)
+            for y, z, w in section_points(kind, self.beam.section, self.section_degree):
+                yield D, y, z, w
 
     def section_forces(self, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
         """(F (nel, m, 6) = (N, Q2, Q3, T, M2, M3), A (nel, m, 3, 3) columns t_s, n_s, b_s) at local points xi."""
         xi = np.atleast_1d(np.asarray(xi, dtype=float))
         cur, ref = field_vectors(self.beam, qe, xi), field_vectors(self.beam, self._q0e, xi)
-        R0 = frame_matrix(ref["r_y"], ref["r_z"])
+        R0 = section_frame(ref["r_y"], ref["r_z"])
         force = np.zeros(cur["r"].shape)
         moment = np.zeros(cur["r"].shape)
         for D, y, z, w in self._points():
@@ -106,7 +99,7 @@ class ContinuumEvaluator:
             f_c, m_c = self._torsion_flux(cur, ref, R0)
             force += f_c
             moment += m_c
-        A = frame_matrix(cur["r_y"], cur["r_z"])
+        A = section_frame(cur["r_y"], cur["r_z"])
         F6 = np.concatenate([np.einsum("...ki,...k->...i", A, force), np.einsum("...ki,...k->...i", A, moment)],
                             axis=-1)
         return F6, A

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forms.continuum import VOIGT
-from forms.field import section_triad
+from forms.continuum import VOIGT, section_points
+from forms.field import section_frame
 
 
 @dataclass
@@ -70,10 +70,10 @@ def build_point_sets(basis, q0_beam: np.ndarray, section, sets, weights_axial, s
     dx = np.abs(basis.mapping.DF(basis.X)[0, 0]) * weights_axial[None, :]            # (nel, nq)
     # reference section frame R0 at the centre line of each axial point
     _, J00 = reference_gradient(phi, dphi, q0e, 0.0, 0.0)
-    R0 = np.moveaxis(section_triad(np.moveaxis(J00[..., 1], -1, 0), np.moveaxis(J00[..., 2], -1, 0)), (0, 1), (-2, -1))
+    R0 = section_frame(J00[..., 1], J00[..., 2])
     out = []
     for kind, D in sets:
-        pts = list(zip(*section.rule(section_degree))) if kind == "section" else [(0.0, 0.0, section.area)]
+        pts = section_points(kind, section, section_degree)
         Bs, ws = [], []
         for y, z, wa in pts:
             G, J0 = reference_gradient(phi, dphi, q0e, y, z)
@@ -106,7 +106,7 @@ def build_gradient_set(basis, q0_beam: np.ndarray, A: np.ndarray, weights_axial)
     q0e = q0_beam[basis.element_dofs.T].reshape(-1, phi.shape[0], 3)
     dx = np.abs(basis.mapping.DF(basis.X)[0, 0]) * weights_axial[None, :]
     G, J0 = reference_gradient(phi, dphi, q0e, 0.0, 0.0)
-    R0 = np.moveaxis(section_triad(np.moveaxis(J0[..., 1], -1, 0), np.moveaxis(J0[..., 2], -1, 0)), (0, 1), (-2, -1))
+    R0 = section_frame(J0[..., 1], J0[..., 2])
     T = np.linalg.solve(J0, R0)
     B = G @ T
     dB = []

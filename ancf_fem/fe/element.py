@@ -90,7 +90,7 @@ class ElementBeam3243(Element):
 
     def gbasis(self, mapping, X, i, tind=None):
         # signed element length dx/dxi: slopes r_x stay physical gradients on any element length
-        s, kind, comp, xi, length = _basis_point(self, CUBIC, mapping, X, i, tind)
+        s, kind, comp, xi, length = _basis_point(CUBIC, mapping, X, i, tind)
         phi = [scalar_shape(xi, length, k)[s] for k in range(3)]
         return _matrix_field(phi, comp, _COLUMN[kind])
 
@@ -221,11 +221,11 @@ class _MemberElement(Element):
         cls.doflocs = np.array([[0.0]] * fam.per_node + [[1.0]] * fam.per_node)
 
 
-def _basis_point(element: Element, fam: Family, mapping, X, i: int, tind):
+def _basis_point(fam: Family, mapping, X, i: int, tind):
     """Basis function i of a family member at the points X: (scalar function s, vector kind, component, xi, signed
     element length dx/dxi); scikit-fem's index error for an i outside the element."""
     if i < 0 or i >= fam.element_dofs:
-        element._index_error()
+        raise ValueError("Index larger than the number of basis functions.")  # scikit-fem's own message
     a, rem = divmod(i, fam.per_node)
     kind, comp = divmod(rem, 3)
     xi = X[0][None, :] if X.ndim == 2 else X[0]
@@ -241,7 +241,7 @@ class ElementBeam5(_MemberElement):
 
     def gbasis(self, mapping, X, i, tind=None):
         fam = self.family
-        s, kind, comp, xi, length = _basis_point(self, fam, mapping, X, i, tind)
+        s, kind, comp, xi, length = _basis_point(fam, mapping, X, i, tind)
         xi, length = np.broadcast_arrays(xi, length)
         phi = [fam.shape_function(s, xi, length, k) for k in range(3)]
         return _matrix_field(phi, comp, fam.columns[kind])
@@ -260,7 +260,7 @@ class ElementCable(_MemberElement):
     maxdeg = 3
 
     def gbasis(self, mapping, X, i, tind=None):
-        s, kind, comp, xi, length = _basis_point(self, CABLE, mapping, X, i, tind)
+        s, kind, comp, xi, length = _basis_point(CABLE, mapping, X, i, tind)
         phi = [CABLE.scalar_shape(xi, length, k)[s] for k in range(3)]
         value = np.zeros((3,) + phi[0].shape)
         grad = np.zeros((3, 1) + phi[0].shape)

@@ -13,12 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..post.resultants import UNITS, default_stations, nodal_section_forces, section_forces
+from ..post.units import UNIT_NAMES, unit, unit_names
 from .atomic import atomic_path
 from .output import sample
 from .vtk_output import merge_meshes, offscreen_plotter, tube_mesh
 
 __all__ = ["FIELD_DIMENSIONS", "UNIT_NAMES", "DEFAULT_FIELDS", "default_field", "state_picture", "modes_picture",
-           "load_path_plot", "motion_plot", "animation_gif", "supports", "point_loads"]
+           "load_path_plot", "section_forces_plot", "motion_plot", "animation_gif", "supports", "point_loads"]
 
 #: what each point-data array measures (vector and tensor fields are shown by their magnitude)
 FIELD_DIMENSIONS = {"displacement": "length", "s": "length", "curvature": "1/length", "twist_rate": "rad/length",
@@ -28,11 +30,6 @@ FIELD_DIMENSIONS = {"displacement": "length", "s": "length", "curvature": "1/len
                     "shear_force_b": "force", "section_force": "force", "torque": "force*length",
                     "bending_moment": "force*length", "bending_moment_n": "force*length",
                     "bending_moment_b": "force*length", "section_moment": "force*length"}
-#: unit names of the declared unit systems (a scene's ``units``); with none declared no unit is claimed
-UNIT_NAMES = {"SI": {"length": "m", "force": "N", "force*length": "N m", "stress": "Pa", "energy": "J",
-                     "1/length": "1/m", "rad/length": "rad/m", "1": ""},
-              "mm-N-t-s": {"length": "mm", "force": "N", "force*length": "N mm", "stress": "MPa",
-                           "energy": "mJ", "1/length": "1/mm", "rad/length": "rad/mm", "1": ""}}
 #: the colour field of a picture when none is named: the first one the tubes carry (stresses and moments
 #: come from the section resultants where the elastic model has them, else the displacement is shown)
 DEFAULT_FIELDS = ("von_mises", "bending_moment", "displacement")
@@ -52,11 +49,6 @@ def _magnitude(arr: np.ndarray) -> np.ndarray:
     a = np.asarray(arr, dtype=float)
     a = a.reshape(a.shape[0], -1)
     return np.linalg.norm(a, axis=1) if a.shape[1] > 1 else a[:, 0]
-
-
-def unit(dimension: str, units: str | None) -> str:
-    """The name of a dimension ('length', 'stress', ...) in a declared unit system; '' where none is declared."""
-    return UNIT_NAMES.get(units or "", {}).get(dimension, "")
 
 
 def _scaled_unit(name: str, big: float) -> tuple[str, float]:
@@ -318,14 +310,43 @@ def _figure():
     return plt
 
 
-def _save_figure(plt, fig, path: str | os.PathLike[str]) -> Path:
+def _save_figure(plt, fig, path: str | os.PathLike[str], dpi: int = 110) -> Path:
     target = Path(path)
     try:
         with atomic_path(target, suffix=".tmp.png") as tmp:
-            fig.savefig(tmp, dpi=110)
+            fig.savefig(tmp, dpi=dpi)
     finally:
         plt.close(fig)
     return target
+
+
+def section_forces_plot(model, q: np.ndarray, path: str | os.PathLike[str], *, title: str | None = None,
+                        units: str | None = None, per_element: int = 8, load_factor: float | None = 1.0) -> Path:
+    """PNG of the section forces of every beam against s (``resultants.section_forces``): one panel for the
+    forces N, Q2, Q3 and one for the moments T, M2, M3 (lines: method 'stress'; dots: the nodal equilibrium
+    values for the loads times ``load_factor``, none for None)."""
+    plt = _figure()
+    data = [(b.name, section_forces(model, q, b, default_stations(b, per_element))) for b in model.beams]
+    u = unit_names(units, UNITS)
+    fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
+    styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
+    for name, sf in data:
+        label = f"{name}: " if len(data) > 1 else ""
+        nodal = None if load_factor is None else nodal_section_forces(model, q, name, load_factor)
+        for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
+            for k in keys:
+                (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")
+                if nodal is not None:
+                    ax.plot(nodal.s, nodal[k], "o", ms=3, color=line.get_color())
+    ax_f.set_ylabel(f"force [{u['N']}]")
+    ax_m.set_ylabel(f"moment [{u['M2']}]")
+    ax_m.set_xlabel(f"s [{u['s']}]")
+    for ax in (ax_f, ax_m):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=3)
+    note = "lines: from the stresses" + ("; dots: nodal equilibrium (member end forces)" if load_factor is not None else "")
+    fig.suptitle(f"{title or 'section forces'}\n{note}", fontsize=10)
+    return _save_figure(plt, fig, path, dpi=100)
 
 
 def _moving_points(model, states: Sequence[np.ndarray], q_ref: np.ndarray, extra=()) -> dict[str, np.ndarray]:

@@ -418,10 +418,10 @@ class BeamTable(Table):
         if beam.element == "cable" and beam.order != 3:
             raise _problem("the cable is a cubic element: order must be 3 (or left out)", key="element",
                            value=data["element"])
-        beam._geometry(data)
+        beam.check_geometry(data)
         return beam
 
-    def _geometry(self, data: dict) -> None:
+    def check_geometry(self, data: dict) -> None:
         """Checks across the kind's own keys (``data``: the table as given, for the messages)."""
 
 
@@ -436,7 +436,7 @@ class StraightTable(BeamTable):
     y_axis: Direction | None = None
     """section y axis (projected on the normal plane); default Z x axis"""
 
-    def _geometry(self, data: dict) -> None:
+    def check_geometry(self, data: dict) -> None:
         if self.start == self.end:
             raise _problem("must differ from start (a beam of zero length)", key="end", value=data["end"])
         if self.y_axis is not None:
@@ -460,7 +460,7 @@ class ArcTable(BeamTable):
     normal: Direction = (0.0, 0.0, 1.0)
     """normal of the plane of the arc"""
 
-    def _geometry(self, data: dict) -> None:
+    def check_geometry(self, data: dict) -> None:
         if self.angle_deg == 0.0:
             raise _problem("must be nonzero", key="angle_deg", value=data["angle_deg"])
 

@@ -6,12 +6,11 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ancf_fem.fe.rotations import as_finite
+from forms.field import gram_schmidt, section_triad  # section_triad: the one definition, re-exported here
+
+from ..fe.rotations import as_finite
 
 Array = NDArray[np.float64]
-
-# r_z counts as parallel to r_y when its part normal to r_y is below this fraction of |r_z|.
-_PARALLEL_TOL = 1e-12
 
 
 def _dot(a: Array, b: Array) -> Array:
@@ -33,27 +32,6 @@ def section_h(r_y: ArrayLike, r_z: ArrayLike) -> Array:
     """h = r_z·r_y / r_y·r_y of eq. 6, zero under any rigid motion, (..., 3) -> (...)."""
     r_y, r_z = as_finite("r_y", r_y, (3,)), as_finite("r_z", r_z, (3,))
     return _dot(r_z, r_y) / _nonzero_norm("r_y", r_y) ** 2
-
-
-def _gram_schmidt(r_y: Array, r_z: Array) -> tuple[Array, Array, Array, Array, Array]:
-    """n_s, b_s, |r_y|, w = r_z − h r_y and |w| (eqs. 5-6), with degeneracy checks."""
-    ny = _nonzero_norm("r_y", r_y)
-    h = _dot(r_z, r_y) / ny**2
-    w = r_z - h[..., None] * r_y
-    nw = _norm(w)
-    if np.any(nw <= _PARALLEL_TOL * _norm(r_z)):
-        raise ValueError("r_z must not be parallel to r_y: the cross section is degenerate")
-    return r_y / ny[..., None], w / nw[..., None], ny, w, nw
-
-
-def section_triad(r_y: ArrayLike, r_z: ArrayLike) -> tuple[Array, Array, Array]:
-    """Orthonormal cross-section triad (t_s, n_s, b_s) by Gram-Schmidt (eqs. 5-7), each (..., 3).
-
-    n_s = r_y/|r_y|, b_s = (r_z − h r_y)/|r_z − h r_y| and t_s = n_s × b_s; right-handed.
-    """
-    r_y, r_z = as_finite("r_y", r_y, (3,)), as_finite("r_z", r_z, (3,))
-    n_s, b_s, *_ = _gram_schmidt(r_y, r_z)
-    return np.cross(n_s, b_s), n_s, b_s
 
 
 class FrenetFrame(NamedTuple):
@@ -138,7 +116,7 @@ def _triad_rate(
     """(t_s, n_s, b_s) and their x-derivatives by the chain rule of eqs. 5-7."""
     r_y, r_z = as_finite("r_y", r_y, (3,)), as_finite("r_z", r_z, (3,))
     r_yx, r_zx = as_finite("r_yx", r_yx, (3,)), as_finite("r_zx", r_zx, (3,))
-    n_s, b_s, ny, w, nw = _gram_schmidt(r_y, r_z)
+    n_s, b_s, ny, w, nw = gram_schmidt(r_y, r_z)
     # d(a/|a|) = (a' − u (u·a')) / |a|: the derivative of a unit vector is normal to it.
     dn = (r_yx - n_s * _dot(n_s, r_yx)[..., None]) / ny[..., None]
     yy = ny**2

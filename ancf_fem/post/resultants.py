@@ -12,22 +12,15 @@ system names them (``unit_names``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
+
+from .units import unit_names
 
 #: the six resultants in the order of the evaluator interface
 NAMES = ("N", "Q2", "Q3", "T", "M2", "M3")
 UNITS = {"s": "length", "N": "force", "Q2": "force", "Q3": "force", "T": "force*length",
          "M2": "force*length", "M3": "force*length", "force": "force", "moment": "force*length"}
-_SYSTEMS = {"SI": {"length": "m", "force": "N", "force*length": "N m", "stress": "Pa"},
-            "mm-N-t-s": {"length": "mm", "force": "N", "force*length": "N mm", "stress": "MPa"}}
-
-
-def unit_names(system: str | None, units: dict[str, str]) -> dict[str, str]:
-    """The units dict with the names of a declared unit system ('SI', 'mm-N-t-s'); unchanged for None."""
-    names = _SYSTEMS.get(system or "", {})
-    return {k: names.get(v, v) for k, v in units.items()}
 
 
 @dataclass
@@ -256,44 +249,3 @@ def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | No
     out["stress"] = {"s": sf.s, "axial_max": st.axial_max, "shear_max": st.shear_max,
                      "von_mises_max": st.von_mises_max, "units": stress_units}
     return out
-
-
-def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None = None, per_element: int = 8,
-         load_factor: float | None = 1.0):
-    """PNG of the section forces of every beam against s (matplotlib, off-screen, written whole): one panel
-    for the forces N, Q2, Q3 and one for the moments T, M2, M3 (lines: method 'stress'; dots: the nodal
-    equilibrium values for the loads times ``load_factor``, none for None); None where no beam has section
-    forces."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..io.atomic import atomic_path
-
-    data = [(b.name, section_forces(model, q, b, default_stations(b, per_element))) for b in model.beams]
-    u = unit_names(units, UNITS)
-    fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
-    styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
-    for name, sf in data:
-        label = f"{name}: " if len(data) > 1 else ""
-        nodal = None if load_factor is None else nodal_section_forces(model, q, name, load_factor)
-        for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
-            for k in keys:
-                (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")
-                if nodal is not None:
-                    ax.plot(nodal.s, nodal[k], "o", ms=3, color=line.get_color())
-    ax_f.set_ylabel(f"force [{u['N']}]")
-    ax_m.set_ylabel(f"moment [{u['M2']}]")
-    ax_m.set_xlabel(f"s [{u['s']}]")
-    for ax in (ax_f, ax_m):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, ncol=3)
-    note = "lines: from the stresses" + ("; dots: nodal equilibrium (member end forces)" if load_factor is not None else "")
-    fig.suptitle(f"{title or 'section forces'}\n{note}", fontsize=10)
-    target = Path(path)
-    try:
-        with atomic_path(target, suffix=".tmp.png") as tmp:
-            fig.savefig(tmp, dpi=100, format="png")
-    finally:
-        plt.close(fig)
-    return target
