@@ -163,3 +163,33 @@ def test_solve_dynamic_keeps_the_former_tol_rtol_call():
     assert np.array_equal(new.final_state, old.final_state)
     with pytest.raises(ValueError, match="not rtol together with xtol"):
         af.solve_dynamic(model, t_end=5e-3, dt=1e-3, rtol=1e-6, xtol=1e-9)
+
+
+def test_banded_cholesky_tells_positive_definite_from_indefinite():
+    rng = np.random.default_rng(11)
+    n = 30
+    off = [0.3 * rng.standard_normal(n - k) for k in (1, 2, 3)]
+    for coupling, expect in ((0.0, True), (5.0, False)):
+        main = rng.uniform(1.0, 3.0, n)                       # a positive diagonal either way
+        up = [o.copy() for o in off]
+        up[0][7] += coupling                                  # [[a, 5], [5, b]] with a b < 25: indefinite
+        A = sp.diags([main] + up + up, [0, 1, 2, 3, -1, -2, -3]).tocsr()
+        solver = LinearSolver(A.indptr, A.indices, n, SolverChoice(band_fill=1e9))
+        lam = np.linalg.eigvalsh(A.toarray())
+        assert (lam.min() > 0.0) == expect
+        assert solver.positive_definite(A.data.copy()) is expect
+    sparse = LinearSolver(A.indptr, A.indices, n, SolverChoice(band_fill=0.0))
+    assert sparse.positive_definite(A.data.copy()) is None         # no banded Cholesky: the caller counts
+
+
+def test_moment_load_stiffness_as_pattern_data_equals_the_sparse_jacobian():
+    beam, model = _cantilever(elements=3)
+    model.moment(beam, "end", (0.0, -2.0 * EI, 0.5 * EI))
+    q = model.reference_state() + 1e-2 * np.random.default_rng(5).standard_normal(model.n)
+    f, J = model.external_force(q, jacobian=True)
+    f2, data = model.external_data(q)
+    np.testing.assert_array_equal(f, f2)
+    np.testing.assert_allclose(model.pattern().csr(data).toarray(), J.toarray(), rtol=0, atol=1e-12 * abs(J).max())
+    assert np.abs(J).max() > 0.0
+    assert af.Model([af.Beam.straight((0, 0, 0), (1, 0, 0), 2, SECTION, STEEL)]).external_data(
+        np.zeros(36))[1] is None                                  # no state-dependent load: no Jacobian data
