@@ -26,13 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices [v]x (..., 3, 3) with [v]x u = v x u."""
-    z = np.zeros(v.shape[:-1])
-    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1),
-                     np.stack([v[..., 2], z, -v[..., 0]], -1),
-                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
+from ..fe.geometry import perpendicular
+from ..fe.rotations import skew
 
 
 class CableEnergy:
@@ -154,8 +149,8 @@ class CableEnergy:
         A = np.einsum("pi,pi->p", a, a)
         B = np.zeros((X.shape[0], 4, 6))
         B[:, 0, 0:3] = a / (eps + 1.0)[:, None]
-        B[:, 1:, 0:3] = -_skew(b) / A[:, None, None] - 2.0 * kappa[:, :, None] * a[:, None, :] / A[:, None, None]
-        B[:, 1:, 3:6] = _skew(a) / A[:, None, None]
+        B[:, 1:, 0:3] = -skew(b) / A[:, None, None] - 2.0 * kappa[:, :, None] * a[:, None, :] / A[:, None, None]
+        B[:, 1:, 3:6] = skew(a) / A[:, None, None]
         return B
 
     @staticmethod
@@ -168,7 +163,7 @@ class CableEnergy:
         mc = np.einsum("pi,pi->p", m, c)
         I3 = np.eye(3)
         aa = a[:, :, None] * a[:, None, :]
-        P = -_skew(m)
+        P = -skew(m)
         G = np.zeros((X.shape[0], 6, 6))
         G[:, :3, :3] = (N / la)[:, None, None] * (I3 - aa / A[:, None, None]) \
             + (-2.0 * mc / A**2)[:, None, None] * I3 + (8.0 * mc / A**3)[:, None, None] * aa
@@ -275,7 +270,7 @@ def _minimal_rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
         p = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
         p /= np.linalg.norm(p)
         return 2.0 * np.outer(p, p) - np.eye(3)
-    K = _skew(w)
+    K = skew(w)
     return np.eye(3) + K + K @ K / (1.0 + c)
 
 
@@ -285,15 +280,9 @@ def frames_along(beam, r: np.ndarray, r_x: np.ndarray) -> np.ndarray:
     rotation, then transported (``transport_frame``)."""
     t = r_x / np.linalg.norm(r_x, axis=1, keepdims=True)
     t0 = beam.reference[0, 3:6] / np.linalg.norm(beam.reference[0, 3:6])
-    y0 = np.asarray(beam.meta.get("y_axis", _normal_of(t0)), dtype=float)
+    y0 = np.asarray(beam.meta.get("y_axis", perpendicular(t0)), dtype=float)
     n0 = _minimal_rotation(t0, t[0]) @ y0
     n0 = n0 - (n0 @ t[0]) * t[0]
     n, b = transport_frame(r, t, n0 / np.linalg.norm(n0))
     return np.stack([t, n, b], axis=-1)
 
-
-def _normal_of(t: np.ndarray) -> np.ndarray:
-    p = np.cross(np.array([0.0, 0.0, 1.0]), t)
-    if np.linalg.norm(p) < 1e-8:
-        p = np.cross(np.array([0.0, -1.0, 0.0]), t)
-    return p / np.linalg.norm(p)

@@ -183,6 +183,15 @@ def permutation_parity(p: np.ndarray) -> int:
     return -1 if (p.size - cycles) % 2 else 1
 
 
+def jacobi_scale(diagonal: np.ndarray) -> np.ndarray:
+    """D = |diag A|^-1/2 of the symmetric Jacobi scaling D A D (1 where a diagonal entry is zero), from the
+    diagonal of A: the scaled matrix has a unit diagonal, so the slope and position coordinates of a slender beam,
+    whose stiffnesses differ by (L/h)^2, weigh alike in pivoting, eigenvalues and load shares; a congruence, so
+    the inertia (the signs of the eigenvalues) is that of A."""
+    d = np.abs(np.asarray(diagonal, dtype=float))
+    return 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+
+
 class Factorization:
     """A factorized reduced matrix: ``solve(b)`` solves A x = b (with the Jacobi scaling undone);
     ``det_sign()`` the sign of det A (+1, -1; 0 for a zero pivot): for a symmetric tangent it changes where an
@@ -251,8 +260,7 @@ class LinearSolver:
         jacobi = self.choice.jacobi if jacobi is None else jacobi
         scale = None
         if jacobi:
-            d = np.abs(self.diagonal(data))
-            scale = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+            scale = jacobi_scale(self.diagonal(data))
             data = data * (scale[self.rows] * scale[self.cols])
         if self.kind == "banded":
             ab = np.zeros(self._ab_shape)

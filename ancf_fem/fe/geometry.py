@@ -32,7 +32,7 @@ def _node_fractions(elements: int, nodes: Sequence[float] | None) -> np.ndarray:
     return f
 
 
-def _perpendicular(t: np.ndarray, hint: np.ndarray | None) -> np.ndarray:
+def perpendicular(t: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
     """Unit vector perpendicular to t: the hint projected, or the default section y axis."""
     if hint is None:
         for cand in (np.array([0.0, 0.0, 1.0]), np.array([0.0, -1.0, 0.0])):
@@ -161,7 +161,7 @@ class Beam:
         n = _elements(elements)
         f = _node_fractions(n, nodes)
         t = (b - a) / L
-        y = _perpendicular(t, None if y_axis is None else unit_vector("y_axis", y_axis))
+        y = perpendicular(t, None if y_axis is None else unit_vector("y_axis", y_axis))
         z = np.cross(t, y)
         ref = np.zeros((n + 1, fam.nvec, 3))
         ref[:, fam.index("r")] = a + np.outer(f * L, t)

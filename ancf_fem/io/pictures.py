@@ -113,7 +113,7 @@ def _fmt_load(kind: str, magnitude: float, units: str | None) -> str:
     return f"{'M' if kind == 'moment' else 'F'} = {magnitude * factor:.3g}{' ' + name if name else ''}"
 
 
-def _perpendicular(t: np.ndarray) -> np.ndarray:
+def _below(t: np.ndarray) -> np.ndarray:
     """A unit vector normal to t, as close to -z as possible (supports drawn "below" the beam)."""
     down = np.array([0.0, 0.0, -1.0]) if abs(t[2]) < 0.9 else np.array([-1.0, 0.0, 0.0])
     v = down - (down @ t) * t
@@ -129,7 +129,7 @@ def _add_glyphs(plotter, pv, model, q: np.ndarray, size: float, section: float, 
         if kind == "clamp":
             plotter.add_mesh(pv.Cube(center=x, x_length=a, y_length=a, z_length=a), color=_SUPPORT)
         else:
-            n = _perpendicular(t)
+            n = _below(t)
             plotter.add_mesh(pv.Cone(center=x + 0.5 * a * n, direction=-n, height=a, radius=0.5 * a),
                              color=_SUPPORT)
     points, labels = [], []

@@ -44,7 +44,7 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..fe.assembly import permutation_parity
+from ..fe.assembly import jacobi_scale, permutation_parity
 
 #: dense fallbacks (inertia if the sparse L D L^T breaks down, eigenpairs) up to this many free coordinates
 DENSE_LIMIT = 1500
@@ -96,8 +96,7 @@ def _scaled(K: sp.spmatrix) -> tuple[sp.csc_matrix, np.ndarray]:
     """Symmetric part of K, Jacobi-scaled: D K D with D = |diag K|^-1/2 (a congruence), and D."""
     K = sp.csr_matrix(K)
     K = 0.5 * (K + K.T)
-    d = np.abs(K.diagonal())
-    d = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+    d = jacobi_scale(K.diagonal())
     D = sp.diags(d)
     return (D @ K @ D).tocsc(), d
 

@@ -13,6 +13,7 @@ import scipy.sparse.linalg as spla
 
 from .critical import LOAD_SHARE_LIMIT
 from ..errors import SolverError
+from ..fe.assembly import jacobi_scale
 from ..fe.quadrature import gauss_legendre
 from .static import StaticResult
 from ..validate import count as _count
@@ -559,8 +560,7 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     rotation = np.abs(dlam) * _prebuckling_rotation(model, q, u)
     # the load's share in each mode (Jacobi-scaled coordinates, as in ancf_fem.solvers.critical): a loaded mode is a
     # limit point, which comes from the nonlinearity of the pre-buckling path that linear buckling drops
-    d = np.abs(K0.diagonal())
-    d = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+    d = jacobi_scale(K0.diagonal())
     fs = d * rhs
     Vs = V / d[:, None]
     share = np.abs(Vs.T @ fs) / np.maximum(np.linalg.norm(Vs, axis=0) * np.linalg.norm(fs), 1e-300)
