@@ -11,6 +11,7 @@ import numpy as np
 from scipy.special import zeta
 
 from ..validate import finite_positive
+from .quadrature import gauss_legendre
 
 __all__ = ["Section", "Rectangle", "Circle", "GeneralSection"]
 
@@ -76,9 +77,9 @@ def _rect_rule(width: float, height: float, degree: int) -> Rule:
     # Tensor Gauss-Legendre: k points integrate degree 2k-1 per direction, and y^m z^n with
     # m + n <= degree needs each direction exact to `degree`.
     k = (degree + 2) // 2  # == ceil((degree + 1) / 2)
-    x, w = np.polynomial.legendre.leggauss(k)
-    y, z = np.meshgrid(0.5 * width * x, 0.5 * height * x, indexing="ij")
-    wyz = np.outer(0.25 * width * height * w, w)
+    x, w = gauss_legendre(k)                       # on [0, 1]: centred at x = 1/2
+    y, z = np.meshgrid(width * (x - 0.5), height * (x - 0.5), indexing="ij")
+    wyz = np.outer(width * height * w, w)
     return y.ravel(), z.ravel(), wyz.ravel()
 
 
@@ -225,9 +226,9 @@ class Circle(_Symmetric):
         nr = d // 2 + 1
         nt = 2 * nr
         R = self.radius
-        x, w = np.polynomial.legendre.leggauss(nr)
-        r = 0.5 * R * (x + 1.0)
-        wr = 0.5 * R * w * r  # Jacobian r folded into the radial weight
+        x, w = gauss_legendre(nr)
+        r = R * x
+        wr = R * w * r  # Jacobian r folded into the radial weight
         theta = 2.0 * np.pi * np.arange(nt) / nt
         y = np.outer(r, np.cos(theta)).ravel()
         z = np.outer(r, np.sin(theta)).ravel()
