@@ -137,6 +137,12 @@ def test_no_object_reaches_into_another_objects_private_attributes():
             if (isinstance(node, ast.Attribute) and _private(node.attr) and node.attr not in PUBLIC_UNDERSCORED
                     and id(node.value) not in own):
                 found.append(f"{_where(module, node)}: {ast.unparse(node)}")
+            # the same by name: getattr(x, "_name"), hasattr, setattr, delattr
+            elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and node.func.id in ("getattr", "hasattr", "setattr", "delattr") and len(node.args) >= 2
+                    and isinstance(node.args[1], ast.Constant) and isinstance(node.args[1].value, str)
+                    and _private(node.args[1].value) and id(node.args[0]) not in own):
+                found.append(f"{_where(module, node)}: {ast.unparse(node)}")
     assert not found, "private attributes reached from outside their object:\n" + "\n".join(found)
 
 
@@ -186,6 +192,7 @@ def test_the_layer_order_is_the_one_documented():
 @pytest.mark.parametrize("bad, rule", [
     ("from ancf_fem.fe.joints import _GAUSS3\n", test_no_module_imports_a_private_name),
     ("def f(model):\n    return model._disc\n", test_no_object_reaches_into_another_objects_private_attributes),
+    ("def f(p):\n    return getattr(p, '_indices')\n", test_no_object_reaches_into_another_objects_private_attributes),
     ("import importlib\n", test_no_importlib_or_inspect_dispatch),
     ("def f():\n    from inspect import signature\n", test_no_importlib_or_inspect_dispatch),
     ("def f():\n    from ancf_fem.post import kinematics\n", test_imports_go_down_the_layers),

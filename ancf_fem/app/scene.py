@@ -516,7 +516,7 @@ def _section_dict(s) -> dict:
         return {"kind": "circle", "diameter": s.diameter}
     if isinstance(s, GeneralSection):
         d = {"kind": "general", "area": s.area, "Iy": s.Iy, "Iz": s.Iz, "Iyz": s.Iyz, "J": s.J}
-        if not callable(getattr(s, "_shear", None)):
+        if s.shear_is_constant:
             d["shear_factor"] = s.shear_factor(0.0)
         return d
     return {"kind": type(s).__name__}

@@ -346,6 +346,11 @@ class GeneralSection:
                 total += coef * rect.moment(p, q)
         return scale * total
 
+    @property
+    def shear_is_constant(self) -> bool:
+        """Whether the shear coefficient is a constant rather than a function of nu (a scene can state it)."""
+        return not callable(self._shear)
+
     def shear_factor(self, nu: float) -> float:
         """The given shear coefficient (a constant or a function of nu); 5/6 by default."""
         nu = _check_nu(nu)
