@@ -47,14 +47,14 @@ class _Clock:
             t = time.perf_counter()
             F = factor(data, jacobi)
             clock.linear += time.perf_counter() - t
-            solve = F._solve
+            solve = F.solve
 
             def timed_solve(b):
                 t0 = time.perf_counter()
                 x = solve(b)
                 clock.linear += time.perf_counter() - t0
                 return x
-            F._solve = timed_solve
+            F.solve = timed_solve
             return F
         solver.factor = timed_factor
 
