@@ -50,7 +50,9 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     """The cable's constant mass matrix rho A int S^T S dx in closed form: per element rho A (Hermite mass, 4 x 4)
     x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
-    Me = np.stack([np.kron(rho_a * cable_forms.hermite_mass(l), np.eye(3)) for l in np.diff(beam.s_nodes)])
+    lengths, which = np.unique(np.diff(beam.s_nodes), return_inverse=True)    # one Hermite mass per length
+    H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])[which.ravel()]
+    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 12, 12)          # H x I3 per element
     pattern = Pattern([element_dofs], beam.ndofs)
     return pattern.csr(pattern.data([Me]))
 
@@ -249,23 +251,19 @@ class Model:
         (n, 6 * beams), and their names: translations along x, y, z and rotations about the axes through the
         origin."""
         q0 = self.reference_state() if q is None else self._check_state(q)
-        modes, names = [], []
-        for d in self._disc.values():
+        R = np.zeros((self.n, 6 * len(self._disc)))
+        names = []
+        E = np.eye(3)
+        for j, d in enumerate(self._disc.values()):
             sl = slice(d.offset, d.offset + d.beam.ndofs)
             qb = q0[sl].reshape(d.beam.nodes, -1, 3)       # every nodal vector turns; only r translates
-            for k, axis in enumerate("xyz"):
-                m = np.zeros_like(q0)
-                t = np.zeros_like(qb)
-                t[:, 0, k] = 1.0
-                m[sl] = t.reshape(-1)
-                modes.append(m)
-                names.append(f"translation along {axis} of beam {d.beam.name!r}")
-            for k, axis in enumerate("xyz"):
-                m = np.zeros_like(q0)
-                m[sl] = np.cross(np.eye(3)[k], qb).reshape(-1)
-                modes.append(m)
-                names.append(f"rotation about {axis} of beam {d.beam.name!r}")
-        return np.array(modes).T, names
+            t = np.zeros((3,) + qb.shape)
+            t[:, :, 0, :] = E[:, None, :]
+            R[sl, 6 * j:6 * j + 3] = t.reshape(3, -1).T
+            R[sl, 6 * j + 3:6 * j + 6] = np.cross(E[:, None, None, :], qb[None]).reshape(3, -1).T
+            names += [f"translation along {a} of beam {d.beam.name!r}" for a in "xyz"]
+            names += [f"rotation about {a} of beam {d.beam.name!r}" for a in "xyz"]
+        return R, names
 
     def _constraint_rows(self, R: np.ndarray) -> np.ndarray:
         """The supports and linear constraints applied to the columns of R (motions (n, k)): (rows, k)."""
@@ -471,7 +469,7 @@ class Model:
                     continue
                 m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
                 blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))
-            self._masses[key] = sp.block_diag(blocks, format="csr")
+            self._masses[key] = blocks[0].tocsr() if len(blocks) == 1 else sp.block_diag(blocks, format="csr")
         return self._masses[key]
 
     # ---- supports ---------------------------------------------------------------------------

@@ -153,9 +153,10 @@ def point_moment(Mvec: np.ndarray, dN: np.ndarray, qe: np.ndarray) -> tuple[np.n
     3D a dead moment acting on a direction is not conservative: df/da is not symmetric in general."""
     a = dN @ qe
     A = float(a @ a)
-    f = np.cross(Mvec, a) / A
     Mx = np.array([[0.0, -Mvec[2], Mvec[1]], [Mvec[2], 0.0, -Mvec[0]], [-Mvec[1], Mvec[0], 0.0]])
-    J = Mx / A - 2.0 * np.outer(f, a) / A
+    f = (Mx @ a) / A
+    J = Mx / A - (2.0 / A) * np.outer(f, a)
     Q = np.outer(dN, f)
-    dQ = np.einsum("s,t,cd->sctd", dN, dN, J).reshape(3 * dN.size, 3 * dN.size)
+    ns = dN.size           # dQ[s, c, t, d] = dN_s dN_t J_cd, by broadcasting (einsum's set-up costs more here)
+    dQ = (np.outer(dN, dN)[:, None, :, None] * J[None, :, None, :]).reshape(3 * ns, 3 * ns)
     return Q, dQ

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import cable_kernel
+
 from ..fe.geometry import perpendicular
 from ..fe.rotations import skew
 
@@ -68,6 +70,11 @@ class CableEnergy:
         self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
         self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)
         self.lst = self.ls[:, :, None] * self.ls[:, None, :]                      # (nel, 4, 4)
+        # the compiled kernel's view of the same rows (cable_kernel.evaluate); False: the numpy reference path
+        self.compiled = cable_kernel.AVAILABLE
+        self._S1 = np.ascontiguousarray(self.S[:, :, 0, :])
+        self._S2 = np.ascontiguousarray(self.S[:, :, 1, :])
+        self._wc = np.ascontiguousarray(self.w)
 
     def _rows(self, xi: np.ndarray) -> np.ndarray:
         fam = self.beam.family
@@ -77,7 +84,11 @@ class CableEnergy:
 
     def __call__(self, qe: np.ndarray, order: int = 2):
         """Energy (nel,), dU/dqe (nel, 12) and d2U/dqe2 (nel, 12, 12) (``order`` 0, 1, 2: what is computed).
-        Arrays run point-major (p, e, ...), the layout the shared-row matrix products give and take."""
+        Arrays run point-major (p, e, ...), the layout the shared-row matrix products give and take. With numba the
+        compiled kernel (``cable_kernel``: the same chain rule per point) runs instead; this numpy path is its
+        reference (``compiled = False``)."""
+        if self.compiled:
+            return cable_kernel.evaluate(qe, self._S1, self._S2, self._wc, self.EA, self.EI, order)
         nel, nq = qe.shape[0], self.nq
         Ql = qe.reshape(nel, 4, 3) * self.ls[:, :, None]
         # Xu[p, k, e, c] = sum_s Shat[p, k, s] Ql[e, s, c]: (a l, b l^2), the slopes on unit element length
@@ -243,6 +254,13 @@ def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.nd
     Graph. 27(1):2), a fourth-order approximation of parallel transport (the Bishop frame). Returns n, b (m, 3)
     with b = t x n. For display only: the cable has no material section frame to rotate."""
     m = r.shape[0]
+    if m > 1 and np.all(t == t[0]):
+        # a straight run (the reference, a modal analysis about it): every reflection maps n0 to itself when
+        # the chords lie along the common tangent, so the frame is n0 throughout (no loop over the stations)
+        chords = np.diff(r, axis=0)
+        if np.all(np.abs(np.cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
+            n = np.broadcast_to(n0, (m, 3)).copy()
+            return n, np.cross(t, n)
     n = np.empty((m, 3))
     n[0] = n0
     for i in range(m - 1):

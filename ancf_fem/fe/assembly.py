@@ -107,15 +107,30 @@ class Reduction:
     data(T^T A T) = P @ data(A), built once. Vectors reduce as T^T f (a slice when T selects columns)."""
 
     def __init__(self, pattern: Pattern, T: sp.spmatrix, free: np.ndarray | None = None) -> None:
-        T = sp.csr_matrix(T)
+        T = T if sp.issparse(T) and T.format == "csr" and T.has_canonical_format else sp.csr_matrix(T)
         T.sum_duplicates()
         self.n, self.nz = T.shape
         self.T = T
-        self.TT = T.T.tocsr()
+        self._TT = None
         self.selection = bool(free is not None and T.nnz == self.nz and free.size == self.nz)
         self.free = free
-        # every pattern entry (i, j) contributes T_ia T_jb to the reduced entry (a, b)
+        self.pattern = pattern
         rows, cols = pattern.rows_cols()
+        self._take = None
+        if self.selection:
+            # T selects the free columns of the identity (supports only): T^T A T keeps the entries of the free
+            # rows and columns, in the same (row, column) order since free is ascending; data() is a gather
+            col_of = np.full(self.n, -1, dtype=np.int64)
+            col_of[free] = np.arange(self.nz)
+            ra, rb = col_of[rows], col_of[cols]
+            keep = (ra >= 0) & (rb >= 0)
+            self._take = np.flatnonzero(keep)
+            self.rows, self.cols = ra[keep], rb[keep]
+            self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=self.nz))]).astype(np.int32)
+            self.indices = self.cols.astype(np.int32)
+            self.P = None                        # the gather replaces the sparse map
+            return
+        # every pattern entry (i, j) contributes T_ia T_jb to the reduced entry (a, b)
         cnt = np.diff(T.indptr).astype(np.int64)
         k1 = np.repeat(np.arange(pattern.nnz), cnt[rows])
         p1 = _ranges(T.indptr[rows], cnt[rows])                   # positions in T of the row-i entries
@@ -130,15 +145,21 @@ class Reduction:
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(ra, minlength=self.nz))]).astype(np.int32)
         self.indices = rb.astype(np.int32)
         self.P = sp.csr_matrix((w, (red.reshape(-1), k)), shape=(uniq.size, pattern.nnz))
-        self.pattern = pattern
 
     @property
     def nnz(self) -> int:
         return int(self.indices.size)
 
+    @property
+    def TT(self) -> sp.csr_matrix:
+        """T^T (CSR), built on first use (a selection reduces by slicing and never needs it)."""
+        if self._TT is None:
+            self._TT = self.T.T.tocsr()
+        return self._TT
+
     def data(self, full_data: np.ndarray) -> np.ndarray:
         """Data of T^T A T (reduced CSR order) for A given by its pattern data."""
-        return self.P @ full_data
+        return full_data[self._take] if self._take is not None else self.P @ full_data
 
     def csr(self, data: np.ndarray) -> sp.csr_matrix:
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nz, self.nz))

@@ -23,8 +23,19 @@ class Condensation:
         base[fixed] = q[fixed]
         return Condensation(self.T, base, self.target, self.free)
 
+    def __post_init__(self) -> None:
+        # supports only (no linear constraint with masters): T is the free columns of the identity, and
+        # expand scatters z instead of a sparse product (it runs in every residual evaluation)
+        self._selection = bool(self.T.nnz == self.free.size == self.T.shape[1])
+        self._ramp = self.target - self.base
+        self._ramps = bool(np.any(self._ramp))
+
     def expand(self, z: np.ndarray, lam: float = 1.0) -> np.ndarray:
-        return self.base + lam * (self.target - self.base) + self.T @ z
+        q = self.base + lam * self._ramp if self._ramps else self.base.copy()
+        if self._selection and np.ndim(z) == 1:
+            q[self.free] += z
+            return q
+        return q + self.T @ z
 
     def reduce(self, q: np.ndarray) -> np.ndarray:
         return q[self.free]
@@ -85,12 +96,15 @@ def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[n
     free = np.flatnonzero(~is_dep)
     col_of = -np.ones(n, dtype=int)
     col_of[free] = np.arange(free.size)
-    rows, cols_, vals = list(free), list(range(free.size)), [1.0] * free.size
+    rows, cols_, vals = [free], [np.arange(free.size)], [np.ones(free.size)]
     for i, (masters, coef, d) in slaves.items():
         base[i], target[i] = d
-        for m, c in zip(masters, coef):
-            rows.append(i)
-            cols_.append(col_of[m])
-            vals.append(c)
-    T = sp.csr_matrix((vals, (rows, cols_)), shape=(n, free.size))
+        rows.append(np.full(len(masters), i, dtype=np.int64))
+        cols_.append(col_of[np.asarray(masters, dtype=np.int64)])
+        vals.append(np.asarray(coef, dtype=float))
+    rows, cols_, vals = np.concatenate(rows), np.concatenate(cols_), np.concatenate(vals)
+    # CSR directly (rows in order, one column list per row): no COO conversion
+    order = np.lexsort((cols_, rows))
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
+    T = sp.csr_matrix((vals[order], cols_[order], indptr), shape=(n, free.size))
     return Condensation(T, base, target, free)

@@ -55,6 +55,8 @@ _SPARSE_K = 6
 #: share of a crossing mode in the span of the cables' spins above which it is a cable's spin, not a critical
 #: point of the rod (at a spin crossing the eigenvector is the spin itself: measured share 1 - 3e-7 in the roll-up)
 SPIN_SHARE = 0.99
+#: inverse iterations allowed to find the tangent's eigenvector nearest zero (a cable's spin at a step's end)
+_INVERSE_STEPS = 12
 #: share of the load's work on the mode above which a critical point is a limit point (solve_buckling flags a
 #: linear factor with such a mode too)
 LOAD_SHARE_LIMIT = 1e-2
@@ -345,6 +347,28 @@ class PathMonitor:
             return np.zeros(z.size)
         return V[:, int(np.argmin(np.abs(mu)))]
 
+    def _nearest_zero_by_iteration(self, z: np.ndarray, lam: float) -> np.ndarray | None:
+        """The eigenvector of the eigenvalue nearest zero by inverse iteration with the solver's factorization
+        of the tangent at (z, lam) (a few banded solves instead of a dense eigensolver), or None where there is
+        no such factorization or the iteration does not settle (a close second eigenvalue, a complex pair)."""
+        eq = self.equilibrium
+        if eq is None:
+            return None
+        q, _, _, data = eq.residual(z, lam, True)
+        F = eq.factor(q, data)[0]
+        x = np.cos(np.arange(z.size) * 1.618)          # a fixed start with a part along every eigenvector
+        prev = None
+        try:
+            for _ in range(_INVERSE_STEPS):
+                x = F.solve(x)
+                x /= np.linalg.norm(x) * (1.0 if x[np.argmax(np.abs(x))] > 0 else -1.0)
+                if prev is not None and np.linalg.norm(x - prev) <= 1e-6:
+                    return x
+                prev = x
+        except (RuntimeError, ValueError):
+            return None
+        return None
+
     def _spin_crossing(self, z0, lam0, z1, lam1) -> bool:
         """Whether the eigenvalue that crossed zero within the step is a cable's spin, judged at the step's ends:
         the eigenvector of the real eigenvalue nearest zero is a spin at either end. A cable has no torsion, so
@@ -355,11 +379,13 @@ class PathMonitor:
         its torsional stiffness (the structural model, with G J, has no crossing there): such a crossing is a
         point of the torsion-free cable, not a critical point of the rod, and it is neither located nor
         reported. Where neither end tells (a long step), the crossing is located and its mode judged there."""
-        for z, lam in ((z1, lam1), (z0, lam0)):
-            S = self._spins(z, lam)
-            if S.shape[1] and self._is_spin(z, lam, self._near_zero(z, lam), S):
+        ends = [(z, lam, self._spins(z, lam)) for z, lam in ((z1, lam1), (z0, lam0))]
+        ends = [e for e in ends if e[2].shape[1]]
+        for z, lam, S in ends:                         # inverse iteration first: a few solves per end
+            v = self._nearest_zero_by_iteration(z, lam)
+            if v is not None and self._is_spin(z, lam, v, S):
                 return True
-        return False
+        return any(self._is_spin(z, lam, self._near_zero(z, lam), S) for z, lam, S in ends)
 
     def _not_spins(self, points: list[CriticalPoint]) -> list[CriticalPoint]:
         """The located points whose mode is not a cable's spin (see _spin_crossing)."""
@@ -427,6 +453,8 @@ class PathMonitor:
         if c1 is None:
             return z
         crossed = c1 > c0 if self.symmetric else c1 != c0
+        if crossed and not self.done and not located and self._spin_crossing(z0, lam0, z, lam):
+            crossed = False                                  # a cable's spin: no critical point of the rod
         if crossed and not self.done and not self.symmetric and not located:
             # the determinant's sign flipped: count the negative real eigenvalues at both ends
             c0r = int(np.sum(self._real_pairs(z0, lam0, _SPARSE_K)[0] < 0.0))
@@ -435,8 +463,6 @@ class PathMonitor:
             c0_loc, c1_loc = c0r, c1r
         else:
             c0_loc, c1_loc = c0, c1
-        if crossed and not self.done and not located and self._spin_crossing(z0, lam0, z, lam):
-            crossed = False                                  # a cable's spin: no critical point of the rod
         if crossed and not self.done:
             if not located:
                 try:

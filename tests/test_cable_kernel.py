@@ -1,0 +1,39 @@
+"""The compiled cable kernel (ancf_fem.energy.cable_kernel) against the numpy reference path of
+``CableEnergy.__call__``: energy, gradient and Hessian to round-off on bent, stretched and twisted-out-of-plane
+states, at every order."""
+import numpy as np
+import pytest
+
+import ancf_fem as af
+from ancf_fem.energy import cable_kernel
+
+pytestmark = pytest.mark.skipif(not cable_kernel.AVAILABLE, reason="numba is not installed")
+
+MAT = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+SEC = af.Rectangle(width=0.01, height=0.01)
+
+
+@pytest.mark.parametrize("elements, amplitude", [(1, 0.0), (3, 0.05), (7, 0.3)])
+def test_compiled_cable_kernel_equals_the_numpy_path(elements, amplitude):
+    beam = af.Beam.straight((0, 0, 0), (1.3, 0.2, -0.1), elements, SEC, MAT, element="cable")
+    model = af.Model(beam)
+    d = model.discretization(beam)
+    ev = model.evaluator(beam)
+    rng = np.random.default_rng(elements)
+    q = beam.reference_state() + amplitude * rng.standard_normal(beam.ndofs)
+    qe = q[d.element_dofs]
+    for order in (0, 1, 2):
+        ev.compiled = True
+        fast = ev(qe, order)
+        ev.compiled = False
+        ref = ev(qe, order)
+        for x, y in zip(fast, ref):
+            if y is None:
+                assert x is None
+                continue
+            assert x.shape == y.shape
+            # round-off of the axial part, EA (sqrt(A) - 1): about eps EA (the reference state's energy is 1e-24)
+            np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-12 * max(np.abs(y).max(), ev.EA))
+    ev.compiled = True
+    K = ev(qe, 2)[2]
+    np.testing.assert_array_equal(K, np.swapaxes(K, 1, 2))               # assembled symmetric, exactly
