@@ -380,8 +380,8 @@ class Scene:
         progress = Progress(stream if stream is not None else sys.stdout, quiet=quiet, verbose=verbose,
                             label=self.analysis.kind, bar=bar)
         params = self.analysis.parameters()
+        data = self._header(model)          # bookkeeping of result.json: not part of the analysis' time
         t0 = time.perf_counter()
-        data = self._header(model)
         try:
             outcome = _RUNNERS[self.analysis.kind](self, model, params=params, progress=progress)
         except SolverError as exc:
