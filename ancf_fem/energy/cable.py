@@ -58,7 +58,6 @@ class CableEnergy:
         self.l = l
         self.ns = fam.ns
         xi, wq = np.asarray(points, float), np.asarray(weights, float)
-        self.S = self._rows(xi)                                                  # (nel, nq, 2, 4)
         self.w = np.abs(l)[:, None] * wq[None, :]                                # (nel, nq)
         nq = xi.size
         self.nq = nq
@@ -70,6 +69,8 @@ class CableEnergy:
         self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
         self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)
         self.lst = self.ls[:, :, None] * self.ls[:, None, :]                      # (nel, 4, 4)
+        # the rows of every element from the shared ones (the factoring above): (nel, nq, 2, 4)
+        self.S = self.Shat.reshape(1, nq, 2, 4) * self.ls[:, None, None, :] * self.lk[:, None, :, None]
         # the compiled kernel's view of the same rows (cable_kernel.evaluate); False: the numpy reference path
         self.compiled = cable_kernel.AVAILABLE
         self._S1 = np.ascontiguousarray(self.S[:, :, 0, :])

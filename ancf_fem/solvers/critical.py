@@ -17,15 +17,25 @@ bracket width bounds the error by 1e-4 of the step's rise). The mode phi is the 
 limit point if the load does work on the mode, |phi . f| > 1e-2 |phi| |f| (Jacobi-scaled coordinates) (at a limit point K_t dz/ds = f dlambda/ds
 forces dlambda/ds = 0 exactly when phi . f != 0), else a bifurcation.
 
-Cost. Dead loads: the inertia is counted from a sparse symmetric L D L^T (``negative_count``: one sparse
-factorization, like a Newton iteration's; Newton's own banded LU pivots by rows and tells only the determinant's
-sign, not the inertia, so it cannot stand in). Moments (a tangent that is not symmetric): the per-step detector is
+Cost. Dead loads: a stable state (the common case) is told by the solver's banded Cholesky of the tangent
+(``LinearSolver.positive_definite``: it succeeds exactly when no eigenvalue is negative), else the inertia is
+counted from a sparse symmetric L D L^T (``negative_count``: one sparse factorization, like a Newton iteration's;
+Newton's own banded LU pivots by rows and tells only the determinant's sign, not the inertia, so it cannot stand
+in). Moments (a tangent that is not symmetric): the per-step detector is
 the determinant's sign of the tangent at the converged state, from the solver's own factorization (the banded LAPACK
 LU or SuperLU of ``Model.linear_solver``, the matrix Newton factorizes, assembled into its fixed pattern): one
 residual-and-tangent evaluation and one cheap factorization per converged step, no eigensolver. The real
 eigenvalues (dense ``scipy.linalg.eig`` up to DENSE_LIMIT, else shift-invert Arnoldi) are computed only after the
 sign flipped, to count and locate the crossing, each state's eigenpairs once (kept for the step). The location work
 is done only where the count (or the sign) changes; switched off, monitoring costs nothing (no call at all).
+
+The cable's spin. A clamped cable curved off its clamped tangent turns about that tangent at no cost of energy
+(it has no torsion, ``Model.spin_modes``); the loads alone give the turn a stiffness, and an eigenvalue of the
+tangent crosses zero with the spin as its eigenvector (the roll-up: at tip rotations pi/2 and 3 pi/2). The rod the
+cable stands for holds the turn by its torsional stiffness (the structural model has no crossing there), so such a
+crossing is not reported: it is told at a step's end by inverse iteration with the solver's factorization (the
+eigenvector of the eigenvalue nearest zero is a spin, SPIN_SHARE), else by the dense eigenvectors, else after
+location by the located mode (``PathMonitor._spin_crossing``).
 
 What the determinant's sign cannot see (moments): it flips where an odd number of real eigenvalues crosses zero
 between two converged steps; an even number within one step (two simultaneous crossings, or one eigenvalue crossing

@@ -128,6 +128,36 @@ def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None):
     return cond, T, K, M
 
 
+def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
+    """The reduced symmetric T^T K_t T and T^T M T as dense arrays for the dense eigensolver: straight from the
+    pattern data through the model's Reduction (no sparse matrix is built and converted: at the sizes the dense
+    solver takes, those conversions cost more than the eigensolver, benchmarks/RESULTS.md)."""
+    cond = model.condensation()
+    if cond.free.size == 0:
+        raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
+    red = model.reduction()
+    data = model.internal_data(q, 2)[2]
+    if model.has_moments and lam != 0.0:
+        data = data - lam * model.external_data(q)[1]
+    nz = cond.free.size
+
+    def dense(d: np.ndarray) -> np.ndarray:
+        A = np.zeros((nz, nz))
+        A[red.rows, red.cols] = d
+        return A
+
+    K = dense(red.data(data))
+    skew = float(np.max(np.abs(K - K.T))) if K.size else 0.0
+    scale = float(np.max(np.abs(K))) if K.size else 0.0
+    if skew > 1e-8 * scale:
+        warnings.warn(f"the tangent stiffness is not symmetric (max skew part {skew:.3e} of max entry {scale:.3e}, "
+                      "from the load Jacobian of moments); its symmetric part is used", RuntimeWarning, stacklevel=3)
+    K = 0.5 * (K + K.T)
+    md = model.pattern().data_of(mass)
+    M = dense(red.data(md)) if md is not None else red.matrix(mass).toarray()
+    return cond, cond.T, K, M
+
+
 # ---- natural frequencies --------------------------------------------------------------------
 @dataclass
 class Modes:
@@ -269,10 +299,18 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     if sigma is not None and not (math.isfinite(float(sigma))):
         raise ValueError(f"sigma must be a finite number or None, got {sigma!r}")
     Mfull = model.mass_matrix(rotary=rotary)
-    cond, T, K, M = _reduced(model, q, lam, Mfull)
-    k = _count("k", k, cond.free.size)
     settings = _DEFAULTS if settings is None else settings
-    ev, V, method = _eigen_lowest(K, M, k, sigma, dense, settings)
+    nz = model.condensation().free.size
+    k = _count("k", k, nz) if nz else k
+    if nz and ((nz <= settings.dense_limit or k >= nz - 1) if dense is None else bool(dense)):
+        cond, T, K, M = _reduced_dense(model, q, lam, Mfull)
+        s = _default_shift(K, M) if sigma is None else float(sigma)
+        ev, V = _dense_pencil(K, M, k, s)
+        method = "dense"
+    else:
+        cond, T, K, M = _reduced(model, q, lam, Mfull)
+        k = _count("k", k, cond.free.size)
+        ev, V, method = _eigen_lowest(K, M, k, sigma, dense, settings)
     order = np.argsort(ev)
     ev, V = ev[order], V[:, order]
     # mass-normalize and fix the sign (largest coordinate positive) so results are reproducible
@@ -285,10 +323,10 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
 
 
 # ---- naming the modes -------------------------------------------------------------------------
-def _batch_field(beam, X: np.ndarray, s: np.ndarray, order: int = 0) -> tuple[np.ndarray, ...]:
+def _batch_field(beam, X: np.ndarray, s: np.ndarray, order: int = 0, shape=None) -> tuple[np.ndarray, ...]:
     """r0, r_y, r_z (or their x-derivatives) at arc lengths s (m,) for a batch of beam coordinate
-    vectors X (12 nodes, k): each (m, 3, k)."""
-    dofs, N = beam.shape_at(s, order)
+    vectors X (12 nodes, k): each (m, 3, k). ``shape``: ``beam.shape_at(s, order)`` when already at hand."""
+    dofs, N = beam.shape_at(s, order) if shape is None else shape
     col = beam.family.scalar_columns()
     Xe = X[dofs].reshape(s.size, col.size, 3, -1)
     r0 = np.einsum("ms,msck->mck", N[:, col == 0], Xe[:, col == 0])
@@ -338,7 +376,8 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
         s = (b.s_nodes[:-1, None] + le[:, None] * gp[None, :]).ravel()
         w = (le[:, None] * gw[None, :]).ravel()
         qb = model.beam_state(q, b)[:, None]
-        r00, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s))
+        at = b.shape_at(s, 0)
+        r00, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s, shape=at))
         rx0 = _batch_field(b, qb, s, 1)[0][..., 0]
         if b.family.has_section:
             _, n, bn = section_triad(ry0, rz0)
@@ -347,7 +386,7 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
             frame = frames_along(b, r00, rx0)
             n, bn = frame[..., 1], frame[..., 2]
         t = rx0 / np.linalg.norm(rx0, axis=1, keepdims=True)
-        d0, dy, dz = _batch_field(b, model.beam_state(shapes, b), s)
+        d0, dy, dz = _batch_field(b, model.beam_state(shapes, b), s, shape=at)
 
         def comp(v, e):
             return np.einsum("mck,mc->mk", v, e)
