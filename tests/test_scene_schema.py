@@ -154,8 +154,8 @@ def _kinds(union) -> list:
 
 
 def test_the_python_objects_have_exactly_the_keys_of_the_format():
-    """A key added to the format (or to a scene object) must be added to the other: to_dict writes the
-    objects' fields and the models check them."""
+    """The objects take their fields from the tables (scene_schema.scene_object): to_dict writes the objects'
+    fields and the models check them, so the two hold the same keys."""
     beams = {"straight": schema.StraightTable, "arc": schema.ArcTable, "helix": schema.HelixTable}
     for kind, cls in scene_module.BEAM_KINDS.items():
         assert ["kind"] + [f.name for f in fields(cls)] == list(beams[kind].model_fields), kind
@@ -206,3 +206,23 @@ def test_every_refused_value_of_an_example_is_named_by_its_key_path(path):
                     assert message.startswith(f"{key} = ") or message.startswith(f"{key}."), message
                 assert "Input should" not in message and "validation error" not in message, message
     assert refused > 100
+
+
+def test_the_python_objects_require_what_every_kind_requires_and_default_to_the_format():
+    """One table: its required keys and defaults; the kinds of a group: required where every kind requires the
+    key, else None (the kind's default applies when the scene is checked)."""
+    with pytest.raises(TypeError, match="start"):
+        Straight(name="a", end=(1, 0, 0), elements=2, section="s", material="m")
+    assert scene_module.Arc(name="a", center=(0, 0, 0), radius=1.0, angle_deg=90.0, elements=2, section="s",
+                            material="m").normal == schema.ArcTable.model_fields["normal"].default
+    out = scene_module.Output()
+    assert {f.name: getattr(out, f.name) for f in fields(out)} == schema.OutputTable().model_dump()
+    with pytest.raises(TypeError, match="vector"):
+        scene_module.Load(kind="force", beam="a", at="end")
+    line = scene_module.Load(kind="line_load", beam="a", vector=(0, 0, -1))
+    assert line.at is None and line.y is None
+    with pytest.raises(TypeError, match="at"):
+        scene_module.Support(kind="clamp", beam="a")
+    analysis = scene_module.Analysis()
+    assert analysis.kind == "static" and analysis.load_steps is None
+    assert analysis.parameters() == {"load_steps": 10, "tol": 1e-8, "max_iter": 30}

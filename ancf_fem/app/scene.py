@@ -1,7 +1,8 @@
 """Scenes: one run described whole (materials to output), read from TOML, built into a Model, solved and written.
 
 The format (every key, its type, range and default; the checks and their messages) is ``ancf_fem.io.scene_schema``;
-this module holds a scene's Python objects and the runner."""
+this module holds a scene's Python objects and the runner. The objects take their fields from the format's tables
+(``scene_schema.scene_object``): a key is defined once, in its table, with its type, default and description."""
 from __future__ import annotations
 
 import math
@@ -24,8 +25,9 @@ from ..model import Model
 from ..io import pictures
 from ..io.output import write_json, write_path, write_series, write_state
 from .reference import elastica_tip
+from ..io import scene_schema as schema
 from ..io.scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
-                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis)
+                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis, scene_object)
 from ..io.scene_schema import refuse as _fail
 from ..solvers.dynamics import solve_dynamic
 from ..errors import AnalysisUnavailable, SceneError, SolverError  # noqa: F401  (scene's names for them)
@@ -34,23 +36,18 @@ from ..fe.section import Circle, GeneralSection, Rectangle
 from ..solvers.static import solve_arclength, solve_static
 
 
-Vector = tuple[float, float, float]
 Where = str | float
 
 
 # ---- the parts of a scene --------------------------------------------------------------------
-@dataclass(kw_only=True)
+# Each part's fields are the keys of its table in the format (``scene_schema.scene_object``): one definition.
+@scene_object(schema.BeamTable)
 class BeamSpec:
     """What every beam has: a unique name, its element count, and its section and material by name.
-    ``nodes`` optionally grades the mesh (elements + 1 fractions of the length from 0 to 1)."""
+    ``nodes`` optionally grades the mesh (elements + 1 fractions of the length from 0 to 1); ``order`` 3 is the
+    cubic 24-coordinate element, 5 the quintic member; ``element`` 'beam' (of order), 'cable' or 'auto'
+    (``ancf_fem.app.element_choice``)."""
 
-    name: str
-    elements: int
-    section: str
-    material: str
-    nodes: list[float] | None = None
-    order: int = 3                      # 3: the cubic 24-coordinate element; 5: the quintic family
-    element: str = "beam"               # 'beam' (of order), 'cable' or 'auto' (ancf_fem.app.element_choice)
     kind: ClassVar[str] = ""
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -64,13 +61,10 @@ class BeamSpec:
                 if f.name not in common and getattr(self, f.name) is not None}
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.StraightTable, inherited=schema.BeamTable)
 class Straight(BeamSpec):
     """Straight beam from ``start`` to ``end``; ``y_axis`` orients the section (default: Z x axis)."""
 
-    start: Vector
-    end: Vector
-    y_axis: Vector | None = None
     kind: ClassVar[str] = "straight"
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -79,16 +73,11 @@ class Straight(BeamSpec):
                              element="cable" if element == "cable" else None)
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.ArcTable, inherited=schema.BeamTable)
 class Arc(BeamSpec):
     """Circular arc about ``center`` in the plane normal to ``normal``, from ``start_angle_deg``
     through ``angle_deg`` (degrees, signed)."""
 
-    center: Vector
-    radius: float
-    angle_deg: float
-    start_angle_deg: float = 0.0
-    normal: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "arc"
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -97,15 +86,10 @@ class Arc(BeamSpec):
                         order="cable" if element == "cable" else self.order)
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.HelixTable, inherited=schema.BeamTable)
 class Helix(BeamSpec):
     """Helix about ``axis`` through ``center``: ``turns`` turns rising ``pitch`` per turn."""
 
-    center: Vector
-    radius: float
-    pitch: float
-    turns: float
-    axis: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "helix"
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -117,51 +101,25 @@ class Helix(BeamSpec):
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}
 
 
-@dataclass(kw_only=True)
+@scene_object(*schema.SUPPORT_KINDS)
 class Support:
     """A support at a node ``at`` of ``beam``: clamp (r, r_y, r_z fixed), pin (r fixed), fix_all (all 12),
     prescribe (nodal ``vector`` set to ``value``, ramped with the load factor), or connect (equal nodal
     ``vectors``, default all four, with node ``to_at`` of beam ``to``)."""
 
-    kind: str
-    beam: str
-    at: Where
-    vector: str | None = None
-    value: Vector | None = None
-    to: str | None = None
-    to_at: Where | None = None
-    vectors: tuple[str, ...] | None = None
 
-
-@dataclass(kw_only=True)
+@scene_object(*schema.LOAD_KINDS)
 class Load:
     """A dead load in global axes: ``force`` at the material point (at, y, z), ``moment`` at a centre-line
     point, or ``line_load`` (force per reference length) along the whole beam."""
 
-    kind: str
-    beam: str
-    vector: Vector
-    at: Where | None = None
-    y: float | None = None
-    z: float | None = None
 
-
-@dataclass(kw_only=True)
+@scene_object(schema.EffectsTable)
 class Effects:
     """Named switches, each mapped to the form it assembles (None: the default, on). ``elastic`` picks
     the energy: "continuum" (``poisson``: Poisson-locking remedy, ``shear``: shear correction factor)
     or "structural" (paper eq. 27: ``axial``, ``shear``, ``bending``, ``torsion``, ``section_deformation``).
     ``rotary_inertia``: the section terms of the mass matrix (eq. 26); ``gravity``: the body force."""
-
-    elastic: str = "continuum"
-    axial: bool | None = None
-    bending: bool | None = None
-    shear: bool | None = None
-    torsion: bool | None = None
-    section_deformation: bool | None = None
-    poisson: bool | None = None
-    rotary_inertia: bool | None = None
-    gravity: Vector | None = None
 
     def _own(self) -> tuple[str, ...]:
         return OWN_EFFECTS[self.elastic]
@@ -184,25 +142,11 @@ class Effects:
         return opts
 
 
-@dataclass(kw_only=True)
+@scene_object(*schema.ANALYSIS_KINDS, kind="static")
 class Analysis:
     """What to solve and how; each kind takes only its own parameters (``ANALYSIS_PARAMETERS``), the
     rest stay None. ``prestressed`` (modal, buckling): about the static state under the loads,
     reached in ``load_steps``; otherwise about the unloaded reference."""
-
-    kind: str = "static"
-    load_steps: int | None = None
-    tol: float | None = None
-    max_iter: int | None = None
-    arc_length: float | None = None
-    max_steps: int | None = None
-    lam_max: float | None = None
-    k: int | None = None
-    prestressed: bool | None = None
-    t_end: float | None = None
-    dt: float | None = None
-    integrator: str | None = None
-    rho_inf: float | None = None
 
     def parameters(self) -> dict[str, Any]:
         """The parameters of this kind with the defaults of the format filled in."""
@@ -210,18 +154,11 @@ class Analysis:
         return parse_analysis(given).model_dump(exclude={"kind"})
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.OutputTable)
 class Output:
     """Where the results go (a relative directory is taken from the working directory) and which files:
     VTK tubes and centre lines, a PNG snapshot, ``per_element`` samples per element, every
     ``every``-th time step as a VTK frame (dynamic), file names starting with ``stem``."""
-
-    directory: str = "out"
-    vtk: bool = True
-    png: bool = True
-    per_element: int = 8
-    every: int = 10
-    stem: str = "model"
 
 
 # ---- the scene ---------------------------------------------------------------------------------

@@ -11,10 +11,12 @@ How: each field type carries a "before" validator that does the check and raises
 of type "scene" with the problem (pydantic's own messages never reach the user); checks across fields of
 one table, or across tables, raise the same error with the key they concern. ``parse`` turns pydantic's
 ValidationError into a SceneError, writing the error location as a key path (union tags skipped).
-The runner (``ancf_fem.app.scene``) reads a parsed ``SceneTable`` into its Python objects.
+The runner (``ancf_fem.app.scene``) reads a parsed ``SceneTable`` into its Python objects, whose fields are the
+keys of these tables (``scene_object``): the tables are the one definition of a scene's keys.
 """
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 from typing import Annotated, Any, ClassVar, Literal, NoReturn, Union
@@ -192,10 +194,16 @@ def _vectors(value):
     return value
 
 
-def _table(value):
-    if not isinstance(value, dict):
-        raise _problem("must be a table (key = value pairs)")
-    return value
+def _instance(kind: type, what: str):
+    """The check that a value is a ``kind`` (no conversion), refusing anything else as "must be ``what``"."""
+    def check(value):
+        if not isinstance(value, kind):
+            raise _problem(f"must be {what}")
+        return value
+    return check
+
+
+_table = _instance(dict, "a table (key = value pairs)")
 
 
 def _number_type(*constraints, **check):
@@ -542,17 +550,25 @@ class ConnectTable(SupportTable):
         return support
 
 
-Support = _union(ClampTable, PinTable, FixAllTable, PrescribeTable, ConnectTable)
+SUPPORT_KINDS = (ClampTable, PinTable, FixAllTable, PrescribeTable, ConnectTable)
+Support = _union(*SUPPORT_KINDS)
 
 
-class ForceTable(Table):
+class LoadTable(Table):
+    kind: str
+    beam: Text
+    """name of the beam"""
+
+
+class PointLoadTable(LoadTable):
+    at: Where
+    """'start', 'end' or an arc length from the start [length]"""
+
+
+class ForceTable(PointLoadTable):
     """A dead force at the material point (at, y, z) of the beam, in global axes."""
 
     kind: Literal["force"]
-    beam: Text
-    """name of the beam"""
-    at: Where
-    """'start', 'end' or an arc length from the start [length]"""
     vector: Vector
     """the force [x, y, z] in global axes [force]"""
     y: Number | None = None
@@ -561,29 +577,24 @@ class ForceTable(Table):
     """section coordinate z of the material point [length]; default 0"""
 
 
-class MomentTable(Table):
+class MomentTable(PointLoadTable):
     """A dead moment at a centre-line point, acting through the current section gradients."""
 
     kind: Literal["moment"]
-    beam: Text
-    """name of the beam"""
-    at: Where
-    """'start', 'end' or an arc length from the start [length]"""
     vector: Vector
     """the moment [x, y, z] in global axes [force length]"""
 
 
-class LineLoadTable(Table):
+class LineLoadTable(LoadTable):
     """A dead force per unit reference length along the whole beam."""
 
     kind: Literal["line_load"]
-    beam: Text
-    """name of the beam"""
     vector: Vector
     """force per reference length [x, y, z] [force/length]"""
 
 
-Load = _union(ForceTable, MomentTable, LineLoadTable, refusals={
+LOAD_KINDS = (ForceTable, MomentTable, LineLoadTable)
+Load = _union(*LOAD_KINDS, refusals={
     "gravity": "gravity is an effect, not a load: write gravity = [gx, gy, gz] in [effects]"})
 
 
@@ -722,9 +733,8 @@ class DynamicAnalysis(AnalysisTable):
         return self
 
 
-Analysis = _union(StaticAnalysis, ArclengthAnalysis, ModalAnalysis, BucklingAnalysis, DynamicAnalysis,
-                  default="static")
 ANALYSIS_KINDS = (StaticAnalysis, ArclengthAnalysis, ModalAnalysis, BucklingAnalysis, DynamicAnalysis)
+Analysis = _union(*ANALYSIS_KINDS, default="static")
 _REQUIRED = object()
 #: parameters of each analysis kind and their defaults (_REQUIRED: no default)
 ANALYSIS_PARAMETERS: dict[str, dict[str, Any]] = {
@@ -772,12 +782,6 @@ def _units(value):
     return value
 
 
-def _string(value):
-    if not isinstance(value, str):
-        raise _problem("must be a string")
-    return value
-
-
 def _beams(value):
     _array("an array of tables ([[beams]])")(value)
     if not value:
@@ -790,7 +794,7 @@ class SceneTable(Table):
 
     model_config = ConfigDict(title="ancf-fem scene")
 
-    title: Annotated[str, BeforeValidator(_string)] = ""
+    title: Annotated[str, BeforeValidator(_instance(str, "a string"))] = ""
     """used in the summary, the PNG and result.json"""
     units: Annotated[Literal[tuple(UNIT_SYSTEMS)], BeforeValidator(_units)] | None = None
     """a declared unit system: every material's rho and E must lie in the range solids have in it"""
@@ -849,6 +853,43 @@ class SceneTable(Table):
             raise _problem("needs loads (or gravity) whose critical factor it finds", key="analysis.kind",
                            value="buckling")
         return self
+
+
+def scene_object(*tables: type[Table], kind: str | None = None, inherited: type[Table] | None = None):
+    """Class decorator: the keyword-only dataclass whose fields are the keys of ``tables``, so that the Python
+    object of a scene part (``ancf_fem.app.scene``: ``Straight``, ``Support``, ``Effects``, ...) has no field
+    list of its own to drift from the format.
+
+    One table (a beam kind, [effects], [output]): its keys with their defaults, without ``kind`` (the class is
+    the kind) and without the keys of ``inherited`` (those of the base class). Several tables (the kinds of
+    [[supports]], [[loads]], [analysis]): one flat object with every key of every kind, in the order of first
+    appearance; a key is required where every kind requires it, else None ("not given": the kind's default
+    applies), and ``kind`` defaults to ``kind``. Nothing is checked on construction: ``Scene.validate`` checks
+    the values through the tables (a Python scene can be built, then edited, then checked)."""
+    own = set(inherited.model_fields) if inherited is not None else set()
+    if len(tables) == 1:
+        own.add("kind")
+    names = [n for n in dict.fromkeys(n for t in tables for n in t.model_fields) if n not in own]
+
+    def default(name: str):
+        infos = [t.model_fields.get(name) for t in tables]
+        if name == "kind" and kind is not None:
+            return kind
+        if all(f is not None and f.is_required() for f in infos):
+            return dataclasses.MISSING
+        return infos[0].default if len(tables) == 1 else None
+
+    def wrap(cls):
+        annotations = dict(cls.__dict__.get("__annotations__", {}))
+        for name in names:
+            annotations[name] = Any
+            value = default(name)
+            if value is not dataclasses.MISSING:
+                setattr(cls, name, value)
+        cls.__annotations__ = annotations
+        return dataclasses.dataclass(kw_only=True)(cls)
+
+    return wrap
 
 
 def parse(data) -> SceneTable:

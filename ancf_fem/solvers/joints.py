@@ -114,13 +114,10 @@ class Spherical:
     point: object = None
 
     def bind(self, model) -> BoundJoint:
-        a = _node_vectors(model, self.beam, self.where, "where")
-        q0 = model.reference_state()
-        if self.other is None:
+        q0, a, b = _joint_nodes(model, self)
+        if b is None:
             p = _ground_point(self.point, q0, a)
             return _LinearJoint(a["r"], np.eye(3), p)
-        b = _node_vectors(model, self.other, self.other_where, "other_where")
-        _coincide(q0, a, b, model)
         return _LinearJoint(np.concatenate([a["r"], b["r"]]), np.hstack([np.eye(3), -np.eye(3)]), np.zeros(3))
 
 
@@ -140,11 +137,10 @@ class Revolute:
     point: object = None
 
     def bind(self, model) -> BoundJoint:
-        a = _node_vectors(model, self.beam, self.where, "where")
-        q0 = model.reference_state()
+        q0, a, b = _joint_nodes(model, self)
         ax = unit_vector("axis", self.axis)
         c = _section_coefficients(q0[a["r_y"]], q0[a["r_z"]], ax, "axis")
-        if self.other is None:
+        if b is None:
             p = _ground_point(self.point, q0, a)
             b1 = np.cross(ax, [1.0, 0.0, 0.0] if abs(ax[0]) < 0.9 else [0.0, 1.0, 0.0])
             b1 /= np.linalg.norm(b1)
@@ -154,8 +150,6 @@ class Revolute:
             for k, bk in enumerate((b1, b2)):
                 G[3 + k, 3:6], G[3 + k, 6:9] = c[0] * bk, c[1] * bk
             return _LinearJoint(np.concatenate([a["r"], a["r_y"], a["r_z"]]), G, np.concatenate([p, [0.0, 0.0]]))
-        b = _node_vectors(model, self.other, self.other_where, "other_where")
-        _coincide(q0, a, b, model)
         yB, zB = q0[b["r_y"]], q0[b["r_z"]]
         _section_coefficients(yB, zB, ax, "axis")
         nB = np.cross(yB, zB)
@@ -168,6 +162,18 @@ class Revolute:
 def _ground_point(point, q0: np.ndarray, a: dict) -> np.ndarray:
     """Where a joint to ground holds the node: ``point`` (3,), default the node's reference position."""
     return q0[a["r"]] if point is None else as_finite("point", point, (3,)).reshape(3)
+
+
+def _joint_nodes(model, joint) -> tuple[np.ndarray, dict, dict | None]:
+    """The reference state and the nodal DOFs of a joint's node (``beam``, ``where``) and of the other beam's node
+    (``other``, ``other_where``; None for a joint to ground), which must coincide with it in the reference."""
+    a = _node_vectors(model, joint.beam, joint.where, "where")
+    q0 = model.reference_state()
+    if joint.other is None:
+        return q0, a, None
+    b = _node_vectors(model, joint.other, joint.other_where, "other_where")
+    _coincide(q0, a, b, model)
+    return q0, a, b
 
 
 def _coincide(q0, a, b, model) -> None:
