@@ -664,23 +664,16 @@ class Model:
 
     def external_force(self, q, jacobian: bool = False):
         """Generalized external force Q_ext(q) (n,): the dead loads' sum plus the state-dependent loads (point
-        moments) at q; and, if asked, dQ_ext/dq (sparse: the state-dependent loads' Jacobians, else empty)."""
+        moments) at q; and, if asked, dQ_ext/dq (sparse CSR: on ``pattern()`` with the state-dependent loads'
+        Jacobians, ``external_data``; empty without them)."""
+        if jacobian:
+            f, data = self.external_data(q)
+            return f, (self.pattern().csr(data) if data is not None else sp.csr_matrix((self.n, self.n)))
         f = self.dead_load().copy()
-        live = [ld for ld in self._loads if ld.depends_on_state]
-        for ld in live:
-            ld.add_force(f, q)
-        if not jacobian:
-            return f
-        rows, cols, vals = [], [], []
-        for ld in live:
-            e, J = ld.jacobian(q)
-            dofs = ld.disc.element_dofs[e]
-            rows.append(np.broadcast_to(dofs[:, :, None], J.shape).ravel())
-            cols.append(np.broadcast_to(dofs[:, None, :], J.shape).ravel())
-            vals.append(J.ravel())
-        J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(self.n, self.n))
-             if vals else sp.csr_matrix((self.n, self.n)))
-        return f, J
+        for ld in self._loads:
+            if ld.depends_on_state:
+                ld.add_force(f, q)
+        return f
 
     def external_data(self, q) -> tuple[np.ndarray, np.ndarray | None]:
         """Q_ext(q) (n,) and dQ_ext/dq as data on ``pattern()``, or None without state-dependent loads: what
