@@ -27,12 +27,6 @@ def _clamped(elements):
     return b, m
 
 
-def _rigid(q, R, c):
-    v = q.reshape(-1, 2, 3) @ R.T
-    v[:, 0] += c
-    return v.reshape(-1)
-
-
 # ---- the element --------------------------------------------------------------------------------------------------
 def test_family_member_sizes_selection_and_defaults():
     assert (CABLE.ns, CABLE.per_node, CABLE.element_dofs, CABLE.nodal_vectors) == (4, 6, 12, ("r", "r_x"))
@@ -75,13 +69,13 @@ def test_field_reproduces_a_cubic_centre_line_exactly():
 
 
 # ---- energy -----------------------------------------------------------------------------------------------------
-def test_rigid_motion_gives_zero_strain_energy_and_zero_elastic_force():
+def test_rigid_motion_gives_zero_strain_energy_and_zero_elastic_force(rigid_motion):
     b = _cable(3, start=(0.2, -0.1, 0.3), end=(1.1, 0.4, -0.2))
     model = af.Model(b)
     q0 = model.reference_state()
     scale = abs(model.tangent_stiffness(q0)).max()
     R = Rotation.from_rotvec([0.9, -1.7, 2.6]).as_matrix()          # 3.2 rad: a large rotation
-    U, F, _ = model.internal(_rigid(q0, R, np.array([3.0, -2.0, 5.0])), 1)
+    U, F, _ = model.internal(rigid_motion(q0, R, np.array([3.0, -2.0, 5.0]), 2), 1)
     assert abs(U) <= 1e-20 * EA
     assert np.abs(F).max() <= 1e-13 * scale
 

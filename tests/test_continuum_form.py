@@ -31,13 +31,6 @@ def _deformed(q0, amplitude, seed):
     return q0 + amplitude * rng.standard_normal(q0.size)
 
 
-def _rigid(q, R, c):
-    """Rotate every nodal vector by R and translate the positions by c."""
-    v = q.reshape(-1, 4, 3) @ R.T
-    v[:, 0] += c
-    return v.reshape(-1)
-
-
 def _dilated(q0, factor):
     """Uniform dilation of the body by ``factor`` about the origin: a strain of factor - 1 in every direction."""
     return factor * q0
@@ -112,7 +105,7 @@ def test_tangent_is_symmetric(kind):
 
 @pytest.mark.parametrize("remedy", [True, False], ids=["poisson_remedy", "full_continuum"])
 @pytest.mark.parametrize("kind", ["straight", "arc", "helix"])
-def test_rigid_motion_gives_zero_strain_energy_and_zero_elastic_force(kind, remedy):
+def test_rigid_motion_gives_zero_strain_energy_and_zero_elastic_force(kind, remedy, rigid_motion):
     beam = BEAMS[kind]
     model = af.Model([beam], poisson_remedy=remedy)
     q0 = model.reference_state()
@@ -123,7 +116,7 @@ def test_rigid_motion_gives_zero_strain_energy_and_zero_elastic_force(kind, reme
     assert np.linalg.norm(model.elastic_force(q0)) <= 1e-9 * np.linalg.norm(R_def)
     rng = np.random.default_rng(16)
     for R in Rotation.random(4, random_state=17).as_matrix():
-        q = _rigid(q0, R, rng.uniform(-5.0, 5.0, 3))
+        q = rigid_motion(q0, R, rng.uniform(-5.0, 5.0, 3), 4)
         U, Q, _ = model.internal(q, 1)
         assert abs(U) <= 1e-9 * U_def
         assert np.linalg.norm(Q) <= 1e-9 * np.linalg.norm(R_def)
@@ -148,7 +141,7 @@ def _one_element_eigenvalues(beam_or_model, q):
 
 @pytest.mark.parametrize("remedy", [True, False], ids=["poisson_remedy", "full_continuum"])
 @pytest.mark.parametrize("kind", ["straight", "arc"])
-def test_free_element_tangent_has_exactly_six_zero_eigenvalues(kind, remedy):
+def test_free_element_tangent_has_exactly_six_zero_eigenvalues(kind, remedy, rigid_motion):
     """Paper section 7: six rigid-body modes, no zero-energy deformation mode, also after a large rotation."""
     if kind == "straight":
         beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 1, SEC, MAT)
@@ -157,7 +150,7 @@ def test_free_element_tangent_has_exactly_six_zero_eigenvalues(kind, remedy):
     model = af.Model([beam], poisson_remedy=remedy)
     q0 = model.reference_state()
     R = Rotation.from_rotvec([1.1, -2.0, 0.7]).as_matrix()       # a rotation of about 2.4 rad
-    for q in (q0, _rigid(q0, R, np.array([3.0, -1.0, 2.0]))):
+    for q in (q0, rigid_motion(q0, R, np.array([3.0, -1.0, 2.0]), 4)):
         lam, lam_max = _one_element_eigenvalues(model, q)
         assert np.all(lam[:6] < 1e-9 * lam_max), lam[:7] / lam_max
         assert lam[6] > 1e-7 * lam_max, lam[:7] / lam_max
@@ -178,12 +171,12 @@ def test_rigid_modes_of_the_tangent_are_translations_and_infinitesimal_rotations
 
 
 @pytest.mark.parametrize("kind", ["straight", "arc", "helix"])
-def test_elastic_force_is_objective_and_energy_invariant_under_rotation(kind):
+def test_elastic_force_is_objective_and_energy_invariant_under_rotation(kind, rigid_motion):
     model = af.Model([BEAMS[kind]])
     q = _deformed(model.reference_state(), 0.05, seed=18)
     U, Rq, K = model.internal(q, 2)
     for R in Rotation.random(3, random_state=19).as_matrix():
-        qr = _rigid(q, R, np.array([0.7, -2.0, 1.5]))
+        qr = rigid_motion(q, R, np.array([0.7, -2.0, 1.5]), 4)
         Ur, Rr, Kr = model.internal(qr, 2)
         assert Ur == pytest.approx(U, rel=1e-11)
         np.testing.assert_allclose(Rr.reshape(-1, 3), Rq.reshape(-1, 3) @ R.T, rtol=0,

@@ -138,18 +138,14 @@ def test_point_moment_jacobian_equals_finite_differences_of_its_force(s):
     np.testing.assert_allclose(J, fd, rtol=0, atol=1e-7 * np.abs(J).max())
 
 
-def test_model_external_force_jacobian_equals_finite_differences():
+def test_model_external_force_jacobian_equals_finite_differences(load_jacobian):
     beam = _oblique_beam()
     model = af.Model([beam])
     model.moment(beam, 0.3, (0.8, -1.5, 2.2))
     model.moment(beam, "end", (0.0, 2.0, 0.0))
     model.force(beam, 0.45, (1.0, 2.0, 3.0))
     q = model.reference_state() + 0.05 * np.random.default_rng(6).standard_normal(model.n)
-    _, J = model.external_force(q, jacobian=True)
-    J = J.toarray()
-    h = 1e-7
-    fd = np.stack([(model.external_force(q + h * e) - model.external_force(q - h * e)) / (2 * h)
-                   for e in np.eye(model.n)], axis=1)
+    J, fd = load_jacobian(model, q)
     np.testing.assert_allclose(J, fd, rtol=0, atol=1e-7 * np.abs(J).max())
 
 

@@ -126,15 +126,11 @@ def test_section_spin_is_the_exact_first_variation_of_the_polar_frame():
 
 
 @pytest.mark.parametrize("elastic,shear", [("structural", True), ("structural", False), ("continuum", True)])
-def test_model_moment_load_jacobian_equals_finite_differences(elastic, shear):
+def test_model_moment_load_jacobian_equals_finite_differences(elastic, shear, load_jacobian):
     beam = af.Beam.straight((0, 0, 0), (1.0, 0.2, -0.1), 3, af.Rectangle(width=0.05, height=0.03), MAT, name="b")
     model = af.Model([beam], elastic=elastic, structural_terms=af.StructuralTerms(shear=shear))
     model.moment(beam, 0.4, (0.8, -1.5, 2.2))
     model.moment(beam, "end", (0.0, 2.0, 0.0))
     q = model.reference_state() + 0.05 * np.random.default_rng(5).standard_normal(model.n)
-    _, J = model.external_force(q, jacobian=True)
-    J = J.toarray()
-    h = 1e-7
-    fd = np.stack([(model.external_force(q + h * e) - model.external_force(q - h * e)) / (2 * h)
-                   for e in np.eye(model.n)], axis=1)
+    J, fd = load_jacobian(model, q)
     np.testing.assert_allclose(J, fd, rtol=0, atol=1e-6 * np.abs(J).max())

@@ -27,13 +27,6 @@ def _deformed(q0, amplitude, seed):
     return q0 + amplitude * rng.standard_normal(q0.size)
 
 
-def _rigid(q, R, c):
-    """Rotate every nodal vector (r, r_x, r_xx, r_y, r_yx, r_z, r_zx) by R, translate the positions by c."""
-    v = q.reshape(-1, 7, 3) @ R.T
-    v[:, 0] += c
-    return v.reshape(-1)
-
-
 # ---- the element and the reference geometry ---------------------------------------------------
 def test_family_sizes_and_element_declaration():
     assert (QUINTIC.ns, QUINTIC.per_node, QUINTIC.element_dofs) == (14, 21, 42)
@@ -124,14 +117,14 @@ def test_quintic_curved_reference_is_much_closer_to_the_circle_than_the_cubic():
 # ---- energy: rigid motion, zero eigenvalues, tangent ------------------------------------------
 @pytest.mark.parametrize("elastic", MODELS)
 @pytest.mark.parametrize("kind", ["straight", "arc", "helix"])
-def test_rigid_motion_gives_zero_strain_energy_and_zero_elastic_force(kind, elastic):
+def test_rigid_motion_gives_zero_strain_energy_and_zero_elastic_force(kind, elastic, rigid_motion):
     beam = _beam(kind, 2)
     model = af.Model([beam], elastic=elastic)
     q0 = model.reference_state()
     K = model.tangent_stiffness(q0)
     scale = abs(K).max() * np.abs(q0).max()
     R = Rotation.from_rotvec([0.9, -1.7, 0.6]).as_matrix()
-    q = _rigid(q0, R, np.array([3.0, -2.0, 5.0]))
+    q = rigid_motion(q0, R, np.array([3.0, -2.0, 5.0]), 7)
     U, F, _ = model.internal(q, 1)
     assert abs(U) <= 1e-12 * scale * np.abs(q0).max()
     assert np.abs(F).max() <= 1e-10 * scale

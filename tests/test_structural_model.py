@@ -21,48 +21,37 @@ def _beams():
             af.Beam.helix((0, 0, 0), 0.5, 0.3, 0.6, 3, sec, MAT, name="h")]
 
 
-def _rigid(model, q, R, t):
-    Q = q.reshape(-1, 4, 3) @ R.T
-    Q[:, 0] += t
-    return Q.reshape(-1)
-
-
 @pytest.mark.parametrize("beam", _beams(), ids=lambda b: b.meta["kind"])
-def test_structural_rigid_motion_has_zero_energy_and_force(beam):
+def test_structural_rigid_motion_has_zero_energy_and_force(beam, rigid_motion):
     model = af.Model([beam], elastic="structural")
     q0 = model.reference_state()
     rng = np.random.default_rng(3)
     Qdef = np.abs(model.elastic_force(q0 + 1e-2 * rng.standard_normal(model.n))).max()
     for R in Rotation.random(3, random_state=4).as_matrix():
-        q = _rigid(model, q0, R, rng.standard_normal(3))
+        q = rigid_motion(q0, R, rng.standard_normal(3), 4)
         assert abs(model.strain_energy(q)) < 1e-12 * model.strain_energy(q0 + 1e-2 * rng.standard_normal(model.n))
         assert np.abs(model.elastic_force(q)).max() < 1e-9 * Qdef
 
 
 @pytest.mark.parametrize("beam", _beams(), ids=lambda b: b.meta["kind"])
-def test_structural_tangent_matches_finite_differences(beam):
+def test_structural_tangent_matches_finite_differences(beam, tangent_error):
     model = af.Model([beam], elastic="structural")
     rng = np.random.default_rng(5)
     q = model.reference_state() + 2e-2 * rng.standard_normal(model.n)
-    K = model.tangent_stiffness(q).toarray()
+    K, error = tangent_error(model, q, rng.choice(model.n, 8, replace=False))
     assert np.abs(K - K.T).max() <= 1e-12 * np.abs(K).max()
-    h = 1e-7
-    for i in rng.choice(model.n, 8, replace=False):
-        dq = np.zeros(model.n)
-        dq[i] = h
-        fd = (model.internal(q + dq, 1)[1] - model.internal(q - dq, 1)[1]) / (2 * h)
-        assert np.abs(fd - K[:, i]).max() <= 1e-6 * np.abs(K).max()
+    assert error <= 1e-6
 
 
 @pytest.mark.parametrize("angle", [0.0, 2.5])
 @pytest.mark.parametrize("kind", ["straight", "arc"])
-def test_structural_element_has_exactly_six_zero_eigenvalues(kind, angle):
+def test_structural_element_has_exactly_six_zero_eigenvalues(kind, angle, rigid_motion):
     sec = af.Rectangle(width=0.02, height=0.01)
     beam = (af.Beam.straight((0, 0, 0), (0.3, 0.1, 0.0), 1, sec, MAT) if kind == "straight"
             else af.Beam.arc((0, 0, 0), 0.5, 0.0, 0.6, 1, sec, MAT))
     model = af.Model([beam], elastic="structural")
     R = Rotation.from_rotvec(angle * np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])).as_matrix()
-    q = _rigid(model, model.reference_state(), R, np.array([1.0, 2.0, 3.0]))
+    q = rigid_motion(model.reference_state(), R, np.array([1.0, 2.0, 3.0]), 4)
     ev = np.sort(np.abs(np.linalg.eigvalsh(model.tangent_stiffness(q).toarray())))
     assert np.all(ev[:6] < 1e-10 * ev[-1])
     assert ev[6] > 1e-7 * ev[-1]

@@ -126,18 +126,13 @@ def _element_model(shear=True):
 
 
 @pytest.mark.parametrize("shear", [True, False])
-def test_tangent_equals_central_differences_of_the_residual(shear):
+def test_tangent_equals_central_differences_of_the_residual(shear, tangent_error):
     model = _element_model(shear)
     rng = np.random.default_rng(5)
     q = model.reference_state() + 2e-2 * rng.standard_normal(model.n)
-    K = model.tangent_stiffness(q).toarray()
+    K, error = tangent_error(model, q, rng.choice(model.n, 10, replace=False))
     assert np.array_equal(K, K.T)
-    h = 1e-7
-    for i in rng.choice(model.n, 10, replace=False):
-        dq = np.zeros(model.n)
-        dq[i] = h
-        fd = (model.internal(q + dq, 1)[1] - model.internal(q - dq, 1)[1]) / (2 * h)
-        assert np.abs(fd - K[:, i]).max() <= 1e-6 * np.abs(K).max()
+    assert error <= 1e-6
 
 
 def test_stress_matrix_is_the_hessian_of_the_frozen_stress_work():
@@ -208,7 +203,7 @@ def test_hanging_soft_rod_stretches_by_its_axial_strain_law(law):
     assert abs(u / exact - 1) < 1e-4                     # measured 1e-9 (stretch), 3e-9 (green)
 
 
-def test_green_axial_strain_tangent_and_reference():
+def test_green_axial_strain_tangent_and_reference(tangent_error):
     sec = af.Rectangle(width=0.02, height=0.01)
     beam = af.Beam.arc((0, 0, 0), 0.5, 0.0, 1.0, 3, sec, MAT, normal=(0, 1, 1), name="a")
     model = af.Model([beam], elastic="structural", structural_terms=af.StructuralTerms(axial_strain="green"))
@@ -217,13 +212,8 @@ def test_green_axial_strain_tangent_and_reference():
     assert abs(U0) < 1e-20 and np.abs(R0).max() < 1e-9
     rng = np.random.default_rng(7)
     q = q0 + 2e-2 * rng.standard_normal(model.n)
-    K = model.tangent_stiffness(q).toarray()
-    h = 1e-7
-    for i in rng.choice(model.n, 8, replace=False):
-        dq = np.zeros(model.n)
-        dq[i] = h
-        fd = (model.internal(q + dq, 1)[1] - model.internal(q - dq, 1)[1]) / (2 * h)
-        assert np.abs(fd - K[:, i]).max() <= 1e-6 * np.abs(K).max()
+    K, error = tangent_error(model, q, rng.choice(model.n, 8, replace=False))
+    assert error <= 1e-6
     with pytest.raises(ValueError, match="axial_strain"):
         af.StructuralTerms(axial_strain="biot")
 
