@@ -220,3 +220,54 @@ def test_det_parity_is_the_sign_of_the_determinant():
     for _ in range(5):
         A = rng.standard_normal((30, 30)) + 3.0 * np.eye(30)
         assert critical.det_parity(sp.csc_matrix(A)) == int(np.linalg.det(A) < 0.0)
+
+
+def test_a_perfect_column_past_its_buckling_load_stays_on_the_fundamental_path_without_monitoring():
+    # load control of a perfect column past P_cr: the determinant's sign flips at the bifurcation; with monitoring
+    # off the step is checked once (a monitor for that step alone) and kept, as a plain Newton solve (Exudyn,
+    # Chrono) converges on the straight, unstable branch; the note names the located bifurcation (0.66888 x 1.5).
+    # Shortening P L / EA: structural exact (measured rel. 1e-9), continuum 0.93 % short (its linear section field
+    # is 0.93 % stiffer axially at nu = 0.3, exact at nu = 0: measured with solve_linear)
+    for elastic, rel in (("continuum", 0.012), ("structural", 1e-6)):
+        model, beam = column(elastic, 1.5)
+        res = af.solve_static(model, load_steps=6, critical=False)
+        assert res.critical_points == [] and all(h["converged"] for h in res.history)
+        u = res.displacement(beam, "end")
+        assert abs(u[1]) < 1e-12 and abs(u[2]) < 1e-12
+        P = abs(model.point_loads[0].vector[0])
+        sec = beam.section
+        assert u[0] == pytest.approx(-P * beam.length / (STEEL.E * sec.area), rel=rel)
+        notes = [h["note"] for h in res.history if "note" in h]
+        assert len(notes) == 1 and "passed a bifurcation" in notes[0]
+        monitored = af.solve_static(model, load_steps=6, critical=True).critical_points[0].load_factor
+        assert float(notes[0].split("load factor ")[1].split()[0]) == pytest.approx(monitored, rel=1e-5)
+
+
+def test_a_jump_to_another_branch_is_still_refused_without_monitoring():
+    # the imperfect column at 1.5 P_E in one load step: Newton from the straight state converges first on the
+    # near-straight (unstable) equilibrium; the step is refused and cut, with or without monitoring, and the solve
+    # ends on the bent branch (tip deflection measured 0.6126 L at 8 elements with 1, 2, 4 or 8 load steps)
+    model, beam = column("continuum", 1.5)
+    imperfect = af.Model([beam])
+    imperfect.clamp(beam, "start")
+    v = model.point_loads[0].vector
+    imperfect.force(beam, "end", v + np.array([0.0, 0.0, 1e-3 * abs(v[0])]))
+    res = af.solve_static(imperfect, load_steps=1, critical=False)
+    assert any("another branch" in h.get("note", "") for h in res.history)
+    assert res.displacement(beam, "end")[2] / beam.length == pytest.approx(0.6126, rel=1e-3)
+
+
+def test_critical_settings_set_the_location_accuracy():
+    # the bracket in the path parameter follows from rtol (sqrt(rtol): at a limit point lambda(t) is flat), and a
+    # coarse rtol locates the same crossing to that accuracy
+    assert critical.CriticalSettings().bracket_width == pytest.approx(1e-2)
+    assert critical.CriticalSettings(rtol=1e-6).bracket_width == pytest.approx(1e-3)
+    model, _ = column("continuum", 1.5)
+    fine = af.solve_static(model, load_steps=2, critical=True).critical_points[0]
+    coarse = af.solve_static(model, load_steps=2, critical=True,
+                             critical_settings=critical.CriticalSettings(rtol=1e-2)).critical_points[0]
+    assert coarse.located and coarse.load_factor == pytest.approx(fine.load_factor, rel=1e-2)
+    for bad in (dict(rtol=0.0), dict(rtol=1.5), dict(jump=0.0), dict(inset=0.6), dict(max_trials=0),
+                dict(switch_growth=1.0), dict(newton=1e-9)):
+        with pytest.raises(ValueError):
+            critical.CriticalSettings(**bad)

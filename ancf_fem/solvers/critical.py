@@ -9,13 +9,15 @@ lateral-torsional buckling, does not show in the load-deflection curve: only the
 
 Location. The path between the converged points (z0, lambda0) and (z1, lambda1) is parametrized by t in [0, 1]
 through the hyperplane (z - z0) . dz = t |dz|^2, dz = z1 - z0 (displacement control along the step, regular also at
-a limit point, where load control is not); at each trial t the equilibrium (z, lambda) is re-solved by Newton's
-method on the bordered system, and the crossing eigenvalue mu(t) of the Jacobi-scaled tangent D K D (a congruence:
-same inertia, same zero) is driven to zero by false position (Illinois variant) until the load factors bracketing
-the root agree to ``rtol`` (1e-4) and the bracket in t is below 1e-2 (at a limit point lambda(t) is flat, so the
-bracket width bounds the error by 1e-4 of the step's rise). The mode phi is the eigenvector there. The point is a
-limit point if the load does work on the mode, |phi . f| > 1e-2 |phi| |f| (Jacobi-scaled coordinates) (at a limit point K_t dz/ds = f dlambda/ds
-forces dlambda/ds = 0 exactly when phi . f != 0), else a bifurcation.
+a limit point, where load control is not); at each trial t the equilibrium (z, lambda) is re-solved by the library's
+Newton loop (``newton.newton`` on the bordered system, ``_OnPlane``), and the crossing eigenvalue mu(t) of the
+Jacobi-scaled tangent D K D (a congruence: same inertia, same zero) is driven to zero by false position (Illinois
+variant) until the load factors bracketing the root agree to ``rtol`` and the bracket in t is below sqrt(rtol) (at a
+limit point lambda(t) is flat, so that bracket bounds the error by rtol of the step's rise). The mode phi is the
+eigenvector there. The point is a limit point if the load does work on the mode, |phi . f| > ``load_share`` |phi| |f|
+(Jacobi-scaled coordinates; at a limit point K_t dz/ds = f dlambda/ds forces dlambda/ds = 0 exactly when
+phi . f != 0), else a bifurcation. The policy and its reasons: ``CriticalSettings``; the branch switch's fixed-load
+equilibrium is the static solvers' load step (``static.LoadStep``) in the same Newton loop.
 
 Cost. Dead loads: the inertia is counted from a sparse symmetric L D L^T (``negative_count``: one sparse
 factorization, like a Newton iteration's; Newton's own banded LU pivots by rows and tells only the determinant's
@@ -37,14 +39,15 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..fe.assembly import permutation_parity
+from ..fe.assembly import Factorization, LinearSolver, SingularMatrix, SolverChoice, permutation_parity
+from .newton import Evaluation, NewtonSettings, Problem, newton
 
 #: dense fallbacks (inertia if the sparse L D L^T breaks down, eigenpairs) up to this many free coordinates
 DENSE_LIMIT = 1500
@@ -55,6 +58,85 @@ _SPARSE_K = 6
 #: share of the load's work on the mode above which a critical point is a limit point (solve_buckling flags a
 #: linear factor with such a mode too)
 LOAD_SHARE_LIMIT = 1e-2
+
+
+@dataclass(frozen=True)
+class CriticalSettings:
+    """How ``PathMonitor`` locates a crossing and switches branches (the defaults and their reasons).
+
+    Location (false position, Illinois variant, on the crossing eigenvalue mu(t) of the step's path parameter t):
+
+    - ``rtol`` (1e-4): the load factors bracketing the root agree to this, relative; the accuracy the located
+      load factor is quoted to (docs/stability.md), two decades below the 1e-2 difference between a path's
+      bifurcation and linear buckling that the tests resolve.
+    - ``bracket`` (None: sqrt(rtol) = 1e-2): the bracket in t must be below this as well. At a limit point
+      lambda(t) is flat, lambda_c - lambda(t) ~ (t - t_c)^2 x the step's rise, so a bracket of sqrt(rtol) bounds
+      the error of the load factor by rtol of the rise: derived, not a second tolerance.
+    - ``max_trials`` (60): a cap on the trial equilibria per crossing, never reached on a regular crossing
+      (Illinois false position converges superlinearly, order 1.44: Dowell & Jarratt 1971, BIT 11:168); it only
+      bounds a pathological bracket, which is then reported as not located.
+    - ``inset`` (1e-3): a trial t keeps this fraction of the bracket away from its ends, so that no trial
+      repeats an end state (false position may otherwise land on the stale end to round-off).
+    - ``jump`` (0.05): a crossing counts as located when |mu| at the last trial is at most this fraction of
+      |mu| 's span over the step. mu(t) is continuous and to first order linear across the step, so at a bracket
+      below ``bracket`` (1e-2) of the step it is at most about 1e-2 of the span; five times that still separates
+      it from a jump between branches, which leaves |mu| of the order of the span.
+    - ``load_share`` (LOAD_SHARE_LIMIT, 1e-2): a point is a limit point when |phi . f| > load_share |phi| |f|
+      (Jacobi-scaled), the threshold ``solve_buckling`` flags a loaded linear mode with.
+    - ``plane_tol`` (1e-12): the hyperplane condition holds to this, relative to |dz| max |z| (it is linear in
+      z: after one exact correction it holds to round-off, 1e-16 x the terms, with four decades of margin for
+      the accumulated sum).
+    - ``newton``: the trial equilibria's Newton policy (``NewtonSettings``), run by ``newton.newton`` like every
+      solve of the library; the residual tolerance 1e-9 is a decade below the static solvers' default 1e-8, so
+      that the eigenvalue followed belongs to a state at least as converged as the path's own.
+
+    Branch switch (``branch_switch``): the mode's amplitude is continued from ``branch_switch`` x the model size,
+    multiplied by ``switch_growth`` (2: doubling, the quadratic lambda(a) of a stable symmetric branch then
+    rises by a factor 4 per step) while the branch's load factor stays below the step's, a failed corrector
+    shortening the growth to its square root down to ``switch_min_growth`` (1.01: a 1 % amplitude step); then
+    at most ``switch_secant`` secant steps on lambda(a) = lambda_step (to ``rtol``). The final state is refused
+    (the fundamental path kept, with a warning) when its mode amplitude is below ``switch_keep`` (1/2) of the
+    starting one: Newton at the step's load fell back towards the fundamental path."""
+
+    rtol: float = 1e-4
+    bracket: float | None = None
+    max_trials: int = 60
+    inset: float = 1e-3
+    jump: float = 0.05
+    load_share: float = LOAD_SHARE_LIMIT
+    plane_tol: float = 1e-12
+    newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(tol=1e-9))
+    switch_growth: float = 2.0
+    switch_min_growth: float = 1.01
+    switch_secant: int = 30
+    switch_keep: float = 0.5
+
+    def __post_init__(self) -> None:
+        from ..validate import finite_positive, integer_at_least
+        if not (isinstance(self.rtol, (int, float)) and math.isfinite(self.rtol) and 0.0 < self.rtol < 1.0):
+            raise ValueError(f"rtol must lie in (0, 1), got {self.rtol!r}")
+        if self.bracket is not None and not (isinstance(self.bracket, (int, float)) and 0.0 < self.bracket <= 1.0):
+            raise ValueError(f"bracket must lie in (0, 1] or be None (sqrt(rtol)), got {self.bracket!r}")
+        for name in ("inset", "jump", "load_share", "switch_keep"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0.0 < v < 1.0):
+                raise ValueError(f"{name} must lie in (0, 1), got {v!r}")
+        if not self.inset < 0.5:
+            raise ValueError(f"inset must be below 0.5 (a trial inside the bracket), got {self.inset!r}")
+        finite_positive("plane_tol", self.plane_tol)
+        integer_at_least("max_trials", self.max_trials, 1)
+        integer_at_least("switch_secant", self.switch_secant, 0)
+        if not isinstance(self.newton, NewtonSettings):
+            raise ValueError(f"newton must be a NewtonSettings, got {self.newton!r}")
+        if not (isinstance(self.switch_min_growth, (int, float)) and
+                1.0 < self.switch_min_growth < self.switch_growth and math.isfinite(self.switch_growth)):
+            raise ValueError("switch_growth and switch_min_growth must satisfy 1 < switch_min_growth < switch_growth, "
+                             f"got {self.switch_growth!r} and {self.switch_min_growth!r}")
+
+    @property
+    def bracket_width(self) -> float:
+        """The bracket in t: ``bracket``, or sqrt(rtol)."""
+        return float(self.bracket) if self.bracket is not None else math.sqrt(self.rtol)
 
 
 @dataclass
@@ -178,35 +260,116 @@ def _real_eigenpairs(K: sp.spmatrix, k: int) -> tuple[np.ndarray, np.ndarray]:
     return w[order], V[:, order]
 
 
+class _Bordered:
+    """The bordered matrix [[K, r_lam], [n^T, 0]] of equilibrium on a hyperplane n . z = c (lambda free, regular
+    at a limit point, where K alone is singular), factorized by the library's LinearSolver on a pattern built
+    once: the reduced pattern of K plus a full last column and row. The border couples every coordinate, so band
+    storage would be dense: SuperLU (``SolverChoice(band_fill=0)``), Jacobi-scaled like every iteration matrix
+    (the border's zero diagonal unscaled)."""
+
+    def __init__(self, red) -> None:
+        nz = red.nz
+        counts = np.diff(red.indptr).astype(np.int64)
+        indptr = np.concatenate([[0], np.cumsum(counts + 1), [int(np.sum(counts + 1)) + nz + 1]])
+        rows = np.repeat(np.arange(nz), counts)
+        # row i: K's entries of row i, then column nz; row nz: columns 0..nz
+        self.k_pos = rows + np.arange(red.indices.size)              # K's entry k of row i sits k + i along
+        self.col_pos = indptr[1:nz + 1] - 1
+        self.row_pos = indptr[nz] + np.arange(nz + 1)
+        indices = np.empty(int(indptr[-1]), dtype=np.int32)
+        indices[self.k_pos] = red.indices
+        indices[self.col_pos] = nz
+        indices[self.row_pos] = np.arange(nz + 1)
+        self.nz = nz
+        self.solver = LinearSolver(indptr.astype(np.int32), indices, nz + 1, SolverChoice(band_fill=0.0))
+
+    def factor(self, kdata: np.ndarray, r_lam: np.ndarray, normal: np.ndarray) -> Factorization:
+        data = np.zeros(self.solver.indices.size)
+        data[self.k_pos] = kdata
+        data[self.col_pos] = r_lam
+        data[self.row_pos[:-1]] = normal
+        try:
+            return self.solver.factor(data)
+        except SingularMatrix as exc:
+            message = str(exc)
+
+            def fail(b):
+                raise SingularMatrix(message)
+            return Factorization("singular", fail, None)
+
+
+class _OnPlane(Problem):
+    """Equilibrium on the hyperplane normal . z = value with the load factor free: x = (z, lambda), the residual
+    (T^T (dU - lambda Q), normal . z - value) zeroed by the bordered system. The tested norm is the force part's,
+    relative to |lambda f| (|r| of the start at zero load); the plane condition is the side condition
+    (``CriticalSettings.plane_tol``); the increment test is on z."""
+
+    def __init__(self, monitor: "PathMonitor", normal: np.ndarray, value: float, z0: np.ndarray) -> None:
+        self.mon, self.normal, self.value = monitor, normal, float(value)
+        self.gscale = max(float(np.linalg.norm(normal)) * float(np.max(np.abs(z0))), 1e-300)
+        self.first = None
+
+    def evaluate(self, x, tangent, step):
+        mon, nz = self.mon, self.normal.size
+        z, lam = x[:nz], float(x[nz])
+        q, r, fr, data = mon.equilibrium.residual(z, lam, tangent)
+        g = float(self.normal @ z - self.value)
+        rn = float(np.linalg.norm(r))
+        load = abs(lam) * float(np.linalg.norm(fr))
+        if self.first is None:
+            self.first = rn
+        scale = max(load if load > 0.0 else self.first, 1e-300)
+        side = abs(g) <= mon.settings.plane_tol * self.gscale
+        if not tangent:
+            return Evaluation(np.append(r, g), rn, scale, side_ok=side)
+        F = mon.bordered().factor(data, mon.load_derivative(q, lam, fr), self.normal)
+        return Evaluation(np.append(r, g), rn, scale, F, mon.equilibrium.floor_scale(q, data), side_ok=side)
+
+    def residual_norm(self, x):
+        nz = self.normal.size
+        return float(np.linalg.norm(self.mon.equilibrium.residual(x[:nz], float(x[nz]), False)[1]))
+
+    def size(self, dx):
+        return float(np.max(np.abs(dx[:-1]))) if dx.size > 1 else 0.0
+
+
 class PathMonitor:
     """Watches the inertia of the tangent along a static path and locates the critical points crossed.
 
     ``after_step(z, lam)`` is called by the solver after each converged step; it returns the state to continue from
     (the same z, or with ``branch_switch`` a point on the buckled branch after the first bifurcation: the mode is
-    added with amplitude ``branch_switch`` x the model size and equilibrium re-solved at the step's load factor)."""
+    added with amplitude ``branch_switch`` x the model size and equilibrium re-solved at the step's load factor).
+    ``settings`` (CriticalSettings): the location and switch policy. ``equilibrium``: the static solver's
+    ``ancf_fem.solvers.static.Equilibrium`` (its assembly, kept kernel evaluation and linear solver); None: one
+    of the monitor's own."""
 
-    def __init__(self, model, cond, *, rtol: float = 1e-4, branch_switch: float | None = None,
-                 stop_after: int | None = None, tol: float = 1e-9, max_iter: int = 30, equilibrium=None) -> None:
-        if not (math.isfinite(rtol) and 0.0 < rtol < 1.0):
-            raise ValueError(f"rtol must lie in (0, 1), got {rtol!r}")
+    def __init__(self, model, cond, *, settings: CriticalSettings | None = None, branch_switch: float | None = None,
+                 stop_after: int | None = None, equilibrium=None) -> None:
         if branch_switch is not None and not (math.isfinite(branch_switch) and branch_switch > 0.0):
             raise ValueError(f"branch_switch must be a positive fraction of the model size or None, got {branch_switch!r}")
+        if settings is not None and not isinstance(settings, CriticalSettings):
+            raise ValueError(f"settings must be a CriticalSettings, got {settings!r}")
         self.model, self.cond = model, cond
+        self.settings = settings if settings is not None else CriticalSettings()
         # dead loads: a symmetric tangent, whose inertia counts the crossings; a moment's load stiffness is not
         # symmetric (its symmetric part turns indefinite in a plain roll-up, measured, with no real eigenvalue of
         # the tangent anywhere near zero), so there the real eigenvalues of the tangent itself are followed
         self.symmetric = not model.has_moments
-        self.rtol, self.branch_switch, self.stop_after = float(rtol), branch_switch, stop_after
-        self.tol, self.max_iter = tol, max_iter
+        self.branch_switch, self.stop_after = branch_switch, stop_after
         self.points: list[CriticalPoint] = []
         self._last: tuple[np.ndarray, float, int] | None = None
         self._switched = False
         self._switch_lam: float | None = None
         self._pending = None             # (z, lam, count, points) located by crossed_on_path, not yet committed
-        # the static solver's ancf_fem.solvers.static.Equilibrium: its assembly and linear solver give the determinant's
-        # sign at a converged state cheaply (moments); None: a sparse LU of the tangent assembled here
+        if equilibrium is None:
+            from .static import Equilibrium
+            equilibrium = Equilibrium(model, cond, NewtonSettings())
         self.equilibrium = equilibrium
+        self._bordered: _Bordered | None = None
+        # the coordinate scale of the increment tests (as the static solvers')
+        self.xscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
         self._eigen: dict = {}           # (lam, z bytes) -> real eigenpairs of the tangent, kept for one step
+        self._mu_last = None             # (key, mu, vector, scaling) of the last _mu
         #: real eigensolves of the tangent done (moments), and determinant signs taken
         self.eigen_solves = 0
         self.sign_checks = 0
@@ -216,68 +379,43 @@ class PathMonitor:
         return self.stop_after is not None and len(self.points) >= self.stop_after
 
     # ---- equilibrium pieces -------------------------------------------------------------------
-    def _system(self, z: np.ndarray, lam: float, tangent: bool = True):
-        """Reduced residual r, load vector f_r, d r / d lam and the reduced (unsymmetric) tangent."""
-        m, c = self.model, self.cond
-        q = c.expand(z, lam)
-        if m.has_moments:
-            f, dF = m.external_force(q, jacobian=True)
-        else:
-            f, dF = m.external_force(q), None
-        if self.equilibrium is not None:          # the solver's kept evaluation (the same numbers as m.internal)
-            _, dU, data = self.equilibrium.internal_data(q, 2 if tangent else 1)
-            K = m.pattern().csr(data) if data is not None else None
-        else:
-            _, dU, K = m.internal(q, 2 if tangent else 1)
-        r = c.T.T @ (dU - lam * f)
-        if not tangent:
-            return r, c.T.T @ f, None, None
-        if dF is not None:
-            K = K - lam * dF
-        ramp = c.target - c.base
-        r_lam = c.T.T @ (-f + (K @ ramp if np.any(ramp) else 0.0))
-        return r, c.T.T @ f, r_lam, (c.T.T @ K @ c.T).tocsc()
+    def bordered(self) -> _Bordered:
+        """The bordered system's pattern and solver (built on first use)."""
+        if self._bordered is None:
+            self._bordered = _Bordered(self.equilibrium.red)
+        return self._bordered
 
-    def _scale(self, z, lam, r, fr, K) -> float:
-        """Residual tolerance: tol |lam f| (or tol |r| at zero load), not below the round-off floor eps |K| |q|."""
-        load = abs(lam) * float(np.linalg.norm(fr))
-        q = self.cond.expand(z, lam)
-        floor = 10.0 * np.finfo(float).eps * float(abs(K).sum(axis=1).max()) * float(np.max(np.abs(q))) * \
-            math.sqrt(K.shape[0])
-        return max(self.tol * (load if load > 0.0 else float(np.linalg.norm(r))), floor, 1e-300)
+    def load_derivative(self, q: np.ndarray, lam: float, fr: np.ndarray) -> np.ndarray:
+        """d r / d lambda = T^T (-Q_ext + K_t dq/dlambda): the load, and the tangent along the ramp of prescribed
+        coordinates where they ramp (their tangent is off the reduced pattern: assembled for it)."""
+        c = self.cond
+        ramp = c.target - c.base
+        if not np.any(ramp):
+            return -fr
+        m = self.model
+        _, _, data = self.equilibrium.internal_data(q, 2)
+        Kr = m.pattern().csr(data) @ ramp
+        if m.has_moments:
+            Kr = Kr - lam * (m.external_force(q, jacobian=True)[1] @ ramp)
+        return -fr + self.equilibrium.red.vector(Kr)
 
     def _tangent(self, z: np.ndarray, lam: float) -> sp.csc_matrix:
-        return self._system(z, lam)[3]
+        """The reduced (unsymmetric) tangent T^T (K - lam dQ/dq) T at (z, lam), exact (no mixed correction)."""
+        data = self.equilibrium.residual(z, lam, True)[3]
+        return self.equilibrium.red.csr(data).tocsc()
 
     def _solve_on_plane(self, z: np.ndarray, lam: float, normal: np.ndarray, value: float):
-        """Equilibrium with normal . z = value (lambda free) by Newton on the bordered system, from (z, lam).
-        Returns (z, lam, converged)."""
+        """Equilibrium with normal . z = value (lambda free) by Newton's method (``newton.newton``) on the bordered
+        system, from (z, lam). Returns (z, lam, converged)."""
+        res = newton(_OnPlane(self, normal, value, z), np.append(z, lam), self.settings.newton, self.xscale)
         nz = z.size
-        scale = None
-        for _ in range(self.max_iter):
-            r, fr, r_lam, K = self._system(z, lam)
-            g = float(normal @ z - value)
-            if scale is None:
-                scale = self._scale(z, lam, r, fr, K)
-                gscale = max(float(np.linalg.norm(normal)) * float(np.max(np.abs(z))), 1e-300)
-            if np.linalg.norm(r) <= scale and abs(g) <= 1e-12 * gscale:
-                return z, lam, True
-            A = sp.bmat([[K, sp.csc_matrix(r_lam[:, None])], [sp.csr_matrix(normal[None, :]), None]], format="csc")
-            d = np.abs(A.diagonal())
-            d[-1] = 0.0
-            dd = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
-            S = sp.diags(dd)
-            try:
-                step = dd * spla.spsolve((S @ A @ S).tocsc(), -dd * np.concatenate([r, [g]]))
-            except RuntimeError:
-                return z, lam, False
-            if not np.all(np.isfinite(step)):
-                return z, lam, False
-            z, lam = z + step[:nz], lam + float(step[nz])
-            if np.max(np.abs(step[:nz])) <= 1e-13 * max(1.0, float(np.max(np.abs(z)))) and \
-                    np.linalg.norm(self._system(z, lam, tangent=False)[0]) <= 1e4 * scale:
-                return z, lam, True
-        return z, lam, False
+        return res.x[:nz], float(res.x[nz]), res.converged
+
+    def _solve_fixed_load(self, z: np.ndarray, lam: float) -> tuple[np.ndarray, bool]:
+        """Equilibrium at the load factor lam from z: the static solvers' load step (``static.LoadStep``)."""
+        from .static import LoadStep
+        res = newton(LoadStep(self.equilibrium, lam), z, self.settings.newton, self.xscale)
+        return res.x, res.converged
 
     # ---- monitoring ---------------------------------------------------------------------------
     def _count(self, z: np.ndarray, lam: float) -> int | None:
@@ -343,6 +481,10 @@ class PathMonitor:
             self._pending = (z1.copy(), float(lam1), c1, points)
         return ok
 
+    def pending_points(self) -> list[CriticalPoint]:
+        """The points the last ``crossed_on_path`` located (committed by the next ``after_step``)."""
+        return list(self._pending[3]) if self._pending is not None else []
+
     def switched_at(self, lam: float) -> bool:
         """Whether the last after_step switched branches at load factor lam."""
         return self._switch_lam is not None and self._switch_lam == lam
@@ -399,6 +541,8 @@ class PathMonitor:
         (all trial equilibria converged, the crossing eigenvalue driven to zero rather than jumping)."""
         found: list[CriticalPoint] = []
         clean = True
+        cs = self.settings
+        width = cs.bracket_width
         dz = z1 - z0
         if not np.any(dz):
             return found, False
@@ -415,9 +559,9 @@ class PathMonitor:
             span = max(abs(fa), abs(fb))
             side = 0
             zt, lt = za, la
-            for _ in range(60):
+            for _ in range(cs.max_trials):
                 t = (ta * fb - tb * fa) / (fb - fa)
-                t = min(max(t, ta + 1e-3 * (tb - ta)), tb - 1e-3 * (tb - ta))
+                t = min(max(t, ta + cs.inset * (tb - ta)), tb - cs.inset * (tb - ta))
                 guess = (za + (t - ta) / (tb - ta) * (zb - za), la + (t - ta) / (tb - ta) * (lb - la))
                 zt, lt, ok = self._point(z0, dz, t, guess)
                 if not ok:
@@ -435,12 +579,12 @@ class PathMonitor:
                         fa *= 0.5
                     side = -1
                 lam_scale = max(abs(la), abs(lb), 1e-300)
-                if abs(la - lb) <= self.rtol * lam_scale and tb - ta <= 1e-2:
+                if abs(la - lb) <= cs.rtol * lam_scale and tb - ta <= width:
                     break
             mu, phi = self._mu(zt, lt, index)
-            # false position on a continuous mu(t) ends at |mu| of order 1e-2 of its span; a jump between branches
-            # leaves it of the order of the span
-            this = abs(mu) <= 0.05 * span and clean
+            # false position on a continuous mu(t) ends at |mu| of order ``width`` of its span; a jump between
+            # branches leaves it of the order of the span (CriticalSettings.jump)
+            this = abs(mu) <= cs.jump * span and clean
             clean = clean and this
             point = self._make(zt, lt, phi, index, mu)
             point.located = this
@@ -456,29 +600,40 @@ class PathMonitor:
 
     def _mu(self, z, lam, index):
         """The (index+1)-th smallest eigenvalue of the scaled tangent at (z, lam) and its vector in z-coordinates
-        (not symmetric: of the real eigenvalues of the tangent itself, in ascending order)."""
+        (not symmetric: of the real eigenvalues of the tangent itself, in ascending order). The last state's
+        answer is kept: the location ends on the trial it has just evaluated, and ``_make`` reads its scaling."""
+        key = (z.tobytes(), float(lam), int(index))
+        if self._mu_last is not None and self._mu_last[0] == key:
+            return self._mu_last[1], self._mu_last[2]
         if not self.symmetric:
             mu, V = self._real_pairs(z, lam, max(_SPARSE_K, index + 2))
             if mu.size <= index:
                 raise ValueError("no real eigenvalue of the tangent near zero to follow")
-            return float(mu[index]), V[:, index]
-        A, d = _scaled(self._tangent(z, lam))
-        mu, V = _smallest(A, index + 1)
-        return float(mu[index]), d * V[:, index]
+            out, d = (float(mu[index]), V[:, index]), None
+        else:
+            A, d = _scaled(self._tangent(z, lam))
+            mu, V = _smallest(A, index + 1)
+            out = (float(mu[index]), d * V[:, index])
+        self._mu_last = (key, *out, d)
+        return out
 
     def _make(self, z, lam, phi, index, mu) -> CriticalPoint:
         from .modal import amplitude
 
         m, c = self.model, self.cond
-        r, fr, _, K = self._system(z, lam)
-        _, d = _scaled(K)
+        fr = self.equilibrium.residual(z, lam, False)[2]
+        last = self._mu_last
+        if last is not None and last[0][:2] == (z.tobytes(), float(lam)) and last[3] is not None:
+            d = last[3]                                    # the scaling _mu used at this state
+        else:
+            d = _scaled(self._tangent(z, lam))[1]
         ps, fs = phi / d, d * fr                           # Jacobi-scaled coordinates (as solve_buckling)
         share = abs(float(ps @ fs)) / max(float(np.linalg.norm(ps) * np.linalg.norm(fs)), 1e-300)
         mode = np.asarray(c.T @ phi)
         mode = mode / max(float(amplitude(m, mode[:, None])[0]), 1e-300)
         if mode[np.argmax(np.abs(mode))] < 0.0:
             mode = -mode
-        kind = "limit" if share > LOAD_SHARE_LIMIT else "bifurcation"
+        kind = "limit" if share > self.settings.load_share else "bifurcation"
         return CriticalPoint(float(lam), c.expand(z, lam), mode, kind, share, int(index), mu)
 
     def _switch(self, z: np.ndarray, lam: float) -> np.ndarray:
@@ -501,23 +656,24 @@ class PathMonitor:
         unit = phi
         a = self.branch_switch * model_size(self.model)
         zt, lt, ok = self._solve_on_plane(zc + a * unit, cp.load_factor, phi, base + a * pp)
-        prev, older, grow = None, (0.0, cp.load_factor, zc), 2.0
-        while ok and lt < lam and abs(lt - lam) > self.rtol * abs(lam):
+        cs = self.settings
+        prev, older, grow = None, (0.0, cp.load_factor, zc), cs.switch_growth
+        while ok and lt < lam and abs(lt - lam) > cs.rtol * abs(lam):
             # continuation in the amplitude, secant predictor; a failed corrector shortens the step
             a_new = a * grow
             guess = zt + (zt - older[2]) * (a_new - a) / (a - older[0])
             zn, ln, okn = self._solve_on_plane(guess, lt, phi, base + a_new * pp)
             if not okn:
                 grow = math.sqrt(grow)
-                if grow < 1.01:
+                if grow < cs.switch_min_growth:
                     ok = False
                 continue
             older, prev = (a, lt, zt), (a, lt, zt)
             a, zt, lt = a_new, zn, ln
         if ok and prev is not None:                     # secant on lambda(a) between the last two amplitudes
             (a0, l0, z0), (a1, l1, z1) = prev, (a, lt, zt)
-            for _ in range(30):
-                if abs(l1 - lam) <= self.rtol * abs(lam) or l1 == l0:
+            for _ in range(cs.switch_secant):
+                if abs(l1 - lam) <= cs.rtol * abs(lam) or l1 == l0:
                     break
                 a2 = a1 + (lam - l1) * (a1 - a0) / (l1 - l0)
                 z2, l2, ok = self._solve_on_plane(z1 + (z1 - z0) * (a2 - a1) / (a1 - a0), l1, phi, base + a2 * pp)
@@ -527,25 +683,8 @@ class PathMonitor:
             zt, lt = z1, l1
         if ok:
             zf, ok = self._solve_fixed_load(zt, lam)
-        if not ok or float(phi @ (zf - zc)) < 0.5 * pp * self.branch_switch * model_size(self.model):
+        if not ok or float(phi @ (zf - zc)) < cs.switch_keep * pp * self.branch_switch * model_size(self.model):
             warnings.warn("branch switch: no equilibrium on the buckled branch at the step's load factor; staying on "
                           "the fundamental path", RuntimeWarning, stacklevel=3)
             return z
         return zf
-
-    def _solve_fixed_load(self, z: np.ndarray, lam: float) -> tuple[np.ndarray, bool]:
-        scale = None
-        for _ in range(self.max_iter):
-            r, fr, _, K = self._system(z, lam)
-            if scale is None:
-                scale = self._scale(z, lam, r, fr, K)
-            if np.linalg.norm(r) <= scale:
-                return z, True
-            A, d = _scaled(K)
-            Ks = sp.diags(d) @ K @ sp.diags(d)
-            try:
-                dz = d * spla.spsolve(Ks.tocsc(), -d * r)
-            except RuntimeError:
-                return z, False
-            z = z + dz
-        return z, False

@@ -101,12 +101,13 @@ class Equilibrium:
     def internal_data(self, q, order: int):
         """model.internal_data(q, order), the last second-order evaluation kept (read-only) for the same q: the
         path monitor's tangent at a converged state is the one the next load step's first iteration needs (dead
-        loads and no prescribed ramp give the same q), so monitoring adds no kernel evaluation there."""
-        if order < 2:
-            return self.model.internal_data(q, order)
+        loads and no prescribed ramp give the same q), so monitoring adds no kernel evaluation there; a residual
+        at a state whose tangent was just evaluated reads it too."""
         key = q.tobytes()
         if self._memo is not None and self._memo[0] == key:
-            return self._memo[1]
+            return self._memo[1]              # (a first-order request reads U and dU/dq of it)
+        if order < 2:
+            return self.model.internal_data(q, order)
         out = self.model.internal_data(q, order)
         for a in out[1:]:
             a.flags.writeable = False
@@ -133,9 +134,13 @@ class Equilibrium:
         rd = red.data_with(data, None if J is None else -lam * J)
         return q, r, fr, rd
 
-    def factor(self, q, data):
+    def floor_scale(self, q, data) -> float:
+        """|A|_inf |q|_max of the reduced matrix with ``data`` at state q (Newton's round-off floor is eps times it)."""
         rowsum = np.bincount(self.red.rows, weights=np.abs(data), minlength=self.red.nz)
-        scale = float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
+        return float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
+
+    def factor(self, q, data):
+        scale = self.floor_scale(q, data)
         try:
             return self.solver.factor(data), scale
         except SingularMatrix as exc:
@@ -190,7 +195,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                  line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
                  q_start: np.ndarray | None = None, stream=None, progress=False, xtol: float = 1e-8,
                  settings: NewtonSettings | None = None, stepping: LoadStepping | None = None,
-                 critical="auto", branch_switch: float | None = None) -> StaticResult:
+                 critical="auto", branch_switch: float | None = None, critical_settings=None) -> StaticResult:
     """Equilibrium dU/dq = lam Q_ext(q) for lam from 0 to 1 in ``load_steps`` equal steps (prescribed
     coordinates ramp with lam). A step that fails is cut in half, down to ``min_step``; then
     SolverError is raised with the history. Convergence: |r| <= tol * |lam Q_ext| (and the scale of
@@ -207,7 +212,8 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     they are in ``result.critical_points``. With it, a step across which the determinant changes sign is kept
     when a bifurcation of the path is located inside it (the fundamental path continues through a bifurcation;
     only a jump to another branch is refused). ``branch_switch``: after the first bifurcation continue on the
-    buckled branch, its mode added with this amplitude (a fraction of the model size)."""
+    buckled branch, its mode added with this amplitude (a fraction of the model size). ``critical_settings``
+    (``critical.CriticalSettings``): the location and branch-switch policy."""
     integer_at_least("load_steps", load_steps, 1)
     finite_positive("tol", tol)
     _check_iterations(max_iter)
@@ -236,7 +242,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
     sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if check else 0
-    monitor = _monitor(model, cond, critical, branch_switch, z, eq=eq)
+    monitor = _monitor(model, cond, critical, branch_switch, z, eq=eq, settings=critical_settings)
     bar = Bar(progress, 1.0, "static", "load")
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
@@ -248,8 +254,14 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         if ok and sign:
             s_new = _det_sign(step.factorization)
             jumped = s_new != 0 and s_new != sign
-            if jumped and monitor is not None and monitor.crossed_on_path(zt, target):
-                jumped, sign = False, s_new          # a bifurcation of the path lies inside the step
+            if jumped:
+                on_path = _crossed_on_path(monitor, model, cond, eq, critical_settings, z, lam, zt, target)
+                if on_path:
+                    jumped, sign = False, s_new          # a bifurcation of the path lies inside the step
+                    if monitor is None:
+                        entry["note"] = (f"passed a bifurcation of the path at load factor {on_path.load_factor:.6g}"
+                                         " (located; not reported with critical=False): the states beyond it are "
+                                         "on the unstable fundamental path")
             if jumped:
                 ok = entry["converged"] = False
                 entry["note"] = "converged on another branch (the tangent's determinant changed sign): step cut"
@@ -273,6 +285,14 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             dlam *= stepping.cut
             if dlam < stepping.min_step:
                 bar.close()
+                if jumped:
+                    raise SolverError(
+                        f"static solve stopped at load factor {lam:.6g}: the load step to {target:.6g} (step "
+                        f"{dlam / stepping.cut:.3g} after cut-backs) converged ({len(norms) - 1} iterations, residual "
+                        f"{norms[-1]:.3e}) on another branch: the tangent's determinant changed sign and no critical "
+                        "point of the path was located inside the step (LoadStepping.stay_on_branch refuses such "
+                        "states; stay_on_branch=False accepts them, solve_arclength follows the path through a "
+                        "limit point)", res.history, cond.expand(z, lam))
                 raise SolverError(
                     f"static solve failed at load factor {target:.6g} (step {dlam / stepping.cut:.3g} after "
                     f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history,
@@ -286,7 +306,23 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     return res
 
 
-def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None, eq=None):
+def _crossed_on_path(monitor, model, cond, eq, settings, z0, lam0, z1, lam1):
+    """The bifurcation of the path located between the converged (z0, lam0) and (z1, lam1), or None (a jump to
+    another branch, or a location that failed). With monitoring off (``critical=False``, or "auto" above its size
+    limit) a monitor is built for this step alone, only where the determinant's sign changed: the perfect column
+    loaded past its buckling load then stays on its (unstable) fundamental path, as a plain load-controlled Newton
+    solve does, instead of being refused as a jump."""
+    from . import critical as crit
+
+    if monitor is None:
+        monitor = crit.PathMonitor(model, cond, settings=settings, equilibrium=eq)
+        monitor.start(z0, lam0)
+    if not monitor.crossed_on_path(z1, lam1):
+        return None
+    return monitor.pending_points()[0]
+
+
+def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None, eq=None, settings=None):
     """The path monitor of ancf_fem.solvers.critical, started at (z, lam), or None when monitoring is off. ``eq``: the
     solve's Equilibrium, whose assembly and linear solver give the monitor the determinant's sign cheaply."""
     from . import critical as crit
@@ -295,7 +331,8 @@ def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_aft
         if branch_switch is not None:
             raise ValueError("branch_switch needs critical-point monitoring: pass critical=True")
         return None
-    monitor = crit.PathMonitor(model, cond, branch_switch=branch_switch, stop_after=stop_after, equilibrium=eq)
+    monitor = crit.PathMonitor(model, cond, settings=settings, branch_switch=branch_switch, stop_after=stop_after,
+                               equilibrium=eq)
     monitor.start(z, lam)
     return monitor
 
@@ -356,14 +393,19 @@ class _ArcCorrector(Problem):
 
 
 def _arc_newton(eq, z, lam, Dz, Dlam, ds, settings, qscale):
+    """The corrector from the predictor (Dz, Dlam): (Dz, Dlam, converged, residual norms, predictor data) where the
+    predictor data (T^T Q_ext, factorization) is the tangent at the converged state when the last evaluation was
+    there (the corrector evaluates the tangent at every iterate), for the next step's predictor; else None."""
     res = newton(_ArcCorrector(eq, z, lam, ds), np.concatenate([Dz, [Dlam]]), settings, qscale)
-    return res.x[:-1], float(res.x[-1]), res.converged, res.residuals
+    here = res.reason == "converged" and res.factorization is not None and res.extra is not None
+    return res.x[:-1], float(res.x[-1]), res.converged, res.residuals, (res.extra, res.factorization) if here else None
 
 
 def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 100, lam_max: float = 1.0,
                     tol: float = 1e-8, max_iter: int = 25, target_iter: int = 6, verbose: bool = False,
                     stream=None, progress=False, settings: NewtonSettings | None = None, critical="auto",
-                    branch_switch: float | None = None, stop_after: int | None = None) -> StaticResult:
+                    branch_switch: float | None = None, stop_after: int | None = None,
+                    critical_settings=None) -> StaticResult:
     """Follow the equilibrium path through limit points with Crisfield's cylindrical arc-length method:
     unknowns (z, lam) with |dz| = arc_length per step on the free coordinates (load control is lost at a
     limit point, so lam may decrease). Stops when lam reaches ``lam_max`` or after ``max_steps``; the
@@ -371,8 +413,8 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     (the path parameter is the load factor of the model's loads). The corrector runs in the library's Newton
     loop (``ancf_fem.solvers.newton``) and converges on the residual alone; ``settings`` replaces its policy.
     ``verbose``: a line per step to ``stream`` (stdout); ``progress``: a bar over the steps (``progress.Bar``: True,
-    or a stream). ``critical``, ``branch_switch``: as in ``solve_static`` (critical points in
-    ``result.critical_points``); ``stop_after``: stop once this many critical points are located."""
+    or a stream). ``critical``, ``branch_switch``, ``critical_settings``: as in ``solve_static`` (critical points
+    in ``result.critical_points``); ``stop_after``: stop once this many critical points are located."""
     _check_iterations(max_iter)
     model.check_supported()
     cond = model.condensation()
@@ -391,21 +433,27 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     if not np.any(fr):
         raise ValueError("solve_arclength follows the path of the model's loads, and the model has none "
                          "(add force, moment, gravity or line_load)")
-    dz_f = eq.factor(q0, data)[0].solve(fr)
+    tangent = (fr, eq.factor(q0, data)[0])        # T^T Q_ext and the factorized tangent at (z, lam)
+    dz_f = tangent[1].solve(fr)
     ds = float(arc_length) if arc_length is not None else float(np.linalg.norm(dz_f)) * lam_max / 10.0
     if not (math.isfinite(ds) and ds > 0):
         raise ValueError(f"arc_length must be a finite positive number, got {arc_length!r}")
     prev = dz_f / np.linalg.norm(dz_f)
     ds_min = ds * 1e-4
-    monitor = _monitor(model, cond, critical, branch_switch, z, stop_after=stop_after, eq=eq)
+    monitor = _monitor(model, cond, critical, branch_switch, z, stop_after=stop_after, eq=eq,
+                       settings=critical_settings)
     qscale = max(1.0, float(np.max(np.abs(q))))
     bar = Bar(progress, max_steps, "arc length", "steps")
     for step in range(max_steps):
-        qs, _, fr, data = eq.residual(z, lam, True)
-        dz_f = eq.factor(qs, data)[0].solve(fr)
+        if tangent is None:
+            qs, _, fr, data = eq.residual(z, lam, True)
+            tangent = (fr, eq.factor(qs, data)[0])
+            dz_f = None
+        if dz_f is None:
+            dz_f = tangent[1].solve(tangent[0])
         sign = 1.0 if dz_f @ prev >= 0.0 else -1.0
         dlam = sign * ds / np.linalg.norm(dz_f)
-        Dz, Dlam, ok, norms = _arc_newton(eq, z, lam, dlam * dz_f, dlam, ds, corrector, qscale)
+        Dz, Dlam, ok, norms, there = _arc_newton(eq, z, lam, dlam * dz_f, dlam, ds, corrector, qscale)
         entry = {"load_factor": lam + Dlam, "iterations": len(norms) - 1, "residuals": norms,
                  "converged": ok, "arc_length": ds}
         res.history.append(entry)
@@ -435,10 +483,13 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
                 break
         prev = Dz.copy()
         z, lam = z + Dz, lam + Dlam
+        # the corrector's last tangent is the one at the new state: the next predictor's (no refactorization)
+        tangent, dz_f = there, None
         if monitor is not None:
             zm = monitor.after_step(z, lam)
             if zm is not z:
                 prev = zm - (z - Dz)          # switched branch: continue along it
+                tangent = None
             z = zm
         res.load_factors.append(lam)
         res.states.append(cond.expand(z, lam))
