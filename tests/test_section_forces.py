@@ -454,3 +454,33 @@ def test_navier_stress_reproduces_the_resultants_for_a_skew_section():
 
     a, g = fibre_stresses(Six, rect, 40), fibre_stresses(Six, gen, 40)
     assert np.allclose(a.y, g.y) and np.allclose(a.von_mises, g.von_mises)
+
+
+def test_one_state_s_section_forces_are_computed_once(tmp_path, monkeypatch):
+    # a scene run writes the shown state's section forces four ways (VTK samples, the state PNG, the section-force
+    # PNG, result.json with the nodal values): one Resultants computes each local coordinate once, and its values
+    # are those of the one-off functions
+    from ancf_fem.io.output import write_state
+    from ancf_fem.post import resultants
+
+    b, m, res = cantilever("structural", "force", [0.0, 0.01, 0.0], ne=4)
+    direct = section_forces(m, res.state, b, resultants.default_stations(b, 8))
+    direct_nodal = nodal_section_forces(m, res.state, b, 1.0)
+    calls = []
+    orig = resultants.evaluator_section_forces
+    monkeypatch.setattr(resultants, "evaluator_section_forces",
+                        lambda model, beam, qe, xi: calls.append(np.asarray(xi).size) or orig(model, beam, qe, xi))
+    forces = resultants.Resultants(m, res.state)
+    write_state(m, res.state, tmp_path, per_element=8, forces=forces)
+    resultants.plot(m, res.state, tmp_path / "sf.png", per_element=8, forces=forces)
+    entry = resultants.json_entry(m, res.state, b, load_factor=1.0, forces=forces)
+    assert calls == [9]                       # 0, 1/8, ..., 7/8 and the end's 1: once, for all four writers
+    sf = forces.section_forces(b, resultants.default_stations(b, 8))
+    assert np.array_equal(sf.values, direct.values) and np.array_equal(sf.frame, direct.frame)
+    assert np.array_equal(forces.nodal(b, 1.0).values, direct_nodal.values)
+    assert np.array_equal(entry["section_forces_nodal"]["Q2"], direct_nodal.Q2)
+    # the result object keeps one for its final state: section_forces then stress evaluate once
+    calls.clear()
+    res.section_forces(b)
+    res.stress(b)
+    assert calls == [3]

@@ -23,6 +23,7 @@ from ..fe.material import Material
 from ..model import Model
 from ..io import pictures
 from ..io.output import write_json, write_path, write_series, write_state
+from ..post.resultants import Resultants
 from .reference import elastica_tip
 from ..io.scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
                            STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis)
@@ -389,11 +390,13 @@ class Scene:
                         wall_time_s={"solve": time.perf_counter() - t0, "total": time.perf_counter() - t0})
             if exc.state is not None and np.all(np.isfinite(exc.state)):
                 # keep what was computed: the last converged state, its load factor, and its tubes
-                data["beams"] = _beam_entries(model, exc.state, self.units)
+                forces = Resultants(model, exc.state)          # section forces once for both writers
+                data["beams"] = _beam_entries(model, exc.state, self.units, forces=forces)
                 data["load_factors"] = [h["load_factor"] for h in exc.history if h.get("converged")]
                 if self.output.vtk:
                     data["files"] = {k: str(v) for k, v in
-                                     write_state(model, exc.state, directory, f"{self.output.stem}_last_converged").items()}
+                                     write_state(model, exc.state, directory, f"{self.output.stem}_last_converged",
+                                                 forces=forces).items()}
             write_json(directory / "result.json", data)
             raise
         solve_time = time.perf_counter() - t0
@@ -403,7 +406,8 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome))
+        data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome),
+                                      outcome.forces(model))
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -550,14 +554,16 @@ def _connect(model: Model, s: Support, path: str) -> None:
         _fail(f"{path}.{key}", getattr(s, key), str(err))
 
 
-def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_factor: float | None = None) -> dict:
+def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_factor: float | None = None,
+                  forces: Resultants | None = None) -> dict:
     """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends, and
-    (where the elastic model provides them) the section forces and peak fibre stresses along it."""
+    (where the elastic model provides them) the section forces and peak fibre stresses along it (``forces``: the
+    state's Resultants, shared with the other writers)."""
     from ..post.resultants import json_entry
     return {b.name: {"elements": b.elements, "length": b.length,
                      "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
                      "start": model.position(q, b, "start"), "end": model.position(q, b, "end"),
-                     **(json_entry(model, q, b, units=units, load_factor=load_factor) or {})}
+                     **(json_entry(model, q, b, units=units, load_factor=load_factor, forces=forces) or {})}
             for b in model.beams}
 
 
@@ -628,9 +634,16 @@ class _Outcome:
     data: dict
     history: list = field(default_factory=list)
     writer: Any = None
+    _forces: Resultants | None = field(default=None, repr=False)
+
+    def forces(self, model: Model) -> Resultants:
+        """The shown state's section forces, each computed once for every writer (VTK, PNGs, result.json)."""
+        if self._forces is None:
+            self._forces = Resultants(model, self.state)
+        return self._forces
 
     def write(self, scene: Scene, model: Model, directory: Path) -> dict[str, Path]:
-        return self.writer(scene, model, directory)
+        return self.writer(scene, model, directory, self.forces(model))
 
 
 def _convergence(history: list[dict]) -> dict:
@@ -641,24 +654,25 @@ def _convergence(history: list[dict]) -> dict:
 
 
 def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
-                 note: str | None = None, load_factor: float = 1.0) -> dict[str, Path]:
+                 note: str | None = None, load_factor: float = 1.0, forces: Resultants | None = None) -> dict[str, Path]:
     out, files = scene.output, {}
     if out.vtk:
-        for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element).items():
+        for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element, forces=forces).items():
             files[k] = p
     if out.png:
         files["png"] = pictures.state_picture(model, q, directory / f"{out.stem}.png", title=title, note=note,
                                               load_factor=load_factor, per_element=out.per_element,
-                                              units=scene.units)
+                                              units=scene.units, forces=forces)
     return files
 
 
-def _path_files(scene: Scene, model: Model, res, directory: Path, title: str) -> dict[str, Path]:
+def _path_files(scene: Scene, model: Model, res, directory: Path, title: str,
+                forces: Resultants | None = None) -> dict[str, Path]:
     """A static path: its .pvd series and its load-displacement plot (beam ends and load points)."""
     out, files = scene.output, {}
     if out.vtk and res.states:
         files["path"] = write_path(model, res.states, res.load_factors, directory, f"{out.stem}_path",
-                                   per_element=out.per_element)
+                                   per_element=out.per_element, forces=forces)
     if out.png and res.states:
         points = [(f"load {i + 1} point", ld.beam, ld.at) for i, ld in enumerate(scene.loads) if ld.at is not None]
         files["load_path_png"] = pictures.load_path_plot(model, res.states, res.load_factors,
@@ -679,21 +693,22 @@ def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files = _section_forces_png(s, m, res.state, d, title, 1.0,
-                                    _state_files(s, m, res.state, d, title, note="load factor 1"))
-        return {**files, **_path_files(s, m, res, d, title)}
+                                    _state_files(s, m, res.state, d, title, note="load factor 1", forces=forces),
+                                    forces)
+        return {**files, **_path_files(s, m, res, d, title, forces)}
 
     return _Outcome(res, res.state, data, res.history, write)
 
 
 def _section_forces_png(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
-                        load_factor: float, files: dict[str, Path]) -> dict[str, Path]:
+                        load_factor: float, files: dict[str, Path], forces: Resultants | None = None) -> dict[str, Path]:
     """Add the PNG of the section forces against s (static analyses, ``output.png``)."""
     if scene.output.png:
         from ..post.resultants import plot as plot_resultants
         p = plot_resultants(model, q, directory / f"{scene.output.stem}_section_forces.png", title, scene.units,
-                            load_factor=load_factor)
+                            load_factor=load_factor, forces=forces)
         if p is not None:
             files["section_forces_png"] = p
     return files
@@ -721,13 +736,13 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
                             for ld in scene.loads if ld.at is not None]}
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors), "path": path}
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
         lam = res.load_factors[-1] if res.load_factors else 0.0
         files = _section_forces_png(s, m, res.state, d, s.title or "arc length", lam,
                                     _state_files(s, m, res.state, d, s.title or "arc length", note=last,
-                                                 load_factor=lam))
-        return {**files, **_path_files(s, m, res, d, s.title or "arc length")}
+                                                 load_factor=lam, forces=forces), forces)
+        return {**files, **_path_files(s, m, res, d, s.title or "arc length", forces)}
 
     return _Outcome(res, res.state, data, res.history, write)
 
@@ -764,7 +779,7 @@ def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) 
     if hasattr(res, "table"):
         progress.note(res.table())
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
         if s.output.vtk:
             if hasattr(res, "write_vtk"):
@@ -796,7 +811,7 @@ def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progres
         progress.note(res.table())
     S = _shape_columns(res.shapes, model.n) if getattr(res, "shapes", None) is not None else None
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
         if S is None or not S.shape[1]:
             return files
@@ -823,7 +838,7 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
     energy = {k: np.asarray(v, dtype=float) for k, v in dict(getattr(res, "energy", {}) or {}).items()}
     data = {"dynamic": {"time": times, "energy": energy, "end_points": ends, "steps": len(states) - 1}}
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
         keep = sorted(set(range(0, len(states), s.output.every)) | {len(states) - 1})
         if s.output.vtk:
@@ -832,7 +847,7 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
         if s.output.png:
             files["png"] = pictures.state_picture(m, states[-1], d / f"{s.output.stem}.png", title=s.title,
                                                   note=f"t = {times[-1]:.4g} s", per_element=s.output.per_element,
-                                                  units=s.units)
+                                                  units=s.units, forces=forces)
             files["motion_png"] = pictures.motion_plot(m, times, states, energy, d / f"{s.output.stem}_motion.png",
                                                        title=s.title, units=s.units)
             gif = pictures.animation_gif(m, states, times, d / f"{s.output.stem}.gif", title=s.title, units=s.units)

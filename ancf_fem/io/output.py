@@ -20,11 +20,12 @@ def stations(beam, per_element: int = 8) -> np.ndarray:
 
 
 def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int = 32,
-           resultants: bool = True) -> BeamSamples:
+           resultants: bool = True, forces=None) -> BeamSamples:
     """The ANCF field of one beam at its stations, with point data for ParaView: displacement, section
     triad [t_s | n_s | b_s], shear measure v (eq. 18), axial stretch |r_x| - 1, Frenet curvature and
     the objective twist rate relative to the reference; with ``resultants`` also the section forces and,
-    on the tube surface, the fibre stresses (``ancf_fem.post.resultants.sample_fields``)."""
+    on the tube surface, the fibre stresses (``ancf_fem.post.resultants.sample_fields``; ``forces``: the state's
+    ``resultants.Resultants``, so that every writer of one state computes them once)."""
     b = model.beam(beam)
     s = stations(b, per_element)
     qb, q0b = model.beam_state(q, b), b.reference_state()
@@ -47,7 +48,7 @@ def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int
     surface = {}
     if resultants:
         from ..post.resultants import sample_fields
-        extra = sample_fields(model, q, b, s, outline_points)
+        extra = sample_fields(model, q, b, s, outline_points, forces)
         if extra is not None:
             data.update(extra[0])
             surface = extra[1]
@@ -75,10 +76,12 @@ def _cable_sample(b, s, f0, f1, f2, f3, g0, g1, outline_points: int) -> BeamSamp
                        outline=b.section.outline(outline_points), point_data=data, displacement=f0["r"] - g0["r"])
 
 
-def write_state(model, q: np.ndarray, directory, stem: str = "beam", per_element: int = 8) -> dict[str, Path]:
-    """Write the deformed tubes (``stem_tube.vtu``) and centre lines (``stem_line.vtu``) of all beams."""
+def write_state(model, q: np.ndarray, directory, stem: str = "beam", per_element: int = 8,
+                forces=None) -> dict[str, Path]:
+    """Write the deformed tubes (``stem_tube.vtu``) and centre lines (``stem_line.vtu``) of all beams
+    (``forces``: the state's ``resultants.Resultants``, see ``sample``)."""
     d = Path(directory)
-    samples = [sample(model, q, b, per_element) for b in model.beams]
+    samples = [sample(model, q, b, per_element, forces=forces) for b in model.beams]
     tube = merge_meshes([tube_mesh(s) for s in samples])
     line = merge_meshes([centreline_mesh(s) for s in samples])
     return {"tube": write_vtu(d / f"{stem}_tube.vtu", tube), "line": write_vtu(d / f"{stem}_line.vtu", line)}
@@ -93,11 +96,12 @@ def write_series(model, states, times, directory, stem: str = "beam", per_elemen
 
 
 def write_path(model, states, load_factors, directory, stem: str = "beam", per_element: int = 8,
-               reference: bool = True) -> Path:
+               reference: bool = True, forces=None) -> Path:
     """A static load path as a .pvd series of deformed tubes: the reference state at load factor 0 (if
     ``reference``), then one frame per converged step. Every frame carries the point array ``load_factor``.
     The frame time is the load factor where it increases along the path (load stepping); where it does not
-    (an arc-length path through a limit point) it is the step number, since ParaView orders frames by time."""
+    (an arc-length path through a limit point) it is the step number, since ParaView orders frames by time.
+    ``forces``: the ``resultants.Resultants`` of one of the states (the final one, shared with the other writers)."""
     states, lam = list(states), [float(x) for x in load_factors]
     if len(states) != len(lam):
         raise ValueError(f"got {len(states)} states but {len(lam)} load factors")
@@ -106,7 +110,7 @@ def write_path(model, states, load_factors, directory, stem: str = "beam", per_e
     increasing = all(b > a for a, b in zip(lam, lam[1:]))
     with PvdWriter(directory, stem) as pvd:
         for i, (q, f) in enumerate(zip(states, lam)):
-            mesh = merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams])
+            mesh = merge_meshes([tube_mesh(sample(model, q, b, per_element, forces=forces)) for b in model.beams])
             mesh.point_data["load_factor"] = np.full(len(mesh.points), f)
             pvd.add(mesh, f if increasing else float(i))
     return pvd.pvd_path

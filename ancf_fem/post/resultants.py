@@ -113,28 +113,68 @@ def section_forces(model, q: np.ndarray, beam, s=None, method: str = "stress",
     ``s`` ('start', 'end' or numbers; None: the nodes and the element midpoints); a point on a node takes the
     element that starts there (the last element at the end), as these are element-wise fields, not continuous
     across nodes. "nodal" (equilibrium): ``nodal_section_forces`` at the nodes (``s`` must be None), with the
-    model's loads times ``load_factor`` (the factor at which q is in equilibrium)."""
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if method == "nodal":
-        if s is not None:
-            raise ValueError("method='nodal' gives the section forces at the nodes: pass s=None")
-        return nodal_section_forces(model, q, beam, load_factor)
-    b = model.beam(beam)
-    if s is None:
-        s_arr = default_stations(b)
-    else:
-        s_arr = np.array([b.arc_length(v, "s") for v in np.atleast_1d(np.asarray(s, dtype=object))], dtype=float)
-    q = model.check_state(q)
-    d = model.discretization(b)
-    e, xi, _ = b.locate(s_arr)
-    qe = np.asarray(q)[d.element_dofs]
-    # one evaluator call per distinct local coordinate (a uniform sampling has a few)
-    keys, inverse = np.unique(np.round(xi, 14), return_inverse=True)
-    F6, A = evaluator_section_forces(model, b, qe, keys)
-    F = F6[e, inverse.reshape(-1)]
-    frame = A[e, inverse.reshape(-1)]
-    return SectionForces(b.name, s_arr, *(F[:, k].copy() for k in range(6)), frame=frame, elastic=model.elastic)
+    model's loads times ``load_factor`` (the factor at which q is in equilibrium). Several requests for one
+    state: ``Resultants`` computes each value once."""
+    return Resultants(model, q).section_forces(beam, s, method, load_factor)
+
+
+class Resultants:
+    """The section forces of one state q of a model, each computed once: per beam, the evaluator's values at every
+    local element coordinate asked for so far (a later request evaluates only coordinates not seen yet: the VTK
+    samples, the PNG and result.json of a scene run sample the same nodes and midpoints), and the nodal
+    equilibrium values per load factor. ``holds(q)``: whether it is the state asked about."""
+
+    def __init__(self, model, q: np.ndarray) -> None:
+        self.model = model
+        self.q = np.array(model.check_state(q), dtype=float, copy=True)
+        self._points: dict[str, dict[float, tuple[np.ndarray, np.ndarray]]] = {}
+        self._nodal: dict[tuple[str, float], SectionForces] = {}
+
+    def holds(self, q) -> bool:
+        q = np.asarray(q)
+        return q.shape == self.q.shape and bool(np.array_equal(q, self.q))
+
+    def _at(self, b, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F (nel, m, 6) and frames A (nel, m, 3, 3) at the local coordinates ``keys`` (m,) of every element."""
+        cache = self._points.setdefault(b.name, {})
+        keys = [float(k) for k in keys]
+        missing = sorted({k for k in keys if k not in cache})
+        if missing:
+            qe = self.q[self.model.discretization(b).element_dofs]
+            F6, A = evaluator_section_forces(self.model, b, qe, np.array(missing))
+            for i, k in enumerate(missing):
+                cache[k] = (F6[:, i], A[:, i])
+        return np.stack([cache[k][0] for k in keys], axis=1), np.stack([cache[k][1] for k in keys], axis=1)
+
+    def section_forces(self, beam, s=None, method: str = "stress", load_factor: float = 1.0) -> SectionForces:
+        """``section_forces`` of this state (the module function's arguments)."""
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        if method == "nodal":
+            if s is not None:
+                raise ValueError("method='nodal' gives the section forces at the nodes: pass s=None")
+            return self.nodal(beam, load_factor)
+        b = self.model.beam(beam)
+        if s is None:
+            s_arr = default_stations(b)
+        else:
+            s_arr = np.array([b.arc_length(v, "s") for v in np.atleast_1d(np.asarray(s, dtype=object))], dtype=float)
+        e, xi, _ = b.locate(s_arr)
+        # one evaluator call per distinct local coordinate (a uniform sampling has a few)
+        keys, inverse = np.unique(np.round(xi, 14), return_inverse=True)
+        F6, A = self._at(b, keys)
+        F = F6[e, inverse.reshape(-1)]
+        frame = A[e, inverse.reshape(-1)]
+        return SectionForces(b.name, s_arr, *(F[:, k].copy() for k in range(6)), frame=frame,
+                             elastic=self.model.elastic)
+
+    def nodal(self, beam, load_factor: float = 1.0) -> SectionForces:
+        """``nodal_section_forces`` of this state (kept per beam and load factor)."""
+        b = self.model.beam(beam)
+        key = (b.name, float(load_factor))
+        if key not in self._nodal:
+            self._nodal[key] = _nodal(self.model, self.q, b, float(load_factor), self._at(b, np.array([0.0, 1.0]))[1])
+        return self._nodal[key]
 
 
 def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -199,8 +239,12 @@ def nodal_section_forces(model, q: np.ndarray, beam, load_factor: float = 1.0) -
     deformed configuration, to the solver's tolerance. The loads are the model's times ``load_factor``, the
     factor at which q is an equilibrium state (1 for solve_static's result, the last path factor for
     solve_arclength's)."""
-    b = model.beam(beam)
-    q = model.check_state(q)
+    return Resultants(model, q).nodal(beam, load_factor)
+
+
+def _nodal(model, q: np.ndarray, b, load_factor: float, A: np.ndarray) -> SectionForces:
+    """nodal_section_forces of beam b in the checked state q, with the section frames A (nel, 2, 3, 3) at the
+    element ends."""
     d = model.discretization(b)
     fam = b.family
     qe = np.asarray(q)[d.element_dofs]
@@ -212,22 +256,27 @@ def nodal_section_forces(model, q: np.ndarray, beam, load_factor: float = 1.0) -
     end = g[-1, 1] + at_end.reshape(2, fam.nvec, 3)[1]
     force = np.concatenate([-g[:, 0, 0], end[None, 0]])
     moment = np.concatenate([-_moment_of(v[:, 0], g[:, 0]), _moment_of(v[-1, 1], end)[None]])
-    _, A = evaluator_section_forces(model, b, qe, np.array([0.0, 1.0]))     # the evaluator's own section frame
     frame = np.concatenate([A[:, 0], A[-1:, 1]])
     F = np.concatenate([np.einsum("mki,mk->mi", frame, force), np.einsum("mki,mk->mi", frame, moment)], axis=1)
     return SectionForces(b.name, b.s_nodes.copy(), *(F[:, k].copy() for k in range(6)), frame=frame,
                          elastic=model.elastic)
 
 
-def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int = 32):
+def of_state(model, q: np.ndarray, forces: "Resultants | None" = None) -> "Resultants":
+    """``forces`` where it holds the state q, else the Resultants of q."""
+    return forces if forces is not None and forces.model is model and forces.holds(q) else Resultants(model, q)
+
+
+def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int = 32,
+                  forces: Resultants | None = None):
     """VTK fields at stations s of a beam: (line fields (n,) or (n, 3), surface fields (n, outline_points)),
     or None where the elastic model's evaluator has no section forces. Line: axial_force, shear_force (|Q|)
     with shear_force_n, shear_force_b (Q2, Q3), torque, bending_moment (|M_b|) with bending_moment_n,
     bending_moment_b (M2, M3), section_force and section_moment (global vectors), von_mises_max; surface:
-    axial_stress, shear_stress, von_mises."""
+    axial_stress, shear_stress, von_mises. ``forces``: the state's Resultants (each value computed once)."""
     from .fibre_stress import fibre_stresses
 
-    sf = section_forces(model, q, beam, s)
+    sf = of_state(model, q, forces).section_forces(beam, s)
     st = fibre_stresses(sf, model.beam(beam).section, outline_points)
     line = {"axial_force": sf.N, "shear_force": sf.shear_force, "shear_force_n": sf.Q2, "shear_force_b": sf.Q3,
             "torque": sf.T, "bending_moment": sf.bending_moment, "bending_moment_n": sf.M2,
@@ -237,21 +286,22 @@ def sample_fields(model, q: np.ndarray, beam, s: np.ndarray, outline_points: int
 
 
 def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | None = None,
-               load_factor: float | None = None) -> dict | None:
+               load_factor: float | None = None, forces: Resultants | None = None) -> dict | None:
     """The section forces and peak fibre stresses of a beam for result.json: arrays at the nodes and element
     midpoints (method 'stress'), with their units, and, for a state in equilibrium with the loads times
     ``load_factor`` (not None), the nodal equilibrium values (method 'nodal', same units); None where the
-    elastic model's evaluator has no section forces."""
+    elastic model's evaluator has no section forces. ``forces``: the state's Resultants."""
     from .fibre_stress import fibre_stresses
 
     b = model.beam(beam)
-    sf = section_forces(model, q, b, default_stations(b, per_element))
+    forces = of_state(model, q, forces)
+    sf = forces.section_forces(b, default_stations(b, per_element))
     st = fibre_stresses(sf, b.section)
     stress_units = unit_names(units, {"axial_max": "stress", "shear_max": "stress", "von_mises_max": "stress"})
     out = {"section_forces": {**{k: v for k, v in sf.as_dict().items() if k != "units"},
                               "units": unit_names(units, {k: UNITS[k] for k in ("s",) + NAMES})}}
     if load_factor is not None:
-        nodal = nodal_section_forces(model, q, b, load_factor)
+        nodal = forces.nodal(b, load_factor)
         out["section_forces_nodal"] = {k: v for k, v in nodal.as_dict().items() if k != "units"}
     out["stress"] = {"s": sf.s, "axial_max": st.axial_max, "shear_max": st.shear_max,
                      "von_mises_max": st.von_mises_max, "units": stress_units}
@@ -259,24 +309,25 @@ def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | No
 
 
 def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None = None, per_element: int = 8,
-         load_factor: float | None = 1.0):
+         load_factor: float | None = 1.0, forces: Resultants | None = None):
     """PNG of the section forces of every beam against s (matplotlib, off-screen, written whole): one panel
     for the forces N, Q2, Q3 and one for the moments T, M2, M3 (lines: method 'stress'; dots: the nodal
     equilibrium values for the loads times ``load_factor``, none for None); None where no beam has section
-    forces."""
+    forces. ``forces``: the state's Resultants (each value computed once)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from ..io.atomic import atomic_path
 
-    data = [(b.name, section_forces(model, q, b, default_stations(b, per_element))) for b in model.beams]
+    forces = of_state(model, q, forces)
+    data = [(b.name, forces.section_forces(b, default_stations(b, per_element))) for b in model.beams]
     u = unit_names(units, UNITS)
     fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
     styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
     for name, sf in data:
         label = f"{name}: " if len(data) > 1 else ""
-        nodal = None if load_factor is None else nodal_section_forces(model, q, name, load_factor)
+        nodal = None if load_factor is None else forces.nodal(name, load_factor)
         for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
             for k in keys:
                 (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")

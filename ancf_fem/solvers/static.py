@@ -27,6 +27,7 @@ class StaticResult:
     history: list[dict] = field(default_factory=list)
     #: limit and bifurcation points crossed (ancf_fem.solvers.critical.CriticalPoint), when monitored
     critical_points: list = field(default_factory=list)
+    _forces: object = field(default=None, init=False, repr=False, compare=False)
 
     def position(self, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:
         """Position (3,) of a material point in the final state."""
@@ -47,9 +48,15 @@ class StaticResult:
     def section_forces(self, beam, s=None, method: str = "stress"):
         """Section forces N, Q2, Q3, T, M2, M3 of a beam in the final state (``ancf_fem.post.resultants``); the
         nodal method balances the loads at the final load factor."""
-        from ..post.resultants import section_forces
         lam = self.load_factors[-1] if self.load_factors else 0.0
-        return section_forces(self.model, self.state, beam, s, method, lam)
+        return self.resultants().section_forces(beam, s, method, lam)
+
+    def resultants(self):
+        """The section forces of the final state, each value computed once however often it is asked for
+        (``ancf_fem.post.resultants.Resultants``; section_forces and stress read it)."""
+        from ..post.resultants import of_state
+        self._forces = of_state(self.model, self.state, self._forces)
+        return self._forces
 
     def stress(self, beam, s=None, points: int = 32, method: str = "stress"):
         """Fibre stresses on the surface of a beam in the final state (``ancf_fem.post.fibre_stress``)."""
