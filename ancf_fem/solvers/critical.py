@@ -418,14 +418,14 @@ class PathMonitor:
         return res.x, res.converged
 
     # ---- monitoring ---------------------------------------------------------------------------
-    def _count(self, z: np.ndarray, lam: float) -> int | None:
+    def _count(self, z: np.ndarray, lam: float, factorization=None) -> int | None:
         """Inertia at (z, lam) (symmetric tangent) or the number of negative real eigenvalues of the tangent (not
         symmetric), or None (with a warning) where it cannot be had: monitoring never fails a solve."""
         try:
             if self.symmetric:
                 return negative_count(_scaled(self._tangent(z, lam))[0])
             self.sign_checks += 1
-            s = self._solver_sign(z, lam)
+            s = self._solver_sign(z, lam, factorization)
             if s != 0:
                 return 0 if s > 0 else 1
             return det_parity(self._tangent(z, lam))
@@ -434,14 +434,17 @@ class PathMonitor:
                           stacklevel=4)
             return None
 
-    def _solver_sign(self, z: np.ndarray, lam: float) -> int:
+    def _solver_sign(self, z: np.ndarray, lam: float, factorization=None) -> int:
         """sign(det K_t) at (z, lam) from the static solver's own assembly and factorization (the exact tangent:
-        no mixed-point correction without an increment), or 0 where there is none (or a zero pivot)."""
+        no mixed-point correction without an increment), or 0 where there is none (or a zero pivot).
+        ``factorization``: the solver's factorization of exactly that tangent, where it has one (the arc-length
+        corrector's last), used instead of a new one."""
         eq = self.equilibrium
-        if eq is None:
-            return 0
-        q, _, _, data = eq.residual(z, lam, True)
-        F = eq.factor(q, data)[0]
+        if factorization is not None:
+            F = factorization
+        else:
+            q, _, _, data = eq.residual(z, lam, True)
+            F = eq.factor(q, data)[0]
         return int(F.det_sign()) if hasattr(F, "det_sign") else 0
 
     def _real_pairs(self, z: np.ndarray, lam: float, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -453,6 +456,11 @@ class PathMonitor:
             self.eigen_solves += 1
             hit = self._eigen[key] = _real_eigenpairs(self._tangent(z, lam), k)
         return hit[0].copy(), hit[1].copy()
+
+    def count(self) -> int | None:
+        """The negative eigenvalues of the symmetric tangent at the last state watched (None: not symmetric, or
+        not counted)."""
+        return self._last[2] if self.symmetric and self._last is not None else None
 
     def start(self, z: np.ndarray, lam: float) -> None:
         c = self._count(z, lam)
@@ -489,7 +497,9 @@ class PathMonitor:
         """Whether the last after_step switched branches at load factor lam."""
         return self._switch_lam is not None and self._switch_lam == lam
 
-    def after_step(self, z: np.ndarray, lam: float) -> np.ndarray:
+    def after_step(self, z: np.ndarray, lam: float, factorization=None) -> np.ndarray:
+        """(See the class.) ``factorization``: the solver's factorization of the exact tangent at (z, lam), where
+        it has one (read for the determinant's sign under moments, instead of a new factorization)."""
         if self._last is None:
             self.start(z, lam)
             return z
@@ -500,7 +510,7 @@ class PathMonitor:
             c1, located = pending[2], True
             self.points.extend(pending[3])
         else:
-            c1, located = self._count(z, lam), False
+            c1, located = self._count(z, lam, factorization), False
         if c1 is None:
             return z
         crossed = c1 > c0 if self.symmetric else c1 != c0

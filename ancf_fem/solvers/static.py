@@ -248,8 +248,12 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     # the sign test needs a symmetric tangent (its determinant's sign then counts negative eigenvalues): dead loads
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
-    sign = _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0]) if check else 0
     monitor = _monitor(model, cond, critical, branch_switch, z, eq=eq, settings=critical_settings)
+    sign = 0
+    if check:
+        # the monitor's inertia at the start gives the sign, (-1)^(negative eigenvalues), without a factorization
+        count = monitor.count() if monitor is not None else None
+        sign = (-1) ** count if count is not None else _det_sign(eq.factor(q, eq.residual(z, 0.0, True)[3])[0])
     bar = Bar(progress, 1.0, "static", "load")
     while lam < 1.0 - 1e-14:
         target = min(1.0, lam + dlam)
@@ -282,7 +286,9 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             if monitor is not None:
                 z = monitor.after_step(z, lam)
                 if check and monitor.switched_at(lam):
-                    sign = _det_sign(eq.factor(cond.expand(z, lam), eq.residual(z, lam, True)[3])[0])
+                    count = monitor.count()          # the inertia at the switched state
+                    sign = (-1) ** count if count is not None else \
+                        _det_sign(eq.factor(cond.expand(z, lam), eq.residual(z, lam, True)[3])[0])
             bar.update_to(lam, f"{entry['iterations']} iterations")
             res.load_factors.append(lam)
             res.states.append(cond.expand(z, lam))
@@ -493,7 +499,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
         # the corrector's last tangent is the one at the new state: the next predictor's (no refactorization)
         tangent, dz_f = there, None
         if monitor is not None:
-            zm = monitor.after_step(z, lam)
+            zm = monitor.after_step(z, lam, None if tangent is None else tangent[1])
             if zm is not z:
                 prev = zm - (z - Dz)          # switched branch: continue along it
                 tangent = None
