@@ -461,6 +461,7 @@ def test_one_state_s_section_forces_are_computed_once(tmp_path, monkeypatch):
     # PNG, result.json with the nodal values): one Resultants computes each local coordinate once, and its values
     # are those of the one-off functions
     from ancf_fem.io.output import write_state
+    from ancf_fem.io.pictures import section_forces_plot
     from ancf_fem.post import resultants
 
     b, m, res = cantilever("structural", "force", [0.0, 0.01, 0.0], ne=4)
@@ -472,7 +473,7 @@ def test_one_state_s_section_forces_are_computed_once(tmp_path, monkeypatch):
                         lambda model, beam, qe, xi: calls.append(np.asarray(xi).size) or orig(model, beam, qe, xi))
     forces = resultants.Resultants(m, res.state)
     write_state(m, res.state, tmp_path, per_element=8, forces=forces)
-    resultants.plot(m, res.state, tmp_path / "sf.png", per_element=8, forces=forces)
+    section_forces_plot(m, res.state, tmp_path / "sf.png", per_element=8, forces=forces)
     entry = resultants.json_entry(m, res.state, b, load_factor=1.0, forces=forces)
     assert calls == [9]                       # 0, 1/8, ..., 7/8 and the end's 1: once, for all four writers
     sf = forces.section_forces(b, resultants.default_stations(b, 8))

@@ -12,22 +12,15 @@ system names them (``unit_names``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
+
+from .units import unit_names
 
 #: the six resultants in the order of the evaluator interface
 NAMES = ("N", "Q2", "Q3", "T", "M2", "M3")
 UNITS = {"s": "length", "N": "force", "Q2": "force", "Q3": "force", "T": "force*length",
          "M2": "force*length", "M3": "force*length", "force": "force", "moment": "force*length"}
-_SYSTEMS = {"SI": {"length": "m", "force": "N", "force*length": "N m", "stress": "Pa"},
-            "mm-N-t-s": {"length": "mm", "force": "N", "force*length": "N mm", "stress": "MPa"}}
-
-
-def unit_names(system: str | None, units: dict[str, str]) -> dict[str, str]:
-    """The units dict with the names of a declared unit system ('SI', 'mm-N-t-s'); unchanged for None."""
-    names = _SYSTEMS.get(system or "", {})
-    return {k: names.get(v, v) for k, v in units.items()}
 
 
 @dataclass
@@ -178,47 +171,21 @@ class Resultants:
 
 
 def element_loads(model, beam, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The model's external generalized loads of each element of a beam, (nel, nd): distributed (gravity and
-    line loads, the consistent vectors of ``forms.loads``) plus the point forces and moments, each in the
-    element ``Beam.shape_at`` assigns it to; and, separately, the point loads sitting on the beam's end node
-    (their part of the first array), (nd,)."""
-    from forms import cable as cable_forms
-    from forms.loads import gravity as gravity_form, line_load, point_force_weights
-
+    """The model's external generalized loads of each element of a beam, (nel, nd): the element blocks of the
+    model's own load items (``Model.loads``, ``ancf_fem.fe.loads``: gravity and line loads on every element, the
+    point forces and moments on the element ``Beam.shape_at`` assigns them to) at state q; and, separately, the
+    point loads sitting on the beam's end node (their part of the first array), (nd,)."""
     b = model.beam(beam)
-    d = model.discretization(b)
-    fam = b.family
-    nel = b.elements
-    f = np.zeros((nel, fam.element_dofs))
-    g = model.gravity_acceleration
-    if g is not None:
-        if fam.has_section:
-            f += gravity_form(b.section, b.material.rho, g).elemental(
-                d.basis, q0=d.basis.interpolate(b.reference_state())).tolocal()
-        else:                                      # the cable: a centre-line body load rho A g
-            f += cable_forms.body_load(b.material.rho * b.section.area * g).elemental(d.basis).tolocal()
-    for lb, qv in model.line_loads:
-        if lb is b:
-            form = line_load(qv) if fam.has_section else cable_forms.body_load(qv)
-            f += form.elemental(d.basis).tolocal()
-    at_end = np.zeros(fam.element_dofs)
-    qb = model.beam_state(q, b)
-    for p in model.point_loads:
-        if p.beam is not b:
+    f = np.zeros((b.elements, b.family.element_dofs))
+    at_end = np.zeros(b.family.element_dofs)
+    q = np.asarray(q)
+    for load in model.loads:
+        if load.beam is not b:
             continue
-        dofs, N = b.shape_at(p.s, 0)
-        e = int(dofs[0, 0] // fam.per_node)
-        if p.moment:
-            _, dN = b.shape_at(p.s, 1)
-            qe = qb[dofs[0]].reshape(fam.ns, 3)
-            Qm, _ = model.point_moment(p, N[0], dN[0], qe)
-            fe = Qm.ravel()
-        else:
-            w = point_force_weights(N, fam.scalar_columns(), p.y, p.z)[0]
-            fe = np.outer(w, p.vector).ravel()
-        f[e] += fe
-        if abs(p.s - b.s_nodes[-1]) <= 1e-12 * b.length:
-            at_end += fe
+        e, F = load.force(q)
+        np.add.at(f, e, F)
+        if load.s is not None and abs(load.s - b.s_nodes[-1]) <= 1e-12 * b.length:
+            at_end += F.sum(axis=0)
     return f, at_end
 
 
@@ -306,45 +273,3 @@ def json_entry(model, q: np.ndarray, beam, per_element: int = 2, units: str | No
     out["stress"] = {"s": sf.s, "axial_max": st.axial_max, "shear_max": st.shear_max,
                      "von_mises_max": st.von_mises_max, "units": stress_units}
     return out
-
-
-def plot(model, q: np.ndarray, path, title: str | None = None, units: str | None = None, per_element: int = 8,
-         load_factor: float | None = 1.0, forces: Resultants | None = None):
-    """PNG of the section forces of every beam against s (matplotlib, off-screen, written whole): one panel
-    for the forces N, Q2, Q3 and one for the moments T, M2, M3 (lines: method 'stress'; dots: the nodal
-    equilibrium values for the loads times ``load_factor``, none for None); None where no beam has section
-    forces. ``forces``: the state's Resultants (each value computed once)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..io.atomic import atomic_path
-
-    forces = of_state(model, q, forces)
-    data = [(b.name, forces.section_forces(b, default_stations(b, per_element))) for b in model.beams]
-    u = unit_names(units, UNITS)
-    fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
-    styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
-    for name, sf in data:
-        label = f"{name}: " if len(data) > 1 else ""
-        nodal = None if load_factor is None else forces.nodal(name, load_factor)
-        for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
-            for k in keys:
-                (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")
-                if nodal is not None:
-                    ax.plot(nodal.s, nodal[k], "o", ms=3, color=line.get_color())
-    ax_f.set_ylabel(f"force [{u['N']}]")
-    ax_m.set_ylabel(f"moment [{u['M2']}]")
-    ax_m.set_xlabel(f"s [{u['s']}]")
-    for ax in (ax_f, ax_m):
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, ncol=3)
-    note = "lines: from the stresses" + ("; dots: nodal equilibrium (member end forces)" if load_factor is not None else "")
-    fig.suptitle(f"{title or 'section forces'}\n{note}", fontsize=10)
-    target = Path(path)
-    try:
-        with atomic_path(target, suffix=".tmp.png") as tmp:
-            fig.savefig(tmp, dpi=100, format="png")
-    finally:
-        plt.close(fig)
-    return target
