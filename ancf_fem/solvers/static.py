@@ -267,11 +267,11 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             s_new = _det_sign(step.factorization)
             jumped = s_new != 0 and s_new != sign
             if jumped:
-                on_path = _crossed_on_path(monitor, model, cond, eq, critical_settings, z, lam, zt, target)
+                on_path, points = _crossed_on_path(monitor, model, cond, eq, critical_settings, z, lam, zt, target)
                 if on_path:
                     jumped, sign = False, s_new          # a bifurcation of the path lies inside the step
-                    if monitor is None:
-                        entry["note"] = (f"passed a bifurcation of the path at load factor {on_path.load_factor:.6g}"
+                    if monitor is None and points:
+                        entry["note"] = (f"passed a bifurcation of the path at load factor {points[0].load_factor:.6g}"
                                          " (located; not reported with critical=False): the states beyond it are "
                                          "on the unstable fundamental path")
             if jumped:
@@ -321,8 +321,9 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
 
 
 def _crossed_on_path(monitor, model, cond, eq, settings, z0, lam0, z1, lam1):
-    """The bifurcation of the path located between the converged (z0, lam0) and (z1, lam1), or None (a jump to
-    another branch, or a location that failed). With monitoring off (``critical=False``, or "auto" above its size
+    """Whether the path itself crossed a critical point between the converged (z0, lam0) and (z1, lam1) (a
+    bifurcation located there, or a cable's spin turning), not a jump to another branch (or a location that failed),
+    and the points located. With monitoring off (``critical=False``, or "auto" above its size
     limit) a monitor is built for this step alone, only where the determinant's sign changed: the perfect column
     loaded past its buckling load then stays on its (unstable) fundamental path, as a plain load-controlled Newton
     solve does, instead of being refused as a jump."""
@@ -332,8 +333,8 @@ def _crossed_on_path(monitor, model, cond, eq, settings, z0, lam0, z1, lam1):
         monitor = crit.PathMonitor(model, cond, settings=settings, equilibrium=eq)
         monitor.start(z0, lam0)
     if not monitor.crossed_on_path(z1, lam1):
-        return None
-    return monitor.pending_points()[0]
+        return False, []
+    return True, monitor.pending_points()
 
 
 def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_after=None, eq=None, settings=None):
