@@ -116,14 +116,15 @@ def amplitude(model, shapes: np.ndarray) -> np.ndarray:
     return amp
 
 
-def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None):
-    """Condensation and the reduced symmetric matrices T^T K_t T (and T^T M T)."""
+def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None, tangent: sp.spmatrix | None = None):
+    """Condensation and the reduced symmetric matrices T^T K_t T (and T^T M T); ``tangent``: K_t at (q, lam)
+    where the caller has it already."""
     cond = model.condensation()
     if cond.free.size == 0:
         raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
     T = cond.T.tocsc()
     red = model.reduction()                      # the model's condensation map (ancf_fem.fe.assembly), built once
-    K = _symmetric(red.reduce(_tangent(model, q, lam)), "the tangent stiffness")
+    K = _symmetric(red.reduce(_tangent(model, q, lam) if tangent is None else tangent), "the tangent stiffness")
     M = None if mass is None else red.reduce(mass).tocsc()
     return cond, T, K, M
 
@@ -506,10 +507,10 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
     if route == "path" and (state is not None or load_factor is not None):
         raise ValueError("method='path' follows the path from the reference state: pass neither state nor load_factor")
     q, lam0 = _resolve_state(model, state, load_factor)
-    cond, T, K0, _ = _reduced(model, q, lam0)
+    Kt = _tangent(model, q, lam0)                 # once: reduced below and used for the pre-buckling load
+    cond, T, K0, _ = _reduced(model, q, lam0, tangent=Kt)
     nz = cond.free.size
     k = _count("k", k, nz)
-    Kt = _tangent(model, q, lam0)
     f = model.external_force(q)
     ramp = cond.target - cond.base
     rhs = T.T @ (f - Kt @ ramp)
