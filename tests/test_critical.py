@@ -271,3 +271,29 @@ def test_critical_settings_set_the_location_accuracy():
                 dict(switch_growth=1.0), dict(newton=1e-9)):
         with pytest.raises(ValueError):
             critical.CriticalSettings(**bad)
+
+
+def test_displacement_control_locates_the_bifurcation_at_the_load_controlled_force():
+    # the end of a clamped column moved along its axis (a prescribed coordinate ramping with the load factor: the
+    # located states' d r / d lambda is the tangent along the ramp, CriticalPoint.load_factor the ramp's fraction);
+    # the axial force at the crossing equals the bifurcation load of the same supports under load control
+    # (clamped-pinned: (4.4934 / pi)^2 = 2.0457 P_E; measured 0.68174159 x 3 P_E = 2.0452 P_E both ways, to 4e-12)
+    from ancf_fem.post.resultants import section_forces
+
+    sec = af.Rectangle(width=0.02, height=0.01)
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 8, sec, STEEL, name="c")
+    PE = np.pi**2 * STEEL.E * sec.Iy
+    moved = af.Model([beam], elastic="structural")
+    moved.clamp(beam, "start")
+    moved.prescribe(beam, "end", "r", (1.0 - 3.0 * PE / (STEEL.E * sec.area), 0.0, 0.0))
+    cp = af.solve_static(moved, load_steps=4, critical=True).critical_points
+    assert len(cp) == 1 and cp[0].kind == "bifurcation" and cp[0].located
+    N = section_forces(moved, cp[0].state, beam, [0.5]).N[0]
+    loaded = af.Model([beam], elastic="structural")
+    loaded.clamp(beam, "start")
+    for i in loaded.dofs(beam, "end")["r"][1:]:
+        loaded.constrain([i], [1.0], 0.0)
+    loaded.force(beam, "end", (-3.0 * PE, 0.0, 0.0))
+    lam = af.solve_static(loaded, load_steps=4, critical=True).critical_points[0].load_factor
+    assert -N / (3.0 * PE) == pytest.approx(lam, rel=1e-4)
+    assert lam * 3.0 == pytest.approx((4.4934 / np.pi) ** 2, rel=1e-3)
