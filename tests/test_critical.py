@@ -255,6 +255,10 @@ def test_a_jump_to_another_branch_is_still_refused_without_monitoring():
     res = af.solve_static(imperfect, load_steps=1, critical=False)
     assert any("another branch" in h.get("note", "") for h in res.history)
     assert res.displacement(beam, "end")[2] / beam.length == pytest.approx(0.6126, rel=1e-3)
+    # refused down to min_step: the error names the load step and why (not "failed" after a converged Newton)
+    with pytest.raises(af.SolverError, match=r"stopped at load factor 0\.5: the load step to 1 .* converged .* on "
+                                             r"another branch"):
+        af.solve_static(imperfect, load_steps=1, critical=False, stepping=af.LoadStepping(min_step=0.3))
 
 
 def test_critical_settings_set_the_location_accuracy():

@@ -84,8 +84,11 @@ class LoadStepping:
     ``stay_on_branch``: a step whose converged tangent has a determinant of the other sign than the last converged
     state's is refused and cut like a failed one. Under load control the path cannot pass a critical point (the
     tangent would be singular there), so a sign change means Newton jumped to another, unstable branch (e.g. the
-    near-straight equilibrium of an imperfect column above its buckling load) rather than following the path. Only
-    for models under dead loads (a symmetric tangent); moments carry a non-symmetric load stiffness."""
+    near-straight equilibrium of an imperfect column above its buckling load) rather than following the path, unless
+    a bifurcation of the path itself is located inside the step (by the path monitor; with monitoring off by one
+    built for that step alone): then the step is kept, as a perfect column's straight path past its buckling load.
+    A step refused down to ``min_step`` raises SolverError saying so. Only for models under dead loads (a
+    symmetric tangent); moments carry a non-symmetric load stiffness."""
 
     cut: float = 0.5
     growth: float = 2.0
