@@ -42,9 +42,6 @@ class Section(Protocol):
     def outline(self, n: int = 32) -> np.ndarray: ...
 
 
-_positive = finite_positive
-
-
 def _exponents(m: int, n: int) -> tuple[int, int]:
     m, n = operator.index(m), operator.index(n)
     if m < 0 or n < 0:
@@ -130,8 +127,8 @@ class Rectangle(_Symmetric):
     height: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "width", _positive("width", self.width))
-        object.__setattr__(self, "height", _positive("height", self.height))
+        object.__setattr__(self, "width", finite_positive("width", self.width))
+        object.__setattr__(self, "height", finite_positive("height", self.height))
 
     @property
     def area(self) -> float:
@@ -175,7 +172,7 @@ class Circle(_Symmetric):
     diameter: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "diameter", _positive("diameter", self.diameter))
+        object.__setattr__(self, "diameter", finite_positive("diameter", self.diameter))
 
     @property
     def radius(self) -> float:
@@ -273,20 +270,20 @@ class GeneralSection:
         shear_factor: float | Callable[[float], float] | None = None,
         name: str = "general",
     ) -> None:
-        area, Iy, Iz = _positive("area", area), _positive("Iy", Iy), _positive("Iz", Iz)
+        area, Iy, Iz = finite_positive("area", area), finite_positive("Iy", Iy), finite_positive("Iz", Iz)
         try:
             Iyz = float(Iyz)
         except (TypeError, ValueError):
             Iyz = math.nan
         if not math.isfinite(Iyz) or Iy * Iz <= Iyz**2:
             raise ValueError(f"Iyz must be finite with Iy*Iz > Iyz**2, got {Iyz!r} (Iy={Iy!r}, Iz={Iz!r})")
-        J = Iy + Iz if J is None else _positive("J", J)
+        J = Iy + Iz if J is None else finite_positive("J", J)
         if shear_factor is None:
             shear = 5.0 / 6.0
         elif callable(shear_factor):
             shear = shear_factor
         else:
-            shear = _positive("shear_factor", shear_factor)
+            shear = finite_positive("shear_factor", shear_factor)
         for key, value in dict(area=area, Iy=Iy, Iz=Iz, Iyz=Iyz, J=J, name=str(name), _shear=shear).items():
             object.__setattr__(self, key, value)
 
