@@ -1,7 +1,8 @@
 """Scenes: one run described whole (materials to output), read from TOML, built into a Model, solved and written.
 
 The format (every key, its type, range and default; the checks and their messages) is ``ancf_fem.io.scene_schema``;
-this module holds a scene's Python objects and the runner."""
+this module holds a scene's Python objects and the runner. The objects take their fields from the format's tables
+(``scene_schema.scene_object``): a key is defined once, in its table, with its type, default and description."""
 from __future__ import annotations
 
 import math
@@ -24,9 +25,11 @@ from ..model import Model
 from ..version import __version__
 from ..io import pictures
 from ..io.output import write_json, write_path, write_series, write_state
+from ..post.resultants import Resultants
 from .reference import elastica_tip
+from ..io import scene_schema as schema
 from ..io.scene_schema import (ANALYSIS_PARAMETERS, CONTINUUM_EFFECTS, INTEGRATORS, OWN_EFFECTS,  # noqa: F401 (re-exported)
-                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis)
+                           STRUCTURAL_EFFECTS, UNIT_SYSTEMS, SceneTable, parse, parse_analysis, scene_object)
 from ..io.scene_schema import refuse as _fail
 from ..solvers.dynamics import solve_dynamic
 from ..errors import AnalysisUnavailable, SceneError, SolverError  # noqa: F401  (scene's names for them)
@@ -35,23 +38,18 @@ from ..fe.section import Circle, GeneralSection, Rectangle
 from ..solvers.static import solve_arclength, solve_static
 
 
-Vector = tuple[float, float, float]
 Where = str | float
 
 
 # ---- the parts of a scene --------------------------------------------------------------------
-@dataclass(kw_only=True)
+# Each part's fields are the keys of its table in the format (``scene_schema.scene_object``): one definition.
+@scene_object(schema.BeamTable)
 class BeamSpec:
     """What every beam has: a unique name, its element count, and its section and material by name.
-    ``nodes`` optionally grades the mesh (elements + 1 fractions of the length from 0 to 1)."""
+    ``nodes`` optionally grades the mesh (elements + 1 fractions of the length from 0 to 1); ``order`` 3 is the
+    cubic 24-coordinate element, 5 the quintic member; ``element`` 'beam' (of order), 'cable' or 'auto'
+    (``ancf_fem.app.element_choice``)."""
 
-    name: str
-    elements: int
-    section: str
-    material: str
-    nodes: list[float] | None = None
-    order: int = 3                      # 3: the cubic 24-coordinate element; 5: the quintic family
-    element: str = "beam"               # 'beam' (of order), 'cable' or 'auto' (ancf_fem.app.element_choice)
     kind: ClassVar[str] = ""
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -65,13 +63,10 @@ class BeamSpec:
                 if f.name not in common and getattr(self, f.name) is not None}
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.StraightTable, inherited=schema.BeamTable)
 class Straight(BeamSpec):
     """Straight beam from ``start`` to ``end``; ``y_axis`` orients the section (default: Z x axis)."""
 
-    start: Vector
-    end: Vector
-    y_axis: Vector | None = None
     kind: ClassVar[str] = "straight"
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -80,16 +75,11 @@ class Straight(BeamSpec):
                              element="cable" if element == "cable" else None)
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.ArcTable, inherited=schema.BeamTable)
 class Arc(BeamSpec):
     """Circular arc about ``center`` in the plane normal to ``normal``, from ``start_angle_deg``
     through ``angle_deg`` (degrees, signed)."""
 
-    center: Vector
-    radius: float
-    angle_deg: float
-    start_angle_deg: float = 0.0
-    normal: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "arc"
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -98,15 +88,10 @@ class Arc(BeamSpec):
                         order="cable" if element == "cable" else self.order)
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.HelixTable, inherited=schema.BeamTable)
 class Helix(BeamSpec):
     """Helix about ``axis`` through ``center``: ``turns`` turns rising ``pitch`` per turn."""
 
-    center: Vector
-    radius: float
-    pitch: float
-    turns: float
-    axis: Vector = (0.0, 0.0, 1.0)
     kind: ClassVar[str] = "helix"
 
     def build(self, section, material: Material, element: str | None = None) -> Beam:
@@ -118,51 +103,25 @@ class Helix(BeamSpec):
 BEAM_KINDS: dict[str, type[BeamSpec]] = {"straight": Straight, "arc": Arc, "helix": Helix}
 
 
-@dataclass(kw_only=True)
+@scene_object(*schema.SUPPORT_KINDS)
 class Support:
     """A support at a node ``at`` of ``beam``: clamp (r, r_y, r_z fixed), pin (r fixed), fix_all (all 12),
     prescribe (nodal ``vector`` set to ``value``, ramped with the load factor), or connect (equal nodal
     ``vectors``, default all four, with node ``to_at`` of beam ``to``)."""
 
-    kind: str
-    beam: str
-    at: Where
-    vector: str | None = None
-    value: Vector | None = None
-    to: str | None = None
-    to_at: Where | None = None
-    vectors: tuple[str, ...] | None = None
 
-
-@dataclass(kw_only=True)
+@scene_object(*schema.LOAD_KINDS)
 class Load:
     """A dead load in global axes: ``force`` at the material point (at, y, z), ``moment`` at a centre-line
     point, or ``line_load`` (force per reference length) along the whole beam."""
 
-    kind: str
-    beam: str
-    vector: Vector
-    at: Where | None = None
-    y: float | None = None
-    z: float | None = None
 
-
-@dataclass(kw_only=True)
+@scene_object(schema.EffectsTable)
 class Effects:
     """Named switches, each mapped to the form it assembles (None: the default, on). ``elastic`` picks
     the energy: "continuum" (``poisson``: Poisson-locking remedy, ``shear``: shear correction factor)
     or "structural" (paper eq. 27: ``axial``, ``shear``, ``bending``, ``torsion``, ``section_deformation``).
     ``rotary_inertia``: the section terms of the mass matrix (eq. 26); ``gravity``: the body force."""
-
-    elastic: str = "continuum"
-    axial: bool | None = None
-    bending: bool | None = None
-    shear: bool | None = None
-    torsion: bool | None = None
-    section_deformation: bool | None = None
-    poisson: bool | None = None
-    rotary_inertia: bool | None = None
-    gravity: Vector | None = None
 
     def _own(self) -> tuple[str, ...]:
         return OWN_EFFECTS[self.elastic]
@@ -185,25 +144,11 @@ class Effects:
         return opts
 
 
-@dataclass(kw_only=True)
+@scene_object(*schema.ANALYSIS_KINDS, kind="static")
 class Analysis:
     """What to solve and how; each kind takes only its own parameters (``ANALYSIS_PARAMETERS``), the
     rest stay None. ``prestressed`` (modal, buckling): about the static state under the loads,
     reached in ``load_steps``; otherwise about the unloaded reference."""
-
-    kind: str = "static"
-    load_steps: int | None = None
-    tol: float | None = None
-    max_iter: int | None = None
-    arc_length: float | None = None
-    max_steps: int | None = None
-    lam_max: float | None = None
-    k: int | None = None
-    prestressed: bool | None = None
-    t_end: float | None = None
-    dt: float | None = None
-    integrator: str | None = None
-    rho_inf: float | None = None
 
     def parameters(self) -> dict[str, Any]:
         """The parameters of this kind with the defaults of the format filled in."""
@@ -211,18 +156,11 @@ class Analysis:
         return parse_analysis(given).model_dump(exclude={"kind"})
 
 
-@dataclass(kw_only=True)
+@scene_object(schema.OutputTable)
 class Output:
     """Where the results go (a relative directory is taken from the working directory) and which files:
     VTK tubes and centre lines, a PNG snapshot, ``per_element`` samples per element, every
     ``every``-th time step as a VTK frame (dynamic), file names starting with ``stem``."""
-
-    directory: str = "out"
-    vtk: bool = True
-    png: bool = True
-    per_element: int = 8
-    every: int = 10
-    stem: str = "model"
 
 
 # ---- the scene ---------------------------------------------------------------------------------
@@ -390,11 +328,13 @@ class Scene:
                         wall_time_s={"solve": time.perf_counter() - t0, "total": time.perf_counter() - t0})
             if exc.state is not None and np.all(np.isfinite(exc.state)):
                 # keep what was computed: the last converged state, its load factor, and its tubes
-                data["beams"] = _beam_entries(model, exc.state, self.units)
+                forces = Resultants(model, exc.state)          # section forces once for both writers
+                data["beams"] = _beam_entries(model, exc.state, self.units, forces=forces)
                 data["load_factors"] = [h["load_factor"] for h in exc.history if h.get("converged")]
                 if self.output.vtk:
                     data["files"] = {k: str(v) for k, v in
-                                     write_state(model, exc.state, directory, f"{self.output.stem}_last_converged").items()}
+                                     write_state(model, exc.state, directory, f"{self.output.stem}_last_converged",
+                                                 forces=forces).items()}
             write_json(directory / "result.json", data)
             raise
         solve_time = time.perf_counter() - t0
@@ -404,7 +344,8 @@ class Scene:
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
         data.update(status="converged", **outcome.data)
         data["mass_matrix_assembled"] = model.mass_assembled
-        data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome))
+        data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome),
+                                      outcome.forces(model))
         data["load_points"] = [{"load": i, "kind": ld.kind, "beam": ld.beam, "at": ld.at,
                                 "position": model.position(outcome.state, ld.beam, ld.at)}
                                for i, ld in enumerate(self.loads) if ld.at is not None]
@@ -550,14 +491,16 @@ def _connect(model: Model, s: Support, path: str) -> None:
         _fail(f"{path}.{key}", getattr(s, key), str(err))
 
 
-def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_factor: float | None = None) -> dict:
+def _beam_entries(model: Model, q: np.ndarray, units: str | None = None, load_factor: float | None = None,
+                  forces: Resultants | None = None) -> dict:
     """Per beam: element count, length, the nodal coordinates (per node r, r_x, r_y, r_z, ...) and ends, and
-    (where the elastic model provides them) the section forces and peak fibre stresses along it."""
+    (where the elastic model provides them) the section forces and peak fibre stresses along it (``forces``: the
+    state's Resultants, shared with the other writers)."""
     from ..post.resultants import json_entry
     return {b.name: {"elements": b.elements, "length": b.length,
                      "nodes": model.beam_state(q, b).reshape(b.nodes, -1),
                      "start": model.position(q, b, "start"), "end": model.position(q, b, "end"),
-                     **(json_entry(model, q, b, units=units, load_factor=load_factor) or {})}
+                     **(json_entry(model, q, b, units=units, load_factor=load_factor, forces=forces) or {})}
             for b in model.beams}
 
 
@@ -628,9 +571,16 @@ class _Outcome:
     data: dict
     history: list = field(default_factory=list)
     writer: Any = None
+    _forces: Resultants | None = field(default=None, repr=False)
+
+    def forces(self, model: Model) -> Resultants:
+        """The shown state's section forces, each computed once for every writer (VTK, PNGs, result.json)."""
+        if self._forces is None:
+            self._forces = Resultants(model, self.state)
+        return self._forces
 
     def write(self, scene: Scene, model: Model, directory: Path) -> dict[str, Path]:
-        return self.writer(scene, model, directory)
+        return self.writer(scene, model, directory, self.forces(model))
 
 
 def _convergence(history: list[dict]) -> dict:
@@ -641,24 +591,25 @@ def _convergence(history: list[dict]) -> dict:
 
 
 def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
-                 note: str | None = None, load_factor: float = 1.0) -> dict[str, Path]:
+                 note: str | None = None, load_factor: float = 1.0, forces: Resultants | None = None) -> dict[str, Path]:
     out, files = scene.output, {}
     if out.vtk:
-        for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element).items():
+        for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element, forces=forces).items():
             files[k] = p
     if out.png:
         files["png"] = pictures.state_picture(model, q, directory / f"{out.stem}.png", title=title, note=note,
                                               load_factor=load_factor, per_element=out.per_element,
-                                              units=scene.units)
+                                              units=scene.units, forces=forces)
     return files
 
 
-def _path_files(scene: Scene, model: Model, res, directory: Path, title: str) -> dict[str, Path]:
+def _path_files(scene: Scene, model: Model, res, directory: Path, title: str,
+                forces: Resultants | None = None) -> dict[str, Path]:
     """A static path: its .pvd series and its load-displacement plot (beam ends and load points)."""
     out, files = scene.output, {}
     if out.vtk and res.states:
         files["path"] = write_path(model, res.states, res.load_factors, directory, f"{out.stem}_path",
-                                   per_element=out.per_element)
+                                   per_element=out.per_element, forces=forces)
     if out.png and res.states:
         points = [(f"load {i + 1} point", ld.beam, ld.at) for i, ld in enumerate(scene.loads) if ld.at is not None]
         files["load_path_png"] = pictures.load_path_plot(model, res.states, res.load_factors,
@@ -679,21 +630,22 @@ def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files = _section_forces_png(s, m, res.state, d, title, 1.0,
-                                    _state_files(s, m, res.state, d, title, note="load factor 1"))
-        return {**files, **_path_files(s, m, res, d, title)}
+                                    _state_files(s, m, res.state, d, title, note="load factor 1", forces=forces),
+                                    forces)
+        return {**files, **_path_files(s, m, res, d, title, forces)}
 
     return _Outcome(res, res.state, data, res.history, write)
 
 
 def _section_forces_png(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
-                        load_factor: float, files: dict[str, Path]) -> dict[str, Path]:
+                        load_factor: float, files: dict[str, Path], forces: Resultants | None = None) -> dict[str, Path]:
     """Add the PNG of the section forces against s (static analyses, ``output.png``)."""
     if scene.output.png:
         files["section_forces_png"] = pictures.section_forces_plot(
             model, q, directory / f"{scene.output.stem}_section_forces.png", title=title, units=scene.units,
-            load_factor=load_factor)
+            load_factor=load_factor, forces=forces)
     return files
 
 
@@ -719,13 +671,13 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
                             for ld in scene.loads if ld.at is not None]}
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors), "path": path}
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
         lam = res.load_factors[-1] if res.load_factors else 0.0
         files = _section_forces_png(s, m, res.state, d, s.title or "arc length", lam,
                                     _state_files(s, m, res.state, d, s.title or "arc length", note=last,
-                                                 load_factor=lam))
-        return {**files, **_path_files(s, m, res, d, s.title or "arc length")}
+                                                 load_factor=lam, forces=forces), forces)
+        return {**files, **_path_files(s, m, res, d, s.title or "arc length", forces)}
 
     return _Outcome(res, res.state, data, res.history, write)
 
@@ -762,7 +714,7 @@ def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) 
     if hasattr(res, "table"):
         progress.note(res.table())
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
         if s.output.vtk:
             if hasattr(res, "write_vtk"):
@@ -794,7 +746,7 @@ def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progres
         progress.note(res.table())
     S = _shape_columns(res.shapes, model.n) if getattr(res, "shapes", None) is not None else None
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
         if S is None or not S.shape[1]:
             return files
@@ -821,7 +773,7 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
     energy = {k: np.asarray(v, dtype=float) for k, v in dict(getattr(res, "energy", {}) or {}).items()}
     data = {"dynamic": {"time": times, "energy": energy, "end_points": ends, "steps": len(states) - 1}}
 
-    def write(s: Scene, m: Model, d: Path) -> dict[str, Path]:
+    def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
         keep = sorted(set(range(0, len(states), s.output.every)) | {len(states) - 1})
         if s.output.vtk:
@@ -830,7 +782,7 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
         if s.output.png:
             files["png"] = pictures.state_picture(m, states[-1], d / f"{s.output.stem}.png", title=s.title,
                                                   note=f"t = {times[-1]:.4g} s", per_element=s.output.per_element,
-                                                  units=s.units)
+                                                  units=s.units, forces=forces)
             files["motion_png"] = pictures.motion_plot(m, times, states, energy, d / f"{s.output.stem}_motion.png",
                                                        title=s.title, units=s.units)
             gif = pictures.animation_gif(m, states, times, d / f"{s.output.stem}.gif", title=s.title, units=s.units)
