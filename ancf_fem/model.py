@@ -11,8 +11,6 @@ from skfem import asm
 
 from forms import cable as cable_forms
 from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
-from forms.loads import (gravity as gravity_form, line_load, point_force_weights, section_moment,
-                         tangent_moment)
 from forms.mass import mass as mass_form, section_inertia
 
 from .energy import kernel
@@ -22,14 +20,16 @@ from .fe.constraints import Condensation, condense
 from .energy.continuum_evaluator import ContinuumEvaluator
 from .fe.element import NODAL_VECTORS, element_for
 from .fe.geometry import Beam
+from .fe.loads import Gravity, LineLoad, Load, MOMENT_LOADS, PointForce, PointMoment
 from .fe.quadrature import gauss_line
 from .validate import finite_vector, integer_in
 
 ELASTIC_MODELS = ("continuum", "structural")
 #: the rotation a point moment works on, per elastic model (docs/elastic_models.md, "Point moments"): "section"
-#: (the polar frame of r_y, r_z, ``forms.loads.section_moment``), "tangent" (bending on the tangent, torque on
-#: the section: ``forms.loads.tangent_moment``); ``forms.loads.point_moment`` (the spin of [r_x r_y r_z], Chrono's
-#: load) stays as the test oracle of the former load
+#: (the polar frame of r_y, r_z, ``fe.loads.SectionMoment``), "tangent" (bending on the tangent, torque on
+#: the section: ``fe.loads.TangentMoment``; the cable's moments always work on its tangent);
+#: ``forms.loads.point_moment`` (the spin of [r_x r_y r_z], Chrono's load) stays as the test oracle of the
+#: former load
 MOMENT_WORK = {"continuum": "section", "structural": "section", "structural-euler-bernoulli": "tangent"}
 
 
@@ -46,23 +46,13 @@ class Discretization:
     reference: object = None            # continuum reference tensors (kernel.ReferenceTensors)
 
 
-@dataclass
-class PointLoad:
-    """A point force (``moment`` False) or moment of ``vector`` at reference arc length s of a beam; a force acts at
-    the section point (y, z)."""
-    beam: Beam
-    s: float
-    vector: np.ndarray
-    y: float = 0.0
-    z: float = 0.0
-    moment: bool = False
-
-
 def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp.csr_matrix:
     """The cable's constant mass matrix rho A int S^T S dx in closed form: per element rho A (Hermite mass, 4 x 4)
     x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
-    Me = np.stack([np.kron(rho_a * cable_forms.hermite_mass(l), np.eye(3)) for l in np.diff(beam.s_nodes)])
+    lengths, which = np.unique(np.diff(beam.s_nodes), return_inverse=True)    # one Hermite mass per length
+    H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])[which.ravel()]
+    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 12, 12)          # H x I3 per element
     pattern = Pattern([element_dofs], beam.ndofs)
     return pattern.csr(pattern.data([Me]))
 
@@ -145,12 +135,11 @@ class Model:
         self.n = offset
         self._fixed: dict[int, tuple[float, float]] = {}
         self._linear: list[tuple[np.ndarray, np.ndarray, float]] = []
-        self._point_loads: list[PointLoad] = []
-        self._gravity: np.ndarray | None = None
-        self._line_loads: list[tuple[Beam, np.ndarray]] = []
+        self._loads: list[Load] = []       # the load items (fe.loads), in the order they were added
         self._masses: dict = {}            # mass matrices assembled so far, per (rotary, translational)
         self._f_dead = None
         self._pattern = None
+        self._load_positions: dict = {}    # (load, elements) -> positions of its Jacobian blocks in pattern()
         self._condensation = None
         self._reduction = None
         self._solver = None
@@ -185,19 +174,26 @@ class Model:
         return self._energy(self.discretization(beam))
 
     @property
+    def loads(self) -> tuple[Load, ...]:
+        """The load items (``ancf_fem.fe.loads``: PointForce, SectionMoment/TangentMoment, LineLoad, Gravity per
+        beam), in the order they were added."""
+        return tuple(self._loads)
+
+    @property
     def gravity_acceleration(self) -> np.ndarray | None:
         """The acceleration of gravity set by ``gravity`` (3,), or None."""
-        return self._gravity
+        return next((ld.acceleration for ld in self._loads if isinstance(ld, Gravity)), None)
 
     @property
     def line_loads(self) -> tuple[tuple[Beam, np.ndarray], ...]:
         """(beam, load per unit reference length (3,)) of every ``line_load`` call."""
-        return tuple(self._line_loads)
+        return tuple((ld.beam, ld.vector) for ld in self._loads if isinstance(ld, LineLoad))
 
     @property
-    def point_loads(self) -> tuple[PointLoad, ...]:
-        """The point forces and moments (``force``, ``moment``), in the order they were added."""
-        return tuple(self._point_loads)
+    def point_loads(self) -> tuple[PointForce | PointMoment, ...]:
+        """The point forces and moments (``force``, ``moment``: items with ``beam``, ``s``, ``vector``, ``y``, ``z``,
+        ``moment``), in the order they were added."""
+        return tuple(ld for ld in self._loads if isinstance(ld, (PointForce, PointMoment)))
 
     def beam_state(self, q: np.ndarray, beam) -> np.ndarray:
         """The coordinates (12 * nodes,) of one beam in a model state (21 per node for the quintic element)."""
@@ -250,27 +246,54 @@ class Model:
                 return f"beam {d.beam.name!r} node {node} {d.beam.family.nodal_vectors[k // 3]}[{k % 3}]"
         return f"coordinate {i}"
 
-    def rigid_modes(self) -> tuple[np.ndarray, list[str]]:
-        """The 6 infinitesimal rigid-body modes of every beam about the reference, (n, 6 * beams), and
-        their names: translations along x, y, z and rotations about the axes through the origin."""
-        q0 = self.reference_state()
-        modes, names = [], []
-        for d in self._disc.values():
+    def rigid_modes(self, q=None) -> tuple[np.ndarray, list[str]]:
+        """The 6 infinitesimal rigid-body modes of every beam about the reference (or about the state ``q``),
+        (n, 6 * beams), and their names: translations along x, y, z and rotations about the axes through the
+        origin."""
+        q0 = self.reference_state() if q is None else self._check_state(q)
+        R = np.zeros((self.n, 6 * len(self._disc)))
+        names = []
+        E = np.eye(3)
+        for j, d in enumerate(self._disc.values()):
             sl = slice(d.offset, d.offset + d.beam.ndofs)
             qb = q0[sl].reshape(d.beam.nodes, -1, 3)       # every nodal vector turns; only r translates
-            for k, axis in enumerate("xyz"):
-                m = np.zeros_like(q0)
-                t = np.zeros_like(qb)
-                t[:, 0, k] = 1.0
-                m[sl] = t.reshape(-1)
-                modes.append(m)
-                names.append(f"translation along {axis} of beam {d.beam.name!r}")
-            for k, axis in enumerate("xyz"):
-                m = np.zeros_like(q0)
-                m[sl] = np.cross(np.eye(3)[k], qb).reshape(-1)
-                modes.append(m)
-                names.append(f"rotation about {axis} of beam {d.beam.name!r}")
-        return np.array(modes).T, names
+            t = np.zeros((3,) + qb.shape)
+            t[:, :, 0, :] = E[:, None, :]
+            R[sl, 6 * j:6 * j + 3] = t.reshape(3, -1).T
+            R[sl, 6 * j + 3:6 * j + 6] = np.cross(E[:, None, None, :], qb[None]).reshape(3, -1).T
+            names += [f"translation along {a} of beam {d.beam.name!r}" for a in "xyz"]
+            names += [f"rotation about {a} of beam {d.beam.name!r}" for a in "xyz"]
+        return R, names
+
+    def _constraint_rows(self, R: np.ndarray) -> np.ndarray:
+        """The supports and linear constraints applied to the columns of R (motions (n, k)): (rows, k)."""
+        rows = [R[sorted(self._fixed)]] if self._fixed else []
+        for idx, coef, _ in self._linear:
+            rows.append((coef @ R[idx])[None, :])
+        return np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+
+    def spin_modes(self, q) -> np.ndarray:
+        """The infinitesimal rigid motions about the state q that the supports and constraints leave free,
+        (n, k) with orthonormal columns (k = 0 for a supported model whose beams all have a section). On a
+        supported model these are the spins of cables: a clamp holds a cable's r and the direction of r_x, so
+        the turn of the whole cable about the clamped tangent is free; on the straight reference it moves no
+        coordinate (``free_rigid_modes`` leaves it out), but on a cable curved off that axis it moves every
+        node out of the plane of bending, and no energy of the cable resists it (no torsion). It is the
+        torsion the cable leaves out, not a deformation of the rod (``critical.PathMonitor`` excludes it)."""
+        if all(b.family.has_section for b in self.beams):
+            return np.zeros((self.n, 0))
+        R, _ = self.rigid_modes(q)
+        scale = float(np.max(np.linalg.norm(R, axis=0)))          # a unit translation of every node
+        A = self._constraint_rows(R)
+        if A.shape[0]:
+            _, sv, Vt = np.linalg.svd(A)
+            rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
+            R = R @ Vt[rank:].T
+        if R.shape[1] == 0:
+            return R
+        U, s, _ = np.linalg.svd(R, full_matrices=False)
+        # on the straight reference the spin is the zero vector (to round-off): no motion
+        return U[:, s > 1e-9 * scale]
 
     def free_rigid_modes(self) -> list[str]:
         """Rigid-body motions that the supports and constraints leave free (an unsupported static model
@@ -279,10 +302,7 @@ class Model:
         # a straight cable's spin about its own axis moves no coordinate: not a motion to support
         moves = np.linalg.norm(R, axis=0) > 1e-12 * max(float(np.abs(R).max()), 1e-300)
         R, names = R[:, moves], [nm for nm, k in zip(names, moves) if k]
-        rows = [R[sorted(self._fixed)]] if self._fixed else []
-        for idx, coef, _ in self._linear:
-            rows.append((coef @ R[idx])[None, :])
-        A = np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+        A = self._constraint_rows(R)
         scale = np.linalg.norm(R, axis=0)
         A = A / scale
         _, sv, Vt = np.linalg.svd(A) if A.shape[0] else (None, np.zeros(0), np.eye(R.shape[1]))
@@ -462,7 +482,7 @@ class Model:
                     continue
                 m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
                 blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))
-            self._masses[key] = sp.block_diag(blocks, format="csr")
+            self._masses[key] = blocks[0].tocsr() if len(blocks) == 1 else sp.block_diag(blocks, format="csr")
         return self._masses[key]
 
     # ---- supports ---------------------------------------------------------------------------
@@ -588,6 +608,11 @@ class Model:
         return self._condensation
 
     # ---- loads ------------------------------------------------------------------------------
+    def _add_load(self, load: Load) -> None:
+        self._loads.append(load)
+        if not load.depends_on_state:
+            self._f_dead = None
+
     def force(self, beam, where, F, y: float = 0.0, z: float = 0.0) -> None:
         """Dead force F (global axes) at the material point (s, y, z) of a beam (s: 'start', 'end', number)."""
         b = self.beam(beam)
@@ -598,104 +623,96 @@ class Model:
         if (y or z) and not b.family.has_section:
             raise ValueError(f"beam {b.name!r} is a cable (no section): a force acts on its centre line only, "
                              f"got y={y!r}, z={z!r}")
-        self._point_loads.append(PointLoad(b, s, finite_vector("F", F), y, z))
-        self._f_dead = None
+        self._add_load(PointForce(self._disc[b.name], s, finite_vector("F", F), y, z))
 
     def moment(self, beam, where, M) -> None:
         """Dead moment M in global axes at a centre-line point; its generalized force acts through the
-        current section gradients and carries a load stiffness."""
+        current section gradients and carries a load stiffness. Which rotation it works on (``MOMENT_WORK``,
+        docs/elastic_models.md): the polar section frame of (r_y, r_z) in the continuum and the Timoshenko
+        structural model, the tangent (bending) and the section (torque) in the Euler-Bernoulli variant, the
+        tangent on the cable."""
         b = self.beam(beam)
-        self._point_loads.append(PointLoad(b, b.arc_length(where, "where"), finite_vector("M", M), moment=True))
+        s = b.arc_length(where, "where")
+        key = "structural-euler-bernoulli" if self.euler_bernoulli else self.elastic
+        work = MOMENT_WORK[key] if b.family.has_section else "tangent"
+        self._add_load(MOMENT_LOADS[work](self._disc[b.name], s, finite_vector("M", M)))
 
     def gravity(self, g) -> None:
-        """Gravity acceleration g (global axes) acting on all beams as a body force."""
-        self._gravity = finite_vector("g", g)
+        """Gravity acceleration g (global axes) acting on all beams as a body force (a second call replaces it)."""
+        g = finite_vector("g", g)
+        self._loads = [ld for ld in self._loads if not isinstance(ld, Gravity)]
+        for d in self._disc.values():
+            self._add_load(Gravity(d, g))
         self._f_dead = None
 
     def line_load(self, beam, q) -> None:
         """Distributed dead load q (force per reference length) on the centre line of a beam."""
-        self._line_loads.append((self.beam(beam), finite_vector("q", q)))
-        self._f_dead = None
+        b = self.beam(beam)
+        self._add_load(LineLoad(self._disc[b.name], finite_vector("q", q)))
 
     @property
     def has_moments(self) -> bool:
-        return any(p.moment for p in self._point_loads)
+        """Whether a load depends on the state (the point moments): then ``external_force`` has a Jacobian."""
+        return any(ld.depends_on_state for ld in self._loads)
 
     def dead_load(self) -> np.ndarray:
-        """The state-independent generalized external force (n,), assembled once."""
+        """The state-independent generalized external force (n,), summed once over the dead load items."""
         if self._f_dead is None:
             f = np.zeros(self.n)
-            for p in self._point_loads:
-                if p.moment:
-                    continue
-                dofs, N = p.beam.shape_at(p.s)
-                w = point_force_weights(N, p.beam.family.scalar_columns(), p.y, p.z)[0]
-                np.add.at(f, self.offset(p.beam) + dofs[0], np.outer(w, p.vector).ravel())
-            f += self.gravity_force()
-            for d in self._disc.values():
-                for lb, qv in self._line_loads:
-                    if lb is d.beam:
-                        form = line_load(qv) if d.beam.family.has_section else cable_forms.body_load(qv)
-                        f[d.offset:d.offset + d.beam.ndofs] += asm(form, d.basis)
+            for ld in self._loads:
+                if not ld.depends_on_state:
+                    ld.add_force(f)
             self._f_dead = f
         return self._f_dead
 
     def gravity_force(self) -> np.ndarray:
         """The gravity part of the dead load (n,): int rho S^T g dV (zero without gravity)."""
         f = np.zeros(self.n)
-        if self._gravity is not None:
-            for d in self._disc.values():
-                b = d.beam
-                if not b.family.has_section:
-                    f[d.offset:d.offset + b.ndofs] = asm(cable_forms.body_load(b.material.rho * b.section.area
-                                                                               * self._gravity), d.basis)
-                    continue
-                f[d.offset:d.offset + b.ndofs] = asm(gravity_form(b.section, b.material.rho, self._gravity), d.basis,
-                                                     q0=d.basis.interpolate(b.reference_state()))
+        for ld in self._loads:
+            if isinstance(ld, Gravity):
+                ld.add_force(f)
         return f
 
     def external_force(self, q, jacobian: bool = False):
-        """Generalized external force Q_ext(q) (n,) and, if asked, dQ_ext/dq (sparse; moments only)."""
+        """Generalized external force Q_ext(q) (n,): the dead loads' sum plus the state-dependent loads (point
+        moments) at q; and, if asked, dQ_ext/dq (sparse CSR: on ``pattern()`` with the state-dependent loads'
+        Jacobians, ``external_data``; empty without them)."""
+        if jacobian:
+            f, data = self.external_data(q)
+            return f, (self.pattern().csr(data) if data is not None else sp.csr_matrix((self.n, self.n)))
         f = self.dead_load().copy()
-        rows, cols_, vals = [], [], []
-        for p in self._point_loads:
-            if not p.moment:
-                continue
-            dofs, N = p.beam.shape_at(p.s, 0)
-            _, dN = p.beam.shape_at(p.s, 1)
-            gd = self.offset(p.beam) + dofs[0]
-            qe = np.asarray(q)[gd].reshape(p.beam.family.ns, 3)
-            Qm, dQ = self.point_moment(p, N[0], dN[0], qe)
-            np.add.at(f, gd, Qm.ravel())
-            if jacobian:
-                rows.append(np.repeat(gd, gd.size))
-                cols_.append(np.tile(gd, gd.size))
-                vals.append(dQ.ravel())
-        if not jacobian:
-            return f
-        J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols_))), shape=(self.n, self.n))
-             if vals else sp.csr_matrix((self.n, self.n)))
-        return f, J
+        for ld in self._loads:
+            if ld.depends_on_state:
+                ld.add_force(f, q)
+        return f
+
+    def external_data(self, q) -> tuple[np.ndarray, np.ndarray | None]:
+        """Q_ext(q) (n,) and dQ_ext/dq as data on ``pattern()``, or None without state-dependent loads: what
+        ``external_force(q, jacobian=True)`` gives, without a sparse matrix per call (a state-dependent load acts
+        on element blocks, so its Jacobian lies on the element pattern; the positions are found once per load)."""
+        f = self.dead_load().copy()
+        live = [ld for ld in self._loads if ld.depends_on_state]
+        if not live:
+            return f, None
+        pattern = self.pattern()
+        data = np.zeros(pattern.nnz)
+        for ld in live:
+            e, F, J = ld.force_and_jacobian(q)
+            dofs = ld.disc.element_dofs[e]
+            np.add.at(f, dofs, F)
+            key = (id(ld), e.tobytes())
+            pos = self._load_positions.get(key)
+            if pos is None:
+                pos = self._load_positions[key] = pattern.positions(
+                    np.broadcast_to(dofs[:, :, None], J.shape).ravel(),
+                    np.broadcast_to(dofs[:, None, :], J.shape).ravel())
+            data += np.bincount(pos, weights=J.ravel(), minlength=pattern.nnz)
+        return f, data
 
     @property
     def euler_bernoulli(self) -> bool:
         """True for the structural model with shear switched off (its Euler-Bernoulli variant)."""
         return self.elastic == "structural" and self.structural_terms is not None and not self.structural_terms.shear
-
-    def point_moment(self, p: PointLoad, N: np.ndarray, dN: np.ndarray, qe: np.ndarray):
-        """Generalized force (ns, 3) and Jacobian (nd, nd) of the point moment p on element coordinates qe
-        (ns, 3), N, dN the shape values and x-derivatives at its point. Which rotation the moment works on
-        (``MOMENT_WORK``, docs/elastic_models.md): the polar section frame of (r_y, r_z) in the continuum and the
-        Timoshenko structural model, the tangent (bending) and the section (torque) in the Euler-Bernoulli variant,
-        the tangent on the cable (``forms.cable.point_moment``)."""
-        fam = p.beam.family
-        if not fam.has_section:
-            return cable_forms.point_moment(p.vector, dN, qe)
-        key = "structural-euler-bernoulli" if self.euler_bernoulli else self.elastic
-        work, cols = MOMENT_WORK[key], fam.scalar_columns()
-        if work == "section":
-            return section_moment(p.vector, N, cols, qe)
-        return tangent_moment(p.vector, N, dN, cols, qe)
 
     # ---- results ----------------------------------------------------------------------------
     def position(self, q, beam, where, y: float = 0.0, z: float = 0.0) -> np.ndarray:
