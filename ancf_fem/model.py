@@ -424,7 +424,10 @@ class Model:
                 if pe is not None:
                     Ke = Ke + ev.stress_matrix(pe, de - D)
             elif hasattr(ev, "mixed"):
-                Ue, Re, Ke = ev.mixed(qe, de) if pe is None else ev.mixed(qe, de, pe)
+                try:
+                    Ue, Re, Ke = ev.mixed(qe, de) if pe is None else ev.mixed(qe, de, pe)
+                except NotImplementedError:         # e.g. a compiled kernel without it: the plain tangent
+                    return None
             elif approximate and hasattr(ev, "stress_matrix") and pe is None:
                 try:
                     Ue, Re, Ke = ev(qe, 2)

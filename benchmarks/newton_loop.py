@@ -1,8 +1,11 @@
-"""Where the time of the static Newton loop goes (issue 13): the roll-up M = 2 pi EI / L and the elastica PL^2/EI = 3
-(10 load steps, steel, L = 1 m, 10 mm square, clamped) at 8 and 16 elements for each element/model, with the
-mixed-integration-point tangent (the default) and with the displacement tangent. Per Newton iteration: the whole
-loop, the element kernel's residual + tangent, the rest of the assembly (scatter, condensation, loads) and the
-factorization + solve. Medians of 3 runs; the machine may be loaded."""
+"""Where the time of the static Newton loop goes and how many iterations it takes (issue 13): the roll-up
+M = 2 pi EI / L and the elastica PL^2/EI = 3 (10 load steps, steel, L = 1 m, 10 mm square, clamped) at 8 and 16
+elements for each element/model, with the defaults (the path predictor and the mixed-integration-point tangent where
+the evaluator has it: ancf_fem.solvers.predictor, Model.mixed_data), without the predictor, and as before both (the
+displacement tangent from the converged state). Per Newton iteration: the whole loop, the element kernel's residual +
+tangent (the mixed one included), the rest of the assembly (scatter, condensation, loads) and the factorization +
+solve; and the largest difference of the final state from the one of the displacement Newton. Medians of 3 runs;
+the machine may be loaded (run with OPENBLAS_NUM_THREADS=1)."""
 import sys
 import time
 
@@ -10,6 +13,7 @@ import numpy as np
 
 import ancf_fem as af
 from ancf_fem.app.cases import steel_cantilever
+from ancf_fem.solvers.static import LoadStepping
 
 KINDS = (("continuum", "cubic"), ("structural", "cubic"), ("continuum", "cable"))
 
@@ -34,9 +38,9 @@ class _Clock:
         for d in model.discretizations:
             ev = d.energy
 
-            def timed(qe, order, _ev=ev):
+            def timed(qe, order, _ev=ev, mixed=None):
                 t = time.perf_counter()
-                out = _ev(qe, order)
+                out = _ev(qe, order) if mixed is None else _ev.mixed(qe, *mixed)
                 clock.kernel += time.perf_counter() - t
                 return out
             d.energy = _Timed(ev, timed)
@@ -68,11 +72,14 @@ class _Timed:
     def __call__(self, qe, order=2):
         return self._call(qe, order)
 
+    def mixed(self, qe, dqe, base=None):
+        return self._call(qe, order=2, mixed=(dqe, base))
+
     def __getattr__(self, name):
         return getattr(self._ev, name)
 
 
-def run(case, elastic, element, n, settings):
+def run(case, elastic, element, n, settings, stepping):
     rows = []
     for _ in range(3):
         beam, model = _case(case, elastic, element, n)
@@ -80,36 +87,38 @@ def run(case, elastic, element, n, settings):
         clock = _Clock(model)
         clock.wrap(model)
         t = time.perf_counter()
-        res = af.solve_static(model, load_steps=10, settings=settings)
+        res = af.solve_static(model, load_steps=10, settings=settings, stepping=stepping)
         wall = time.perf_counter() - t
-        its = res.iterations
-        rows.append((wall, its, res.mean_iterations, clock.kernel, clock.linear,
-                     float(np.linalg.norm(res.position(beam, "end") - ([0, 0, 0] if case == "roll-up" else 0)))))
-    wall, its, mean, kern, lin, tip = (float(np.median([r[k] for r in rows])) for k in range(6))
-    return wall, int(its), mean, kern, lin
+        its = sum(h["iterations"] for h in res.history)          # every attempt, failed ones too
+        rows.append((wall, its, res.mean_iterations, clock.kernel, clock.linear))
+    wall, its, mean, kern, lin = (float(np.median([r[k] for r in rows])) for k in range(5))
+    return wall, int(its), mean, kern, lin, res.state
+
+
+VARIANTS = (("predictor + mixed (default)", af.NewtonSettings(), LoadStepping()),
+            ("mixed, no predictor", af.NewtonSettings(), LoadStepping(predictor=False)),
+            ("displacement, no predictor (before)", af.NewtonSettings(mixed=False), LoadStepping(predictor=False)))
 
 
 def table(sizes=(8, 16), out=None) -> list[str]:
     """The profile table as markdown lines (printed to ``out`` as they come, when given)."""
-    lines = ["| case | element / model | elements | tangent | iterations per step | total iterations | solve [s] | "
-             "per iteration [ms] | kernel R+K [ms] | factor + solve [ms] | rest [ms] |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| case | element / model | elements | variant | iterations per step | total iterations | solve [s] | "
+             "per iteration [ms] | kernel R+K [ms] | factor + solve [ms] | rest [ms] | state vs before |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     if out:
         print("\n".join(lines), file=out, flush=True)
     for case in ("elastica", "roll-up"):
         for elastic, element in KINDS:
             for n in sizes:
-                exact = elastic == "continuum" and element != "cable"
-                variants = ((("mixed (default)", af.NewtonSettings()), ("displacement", af.NewtonSettings(mixed=False)))
-                            if exact else (("displacement (default)", af.NewtonSettings()),
-                                           ("approximate mixed", af.NewtonSettings(mixed_approximate=True))))
-                for label, settings in variants:
-                    wall, its, mean, kern, lin = run(case, elastic, element, n, settings)
+                runs = [(label,) + run(case, elastic, element, n, settings, stepping)
+                        for label, settings, stepping in VARIANTS]
+                before = runs[-1][-1]
+                for label, wall, its, mean, kern, lin, state in runs:
                     per = 1e3 * wall / max(its, 1)
                     k, f = 1e3 * kern / max(its, 1), 1e3 * lin / max(its, 1)
                     name = "cable" if element == "cable" else f"3243 {elastic}"
-                    lines.append(f"| {case} | {name} | {n} | {label} | {mean:.1f} | "
-                                 f"{its} | {wall:.3f} | {per:.2f} | {k:.2f} | {f:.2f} | {per - k - f:.2f} |")
+                    lines.append(f"| {case} | {name} | {n} | {label} | {mean:.1f} | {its} | {wall:.3f} | {per:.2f} | "
+                                 f"{k:.2f} | {f:.2f} | {per - k - f:.2f} | {np.abs(state - before).max():.0e} |")
                     if out:
                         print(lines[-1], file=out, flush=True)
     return lines

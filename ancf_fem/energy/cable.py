@@ -221,6 +221,9 @@ class CableEnergy:
         linearized strain at the previous iterate X_p = X - dX instead of D e(X), i.e. the plain tangent plus
         G(s_lin - D e(X)) (see ``StructuralEnergy.mixed`` for the argument; ``base``: X_p's coordinates, default
         qe - dqe)."""
+        if self.compiled:
+            # the compiled kernel does not give it yet; this numpy path costs more than the iterations it saves
+            raise NotImplementedError("the compiled cable kernel has no mixed tangent")
         qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
         U, R, K = self(qe, 2)
         X, dX = self._points(qe, self.S), self._points(dqe, self.S).reshape(-1, 6)

@@ -362,6 +362,10 @@ class StructuralEnergy:
         axial force into the next tangent: the zig-zag of the displacement iterations through axial residuals
         goes. ``base``: the state q_p whose linearized strain the stresses extrapolate by dqe (default qe - dqe; a
         predictor's start differs). One first-order strain evaluation at q_p more than ``__call__``."""
+        if self.compiled:
+            # the compiled kernel does not give the linearized strains yet; the numpy path here would cost more
+            # than the iterations it saves (benchmarks/newton_loop.py)
+            raise NotImplementedError("the compiled structural kernel has no mixed tangent")
         qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
         P = self._strains(qe - dqe if base is None else np.asarray(base, dtype=float), 1)
         sig_lin = self.omega * (P["eps"] - self.eps0 + np.einsum("ekd,ed->ek", P["V"], dqe))
