@@ -12,6 +12,7 @@ from .solvers.joints import DrivenNode, Revolute, Spherical
 from .errors import SolverError
 from .app.scene import Scene, SceneError
 from .solvers.newton import NewtonResult, NewtonSettings
+from .solvers.critical import CriticalSettings
 from .solvers.static import LoadStepping, StaticResult, solve_arclength, solve_linear, solve_static
 
 __all__ = ["Beam", "Circle", "ElementBeam3243", "ElementBeam5", "element_family", "GeneralSection", "Material", "Model", "NODAL_VECTORS",
@@ -19,7 +20,7 @@ __all__ = ["Beam", "Circle", "ElementBeam3243", "ElementBeam5", "element_family"
 __all__ += ["DrivenNode", "DynamicResult", "KelvinVoigt", "Rayleigh", "Revolute", "Spherical",
             "critical_time_step", "rigid_state", "solve_dynamic"]
 __all__ += ["Buckling", "Modes", "solve_buckling", "solve_modes"]
-__all__ += ["LoadStepping", "NewtonResult", "NewtonSettings", "StepControl"]
+__all__ += ["CriticalSettings", "LoadStepping", "NewtonResult", "NewtonSettings", "StepControl"]
 from .post.polynomial import beam_coefficients, coefficients_from_nodal, evaluate_polynomial, nodal_from_coefficients  # noqa: E402
 from .solvers.cholesky import CholeskyCoordinates, CholeskyRun, solve_explicit_p  # noqa: E402
 

@@ -264,6 +264,7 @@ def test_a_jump_to_another_branch_is_still_refused_without_monitoring():
 def test_critical_settings_set_the_location_accuracy():
     # the bracket in the path parameter follows from rtol (sqrt(rtol): at a limit point lambda(t) is flat), and a
     # coarse rtol locates the same crossing to that accuracy
+    assert af.CriticalSettings is critical.CriticalSettings
     assert critical.CriticalSettings().bracket_width == pytest.approx(1e-2)
     assert critical.CriticalSettings(rtol=1e-6).bracket_width == pytest.approx(1e-3)
     model, _ = column("continuum", 1.5)

@@ -224,7 +224,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     when a bifurcation of the path is located inside it (the fundamental path continues through a bifurcation;
     only a jump to another branch is refused). ``branch_switch``: after the first bifurcation continue on the
     buckled branch, its mode added with this amplitude (a fraction of the model size). ``critical_settings``
-    (``critical.CriticalSettings``): the location and branch-switch policy."""
+    (``af.CriticalSettings``): the location and branch-switch policy."""
     integer_at_least("load_steps", load_steps, 1)
     finite_positive("tol", tol)
     _check_iterations(max_iter)
