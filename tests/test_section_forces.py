@@ -353,12 +353,28 @@ stem = "arm"
 """
 
 
-def test_static_scene_writes_section_forces(tmp_path):
+def test_static_scene_writes_section_forces(tmp_path, monkeypatch):
     import json
 
+    from ancf_fem.post import resultants
+
+    calls = {"stress": 0, "nodal": 0}
+    stress, nodal = resultants.evaluator_section_forces, resultants._nodal
+
+    def count(key, fn):
+        def counted(*args):
+            calls[key] += 1
+            return fn(*args)
+        return counted
+    monkeypatch.setattr(resultants, "evaluator_section_forces", count("stress", stress))
+    monkeypatch.setattr(resultants, "_nodal", count("nodal", nodal))
     path = tmp_path / "scene.toml"
-    path.write_text(SCENE)
+    path.write_text(SCENE.replace("load_steps = 1", "load_steps = 10"))     # ten steps sum to 1 - 1e-16
     run = af.Scene.from_toml(path).run(tmp_path / "out", quiet=True)
+    # the shown state's section forces once for the tubes, the state PNG, the section-force PNG, the path's last
+    # frame and result.json (the path's reference and nine other frames are the other evaluations), its nodal
+    # values once (the PNG and result.json at the same load factor)
+    assert calls == {"stress": 11, "nodal": 1}
     png = run.files["section_forces_png"]
     assert png.is_file() and png.stat().st_size > 1000
     data = json.loads((tmp_path / "out" / "result.json").read_text())["beams"]["arm"]

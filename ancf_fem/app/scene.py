@@ -631,7 +631,10 @@ def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress)
     title = scene.title or "static"
 
     def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
-        files = _section_forces_png(s, m, res.state, d, title, 1.0,
+        # the nodal values balance the loads at the factor the solve ended on (1 up to the round-off of the summed
+        # steps), the factor result.json's nodal values use too: one computation for both
+        lam = res.load_factors[-1] if res.load_factors else 1.0
+        files = _section_forces_png(s, m, res.state, d, title, lam,
                                     _state_files(s, m, res.state, d, title, note="load factor 1", forces=forces),
                                     forces)
         return {**files, **_path_files(s, m, res, d, title, forces)}
