@@ -19,15 +19,25 @@ eigenvector there. The point is a limit point if the load does work on the mode,
 phi . f != 0), else a bifurcation. The policy and its reasons: ``CriticalSettings``; the branch switch's fixed-load
 equilibrium is the static solvers' load step (``static.LoadStep``) in the same Newton loop.
 
-Cost. Dead loads: the inertia is counted from a sparse symmetric L D L^T (``negative_count``: one sparse
-factorization, like a Newton iteration's; Newton's own banded LU pivots by rows and tells only the determinant's
-sign, not the inertia, so it cannot stand in). Moments (a tangent that is not symmetric): the per-step detector is
+Cost. Dead loads: a stable state (the common case) is told by the solver's banded Cholesky of the tangent
+(``LinearSolver.positive_definite``: it succeeds exactly when no eigenvalue is negative), else the inertia is
+counted from a sparse symmetric L D L^T (``negative_count``: one sparse factorization, like a Newton iteration's;
+Newton's own banded LU pivots by rows and tells only the determinant's sign, not the inertia, so it cannot stand
+in). Moments (a tangent that is not symmetric): the per-step detector is
 the determinant's sign of the tangent at the converged state, from the solver's own factorization (the banded LAPACK
 LU or SuperLU of ``Model.linear_solver``, the matrix Newton factorizes, assembled into its fixed pattern): one
 residual-and-tangent evaluation and one cheap factorization per converged step, no eigensolver. The real
 eigenvalues (dense ``scipy.linalg.eig`` up to DENSE_LIMIT, else shift-invert Arnoldi) are computed only after the
 sign flipped, to count and locate the crossing, each state's eigenpairs once (kept for the step). The location work
 is done only where the count (or the sign) changes; switched off, monitoring costs nothing (no call at all).
+
+The cable's spin. A clamped cable curved off its clamped tangent turns about that tangent at no cost of energy
+(it has no torsion, ``Model.spin_modes``); the loads alone give the turn a stiffness, and an eigenvalue of the
+tangent crosses zero with the spin as its eigenvector (the roll-up: at tip rotations pi/2 and 3 pi/2). The rod the
+cable stands for holds the turn by its torsional stiffness (the structural model has no crossing there), so such a
+crossing is not reported: it is told at a step's end by inverse iteration with the solver's factorization (the
+eigenvector of the eigenvalue nearest zero is a spin, SPIN_SHARE), else by the dense eigenvectors, else after
+location by the located mode (``PathMonitor._spin_crossing``).
 
 What the determinant's sign cannot see (moments): it flips where an odd number of real eigenvalues crosses zero
 between two converged steps; an even number within one step (two simultaneous crossings, or one eigenvalue crossing
@@ -58,6 +68,8 @@ _SPARSE_K = 6
 #: share of a crossing mode in the span of the cables' spins above which it is a cable's spin, not a critical
 #: point of the rod (at a spin crossing the eigenvector is the spin itself: measured share 1 - 3e-7 in the roll-up)
 SPIN_SHARE = 0.99
+#: inverse iterations allowed to find the tangent's eigenvector nearest zero (a cable's spin at a step's end)
+_INVERSE_STEPS = 12
 #: share of the load's work on the mode above which a critical point is a limit point (solve_buckling flags a
 #: linear factor with such a mode too)
 LOAD_SHARE_LIMIT = 1e-2
@@ -486,6 +498,28 @@ class PathMonitor:
             return np.zeros(z.size)
         return V[:, int(np.argmin(np.abs(mu)))]
 
+    def _nearest_zero_by_iteration(self, z: np.ndarray, lam: float) -> np.ndarray | None:
+        """The eigenvector of the eigenvalue nearest zero by inverse iteration with the solver's factorization
+        of the tangent at (z, lam) (a few banded solves instead of a dense eigensolver), or None where there is
+        no such factorization or the iteration does not settle (a close second eigenvalue, a complex pair)."""
+        eq = self.equilibrium
+        if eq is None:
+            return None
+        q, _, _, data = eq.residual(z, lam, True)
+        F = eq.factor(q, data)[0]
+        x = np.cos(np.arange(z.size) * 1.618)          # a fixed start with a part along every eigenvector
+        prev = None
+        try:
+            for _ in range(_INVERSE_STEPS):
+                x = F.solve(x)
+                x /= np.linalg.norm(x) * (1.0 if x[np.argmax(np.abs(x))] > 0 else -1.0)
+                if prev is not None and np.linalg.norm(x - prev) <= 1e-6:
+                    return x
+                prev = x
+        except (RuntimeError, ValueError):
+            return None
+        return None
+
     def _spin_crossing(self, z0, lam0, z1, lam1) -> bool:
         """Whether the eigenvalue that crossed zero within the step is a cable's spin, judged at the step's ends:
         the eigenvector of the real eigenvalue nearest zero is a spin at either end. A cable has no torsion, so
@@ -496,11 +530,13 @@ class PathMonitor:
         its torsional stiffness (the structural model, with G J, has no crossing there): such a crossing is a
         point of the torsion-free cable, not a critical point of the rod, and it is neither located nor
         reported. Where neither end tells (a long step), the crossing is located and its mode judged there."""
-        for z, lam in ((z1, lam1), (z0, lam0)):
-            S = self._spins(z, lam)
-            if S.shape[1] and self._is_spin(z, lam, self._near_zero(z, lam), S):
+        ends = [(z, lam, self._spins(z, lam)) for z, lam in ((z1, lam1), (z0, lam0))]
+        ends = [e for e in ends if e[2].shape[1]]
+        for z, lam, S in ends:                         # inverse iteration first: a few solves per end
+            v = self._nearest_zero_by_iteration(z, lam)
+            if v is not None and self._is_spin(z, lam, v, S):
                 return True
-        return False
+        return any(self._is_spin(z, lam, self._near_zero(z, lam), S) for z, lam, S in ends)
 
     def _not_spins(self, points: list[CriticalPoint]) -> list[CriticalPoint]:
         """The located points whose mode is not a cable's spin (see _spin_crossing)."""
@@ -579,6 +615,8 @@ class PathMonitor:
         if c1 is None:
             return z
         crossed = c1 > c0 if self.symmetric else c1 != c0
+        if crossed and not self.done and not located and self._spin_crossing(z0, lam0, z, lam):
+            crossed = False                                  # a cable's spin: no critical point of the rod
         if crossed and not self.done and not self.symmetric and not located:
             # the determinant's sign flipped: count the negative real eigenvalues at both ends
             c0r = int(np.sum(self._real_pairs(z0, lam0, _SPARSE_K)[0] < 0.0))
@@ -587,8 +625,6 @@ class PathMonitor:
             c0_loc, c1_loc = c0r, c1r
         else:
             c0_loc, c1_loc = c0, c1
-        if crossed and not self.done and not located and self._spin_crossing(z0, lam0, z, lam):
-            crossed = False                                  # a cable's spin: no critical point of the rod
         if crossed and not self.done:
             if not located:
                 try:
