@@ -302,3 +302,20 @@ def test_displacement_control_locates_the_bifurcation_at_the_load_controlled_for
     lam = af.solve_static(loaded, load_steps=4, critical=True).critical_points[0].load_factor
     assert -N / (3.0 * PE) == pytest.approx(lam, rel=1e-4)
     assert lam * 3.0 == pytest.approx((4.4934 / np.pi) ** 2, rel=1e-3)
+
+
+def test_bordered_system_is_scattered_into_its_pattern():
+    # the monitor's hyperplane equilibrium factorizes [[K, r_lam], [n^T, 0]] on the reduced pattern plus a full
+    # border: its solve satisfies the assembled dense matrix (a wrong scatter position leaves an O(1) residual)
+    model, _ = column("structural", 1.2, elements=3)
+    mon = critical.PathMonitor(model, model.condensation())
+    eq = mon.equilibrium
+    z = model.condensation().reduce(model.reference_state())
+    _, _, fr, data = eq.residual(z, 0.5, True)
+    rng = np.random.default_rng(3)
+    normal, b = rng.standard_normal(z.size), rng.standard_normal(z.size + 1)
+    x = mon.bordered().factor(data, -fr, normal).solve(b)
+    K = eq.red.csr(data).toarray()
+    A = np.block([[K, -fr[:, None]], [normal[None, :], np.zeros((1, 1))]])
+    # componentwise backward error (Oettli-Prager) at round-off, measured 2e-16; a misplaced entry gives 0.1 - 1
+    assert np.max(np.abs(A @ x - b) / (np.abs(A) @ np.abs(x) + np.abs(b))) <= 1e-12
