@@ -17,18 +17,9 @@ operations per call (about 0.2 ms at 11 elements, benchmarks/RESULTS.md profiles
 iteration of the cable then costs a few times the linear solve instead of ten times it."""
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-try:
-    if os.environ.get("ANCF_NO_NUMBA"):
-        raise ImportError("disabled by ANCF_NO_NUMBA")
-    import numba
-except ImportError:          # the numpy reference path runs instead
-    numba = None
-
-AVAILABLE = numba is not None
+from .compiled import AVAILABLE, numba
 
 if AVAILABLE:
     # error_model "numpy": a zero slope gives inf / nan like the numpy path (Newton's line search rejects it)

@@ -27,18 +27,9 @@ Rows of zeros (an invariant that does not see a coordinate) are skipped, which i
 ANCF interpolation pays."""
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-try:
-    if os.environ.get("ANCF_NO_NUMBA"):
-        raise ImportError("disabled by ANCF_NO_NUMBA")
-    import numba
-except ImportError:          # the numpy reference path runs instead
-    numba = None
-
-AVAILABLE = numba is not None
+from .compiled import AVAILABLE, numba
 
 #: strain blocks of ancf_fem.energy.structural in their order; ``offsets`` gives each block's first column
 #: in the strain vector, -1 when the block is off
