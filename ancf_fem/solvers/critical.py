@@ -81,15 +81,15 @@ class CriticalSettings:
 
     Location (false position, Illinois variant, on the crossing eigenvalue mu(t) of the step's path parameter t):
 
-    - ``rtol`` (1e-4): the load factors bracketing the root agree to this, relative; the accuracy the located
-      load factor is quoted to (docs/stability.md), two decades below the 1e-2 difference between a path's
-      bifurcation and linear buckling that the tests resolve.
+    - ``rtol`` (1e-4): the load factors bracketing the root agree to this, relative: the accuracy asked of a
+      located load factor (the one docs/stability.md quotes), a choice of the user's, not of the method.
     - ``bracket`` (None: sqrt(rtol) = 1e-2): the bracket in t must be below this as well. At a limit point
       lambda(t) is flat, lambda_c - lambda(t) ~ (t - t_c)^2 x the step's rise, so a bracket of sqrt(rtol) bounds
       the error of the load factor by rtol of the rise: derived, not a second tolerance.
-    - ``max_trials`` (60): a cap on the trial equilibria per crossing, never reached on a regular crossing
-      (Illinois false position converges superlinearly, order 1.44: Dowell & Jarratt 1971, BIT 11:168); it only
-      bounds a pathological bracket, which is then reported as not located.
+    - ``max_trials`` (60): a cap on the trial equilibria per crossing, far above what a regular crossing takes
+      (Illinois false position converges superlinearly, order 1.44: Dowell & Jarratt 1971, BIT 11:168; measured
+      2-6 trials on the column, fork-beam and arch cases of tests/test_critical.py); it only bounds a
+      pathological bracket, which is then reported as not located.
     - ``inset`` (1e-3): a trial t keeps this fraction of the bracket away from its ends, so that no trial
       repeats an end state (false position may otherwise land on the stale end to round-off).
     - ``jump`` (0.05): a crossing counts as located when |mu| at the last trial is at most this fraction of
