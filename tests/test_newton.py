@@ -126,12 +126,86 @@ def test_modified_newton_reaches_the_full_newton_states_with_fewer_factorization
     model.pin(beam, "start")
     model.gravity((0, 0, -9.81))
     kw = dict(t_end=0.05, dt=1e-3, integrator="generalized-alpha", tol=1e-10)
-    full = af.solve_dynamic(model, **kw)
-    kept = af.solve_dynamic(model, reuse=True, **kw)
+    full = af.solve_dynamic(model, reuse=False, **kw)
+    kept = af.solve_dynamic(model, **kw)                      # modified Newton: the default with fixed steps
     assert kept.steps == full.steps == 50
     tip = np.abs(kept.position("rod", "end") - full.position("rod", "end")).max()
     assert tip < 1e-8 * 1.2
     assert kept.timing["factorizations"] < 0.5 * full.timing["factorizations"]
+
+
+class _Cubic:
+    """r(x) = x + x^3 - b (componentwise), J = I + 3 diag(x^2): a Newton problem of the shared loop."""
+
+    def __init__(self, b):
+        self.b, self.tangents = np.asarray(b, float), 0
+
+    def evaluate(self, x, tangent, step):
+        from ancf_fem.fe.assembly import Factorization
+        from ancf_fem.solvers.newton import Evaluation
+        r = x + x ** 3 - self.b
+        F = None
+        if tangent:
+            self.tangents += 1
+            d = 1.0 + 3.0 * x ** 2
+            F = Factorization("dense", lambda rhs, d=d: rhs / d, None, lambda: 1.0)
+        return Evaluation(r, float(np.linalg.norm(r)), float(np.linalg.norm(self.b)), F)
+
+    def correction(self, x, ev, F):
+        return F.solve(-ev.r)
+
+    def residual_norm(self, x):
+        return self.evaluate(x, False, None).norm
+
+    def size(self, dx):
+        return float(np.max(np.abs(dx)))
+
+
+def test_rate_test_stops_on_the_contraction_estimate_and_a_diverging_kept_factorization_is_handed_back():
+    from ancf_fem.solvers.newton import newton
+    b = np.array([2.0, 10.0, 0.5])
+    exact = np.array([1.0, 2.0, 0.4238537990])
+    plain = newton(_Cubic(b), np.ones(3), NewtonSettings(tol=1e-12, xtol=1e-10), 1.0)
+    rate = newton(_Cubic(b), np.ones(3), NewtonSettings(tol=1e-12, xtol=1e-10, rate_test=True), 1.0)
+    assert plain.converged and rate.converged
+    assert np.abs(rate.x - exact).max() < 1e-9 and np.abs(rate.x - plain.x).max() < 1e-12
+    # the quadratic rate estimate Theta |dx| / (1 - Theta) <= xtol saves the last correction (measured 7 -> 6)
+    assert rate.iterations == plain.iterations - 1 and rate.reason == "converged"
+    # modified Newton on a factorization from far away (J at x = 0, started at x = 3): the first correction
+    # overshoots, the residual grows, and the loop hands back at once instead of refreshing out there
+    settings = NewtonSettings(tol=1e-12, xtol=1e-10, rate_test=True, reuse=True, line_search=False)
+    far = _Cubic(b)
+    kept = far.evaluate(np.zeros(3), True, None).factorization
+    back = newton(far, np.full(3, 3.0), settings, 1.0, kept)
+    assert not back.converged and back.reason == "diverging on the kept factorization" and back.iterations == 1
+    assert back.factorization is None and back.factorizations == 0
+    fresh = newton(_Cubic(b), np.full(3, 3.0), settings, 1.0)
+    assert fresh.converged and np.abs(fresh.x - exact).max() < 1e-9
+
+
+def test_modified_newton_keeps_the_energy_momentum_scheme_exact_with_far_fewer_factorizations():
+    # the spinning, bent free beam of tests/test_dynamics.py (tol = 1e-6 there too): what the scheme conserves
+    # it conserves up to the residual left at the end of a step, so modified Newton iterates to its round-off
+    beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 4, af.Rectangle(0.02, 0.02),
+                            af.Material(E=1e6, nu=0.0, rho=1000.0), name="f")
+    model = af.Model([beam])
+    q, v = af.rigid_state(model, angular_velocity=(0.3, 0.5, 2.0))
+    th = 0.6 * (beam.s_nodes - 0.5)
+    nodes = q.reshape(-1, 4, 3)
+    nodes[:, 0] = np.stack([0.5 + np.sin(th) / 0.6, 0 * th, (1 - np.cos(th)) / 0.6], 1)
+    nodes[:, 1] = np.stack([np.cos(th), 0 * th, np.sin(th)], 1)
+    nodes[:, 3] = np.stack([-np.sin(th), 0 * th, np.cos(th)], 1)
+    kw = dict(t_end=0.4, dt=2e-3, integrator="energy-momentum", q0=q, v0=v, tol=1e-6, xtol=1e-8)
+    full = af.solve_dynamic(model, reuse=False, **kw)
+    kept = af.solve_dynamic(model, **kw)
+    assert kept.steps == full.steps == 200
+    assert kept.timing["factorizations"] < 0.1 * full.timing["factorizations"]
+    assert np.abs(np.asarray(kept.states) - np.asarray(full.states)).max() < 1e-8
+    for run in (full, kept):
+        e, L, p = run.energy["total"], run.momentum["angular"], run.momentum["linear"]
+        assert np.abs(e - e[0]).max() <= 1e-10 * e[0]
+        assert np.abs(L - L[0]).max() <= 1e-10 * np.linalg.norm(L[0])
+        assert np.abs(p - p[0]).max() <= 1e-12
 
 
 def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():

@@ -149,7 +149,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
                   rtol: float | None = None, max_iter: int = 25, min_dt: float | None = None, max_dt: float | None = None,
                   energy_growth: float = 0.1, chunk: int = 100, resume: bool = False, callback=None,
                   max_steps: int | None = None, stream=None, progress=False, xtol: float | None = None,
-                  reuse: bool = False, settings: NewtonSettings | None = None,
+                  reuse: bool | None = None, settings: NewtonSettings | None = None,
                   step_control: "StepControl | None" = None) -> DynamicResult:
     """Integrate M q_dd + f_damp + dU/dq + G^T lam = Q_ext, g(q) = 0 from t = 0 to ``t_end``.
 
@@ -165,13 +165,16 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     Newton (``ancf_fem.solvers.newton``): ``tol`` the residual tolerance relative to the step's force scale (default
     1e-8), ``xtol`` the increment tolerance relative to the coordinate scale (default 1e-10); the former call
     ``tol=<increment>, rtol=<residual>`` still works (with ``rtol`` given, ``tol`` keeps its old meaning).
-    ``reuse=True`` (modified Newton, opt-in): the factorized iteration matrix is kept across steps of equal size
-    and refreshed when an iteration cuts the residual by less than a factor 4 (NewtonSettings.contraction); the
-    step solves the same equations to the same tolerance, only the path is cheaper. Off by default: a run resumed
-    from a restart point is bitwise the uninterrupted run only if no factorization is carried across steps;
-    adaptive steps are controlled by full-Newton iteration counts; and the energy-momentum scheme is exact up to
-    the residual left at the end of each step, which full Newton's quadratic last step leaves at round-off while
-    modified Newton stops just below ``tol``. ``settings`` replaces the Newton policy wholesale. The total
+    Convergence uses the contraction rate of the iteration (``integrators.dynamic_settings``, Hairer & Wanner's
+    simplified-Newton tests): the residual below ``tol`` and the estimated distance to the solution below ``xtol``.
+    ``reuse`` (modified Newton; default: on with fixed steps, off with ``adaptive``, whose step control counts
+    full-Newton iterations): the factorized iteration matrix is kept across steps of equal size and refreshed at
+    the current iterate when the increments contract by less than a factor 10 per iteration
+    (``dynamic_settings``); the step solves the same equations to the same tolerances, only the path is cheaper.
+    The energy-momentum scheme stays exact up to the residual left at the end of each step (the energy balance
+    of a step is off by r . dq): ``tol`` controls it, with or without reuse. A restart point stores the kept
+    iteration matrix, so a resumed run is bit for bit the uninterrupted one. ``settings`` replaces the Newton
+    policy wholesale. The total
     energy is watched: non-finite, or grown by more than ``energy_growth`` times the energy scale of the run,
     raises SolverError. ``out``: a directory to stream chunks of ``chunk`` steps to; ``resume=True`` continues the
     run stored there. ``callback(step, t, q, v)`` runs after every accepted step; ``max_steps`` stops early
@@ -217,7 +220,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         scheme = NewmarkFamily(system, integrator, rho_inf, beta, gamma)
     integer_at_least("max_iter", max_iter, 1)
     if settings is None:
-        settings = dynamic_settings(res_tol, inc_tol, int(max_iter), bool(reuse))
+        settings = dynamic_settings(res_tol, inc_tol, int(max_iter), (not adaptive) if reuse is None else bool(reuse))
     q_ref = model.reference_state()
     qscale = max(1.0, float(np.max(np.abs(q_ref))))
     timing = new_timing()
@@ -225,23 +228,25 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     meta = {"n": model.n, "integrator": integrator, "rho_inf": float(rho_inf), "dt": dt, "adaptive": bool(adaptive),
             "t_end": t_end}
     store = RunStore(out, meta, resume) if out is not None else None
-    mem: dict[str, list] = {k: [] for k in ("time", "q", "v", "linear", "angular") + ENERGY_FIELDS}
+    mem: dict[str, list] = {k: [] for k in ("time", "q", "v") + ENERGY_FIELDS}
     history: list[dict] = []
     buffer: list[dict] = []
 
     def bookkeeping(st: State, W_ext: float, W_diss: float) -> dict:
+        # per step only what the energy check needs; the momenta are computed over the records at once
+        # (MotionSystem.momenta, for the whole run or per streamed chunk)
         K = system.kinetic(st.v)
         Vg = system.gravity_potential(st.q)
-        p, L = system.momentum(st.q, st.v)
         return {"time": st.t, "q": st.q, "v": st.v, "kinetic": K, "strain": st.U, "gravity": Vg,
-                "external_work": W_ext, "dissipated": W_diss, "total": K + st.U + Vg - W_ext + W_diss,
-                "linear": p, "angular": L}
+                "external_work": W_ext, "dissipated": W_diss, "total": K + st.U + Vg - W_ext + W_diss}
 
     ctrl: dict
     if store is not None and store.chunks:
         rs = store.restart()
         state = State.from_arrays({k[len("state_"):]: v for k, v in rs.items() if k.startswith("state_")})
-        ctrl = {k: float(v) for k, v in rs.items() if not k.startswith("state_")}
+        # the kept iteration matrix of modified Newton, refactorized: the resumed run takes the same iterates
+        scheme.restore({k[len("kept_"):]: v for k, v in rs.items() if k.startswith("kept_")})
+        ctrl = {k: float(v) for k, v in rs.items() if not k.startswith(("state_", "kept_"))}
     else:
         q_start = q_ref if q0 is None else as_finite("q0", q0, (model.n,)).reshape(model.n)
         v_start = None if v0 is None else as_finite("v0", v0, (model.n,)).reshape(model.n)
@@ -250,7 +255,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         ctrl = {"h": dt, "W_ext": 0.0, "W_diss": 0.0, "total0": rec["total"], "gravity0": rec["gravity"],
                 "scale": rec["kinetic"] + abs(rec["strain"]), "easy": 0.0, "step": 0.0}
         entry = {"time": 0.0, "dt": 0.0, "iterations": 0, "residuals": [], "failed_attempts": 0}
-        _remember(rec, entry, mem, history, buffer, store is not None, (state, dict(ctrl)))
+        _remember(rec, entry, mem, history, buffer, store is not None, (state, dict(ctrl), {}))
 
     def flush() -> None:
         if store is None or not buffer:
@@ -259,11 +264,14 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         # step loop leaves records and restart consistent; the buffer is emptied before writing so that
         # an interrupted write is not repeated by the final flush
         last = buffer[-1]
+        t0 = _time.perf_counter()
         restart = {f"state_{k}": v for k, v in last["_state"].to_arrays().items()}
+        restart.update({f"kept_{k}": v for k, v in last["_kept"].items()})
         restart.update({k: np.float64(v) for k, v in last["_ctrl"].items()})
-        packed = _pack(buffer)
+        packed = _pack(buffer, system)
         buffer.clear()
         store.append(packed, restart)
+        timing["streaming"] += _time.perf_counter() - t0
 
     bar = Bar(progress, t_end, "dynamic", "sim s")
     bar.update_to(state.t)
@@ -293,6 +301,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
                         f"Newton iterations, residual {info.residuals[-1] if info.residuals else float('nan'):.3e}",
                         history, state.q)
                 continue
+            t_book = _time.perf_counter()
             rec = bookkeeping(new, ctrl["W_ext"] + info.dW_ext, ctrl["W_diss"] + info.dW_diss)
             ctrl["step"] += 1
             _check_energy(rec, ctrl, energy_growth, history, new)
@@ -302,15 +311,13 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
             h = _control(h, info.iterations, adaptive, dt, h_max, ctrl, control)
             ctrl["h"] = h
             # one list append commits the step with its restart point (a blown-up state never gets here)
-            _remember(rec, entry, mem, history, buffer, store is not None, (new, dict(ctrl)))
+            _remember(rec, entry, mem, history, buffer, store is not None, (new, dict(ctrl), scheme.kept_arrays()))
             state = new
             failed = 0
             steps_this_call += 1
+            timing["bookkeeping"] += _time.perf_counter() - t_book
             if store is not None and len(buffer) >= chunk:
                 flush()
-                # a restart point starts without a kept factorization: the run resumed from it then takes the
-                # very same iterates as the uninterrupted run (modified Newton is path dependent)
-                scheme.forget()
             if callback is not None:
                 callback(int(ctrl["step"]), state.t, state.q, state.v)
             drift = rec["total"] - ctrl["total0"]
@@ -323,7 +330,10 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         timing["stepping"] = _time.perf_counter() - loop_start
         bar.close()
         flush()                                          # every completed step reaches the disk, also on Ctrl-C
-    return _result(model, integrator, mem, history, store, timing, complete)
+    t0 = _time.perf_counter()
+    result = _result(model, system, integrator, mem, history, store, timing, complete)
+    timing["bookkeeping"] += _time.perf_counter() - t0
+    return result
 
 
 @dataclass(frozen=True)
@@ -387,25 +397,27 @@ def _remember(rec: dict, entry: dict, mem: dict, history: list, buffer: list, st
     history.append(entry)
     if streaming:
         buffer.append({**rec, **{k: entry[k] for k in ("dt", "iterations", "failed_attempts", "residuals")},
-                       "_state": restart[0], "_ctrl": restart[1]})
+                       "_state": restart[0], "_ctrl": restart[1], "_kept": restart[2]})
         return
     for k in mem:
         mem[k].append(rec[k])
 
 
-def _pack(buffer: list[dict]) -> dict[str, np.ndarray]:
-    out = {k: np.array([b[k] for b in buffer]) for k in ("time", "q", "v", "linear", "angular", "dt", "iterations",
+def _pack(buffer: list[dict], system: MotionSystem) -> dict[str, np.ndarray]:
+    out = {k: np.array([b[k] for b in buffer]) for k in ("time", "q", "v", "dt", "iterations",
                                                         "failed_attempts") + ENERGY_FIELDS}
+    out["linear"], out["angular"] = system.momenta(out["q"], out["v"])
     out["residual_counts"] = np.array([len(b["residuals"]) for b in buffer])
     out["residuals"] = np.array([r for b in buffer for r in b["residuals"]], dtype=float)
     return out
 
 
-def _result(model, integrator, mem, history, store, timing, complete) -> DynamicResult:
+def _result(model, system, integrator, mem, history, store, timing, complete) -> DynamicResult:
     if store is None:
         arr = {k: np.array(v) for k, v in mem.items()}
+        p, L = system.momenta(arr["q"], arr["v"])
         return DynamicResult(model, integrator, arr["time"], arr["q"], arr["v"],
-                             {k: arr[k] for k in ENERGY_FIELDS}, {"linear": arr["linear"], "angular": arr["angular"]},
+                             {k: arr[k] for k in ENERGY_FIELDS}, {"linear": p, "angular": L},
                              history, timing, complete)
     small = store.small_fields()
     splits = np.cumsum(small["residual_counts"])[:-1]

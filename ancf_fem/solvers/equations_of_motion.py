@@ -65,6 +65,10 @@ class MotionSystem:
         self.M = model.mass_matrix()
         self.M_data = self._data_or_fail(self.M, "mass matrix")
         self.Mz = self.reduce_matrix(self.M)
+        self.Mz_csr = self.Mz.tocsr()                 # T^T M T for products (the inertia of reduced accelerations)
+        # the external force depends on the state only through point moments (their rotation); else it is the
+        # dead load, the same at every iterate
+        self.state_loads = bool(model.has_moments)
         self._check_kronecker()
         self.f_gravity = self._gravity_force()
         self.damping = as_damping_list(damping)
@@ -255,6 +259,16 @@ class MotionSystem:
         """Linear momentum sum_a (Mhat V)_a over the position functions, angular sum_a q_a x (Mhat V)_a, (3,) each."""
         MV = self.Mhat @ v.reshape(-1, 3)
         return MV[self.position_rows].sum(axis=0), np.cross(q.reshape(-1, 3), MV).sum(axis=0)
+
+    def momenta(self, Q: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``momentum`` of every row of Q, V (N, n) at once: linear and angular (N, 3) each."""
+        N = Q.shape[0]
+        if N == 0:
+            return np.zeros((0, 3)), np.zeros((0, 3))
+        k = self.n // 3
+        MV = (self.Mhat @ V.reshape(N, k, 3).transpose(1, 0, 2).reshape(k, 3 * N)).reshape(k, N, 3)
+        MV = MV.transpose(1, 0, 2)
+        return MV[:, self.position_rows].sum(axis=1), np.cross(Q.reshape(N, k, 3), MV).sum(axis=1)
 
 
 def _as_drivers(prescribed) -> list[DrivenNode]:

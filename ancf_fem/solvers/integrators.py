@@ -59,13 +59,21 @@ class StepInfo:
 
 
 def dynamic_settings(tol: float = 1e-8, xtol: float = 1e-10, max_iter: int = 25, reuse: bool = True,
-                     contraction: float = 0.25) -> NewtonSettings:
+                     contraction: float = 0.1, rate_test: bool = True) -> NewtonSettings:
     """The Newton policy of an implicit time step: residual tolerance ``tol`` (relative to the force scale of the
     step), increment tolerance ``xtol`` (relative to the coordinate scale), no line search (a time step is cut
-    instead), no energy test, and modified Newton across steps (``reuse``: the iteration matrix of the last
-    refresh is kept while every iteration cuts the residual by ``contraction`` or better; see ``step_newton``)."""
+    instead), no energy test, and modified Newton across steps (``reuse``; see ``step_newton``).
+
+    ``rate_test``: the simplified-Newton tests of implicit integrators (Hairer & Wanner 1996, section IV.8; see
+    ``NewtonSettings``): converged when the residual is below ``tol`` and the distance to the solution estimated
+    from the contraction rate Theta of the increments, Theta / (1 - Theta) |dx|, is below ``xtol``; the kept
+    factorization is refreshed (a new iteration matrix at the current iterate) when Theta exceeds
+    ``contraction``. Its default 0.1 is Hairer & Wanner's value for the Jacobian-refresh threshold when Jacobians
+    are costly (RADAU5, WORK(3): "increase to 0.1, say, when Jacobian evaluations are costly"; 0.001 otherwise):
+    here a refresh (tangent assembly and factorization) costs about three residual evaluations and solves
+    (benchmarks/dynamics.py prints both)."""
     return NewtonSettings(tol=tol, xtol=xtol, max_iter=max_iter, line_search=False, energy_tol=0.0, mixed=False,
-                          reuse=reuse, contraction=contraction)
+                          reuse=reuse, contraction=contraction, rate_test=rate_test)
 
 
 def alpha_parameters(integrator: str, rho_inf: float, beta: float | None = None,
@@ -94,6 +102,11 @@ def alpha_parameters(integrator: str, rho_inf: float, beta: float | None = None,
     raise ValueError(f"integrator {integrator!r} is not a Newmark-family scheme")
 
 
+def _norm(x: np.ndarray) -> float:
+    """Euclidean norm (what np.linalg.norm gives, without its per-call overhead)."""
+    return math.sqrt(float(x @ x))
+
+
 class _Timer:
     def __init__(self, timing: dict, key: str) -> None:
         self.timing, self.key = timing, key
@@ -106,7 +119,11 @@ class _Timer:
 
 
 def new_timing() -> dict:
-    return {"assembly": 0.0, "factorization": 0.0, "solve": 0.0, "factorizations": 0}
+    """Seconds spent in assembly (residuals and iteration matrices), factorization, solves, bookkeeping (energies,
+    momenta, the energy check, the records) and streaming (writing chunks), and the counts of residual
+    evaluations, of those with an iteration matrix (``tangents``) and of factorizations."""
+    return {"assembly": 0.0, "factorization": 0.0, "solve": 0.0, "bookkeeping": 0.0, "streaming": 0.0,
+            "factorizations": 0, "evaluations": 0, "tangents": 0}
 
 
 class _Saddle:
@@ -125,16 +142,33 @@ class _StepProblem(Problem):
     """One implicit time step for ``ancf_fem.solvers.newton``: x = (z, lam), r(z, lam) = 0 and g(z) = 0. ``assemble(z, lam,
     tangent)`` returns (r, g, A, B_lam, G_z, force scale, extra) with A the reduced iteration-matrix data. The
     multipliers are scaled by kappa (the mean iteration-matrix diagonal, fixed with each factorization) so that
-    the saddle-point system stays well conditioned."""
+    the saddle-point system stays well conditioned.
 
-    def __init__(self, sys, assemble, qscale: float, timing: dict, settings: NewtonSettings) -> None:
+    ``exact`` (the conserving schemes: energy-momentum, and the Newmark members without numerical dissipation):
+    what such a scheme conserves (energy, linear and angular momentum) it conserves up to the residual left at the
+    end of the step: each balance is off by a linear functional of it (the energy by r . (z1 - z0), the momenta by
+    its resultant and moment). So once the tolerance tests are met the step iterates on, to the round-off of the
+    residual: the side condition holds when two evaluations in a row have a residual no smaller than the one
+    before (a correction of a converging iteration reduces it, down to its round-off, where it scatters; one slow
+    iteration is not yet round-off).
+    Full Newton's quadratic last correction got there in passing; modified Newton gets there with one or two more
+    residual-only iterations, cheaper than a fresh iteration matrix."""
+
+    def __init__(self, sys, assemble, qscale: float, timing: dict, settings: NewtonSettings, exact: bool = False,
+                 kept=None) -> None:
         self.sys, self.assemble, self.qscale, self.timing, self.settings = sys, assemble, qscale, timing, settings
         self.nz = sys.nz
+        self.exact = exact
+        self._last_norm = math.inf
+        self._flat = 0
+        self.floor_scale = getattr(kept, "floor_scale", 0.0)     # Newton's round-off floor of the kept matrix
 
     def evaluate(self, x, tangent, step):
         nz, sys = self.nz, self.sys
         with _Timer(self.timing, "assembly"):
             r, g, A, Bl, Gz, fscale, extra = self.assemble(x[:nz], x[nz:], tangent)
+        self.timing["evaluations"] += 1
+        self.timing["tangents"] += bool(tangent)
         rn = float(np.linalg.norm(r))
         gn = float(np.max(np.abs(g))) if g.size else 0.0
         side_ok = gn <= self.settings.xtol * self.qscale
@@ -145,25 +179,18 @@ class _StepProblem(Problem):
             self.timing["factorizations"] += 1
             rowsum = np.bincount(sys.reduction.rows, weights=np.abs(A), minlength=nz) if A.size else np.zeros(1)
             floor_scale = float(rowsum.max()) * self.qscale
-        kappa = getattr(F, "kappa", 1.0) if F is not None else 1.0
+            F.floor_scale = self.floor_scale = floor_scale
+        if self.exact and math.isfinite(rn):
+            self._flat = self._flat + 1 if rn >= self._last_norm else 0
+            side_ok = side_ok and self._flat >= 2              # it no longer falls, twice: round-off
+            self._last_norm = rn
         self.g = g
         norm = rn if math.isfinite(gn) else math.nan
-        return Evaluation(np.concatenate([r, g]) if g.size else r, norm, fscale, F, floor_scale, side_ok, extra)
+        return Evaluation(np.concatenate([r, g]) if g.size else r, norm, fscale, F, floor_scale or self.floor_scale,
+                          side_ok, extra)
 
     def _factor(self, A, Bl, Gz):
-        sys = self.sys
-        diag = np.abs(sys.solver.diagonal(A))
-        kappa = float(np.mean(diag)) if diag.size and np.mean(diag) > 0 else 1.0
-        try:
-            if Gz is None or Gz.shape[0] == 0:
-                F = sys.solver.factor(A)
-            else:
-                K = sys.reduction.csr(A)
-                F = _Saddle(sp.bmat([[K, kappa * Bl], [kappa * Gz, None]], format="csc"))
-        except (SingularMatrix, RuntimeError) as exc:
-            F = _FailedFactor(str(exc))
-        F.kappa = kappa
-        return F
+        return factor_iteration(self.sys, A, Bl, Gz)
 
     def correction(self, x, ev, F):
         nz = self.nz
@@ -189,18 +216,50 @@ class _FailedFactor:
         raise SingularMatrix(self.message)
 
 
-def step_newton(sys, assemble, z, lam, settings: NewtonSettings, qscale: float, timing: dict, kept=None):
+def factor_iteration(sys, A, Bl=None, Gz=None, saddle=None):
+    """Factorize a step's iteration matrix: the reduced data A alone (``sys.solver``: banded LAPACK or SuperLU), or
+    with joints the saddle-point matrix [[A, kappa B], [kappa G, 0]] (SuperLU; ``saddle`` is that matrix as
+    (data, indices, indptr), when refactorizing a restart point's). kappa is the mean |diagonal| of A. The
+    factorization carries what it was made of (``source``), so that a restart point can rebuild it bit for bit."""
+    diag = np.abs(sys.solver.diagonal(A))
+    kappa = float(np.mean(diag)) if diag.size and np.mean(diag) > 0 else 1.0
+    try:
+        if saddle is None and (Gz is None or Gz.shape[0] == 0):
+            F = sys.solver.factor(A)
+            F.source = {"A": A}
+        else:
+            if saddle is None:
+                K = sys.reduction.csr(A)
+                S = sp.bmat([[K, kappa * Bl], [kappa * Gz, None]], format="csc")
+            else:
+                n = sys.nz + sys.m
+                S = sp.csc_matrix(tuple(saddle), shape=(n, n))
+            F = _Saddle(S)
+            F.source = {"A": A, "S_data": S.data, "S_indices": S.indices, "S_indptr": S.indptr}
+    except (SingularMatrix, RuntimeError) as exc:
+        F = _FailedFactor(str(exc))
+        F.source = None
+    F.kappa = kappa
+    return F
+
+
+def step_newton(sys, assemble, z, lam, settings: NewtonSettings, qscale: float, timing: dict, kept=None,
+                exact: bool = False):
     """Newton on one time step (``ancf_fem.solvers.newton``) from (z, lam). With ``settings.reuse`` (modified Newton) the
-    factorization ``kept`` of an earlier step with the same step size serves until an iteration contracts the
-    residual by less than ``settings.contraction``, which refreshes it at the current iterate; a step that fails on
-    a kept factorization is retried once with a fresh one. Returns (z, lam, extra, ok, residuals, factorization)."""
-    prob = _StepProblem(sys, assemble, qscale, timing, settings)
+    factorization ``kept`` of an earlier step with the same step size serves until the iteration contracts too
+    slowly (``NewtonSettings.rate_test``/``contraction``), which refreshes it at the current iterate; a step that
+    diverges or fails on a kept factorization is restarted once with a fresh one. ``exact``: iterate to the round-off
+    of the residual (the conserving schemes, see ``_StepProblem``). Returns (z, lam, extra, ok, residuals, factorization, restarted)."""
+    prob = _StepProblem(sys, assemble, qscale, timing, settings, exact, kept)
     x0 = np.concatenate([z, lam])
     res = newton(prob, x0, settings, qscale, kept)
-    if not res.converged and kept is not None:
+    restarted = not res.converged and kept is not None
+    if restarted:
+        first = res.residuals
         res = newton(prob, x0, settings, qscale, None)
+        res.residuals[:0] = first          # the record keeps the evaluations of the abandoned attempt
     nz = sys.nz
-    return res.x[:nz], res.x[nz:], res.extra, res.converged, res.residuals, res.factorization
+    return res.x[:nz], res.x[nz:], res.extra, res.converged, res.residuals, res.factorization, restarted
 
 
 # ---- initial state ----------------------------------------------------------------------------------------------
@@ -261,21 +320,44 @@ class _Implicit:
         self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
 
     def forget(self) -> None:
-        """Drop the kept factorization (a restart point: the next step starts with a fresh tangent)."""
+        """Drop the kept factorization (the next step starts with a fresh iteration matrix)."""
         self._kept.clear()
 
-    def _newton(self, assemble, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
-        """``step_newton`` from the constant-acceleration predictor; (z1, lam1, extra, ok, StepInfo)."""
+    def kept_arrays(self) -> dict[str, np.ndarray]:
+        """The kept factorization as the arrays it was made of (references, no copies; empty when none): stored
+        with a restart point, so that a resumed run takes the very same iterates as the uninterrupted one."""
+        for h, F in self._kept.items():
+            if getattr(F, "source", None) is not None:
+                return {"h": np.float64(h), **F.source}
+        return {}
+
+    def restore(self, arrays: dict) -> None:
+        """Rebuild the kept factorization from ``kept_arrays`` (a restart point's)."""
+        self._kept.clear()
+        if "A" not in arrays:
+            return
+        saddle = (arrays["S_data"], arrays["S_indices"], arrays["S_indptr"]) if "S_data" in arrays else None
+        F = factor_iteration(self.sys, np.asarray(arrays["A"]), saddle=saddle)
+        self._kept = {float(arrays["h"]): F}
+
+    def _newton(self, assemble, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict,
+                exact: bool = False):
+        """``step_newton`` from the constant-acceleration predictor; (z1, lam1, extra, ok, StepInfo). The
+        factorization in use at the end is kept for the next step of the same size, unless this step had to
+        restart without the one it was handed (then the next step starts fresh: an iteration matrix that went
+        stale within one step, as in a fast rotation of a stiff body, would be so again)."""
         z1 = s.z + h * s.zd + 0.5 * h * h * s.zdd
-        z1, lam1, extra, ok, norms, F = step_newton(self.sys, assemble, z1, s.lam, settings, qscale, timing,
-                                                    self._kept.get(h))
-        self._kept = {h: F} if ok and F is not None else {}
+        z1, lam1, extra, ok, norms, F, restarted = step_newton(self.sys, assemble, z1, s.lam, settings, qscale,
+                                                               timing, self._kept.get(h), exact)
+        self._kept = {h: F} if settings.reuse and ok and F is not None and not restarted else {}
         return z1, lam1, extra, ok, StepInfo(len(norms) - 1, norms)
 
 
 class NewmarkFamily(_Implicit):
     """Newmark, HHT-alpha and generalized-alpha in one form: Newmark updates of z, z_dot from the true
-    accelerations and the alpha-weighted equilibrium; joint forces are weighted like the other forces."""
+    accelerations and the alpha-weighted equilibrium; joint forces are weighted like the other forces. The
+    members without numerical dissipation (gamma = 1/2) iterate each step to the round-off of the residual, as
+    the energy-momentum scheme does (``_StepProblem``: what they conserve they conserve up to that residual)."""
 
     def __init__(self, sys, integrator: str, rho_inf: float, beta=None, gamma=None) -> None:
         super().__init__(sys)
@@ -289,21 +371,37 @@ class NewmarkFamily(_Implicit):
         cm = (1.0 - am) / ((1.0 - af) * b * h * h)
         cv = gm / (b * h)
         M = sys.M
+        # what does not change within the step, once: the previous step's weighted terms, the driven part of
+        # the inertia, and the external force when it does not depend on the state (no point moments)
+        prior = am * s.inertia + af * s.F
+        prior_scale = _norm(s.F) + _norm(s.inertia)
+        inertia_c = sys.reduce_vector(M @ cdd1) if d1.size else None
+        loads = None if sys.state_loads else sys.external(s.q, False)
+        loads_scale = None if loads is None else _norm(sys.reduce_vector(loads[0]))
+        no_damping = np.zeros(sys.n)
+
+        def rates(z1):
+            zdd1 = (z1 - base) / (b * h * h)
+            return s.zd + h * ((1.0 - gm) * s.zdd + gm * zdd1), zdd1
 
         def assemble(z1, lam1, tangent):
-            zdd1 = (z1 - base) / (b * h * h)
-            zd1 = s.zd + h * ((1.0 - gm) * s.zdd + gm * zdd1)
-            q1, v1, acc1 = sys.expand(z1, c1), sys.expand(zd1, cd1), sys.expand(zdd1, cdd1)
+            zd1, zdd1 = rates(z1)
+            q1 = sys.expand(z1, c1)
             U1, dU1, Kd = sys.model.internal_data(q1, 2 if tangent else 1)
-            Q1, Qo1, dQ1 = sys.external(q1, tangent)
-            fd1, Jq, Jv = sys.damping_force(q1, v1, tangent)
+            Q1, Qo1, dQ1 = sys.external(q1, tangent) if loads is None else loads
+            Ff = dU1 - Q1
+            fd1 = Jq = Jv = None
+            if sys.damping:
+                fd1, Jq, Jv = sys.damping_force(q1, sys.expand(zd1, cd1), tangent)
+                Ff += fd1
             g1, G1 = sys.constraints(q1)
-            Ff = dU1 + fd1 - Q1 + (G1.T @ lam1 if sys.m else 0.0)
+            if sys.m:
+                Ff += G1.T @ lam1
             F1 = sys.reduce_vector(Ff)
-            in1 = sys.reduce_vector(M @ acc1)
-            r = ((1.0 - am) * in1 + am * s.inertia + (1.0 - af) * F1 + af * s.F) / (1.0 - af)
-            fscale = float(np.linalg.norm(in1) + np.linalg.norm(sys.reduce_vector(dU1)) +
-                           np.linalg.norm(sys.reduce_vector(Q1)) + np.linalg.norm(s.F) + np.linalg.norm(s.inertia))
+            in1 = sys.Mz_csr @ zdd1 if inertia_c is None else sys.Mz_csr @ zdd1 + inertia_c
+            r = ((1.0 - am) * in1 + prior + (1.0 - af) * F1) / (1.0 - af)
+            fscale = _norm(in1) + _norm(sys.reduce_vector(dU1)) + prior_scale + \
+                (_norm(sys.reduce_vector(Q1)) if loads_scale is None else loads_scale)
             A = Bl = Gz = None
             if tangent:
                 extra_m = None
@@ -319,13 +417,18 @@ class NewmarkFamily(_Implicit):
                 if sys.m:
                     Gz = (G1 @ sys.T).tocsr()
                     Bl = Gz.T
-            extra = (zd1, zdd1, q1, v1, acc1, U1, Ff, F1, in1, Q1, Qo1, fd1)
-            return r, g1, A, Bl, Gz, fscale, extra
+            return r, g1, A, Bl, Gz, fscale, (q1, U1, Ff, F1, in1, Q1, Qo1, fd1)
 
-        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing)
+        # the members without numerical dissipation (gamma = 1/2: the trapezoidal rule, rho_inf = 1) conserve
+        # energy on linear problems: to the round-off of the residual, like the energy-momentum scheme
+        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing,
+                                                 exact=self.gamma == 0.5)
         if not ok:
             return None, info
-        zd1, zdd1, q1, v1, acc1, U1, Ff, F1, in1, Q1, Qo1, fd1 = extra
+        q1, U1, Ff, F1, in1, Q1, Qo1, fd1 = extra
+        zd1, zdd1 = rates(z1)
+        v1, acc1 = sys.expand(zd1, cd1), sys.expand(zdd1, cdd1)
+        fd1 = no_damping if fd1 is None else fd1
         reaction = sys.Td.T @ (M @ acc1 + Ff) if d1.size else np.zeros(0)
         dq = q1 - s.q
         info.dW_ext = 0.5 * float((s.Q_other + Qo1) @ dq) + 0.5 * float((s.reaction + reaction) @ (d1 - s.d))
@@ -367,22 +470,37 @@ class EnergyMomentum(_Implicit):
         sys, M = self.sys, self.sys.M
         t1 = s.t + h
         c1, cd1, cdd1, d1 = sys.offsets(t1)
+        # once per step: the driven part of the inertia and, without point moments, the averaged external force
+        driven = bool(d1.size)
+        loads = None if sys.state_loads else sys.external(s.q, False)
+        avg = None if loads is None else 0.5 * (s.Q + loads[0])
+        avg_z = None if avg is None else sys.reduce_vector(avg)
+        avg_scale = None if avg_z is None else _norm(avg_z)
 
         def assemble(z1, lam1, tangent):
             q1 = sys.expand(z1, c1)
             zd1 = 2.0 * (z1 - s.z) / h - s.zd
-            v1 = sys.expand(zd1, cd1)
             U1, dU, J = self._gradient(s.q, q1, tangent)
-            qm, vm = 0.5 * (s.q + q1), (q1 - s.q) / h
-            fd, Jq, Jv = sys.damping_force(qm, vm, tangent)
-            Q1, Qo1, dQ1 = sys.external(q1, tangent)
+            Q1, Qo1, dQ1 = sys.external(q1, tangent) if loads is None else loads
+            Qa = 0.5 * (s.Q + Q1) if avg is None else avg
+            if not driven:              # no driven coordinates: T^T M (v1 - v0) = M_z (zd1 - zd0)
+                inertia = None
+                in_z = sys.Mz_csr @ ((zd1 - s.zd) / h)
+            else:
+                inertia = M @ ((sys.expand(zd1, cd1) - s.v) / h)
+                in_z = sys.reduce_vector(inertia)
+            dU_z = sys.reduce_vector(dU)
+            Qa_z = sys.reduce_vector(Qa) if avg_z is None else avg_z
+            r = in_z + dU_z - Qa_z
+            fd = Jq = Jv = None
+            if sys.damping:
+                fd, Jq, Jv = sys.damping_force(0.5 * (s.q + q1), (q1 - s.q) / h, tangent)
+                r += sys.reduce_vector(fd)
             g1, G1 = sys.constraints(q1)
             Ga, Ha = sys.averaged_constraints(s.q, q1, lam1) if sys.m else (None, None)
-            inertia = M @ (v1 - s.v) / h
-            Ff = inertia + dU + fd - 0.5 * (s.Q + Q1) + (Ga.T @ lam1 if sys.m else 0.0)
-            r = sys.reduce_vector(Ff)
-            fscale = float(np.linalg.norm(sys.reduce_vector(inertia)) + np.linalg.norm(sys.reduce_vector(dU)) +
-                           np.linalg.norm(sys.reduce_vector(0.5 * (s.Q + Q1))))
+            if sys.m:
+                r += sys.reduce_vector(Ga.T @ lam1)
+            fscale = _norm(in_z) + _norm(dU_z) + (_norm(Qa_z) if avg_scale is None else avg_scale)
             A = Bl = Gz = None
             if tangent:
                 Jd, extra_m = sys.model_data(J), None    # model-pattern data (the Gram form and the averaged tangent)
@@ -398,12 +516,17 @@ class EnergyMomentum(_Implicit):
                 if sys.m:
                     Gz = (G1 @ sys.T).tocsr()
                     Bl = (Ga @ sys.T).tocsr().T
-            return r, g1, A, Bl, Gz, fscale, (zd1, q1, v1, U1, Ff, Q1, Qo1, fd)
+            return r, g1, A, Bl, Gz, fscale, (zd1, q1, U1, dU, Qa, Q1, Qo1, fd, inertia, Ga, r)
 
-        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing)
+        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing, exact=True)
         if not ok:
             return None, info
-        zd1, q1, v1, U1, Ff, Q1, Qo1, fd = extra
+        zd1, q1, U1, dU, Qa, Q1, Qo1, fd, inertia, Ga, r1 = extra
+        v1 = sys.expand(zd1, cd1)
+        if inertia is None:
+            inertia = M @ ((v1 - s.v) / h)
+        fd = np.zeros(sys.n) if fd is None else fd
+        Ff = inertia + dU + fd - Qa + (Ga.T @ lam1 if sys.m else 0.0)
         dq = q1 - s.q
         reaction = sys.Td.T @ Ff if d1.size else np.zeros(0)
         info.dW_ext = 0.5 * float((s.Q_other + Qo1) @ dq) + float(reaction @ (d1 - s.d))
@@ -428,6 +551,12 @@ class CentralDifference:
 
     def forget(self) -> None:
         """Nothing is kept between explicit steps but the mass factorization."""
+
+    def kept_arrays(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def restore(self, arrays: dict) -> None:
+        """Nothing to restore."""
 
     def step(self, s: State, h: float, settings: NewtonSettings, qscale: float, timing: dict):
         sys, M = self.sys, self.sys.M

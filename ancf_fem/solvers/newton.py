@@ -33,7 +33,18 @@ class NewtonSettings:
     residuals, so a norm-decrease rule would stall them.
 
     ``reuse`` (modified Newton): keep the last factorization while the residual contracts by at least
-    ``contraction`` per iteration; when it does not, refresh (a new tangent at the current iterate). ``mixed``:
+    ``contraction`` per iteration; when it does not, refresh (a new tangent at the current iterate).
+
+    ``rate_test`` (off by default; the implicit time steps turn it on): the increment test and the refresh rule use
+    the observed contraction rate of the increments, Theta_k = |dx_k| / |dx_{k-1}| (max norms, ``Problem.size``), as
+    in the simplified Newton iteration of implicit integrators (Hairer & Wanner, Solving Ordinary Differential
+    Equations II, 2nd ed. 1996, section IV.8, the stopping criterion of the simplified Newton iteration). For a
+    contraction, the distance of the new iterate from the solution is at most eta_k |dx_k| with eta_k = Theta_k / (1
+    - Theta_k), so the increment test may also hold as eta_k |dx_k| <= xtol x scale once a rate is known (the plain
+    |dx_k| <= xtol x scale still counts: the rate only lets a fast contraction stop a correction earlier). A kept
+    factorization is refreshed when Theta_k > ``contraction`` instead of on the residual ratio, and when the
+    residual grows above the tolerance; a factorization handed in that diverges so (the residual grows, or Theta_k
+    >= 1) before any refresh stops the solve (the caller restarts with a fresh one). ``mixed``:
     the mixed-integration-point tangent where the problem offers it exactly (``Model.mixed_correction``: the
     continuum energy); ``mixed_approximate`` also where only its second-order form exists (structural, cable: fewer
     iterations, but dearer ones, see benchmarks/newton_loop.py). ``probe``: once
@@ -54,6 +65,7 @@ class NewtonSettings:
     mixed: bool = True
     mixed_approximate: bool = False
     probe: bool = True
+    rate_test: bool = False
 
     def __post_init__(self) -> None:
         from ..validate import finite_positive, integer_at_least, nonnegative
@@ -135,11 +147,13 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
     e0 = None
     energy = math.inf
     dx_last = None
+    theta = None                        # contraction rate of the increments (rate_test)
     pending = None                      # the line search's accepted trial: this iteration's evaluation
     for it in range(settings.max_iter + 1):
         # a residual-only evaluation first when the last correction was already small (the final test) or when a
         # kept factorization serves the next correction
-        small_dx = it > 0 and (step <= settings.xtol * xscale or energy <= settings.energy_tol * (e0 or 0.0))
+        small_dx = it > 0 and (min(step, _distance(step, theta)) <= settings.xtol * xscale or
+                               energy <= settings.energy_tol * (e0 or 0.0))
         probe = small_dx and settings.probe
         cheap = probe or (settings.reuse and F is not None)
         if pending is not None and (cheap or pending.factorization is not None):
@@ -159,7 +173,16 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
             return _stop(out, x, True, "converged", ev, F)
         if it == settings.max_iter:
             break
-        slow = settings.reuse and it > 0 and norms[-1] > settings.contraction * norms[-2]
+        slow = False
+        if settings.reuse and settings.rate_test:
+            # the residual grows (above the tolerance: at round-off it only scatters) or the increments do
+            grew = it > 0 and not small_r and (norms[-1] > norms[-2] or (theta or 0.0) >= 1.0)
+            if grew and out.factorizations == 0:
+                # diverging on a factorization handed in: stop, the caller restarts with a fresh one
+                return _stop(out, x, False, "diverging on the kept factorization", ev, None)
+            slow = grew or (theta is not None and theta > settings.contraction)
+        elif settings.reuse:
+            slow = it > 0 and norms[-1] > settings.contraction * norms[-2]
         if cheap and (not settings.reuse or slow or F is None):
             # the residual alone was not enough: a fresh tangent (a slow contraction refreshes a kept one)
             ev = problem.evaluate(x, True, dx_last)
@@ -191,7 +214,9 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
         dx = alpha * dx
         x = x + dx
         dx_last = dx
-        step = problem.size(dx)
+        step, previous = problem.size(dx), step
+        if settings.rate_test and it > 0:
+            theta = step / previous if previous > 0.0 else 0.0
         energy = abs(float(dx[:ev.r.size] @ ev.r[:dx.size]))
         if e0 is None:
             e0 = energy
@@ -200,6 +225,14 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
             norms.append(problem.residual_norm(x))
             return _stop(out, x, True, "increment at round-off", ev, F)
     return _stop(out, x, False, f"no convergence in {settings.max_iter} iterations", ev, F)
+
+
+def _distance(step: float, theta: float | None) -> float:
+    """Estimated distance of the iterate from the solution after a correction of size ``step``: Hairer & Wanner's
+    eta |dx| for a contraction rate theta < 1, the plain |dx| without a rate, infinite when diverging."""
+    if theta is None:
+        return step
+    return theta / (1.0 - theta) * step if theta < 1.0 else math.inf
 
 
 def _stop(out: NewtonResult, x, ok: bool, reason: str, ev: Evaluation, F) -> NewtonResult:
