@@ -26,13 +26,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import cable_kernel
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices [v]x (..., 3, 3) with [v]x u = v x u."""
-    z = np.zeros(v.shape[:-1])
-    return np.stack([np.stack([z, -v[..., 2], v[..., 1]], -1),
-                     np.stack([v[..., 2], z, -v[..., 0]], -1),
-                     np.stack([-v[..., 1], v[..., 0], z], -1)], -2)
+from ..fe.geometry import perpendicular
+from ..fe.rotations import skew
 
 
 class CableEnergy:
@@ -61,7 +58,6 @@ class CableEnergy:
         self.l = l
         self.ns = fam.ns
         xi, wq = np.asarray(points, float), np.asarray(weights, float)
-        self.S = self._rows(xi)                                                  # (nel, nq, 2, 4)
         self.w = np.abs(l)[:, None] * wq[None, :]                                # (nel, nq)
         nq = xi.size
         self.nq = nq
@@ -73,6 +69,13 @@ class CableEnergy:
         self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
         self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)
         self.lst = self.ls[:, :, None] * self.ls[:, None, :]                      # (nel, 4, 4)
+        # the rows of every element from the shared ones (the factoring above): (nel, nq, 2, 4)
+        self.S = self.Shat.reshape(1, nq, 2, 4) * self.ls[:, None, None, :] * self.lk[:, None, :, None]
+        # the compiled kernel's view of the same rows (cable_kernel.evaluate); False: the numpy reference path
+        self.compiled = cable_kernel.AVAILABLE
+        self._S1 = np.ascontiguousarray(self.S[:, :, 0, :])
+        self._S2 = np.ascontiguousarray(self.S[:, :, 1, :])
+        self._wc = np.ascontiguousarray(self.w)
 
     def _rows(self, xi: np.ndarray) -> np.ndarray:
         fam = self.beam.family
@@ -82,7 +85,11 @@ class CableEnergy:
 
     def __call__(self, qe: np.ndarray, order: int = 2):
         """Energy (nel,), dU/dqe (nel, 12) and d2U/dqe2 (nel, 12, 12) (``order`` 0, 1, 2: what is computed).
-        Arrays run point-major (p, e, ...), the layout the shared-row matrix products give and take."""
+        Arrays run point-major (p, e, ...), the layout the shared-row matrix products give and take. With numba the
+        compiled kernel (``cable_kernel``: the same chain rule per point) runs instead; this numpy path is its
+        reference (``compiled = False``)."""
+        if self.compiled:
+            return cable_kernel.evaluate(qe, self._S1, self._S2, self._wc, self.EA, self.EI, order)
         nel, nq = qe.shape[0], self.nq
         Ql = qe.reshape(nel, 4, 3) * self.ls[:, :, None]
         # Xu[p, k, e, c] = sum_s Shat[p, k, s] Ql[e, s, c]: (a l, b l^2), the slopes on unit element length
@@ -154,8 +161,8 @@ class CableEnergy:
         A = np.einsum("pi,pi->p", a, a)
         B = np.zeros((X.shape[0], 4, 6))
         B[:, 0, 0:3] = a / (eps + 1.0)[:, None]
-        B[:, 1:, 0:3] = -_skew(b) / A[:, None, None] - 2.0 * kappa[:, :, None] * a[:, None, :] / A[:, None, None]
-        B[:, 1:, 3:6] = _skew(a) / A[:, None, None]
+        B[:, 1:, 0:3] = -skew(b) / A[:, None, None] - 2.0 * kappa[:, :, None] * a[:, None, :] / A[:, None, None]
+        B[:, 1:, 3:6] = skew(a) / A[:, None, None]
         return B
 
     @staticmethod
@@ -168,7 +175,7 @@ class CableEnergy:
         mc = np.einsum("pi,pi->p", m, c)
         I3 = np.eye(3)
         aa = a[:, :, None] * a[:, None, :]
-        P = -_skew(m)
+        P = -skew(m)
         G = np.zeros((X.shape[0], 6, 6))
         G[:, :3, :3] = (N / la)[:, None, None] * (I3 - aa / A[:, None, None]) \
             + (-2.0 * mc / A**2)[:, None, None] * I3 + (8.0 * mc / A**3)[:, None, None] * aa
@@ -248,6 +255,13 @@ def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.nd
     Graph. 27(1):2), a fourth-order approximation of parallel transport (the Bishop frame). Returns n, b (m, 3)
     with b = t x n. For display only: the cable has no material section frame to rotate."""
     m = r.shape[0]
+    if m > 1 and np.all(t == t[0]):
+        # a straight run (the reference, a modal analysis about it): every reflection maps n0 to itself when
+        # the chords lie along the common tangent, so the frame is n0 throughout (no loop over the stations)
+        chords = np.diff(r, axis=0)
+        if np.all(np.abs(np.cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
+            n = np.broadcast_to(n0, (m, 3)).copy()
+            return n, np.cross(t, n)
     n = np.empty((m, 3))
     n[0] = n0
     for i in range(m - 1):
@@ -275,7 +289,7 @@ def _minimal_rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
         p = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
         p /= np.linalg.norm(p)
         return 2.0 * np.outer(p, p) - np.eye(3)
-    K = _skew(w)
+    K = skew(w)
     return np.eye(3) + K + K @ K / (1.0 + c)
 
 
@@ -285,15 +299,9 @@ def frames_along(beam, r: np.ndarray, r_x: np.ndarray) -> np.ndarray:
     rotation, then transported (``transport_frame``)."""
     t = r_x / np.linalg.norm(r_x, axis=1, keepdims=True)
     t0 = beam.reference[0, 3:6] / np.linalg.norm(beam.reference[0, 3:6])
-    y0 = np.asarray(beam.meta.get("y_axis", _normal_of(t0)), dtype=float)
+    y0 = np.asarray(beam.meta.get("y_axis", perpendicular(t0)), dtype=float)
     n0 = _minimal_rotation(t0, t[0]) @ y0
     n0 = n0 - (n0 @ t[0]) * t[0]
     n, b = transport_frame(r, t, n0 / np.linalg.norm(n0))
     return np.stack([t, n, b], axis=-1)
 
-
-def _normal_of(t: np.ndarray) -> np.ndarray:
-    p = np.cross(np.array([0.0, 0.0, 1.0]), t)
-    if np.linalg.norm(p) < 1e-8:
-        p = np.cross(np.array([0.0, -1.0, 0.0]), t)
-    return p / np.linalg.norm(p)

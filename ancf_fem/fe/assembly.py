@@ -68,6 +68,14 @@ class Pattern:
         w = np.concatenate([np.ravel(b) for b in local]) if isinstance(local, (list, tuple)) else np.ravel(local)
         return np.bincount(self.flat, weights=w, minlength=self.n)
 
+    def positions(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Positions in the CSR data of the entries (rows, cols); ValueError if one is outside the pattern."""
+        key = np.asarray(rows, dtype=np.int64) * self.n + np.asarray(cols, dtype=np.int64)
+        pos = np.minimum(np.searchsorted(self.keys, key), max(self.keys.size - 1, 0))
+        if self.keys.size == 0 or np.any(self.keys[pos] != key):
+            raise ValueError("entries outside the element coupling pattern")
+        return pos
+
     def embedding(self, sub: "Pattern") -> np.ndarray:
         """Positions in this pattern's data of the entries of ``sub`` (a sub-pattern on the same n)."""
         pos = np.searchsorted(self.keys, sub.keys)
@@ -99,15 +107,30 @@ class Reduction:
     data(T^T A T) = P @ data(A), built once. Vectors reduce as T^T f (a slice when T selects columns)."""
 
     def __init__(self, pattern: Pattern, T: sp.spmatrix, free: np.ndarray | None = None) -> None:
-        T = sp.csr_matrix(T)
+        T = T if sp.issparse(T) and T.format == "csr" and T.has_canonical_format else sp.csr_matrix(T)
         T.sum_duplicates()
         self.n, self.nz = T.shape
         self.T = T
-        self.TT = T.T.tocsr()
+        self._TT = None
         self.selection = bool(free is not None and T.nnz == self.nz and free.size == self.nz)
         self.free = free
-        # every pattern entry (i, j) contributes T_ia T_jb to the reduced entry (a, b)
+        self.pattern = pattern
         rows, cols = pattern.rows_cols()
+        self._take = None
+        if self.selection:
+            # T selects the free columns of the identity (supports only): T^T A T keeps the entries of the free
+            # rows and columns, in the same (row, column) order since free is ascending; data() is a gather
+            col_of = np.full(self.n, -1, dtype=np.int64)
+            col_of[free] = np.arange(self.nz)
+            ra, rb = col_of[rows], col_of[cols]
+            keep = (ra >= 0) & (rb >= 0)
+            self._take = np.flatnonzero(keep)
+            self.rows, self.cols = ra[keep], rb[keep]
+            self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=self.nz))]).astype(np.int32)
+            self.indices = self.cols.astype(np.int32)
+            self.P = None                        # the gather replaces the sparse map
+            return
+        # every pattern entry (i, j) contributes T_ia T_jb to the reduced entry (a, b)
         cnt = np.diff(T.indptr).astype(np.int64)
         k1 = np.repeat(np.arange(pattern.nnz), cnt[rows])
         p1 = _ranges(T.indptr[rows], cnt[rows])                   # positions in T of the row-i entries
@@ -122,15 +145,21 @@ class Reduction:
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(ra, minlength=self.nz))]).astype(np.int32)
         self.indices = rb.astype(np.int32)
         self.P = sp.csr_matrix((w, (red.reshape(-1), k)), shape=(uniq.size, pattern.nnz))
-        self.pattern = pattern
 
     @property
     def nnz(self) -> int:
         return int(self.indices.size)
 
+    @property
+    def TT(self) -> sp.csr_matrix:
+        """T^T (CSR), built on first use (a selection reduces by slicing and never needs it)."""
+        if self._TT is None:
+            self._TT = self.T.T.tocsr()
+        return self._TT
+
     def data(self, full_data: np.ndarray) -> np.ndarray:
         """Data of T^T A T (reduced CSR order) for A given by its pattern data."""
-        return self.P @ full_data
+        return full_data[self._take] if self._take is not None else self.P @ full_data
 
     def csr(self, data: np.ndarray) -> sp.csr_matrix:
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.nz, self.nz))
@@ -181,6 +210,15 @@ def permutation_parity(p: np.ndarray) -> int:
                 seen[j] = True
                 j = p[j]
     return -1 if (p.size - cycles) % 2 else 1
+
+
+def jacobi_scale(diagonal: np.ndarray) -> np.ndarray:
+    """D = |diag A|^-1/2 of the symmetric Jacobi scaling D A D (1 where a diagonal entry is zero), from the
+    diagonal of A: the scaled matrix has a unit diagonal, so the slope and position coordinates of a slender beam,
+    whose stiffnesses differ by (L/h)^2, weigh alike in pivoting, eigenvalues and load shares; a congruence, so
+    the inertia (the signs of the eigenvalues) is that of A."""
+    d = np.abs(np.asarray(diagonal, dtype=float))
+    return 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
 
 
 class Factorization:
@@ -239,6 +277,9 @@ class LinearSolver:
         if self.kind == "banded":
             self._ab_shape = (2 * self.kl + self.ku + 1, self.n)
             self._ab_index = (self.kl + self.ku + rows - cols) * self.n + cols
+            upper = cols >= rows                       # the upper band, LAPACK's symmetric band storage
+            self._upper = np.flatnonzero(upper)
+            self._sb_index = (self.ku + rows[upper] - cols[upper]) * self.n + cols[upper]
 
     def diagonal(self, data: np.ndarray) -> np.ndarray:
         d = np.zeros(self.n)
@@ -246,13 +287,32 @@ class LinearSolver:
         d[has] = data[self._diag[has]]
         return d
 
+    def positive_definite(self, data: np.ndarray) -> bool | None:
+        """Whether the symmetric matrix with this pattern and ``data`` (its upper band is read) is positive definite:
+        LAPACK's banded Cholesky dpbtrf of the Jacobi-scaled matrix succeeds exactly then (a non-positive pivot
+        stops it). None where the solver is not banded (no test as cheap as that). A positive definite tangent has
+        no negative eigenvalue: the inertia count of a stable state at the cost of one banded Cholesky, about a
+        third of the banded LU's work (Golub & Van Loan, 4.3.5)."""
+        if self.kind != "banded" or self.kl != self.ku:
+            return None
+        d = self.diagonal(data)
+        if self.n == 0:
+            return True
+        if not np.all(d > 0.0):
+            return False
+        scale = 1.0 / np.sqrt(d)
+        up = self._upper
+        ab = np.zeros((self.ku + 1, self.n))
+        ab.ravel()[self._sb_index] = data[up] * (scale[self.rows[up]] * scale[self.cols[up]])
+        _, info = lapack.dpbtrf(ab, lower=0, overwrite_ab=1)
+        return info == 0
+
     def factor(self, data: np.ndarray, jacobi: bool | None = None) -> Factorization:
         """Factorize the matrix with this pattern and ``data``; raises SingularMatrix on a zero pivot."""
         jacobi = self.choice.jacobi if jacobi is None else jacobi
         scale = None
         if jacobi:
-            d = np.abs(self.diagonal(data))
-            scale = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))
+            scale = jacobi_scale(self.diagonal(data))
             data = data * (scale[self.rows] * scale[self.cols])
         if self.kind == "banded":
             ab = np.zeros(self._ab_shape)

@@ -11,6 +11,7 @@ import numpy as np
 from scipy.special import zeta
 
 from ..validate import finite_positive
+from .quadrature import gauss_legendre
 
 __all__ = ["Section", "Rectangle", "Circle", "GeneralSection"]
 
@@ -39,9 +40,6 @@ class Section(Protocol):
     def shear_factor(self, nu: float) -> float: ...
     def rule(self, degree: int = 4) -> Rule: ...
     def outline(self, n: int = 32) -> np.ndarray: ...
-
-
-_positive = finite_positive
 
 
 def _exponents(m: int, n: int) -> tuple[int, int]:
@@ -76,9 +74,9 @@ def _rect_rule(width: float, height: float, degree: int) -> Rule:
     # Tensor Gauss-Legendre: k points integrate degree 2k-1 per direction, and y^m z^n with
     # m + n <= degree needs each direction exact to `degree`.
     k = (degree + 2) // 2  # == ceil((degree + 1) / 2)
-    x, w = np.polynomial.legendre.leggauss(k)
-    y, z = np.meshgrid(0.5 * width * x, 0.5 * height * x, indexing="ij")
-    wyz = np.outer(0.25 * width * height * w, w)
+    x, w = gauss_legendre(k)                       # on [0, 1]: centred at x = 1/2
+    y, z = np.meshgrid(width * (x - 0.5), height * (x - 0.5), indexing="ij")
+    wyz = np.outer(width * height * w, w)
     return y.ravel(), z.ravel(), wyz.ravel()
 
 
@@ -129,8 +127,8 @@ class Rectangle(_Symmetric):
     height: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "width", _positive("width", self.width))
-        object.__setattr__(self, "height", _positive("height", self.height))
+        object.__setattr__(self, "width", finite_positive("width", self.width))
+        object.__setattr__(self, "height", finite_positive("height", self.height))
 
     @property
     def area(self) -> float:
@@ -174,7 +172,7 @@ class Circle(_Symmetric):
     diameter: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "diameter", _positive("diameter", self.diameter))
+        object.__setattr__(self, "diameter", finite_positive("diameter", self.diameter))
 
     @property
     def radius(self) -> float:
@@ -225,9 +223,9 @@ class Circle(_Symmetric):
         nr = d // 2 + 1
         nt = 2 * nr
         R = self.radius
-        x, w = np.polynomial.legendre.leggauss(nr)
-        r = 0.5 * R * (x + 1.0)
-        wr = 0.5 * R * w * r  # Jacobian r folded into the radial weight
+        x, w = gauss_legendre(nr)
+        r = R * x
+        wr = R * w * r  # Jacobian r folded into the radial weight
         theta = 2.0 * np.pi * np.arange(nt) / nt
         y = np.outer(r, np.cos(theta)).ravel()
         z = np.outer(r, np.sin(theta)).ravel()
@@ -272,20 +270,20 @@ class GeneralSection:
         shear_factor: float | Callable[[float], float] | None = None,
         name: str = "general",
     ) -> None:
-        area, Iy, Iz = _positive("area", area), _positive("Iy", Iy), _positive("Iz", Iz)
+        area, Iy, Iz = finite_positive("area", area), finite_positive("Iy", Iy), finite_positive("Iz", Iz)
         try:
             Iyz = float(Iyz)
         except (TypeError, ValueError):
             Iyz = math.nan
         if not math.isfinite(Iyz) or Iy * Iz <= Iyz**2:
             raise ValueError(f"Iyz must be finite with Iy*Iz > Iyz**2, got {Iyz!r} (Iy={Iy!r}, Iz={Iz!r})")
-        J = Iy + Iz if J is None else _positive("J", J)
+        J = Iy + Iz if J is None else finite_positive("J", J)
         if shear_factor is None:
             shear = 5.0 / 6.0
         elif callable(shear_factor):
             shear = shear_factor
         else:
-            shear = _positive("shear_factor", shear_factor)
+            shear = finite_positive("shear_factor", shear_factor)
         for key, value in dict(area=area, Iy=Iy, Iz=Iz, Iyz=Iyz, J=J, name=str(name), _shear=shear).items():
             object.__setattr__(self, key, value)
 
@@ -344,6 +342,11 @@ class GeneralSection:
                 coef = math.comb(m, i) * math.comb(n, j) * c ** (m - i) * (-s) ** i * s ** (n - j) * c**j
                 total += coef * rect.moment(p, q)
         return scale * total
+
+    @property
+    def shear_is_constant(self) -> bool:
+        """Whether the shear coefficient is a constant rather than a function of nu (a scene can state it)."""
+        return not callable(self._shear)
 
     def shear_factor(self, nu: float) -> float:
         """The given shear coefficient (a constant or a function of nu); 5/6 by default."""
