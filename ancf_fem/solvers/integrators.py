@@ -148,9 +148,9 @@ class _StepProblem(Problem):
     what such a scheme conserves (energy, linear and angular momentum) it conserves up to the residual left at the
     end of the step: each balance is off by a linear functional of it (the energy by r . (z1 - z0), the momenta by
     its resultant and moment). So once the tolerance tests are met the step iterates on, to the round-off of the
-    residual: the side condition holds when two evaluations in a row have a residual no smaller than the one
-    before (a correction of a converging iteration reduces it, down to its round-off, where it scatters; one slow
-    iteration is not yet round-off).
+    residual: the side condition holds once two evaluations within the tolerance failed to bring a new least
+    residual (a converging iteration keeps reducing it, down to its round-off, where it scatters; one slow or
+    scattered iteration is not yet round-off).
     Full Newton's quadratic last correction got there in passing; modified Newton gets there with one or two more
     residual-only iterations, cheaper than a fresh iteration matrix."""
 
@@ -159,8 +159,7 @@ class _StepProblem(Problem):
         self.sys, self.assemble, self.qscale, self.timing, self.settings = sys, assemble, qscale, timing, settings
         self.nz = sys.nz
         self.exact = exact
-        self._last_norm = math.inf
-        self._flat = 0
+        self._best, self._flat = math.inf, 0          # the least residual within the tolerance, evaluations above it
         self.floor_scale = getattr(kept, "floor_scale", 0.0)     # Newton's round-off floor of the kept matrix
 
     def evaluate(self, x, tangent, step):
@@ -181,9 +180,14 @@ class _StepProblem(Problem):
             floor_scale = float(rowsum.max()) * self.qscale
             F.floor_scale = self.floor_scale = floor_scale
         if self.exact and math.isfinite(rn):
-            self._flat = self._flat + 1 if rn >= self._last_norm else 0
-            side_ok = side_ok and self._flat >= 2              # it no longer falls, twice: round-off
-            self._last_norm = rn
+            st = self.settings
+            floor = st.floor_factor * np.finfo(float).eps * self.floor_scale * math.sqrt(max(x.size, 1))
+            if rn <= max(st.tol * fscale, floor):              # within the tolerance: is it still falling?
+                if rn < self._best:
+                    self._best = rn
+                else:
+                    self._flat += 1
+            side_ok = side_ok and self._flat >= 2              # twice no new minimum: round-off
         self.g = g
         norm = rn if math.isfinite(gn) else math.nan
         return Evaluation(np.concatenate([r, g]) if g.size else r, norm, fscale, F, floor_scale or self.floor_scale,
