@@ -82,15 +82,6 @@ def test_settings_validate_and_name_the_field():
 
 
 # ---- iterations per load step (issue 13): measured at 16 elements ---------------------------------------------------
-def _reference_path(model, beam):
-    """The structural and cable evaluators' numpy path: their compiled kernels have no mixed tangent yet (without
-    it, structural 4.8 / 10.2 and cable 4.3 / 6.0 iterations per step with the predictor alone)."""
-    ev = model.evaluator(beam)
-    if hasattr(ev, "compiled"):
-        ev.compiled = False
-
-
-
 # measured means (10 load steps; before: the displacement tangent and no predictor / the mixed tangent alone / both
 # with the path predictor): continuum elastica 7.5 / 4.0 / 3.1, roll-up 11.6 / 6.0 / 4.2; structural 7.4 / 4.2 /
 # 3.1 and 12.0 / 7.0 / 4.3; cable 5.9 / 4.0 / 3.1 and 6.0 / 6.0 / 4.2
@@ -99,7 +90,6 @@ def _reference_path(model, beam):
 def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up(elastic, element, load):
     from ancf_fem.app.cases import ELASTICA_3, steel_cantilever
     model, beam = steel_cantilever(16, elastic, element, load=load)
-    _reference_path(model, beam)
     res = af.solve_static(model, load_steps=10)
     # every step converged from its predicted start (no retry, no cut) in at most 5 iterations on average
     assert len(res.history) == 10 and all(h["converged"] and h["predictor"] for h in res.history[1:])
@@ -121,7 +111,6 @@ def test_mixed_tangent_and_predictor_reach_the_states_of_the_displacement_newton
     from ancf_fem.app.cases import steel_cantilever
     from ancf_fem.solvers.static import LoadStepping
     model, beam = steel_cantilever(8, elastic, element, load="rollup")
-    _reference_path(model, beam)
     for steps in (10,):
         res = af.solve_static(model, load_steps=steps, critical=False)
         plain = af.solve_static(model, load_steps=steps, critical=False, settings=NewtonSettings(mixed=False),
@@ -136,28 +125,36 @@ def test_mixed_tangent_and_predictor_reach_the_states_of_the_displacement_newton
 
 def test_mixed_tangent_equals_the_plain_tangent_plus_the_stress_change_structural_and_cable():
     # ev.mixed(q, dq): the tangent at q with the stresses of the linearized strain of dq at q - dq (Magisano et al.
-    # 2017); checked against its definition through the initial-stress matrix G(s) = sum s_k d2e_k: the difference
-    # from the plain tangent is G at q of s_lin - s(q), which for s = omega e is linear in s
+    # 2017). Numpy path: the difference from the plain tangent is G_q(s_lin - s(q)), second order in dq, so halving
+    # dq quarters it; the compiled paths agree with it (structural: linearized strains by a central difference of
+    # the compiled strains, measured 8e-10 of |K|; cable: exact, measured 1e-15)
     from ancf_fem.app.cases import steel_cantilever
+    from ancf_fem.energy.compiled import AVAILABLE
     rng = np.random.default_rng(4)
-    for elastic, element in (("structural", None), ("continuum", "cable")):
+    for elastic, element, agree in (("structural", None, 1e-8), ("continuum", "cable", 1e-13)):
         model, beam = steel_cantilever(3, elastic, element)
         d = model.discretizations[0]
         ev = model.evaluator(beam)
-        ev.compiled = False
         q = model.reference_state() + 1e-2 * rng.standard_normal(model.n)
         qe = q[d.element_dofs]
         dq = 1e-2 * rng.standard_normal(qe.shape)
+        compiled = [ev.mixed(qe, dq), ev.mixed(qe, dq, qe - 2.0 * dq)] if ev.compiled else []
+        ev.compiled = False
         U, R, K = ev(qe, 2)
         Um, Rm, Km = ev.mixed(qe, dq)
         assert np.array_equal(U, Um) and np.abs(Rm - R).max() <= 1e-12 * np.abs(R).max()
-        # s_lin - s(q) = -omega (e(q) - e(q - dq) - grad e(q - dq) dq): second order in dq, so halving dq quarters it
         small = ev.mixed(qe, 0.5 * dq)[2] - K
         big = Km - K
         assert np.abs(big).max() > 1e-8 * np.abs(K).max()
         assert np.abs(small).max() / np.abs(big).max() == pytest.approx(0.25, abs=0.03)
-        # and a state reached by dq from base qe - dq equals the default base
+        # the base: a state reached by dq from qe - dq is the default; another base (a predicted start) differs
         assert np.abs(ev.mixed(qe, dq, qe - dq)[2] - Km).max() <= 1e-12 * np.abs(Km).max()
+        other = ev.mixed(qe, dq, qe - 2.0 * dq)[2]
+        assert np.abs(other - Km).max() > 1e-6 * np.abs(Km).max()
+        for (Uc, Rc, Kc), Kn in zip(compiled, (Km, other)):
+            assert np.abs(Uc - U).max() <= 1e-12 * np.abs(U).max() and np.abs(Rc - R).max() <= 1e-10 * np.abs(R).max()
+            assert np.abs(Kc - Kn).max() <= agree * np.abs(Kn).max()
+        assert len(compiled) == (2 if AVAILABLE else 0)
 
 
 # ---- modified Newton in dynamics -------------------------------------------------------------------------------------

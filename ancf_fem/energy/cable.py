@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import cable_kernel
+from . import cable_kernel, cable_mixed
 
 from ..fe.geometry import perpendicular
 from ..fe.rotations import skew
@@ -220,12 +220,12 @@ class CableEnergy:
         kappa): the iteration matrix B^T D B + G(s_lin) with the stresses s_lin = D (e(X_p) + B(X_p) dX) of the
         linearized strain at the previous iterate X_p = X - dX instead of D e(X), i.e. the plain tangent plus
         G(s_lin - D e(X)) (see ``StructuralEnergy.mixed`` for the argument; ``base``: X_p's coordinates, default
-        qe - dqe)."""
-        if self.compiled:
-            # the compiled kernel does not give it yet; this numpy path costs more than the iterations it saves
-            raise NotImplementedError("the compiled cable kernel has no mixed tangent")
+        qe - dqe). Compiled: the same change per point in ``ancf_fem.energy.cable_mixed``."""
         qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
         U, R, K = self(qe, 2)
+        if self.compiled:                    # the same change per point, compiled (ancf_fem.energy.cable_mixed)
+            qp = qe - dqe if base is None else np.asarray(base, dtype=float)
+            return U, R, K + cable_mixed.change(qe, qp, dqe, self._S1, self._S2, self._wc, self.EA, self.EI)
         X, dX = self._points(qe, self.S), self._points(dqe, self.S).reshape(-1, 6)
         Xp = X - dX.reshape(X.shape) if base is None else self._points(np.asarray(base, dtype=float), self.S)
         ep, kp = self.strains(Xp)

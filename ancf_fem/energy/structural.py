@@ -361,12 +361,11 @@ class StructuralEnergy:
         shear strain is zero while its exact strain is the spurious stretch of a straight chord, then carries no
         axial force into the next tangent: the zig-zag of the displacement iterations through axial residuals
         goes. ``base``: the state q_p whose linearized strain the stresses extrapolate by dqe (default qe - dqe; a
-        predictor's start differs). One first-order strain evaluation at q_p more than ``__call__``."""
-        if self.compiled:
-            # the compiled kernel does not give the linearized strains yet; the numpy path here would cost more
-            # than the iterations it saves (benchmarks/newton_loop.py)
-            raise NotImplementedError("the compiled structural kernel has no mixed tangent")
+        predictor's start differs). One first-order strain evaluation at q_p more than ``__call__`` (compiled:
+        ``_compiled_mixed``)."""
         qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
+        if self.compiled:
+            return _compiled_mixed(self, qe, dqe, qe - dqe if base is None else np.asarray(base, dtype=float))
         P = self._strains(qe - dqe if base is None else np.asarray(base, dtype=float), 1)
         sig_lin = self.omega * (P["eps"] - self.eps0 + np.einsum("ekd,ed->ek", P["V"], dqe))
         S = self._strains(qe, 2)
@@ -413,6 +412,44 @@ class StructuralEnergy:
         return {"ax": ax, "u": u, "g2": g2, "g3": g3, "K1": mg[..., 0], "K2": K2, "K3": K3,
                 "frame": section_frame(X[:, :, 1], X[:, :, 2])}
 
+
+
+class _Shifted:
+    """The evaluator ``ev`` seen by the compiled kernel with other reference strains ``eps0_c``."""
+
+    def __init__(self, ev: StructuralEnergy, eps0: np.ndarray) -> None:
+        self._ev, self.eps0_c = ev, np.ascontiguousarray(eps0, dtype=float)
+
+    def __getattr__(self, name):
+        return getattr(self._ev, name)
+
+
+def _compiled_mixed(ev: StructuralEnergy, qe: np.ndarray, dqe: np.ndarray, qp: np.ndarray):
+    """``StructuralEnergy.mixed`` through the compiled kernel, which gives strains but not their gradients:
+
+    - the linearized strain at q_p along dqe, ∇ε(q_p)·dqe, is the central difference of the compiled strains at
+      q_p ± δ, δ = h dqe with |δ|_max = eps^(1/3) max(1, |q_p|_max) per element (the step that balances the
+      truncation error O(|δ|^2) against round-off O(eps / |δ|): Nocedal & Wright 2006, "Numerical Optimization",
+      section 8.1), relative error about 1e-10: an iteration matrix needs no more (Newton's converged state does
+      not depend on it);
+    - the tangent with the stresses σ_lin is the kernel's plain tangent with the reference strains shifted to
+      ε(q) - σ_lin / ω (its stresses are ω (ε - ε0)): Σ ω ∇ε ∇εᵀ + Σ σ_lin ∇²ε, exactly; U and R come from the
+      kernel with the true reference strains."""
+    U, R, _, eps_q, status = ev._compiled(qe, 1)
+    step = np.max(np.abs(dqe), axis=1)
+    h = np.where(step > 0.0, np.cbrt(np.finfo(float).eps) * np.maximum(1.0, np.max(np.abs(qp), axis=1))
+                 / np.where(step > 0.0, step, 1.0), 0.0)[:, None]
+    plus, minus = ev._compiled(qp + h * dqe, 0)[3], ev._compiled(qp - h * dqe, 0)[3]
+    eps_p = ev._compiled(qp, 0)[3]
+    lin = np.where(h > 0.0, (plus - minus) / (2.0 * np.where(h > 0.0, h, 1.0)), 0.0)
+    sig_lin = ev.omega * (eps_p - ev.eps0 + lin)
+    safe = np.where(ev.omega != 0.0, ev.omega, 1.0)
+    eps0 = np.where(ev.omega != 0.0, eps_q - sig_lin / safe, eps_q)
+    out = structural_kernel.evaluate(_Shifted(ev, eps0), np.ascontiguousarray(qe), 2)
+    if out[4] != structural_kernel.OK:
+        ev._strains(qe, 0)                   # raises the numpy path's message naming the point
+        raise ValueError("degenerate section or centre line")
+    return U, R, out[2]
 
 
 def _along(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
