@@ -180,9 +180,12 @@ def _profile_summary(text: str, wall: float) -> str:
                 rows.append((float(parts[1]), float(parts[3]), parts[5]))
             except ValueError:
                 pass
-    kernel = sum(cum for _, cum, name in rows if "cable.py" in name and "__call__" in name)
+    # the evaluator's __call__, or (when its own time falls out of the top rows) the compiled kernel inside it
+    kernel = max([cum for _, cum, name in rows if ("cable.py" in name and "__call__" in name)
+                  or ("cable_kernel.py" in name and "(_evaluate)" in name)], default=0.0)
     top = ", ".join(f"{name.rsplit('/', 1)[-1]} {own:.3f} s" for own, _, name in rows[:3])
-    return (f"the cable kernel (ancf_fem/energy/cable.py __call__) {100 * kernel / wall:.0f} % of the {wall:.3f} s; "
+    return (f"the cable kernel (ancf_fem/energy/cable.py __call__, compiled in cable_kernel.py) "
+            f"{100 * kernel / wall:.0f} % of the {wall:.3f} s; "
             f"top entries by own time: {top}")
 
 
@@ -218,7 +221,7 @@ def main(argv=None) -> int:
     ap.add_argument("--max-repeat-time", type=float, default=2.0)
     ap.add_argument("--target-repeats", type=int, default=9)
     ap.add_argument("--only", nargs="*", default=None,
-                    help="study names, and/or 'targets', 'newton' (the profiles run with 'elastica')")
+                    help="study names, and/or 'targets', 'newton', 'fixed' (the profiles run with 'elastica')")
     args = ap.parse_args(argv)
     RESULTS.mkdir(exist_ok=True)
     have_exudyn = peers.exudyn_available()
@@ -261,18 +264,24 @@ def main(argv=None) -> int:
         import targets
         print("== targets", file=sys.stderr, flush=True)
         targets_rows = targets.rows(args.target_repeats)
+    fixed = None
+    if not args.only or "fixed" in args.only:
+        import fixed_cost
+        print("== fixed cost", file=sys.stderr, flush=True)
+        fixed = fixed_cost.rows()
     loop = None
     if not args.only or "newton" in args.only:
         import newton_loop
         print("== newton loop", file=sys.stderr, flush=True)
         loop = newton_loop.table()
     total = time.perf_counter() - t_all
-    write_results(heads, sections, profiles, total, have_exudyn, args, loop, targets_rows)
+    write_results(heads, sections, profiles, total, have_exudyn, args, loop, targets_rows, fixed)
     print(f"wrote {HERE / 'RESULTS.md'} in {total:.0f} s", file=sys.stderr)
     return 0
 
 
-def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None, targets_rows=None) -> None:
+def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None, targets_rows=None,
+                  fixed=None) -> None:
     try:
         import exudyn
         exu_version = exudyn.__version__
@@ -321,6 +330,14 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
         for label, text, wall in profiles:
             if "cable" in label:
                 out.append(f"- Where our cable's time goes ({label}, profiled below): {_profile_summary(text, wall)}.")
+        if fixed:
+            import fixed_cost
+            out += ["- The cable rows above 1 are rows of fixed cost (`python benchmarks/fixed_cost.py`, CPU time, "
+                    "median of 30 freshly built models, in this run): a solve's set-up (supports check, "
+                    "condensation, reduction map, linear solver, element evaluator; for modes the mass matrix) "
+                    "and a few Python-level array operations per Newton iteration or per mode-naming step, each "
+                    "microseconds, against Exudyn's compiled loop; for modes the dense LAPACK eigensolver alone is "
+                    "of the order of Exudyn's whole run at 11 elements.", ""] + fixed_cost.markdown(fixed)
         out += ["", "Physics per study: " + "; ".join(f"**{k}**: {v}" for k, v in PHYSICS.items()) + ".", ""]
         out += ["### Every series' time to the error (cheapest studied setting)", ""] + every_series_table(heads) + [""]
     if targets_rows:
