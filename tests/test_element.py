@@ -200,3 +200,25 @@ def test_element_hessian_gives_closed_form_hermite_bending_matrix(L):
     np.testing.assert_allclose(K[np.ix_(idx, idx)], np.kron(H, np.eye(3)), rtol=1e-12, atol=1e-12 * np.abs(H).max())
     rest = np.setdiff1d(np.arange(24), idx)
     assert np.abs(K[rest]).max() == 0.0
+
+
+@pytest.mark.parametrize("name", ["cubic", "cable"])
+def test_one_element_instance_serves_bases_on_different_meshes(name):
+    # the element keeps the shape rows of the last (mapping, points) it evaluated (scikit-fem asks for the basis
+    # functions one by one); a second mesh through the same instance must get its own, equal to a fresh element's
+    from ancf_fem.fe.element import element_for
+    X, W = np.array([[0.1, 0.5, 0.8]]), np.array([0.3, 0.4, 0.3])
+    shared = element_for(name)
+    for nodes in ([0.0, 0.4, 1.0], [0.0, 0.1, 0.45, 1.0]):
+        mesh = skfem.MeshLine(np.array(nodes))
+        a = skfem.CellBasis(mesh, shared, quadrature=(X, W), disable_doflocs=True)
+        b = skfem.CellBasis(mesh, element_for(name), quadrature=(X, W), disable_doflocs=True)
+        for fa, fb in zip(a.basis, b.basis):
+            np.testing.assert_array_equal(np.asarray(fa[0]), np.asarray(fb[0]))          # the value
+            np.testing.assert_array_equal(fa[0].grad, fb[0].grad)
+            np.testing.assert_array_equal(fa[0].hess, fb[0].hess)
+    # and the values are the scalar shape functions (position function of node 0, x component)
+    l = 0.55
+    value = np.asarray(a.basis[0][0])
+    np.testing.assert_allclose(value[0, 0][-1] if name == "cubic" else value[0][-1],
+                               scalar_shape(X[0], l, 0)[0], rtol=1e-13)

@@ -91,7 +91,7 @@ class ElementBeam3243(Element):
     def gbasis(self, mapping, X, i, tind=None):
         # signed element length dx/dxi: slopes r_x stay physical gradients on any element length
         s, kind, comp, xi, length = _basis_point(CUBIC, mapping, X, i, tind)
-        phi = [scalar_shape(xi, length, k)[s] for k in range(3)]
+        phi = [rows[s] for rows in _shape_rows(self, CUBIC, mapping, X, xi, length, tind)]
         return _matrix_field(phi, comp, _COLUMN[kind])
 
 
@@ -221,6 +221,19 @@ class _MemberElement(Element):
         cls.doflocs = np.array([[0.0]] * fam.per_node + [[1.0]] * fam.per_node)
 
 
+def _shape_rows(element, fam, mapping, X, xi, length, tind) -> list[np.ndarray]:
+    """The scalar shape functions of ``fam`` and their first two x-derivatives at the points, [(ns, ...)] * 3,
+    computed once per (mapping, points) and kept on the element instance: scikit-fem asks for the element's basis
+    functions one at a time (24 calls for the paper's element, each of which needs all of them), so a basis would
+    otherwise evaluate them 24 times."""
+    key = (X.tobytes(), None if tind is None else np.asarray(tind).tobytes())
+    memo = getattr(element, "_rows_memo", None)
+    if memo is None or memo[0] is not mapping or memo[1] != key:
+        memo = (mapping, key, [fam.scalar_shape(xi, length, k) for k in range(3)])
+        element._rows_memo = memo        # the mapping is held, so its identity cannot be reused while kept
+    return memo[2]
+
+
 def _basis_point(fam: Family, mapping, X, i: int, tind):
     """Basis function i of a family member at the points X: (scalar function s, vector kind, component, xi, signed
     element length dx/dxi); scikit-fem's index error for an i outside the element."""
@@ -261,7 +274,7 @@ class ElementCable(_MemberElement):
 
     def gbasis(self, mapping, X, i, tind=None):
         s, kind, comp, xi, length = _basis_point(CABLE, mapping, X, i, tind)
-        phi = [CABLE.scalar_shape(xi, length, k)[s] for k in range(3)]
+        phi = [rows[s] for rows in _shape_rows(self, CABLE, mapping, X, xi, length, tind)]
         value = np.zeros((3,) + phi[0].shape)
         grad = np.zeros((3, 1) + phi[0].shape)
         hess = np.zeros((3, 1, 1) + phi[0].shape)
