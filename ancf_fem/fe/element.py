@@ -79,7 +79,24 @@ def _matrix_field(phi: list[np.ndarray], comp: int, col: int) -> tuple[DiscreteF
     return (DiscreteField(value=value, grad=grad, hess=hess),)
 
 
-class ElementBeam3243(Element):
+class _ShapeRows:
+    """The scalar shape functions of a family member and their first two x-derivatives at the points, [(ns, ...)]
+    * 3, computed once per (mapping, points) and kept on the element instance: scikit-fem asks for an element's
+    basis functions one at a time (24 calls for the paper's element, each of which needs all of them), so building
+    a basis would otherwise evaluate them 24 times."""
+
+    _rows_memo = None
+
+    def _shape_rows(self, fam, mapping, X, xi, length, tind) -> list[np.ndarray]:
+        key = (X.tobytes(), None if tind is None else np.asarray(tind).tobytes())
+        memo = self._rows_memo
+        if memo is None or memo[0] is not mapping or memo[1] != key:
+            # the mapping is held, so its identity cannot be reused while it is kept
+            memo = self._rows_memo = (mapping, key, [fam.scalar_shape(xi, length, k) for k in range(3)])
+        return memo[2]
+
+
+class ElementBeam3243(_ShapeRows, Element):
     """Shabana-Yakoub ANCF beam: nodal r, r_x, r_y, r_z (12 per node), value [r0 | r_y | r_z]."""
 
     nodal_dofs = 12
@@ -91,7 +108,7 @@ class ElementBeam3243(Element):
     def gbasis(self, mapping, X, i, tind=None):
         # signed element length dx/dxi: slopes r_x stay physical gradients on any element length
         s, kind, comp, xi, length = _basis_point(CUBIC, mapping, X, i, tind)
-        phi = [rows[s] for rows in _shape_rows(self, CUBIC, mapping, X, xi, length, tind)]
+        phi = [rows[s] for rows in self._shape_rows(CUBIC, mapping, X, xi, length, tind)]
         return _matrix_field(phi, comp, _COLUMN[kind])
 
 
@@ -207,7 +224,7 @@ def family(order) -> Family:
     return FAMILIES[key]
 
 
-class _MemberElement(Element):
+class _MemberElement(_ShapeRows, Element):
     """A scikit-fem element of a family member on the reference line: its DOF layout (``nodal_dofs``, ``dofnames``,
     ``doflocs``: the nodal vectors' components at xi = 0 and 1) from the class's ``family``."""
 
@@ -219,19 +236,6 @@ class _MemberElement(Element):
         cls.nodal_dofs = fam.per_node
         cls.dofnames = [f"{v}^{c}" for v in fam.nodal_vectors for c in (1, 2, 3)]
         cls.doflocs = np.array([[0.0]] * fam.per_node + [[1.0]] * fam.per_node)
-
-
-def _shape_rows(element, fam, mapping, X, xi, length, tind) -> list[np.ndarray]:
-    """The scalar shape functions of ``fam`` and their first two x-derivatives at the points, [(ns, ...)] * 3,
-    computed once per (mapping, points) and kept on the element instance: scikit-fem asks for the element's basis
-    functions one at a time (24 calls for the paper's element, each of which needs all of them), so a basis would
-    otherwise evaluate them 24 times."""
-    key = (X.tobytes(), None if tind is None else np.asarray(tind).tobytes())
-    memo = getattr(element, "_rows_memo", None)
-    if memo is None or memo[0] is not mapping or memo[1] != key:
-        memo = (mapping, key, [fam.scalar_shape(xi, length, k) for k in range(3)])
-        element._rows_memo = memo        # the mapping is held, so its identity cannot be reused while kept
-    return memo[2]
 
 
 def _basis_point(fam: Family, mapping, X, i: int, tind):
@@ -274,7 +278,7 @@ class ElementCable(_MemberElement):
 
     def gbasis(self, mapping, X, i, tind=None):
         s, kind, comp, xi, length = _basis_point(CABLE, mapping, X, i, tind)
-        phi = [rows[s] for rows in _shape_rows(self, CABLE, mapping, X, xi, length, tind)]
+        phi = [rows[s] for rows in self._shape_rows(CABLE, mapping, X, xi, length, tind)]
         value = np.zeros((3,) + phi[0].shape)
         grad = np.zeros((3, 1) + phi[0].shape)
         hess = np.zeros((3, 1, 1) + phi[0].shape)
