@@ -64,7 +64,8 @@ def test_the_cable_column_still_buckles_at_the_euler_load():
     PE = np.pi ** 2 * EI / 4.0
     model.force(b, "end", (-1.5 * PE, 0.0, 0.0))
     res = af.solve_static(model, load_steps=6, critical=True)
-    assert len(res.critical_points) == 1
+    # a double bifurcation (the cable has one bending stiffness: both planes buckle at once), located at one state
+    assert [p.index for p in res.critical_points] == [0, 1]
     cp = res.critical_points[0]
-    assert cp.kind == "bifurcation" and cp.located
+    assert cp.kind == "bifurcation" and cp.located and res.critical_points[1].load_factor == cp.load_factor
     assert cp.load_factor * 1.5 == pytest.approx(1.0, rel=1e-3)     # measured 1.0000228 x PE at 8 elements

@@ -319,3 +319,20 @@ def test_bordered_system_is_scattered_into_its_pattern():
     A = np.block([[K, -fr[:, None]], [normal[None, :], np.zeros((1, 1))]])
     # componentwise backward error (Oettli-Prager) at round-off, measured 2e-16; a misplaced entry gives 0.1 - 1
     assert np.max(np.abs(A @ x - b) / (np.abs(A) @ np.abs(x) + np.abs(b))) <= 1e-12
+
+
+def test_a_square_column_reports_its_double_bifurcation_with_two_modes():
+    # two eigenvalues cross zero together (the two bending planes): both are counted, located at one state, and
+    # their modes span the null space (from one eigensolve: orthogonal, measured cos 6e-14), at linear buckling's
+    # factor (measured 0.66663983 on the path, structural, 8 elements)
+    sec = af.Rectangle(width=0.01, height=0.01)
+    beam = af.Beam.straight((0, 0, 0), (1.0, 0, 0), 8, sec, STEEL, name="c")
+    model = af.Model([beam], elastic="structural")
+    model.clamp(beam, "start")
+    model.force(beam, "end", (-1.5 * np.pi**2 * STEEL.E * sec.Iy / 4.0, 0.0, 0.0))
+    cps = af.solve_static(model, load_steps=6, critical=True).critical_points
+    assert [p.index for p in cps] == [0, 1] and all(p.located and p.kind == "bifurcation" for p in cps)
+    assert cps[0].load_factor == cps[1].load_factor
+    a, b = cps[0].mode, cps[1].mode
+    assert abs(a @ b) <= 1e-6 * np.linalg.norm(a) * np.linalg.norm(b)
+    assert cps[0].load_factor == pytest.approx(af.solve_buckling(model, k=1).load_factors[0], rel=2e-3)

@@ -16,7 +16,10 @@ variant) until the load factors bracketing the root agree to ``rtol`` and the br
 limit point lambda(t) is flat, so that bracket bounds the error by rtol of the step's rise). The mode phi is the
 eigenvector there. The point is a limit point if the load does work on the mode, |phi . f| > ``load_share`` |phi| |f|
 (Jacobi-scaled coordinates; at a limit point K_t dz/ds = f dlambda/ds forces dlambda/ds = 0 exactly when
-phi . f != 0), else a bifurcation. The policy and its reasons: ``CriticalSettings``; the branch switch's fixed-load
+phi . f != 0), else a bifurcation. Several eigenvalues crossing within one step are located one after the other
+from the lower end of the last bracket; a repeated one (the two bending planes of a square column or of a cable)
+gives one point per eigenvalue at one state, their modes from one eigensolve (a basis of the null space). The
+policy and its reasons: ``CriticalSettings``; the branch switch's fixed-load
 equilibrium is the static solvers' load step (``static.LoadStep``) in the same Newton loop.
 
 Cost. Dead loads: a stable state (the common case) is told by the solver's banded Cholesky of the tangent
@@ -707,10 +710,23 @@ class PathMonitor:
                 warnings.warn(f"a critical point between load factors {lam0:.6g} and {lam1:.6g} was not located (a trial "
                               "equilibrium failed or the eigenvalue jumped: the step may have jumped branches); "
                               "reported with located=False at the last bracket", RuntimeWarning, stacklevel=4)
+            if this and self.symmetric and found and found[-1].located and \
+                    abs(found[-1].load_factor - lt) <= cs.rtol * max(abs(lt), 1e-300):
+                # a repeated eigenvalue (the two bending planes of a square column): one point of the path with a
+                # multiple zero eigenvalue; its modes from one eigensolve at one state, so that they span the
+                # null space (separately located, each is any vector of it, possibly the same one)
+                group = [p for p in found if p.located and abs(p.load_factor - lt) <= cs.rtol * max(abs(lt), 1e-300)]
+                first = index - len(group)
+                A, d = _scaled(self._tangent(zt, lt))
+                mus, V = _smallest(A, index + 1)
+                found[len(found) - len(group):] = [self._make(zt, lt, d * V[:, j], j, float(mus[j]))
+                                                   for j in range(first, index)]
             found.append(point)
-            # continue past this crossing for further ones within the step
+            # further crossings within the step: the next eigenvalue from this bracket's lower end, where it is at
+            # least the one just located, so positive; it crosses later in the step or here as well (a repeated
+            # eigenvalue), and [ta, 1] brackets it either way
             index += 1
-            ta, la, za, fa = tb, lb, zb, None
+            fa = None
         return found, clean
 
     def _mu(self, z, lam, index):
