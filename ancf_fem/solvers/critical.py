@@ -678,6 +678,8 @@ class PathMonitor:
             side = 0
             zt, lt = za, la
             for _ in range(cs.max_trials):
+                if not tb > ta:                # the bracket closed to round-off: located as far as it goes
+                    break
                 t = (ta * fb - tb * fa) / (fb - fa)
                 t = min(max(t, ta + cs.inset * (tb - ta)), tb - cs.inset * (tb - ta))
                 guess = (za + (t - ta) / (tb - ta) * (zb - za), la + (t - ta) / (tb - ta) * (lb - la))
