@@ -368,10 +368,11 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
                 "`python benchmarks/newton_loop.py` (steel, L = 1 m, 10 mm square, clamped, 10 load steps; medians of 3). "
                 "Per iteration: the whole loop, the element kernel's residual + tangent, factorization + solves "
                 "(banded LAPACK for these chains), and the rest (scatter into the pattern, condensation map, loads, "
-                "convergence tests). \"mixed\": the mixed-integration-point tangent (the continuum default); "
-                "\"approximate mixed\": its second-order form from the evaluator's initial-stress matrix (opt-in); "
-                "\"displacement\": the plain tangent, as before issue 13 (then 9-13 iterations per step and about 12 ms per iteration at 8 "
-                "continuum elements, of which 0.8 ms kernel).", ""] + loop + [""]
+                "convergence tests, the path predictor). Variants: the default (the path predictor, "
+                "ancf_fem/solvers/predictor.py, and the mixed-integration-point tangent of every energy, "
+                "Model.mixed_data), the mixed tangent without the predictor, and the displacement tangent from the "
+                "converged state as before; the last column is the largest difference of the final state from the "
+                "one the displacement Newton reaches.", ""] + loop + [""]
     text = "\n".join(out).encode()
     atomic_write(HERE / "RESULTS.md", lambda fh: fh.write(text))      # whole or not at all
 

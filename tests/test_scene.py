@@ -421,6 +421,8 @@ def test_a_static_scene_never_builds_a_mass_matrix(tmp_path):
     conv = data["convergence"]                                   # iterations per load step (issue 13)
     assert conv["iterations_per_step"] == [h["iterations"] for h in conv["history"] if h["converged"]]
     assert len(conv["iterations_per_step"]) == conv["steps"] and sum(conv["iterations_per_step"]) == conv["iterations"]
+    # every step after the first from its predicted start (ancf_fem.solvers.predictor), none retried here
+    assert [h["predictor"] for h in conv["history"]] == [False] + [True] * (conv["steps"] - 1) and conv["retried"] == 0
 
 
 # ---- the elastica reference and progress --------------------------------------------------

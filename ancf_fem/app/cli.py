@@ -66,8 +66,11 @@ def summary(run: SceneRun) -> str:
     rows.append("")
     conv = d.get("convergence")
     if conv is not None:
+        retried = conv.get("retried", 0)
+        cut = conv["attempts"] - conv["steps"] - retried
+        notes = ([f"{cut} cut back"] if cut else []) + ([f"{retried} again from the converged state"] if retried else [])
         rows.append(f"  iterations   {conv['iterations']} in {conv['steps']} steps"
-                    + (f" ({conv['attempts'] - conv['steps']} cut back)" if conv["attempts"] > conv["steps"] else ""))
+                    + (f" ({', '.join(notes)})" if notes else ""))
         per_step = conv.get("iterations_per_step") or []
         if per_step:
             rows.append(f"  per step     {' '.join(map(str, per_step))} (mean {sum(per_step) / len(per_step):.2f})")

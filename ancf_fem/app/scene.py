@@ -586,7 +586,9 @@ class _Outcome:
 def _convergence(history: list[dict]) -> dict:
     done = [h for h in history if h.get("converged")]
     per_step = [int(h.get("iterations", 0)) for h in done]
-    return {"steps": len(done), "attempts": len(history), "iterations": int(sum(per_step)),
+    # a step that failed from its predicted start is solved again from the converged state (not a cut-back)
+    retried = sum(1 for h in history if not h.get("converged") and h.get("predictor"))
+    return {"steps": len(done), "attempts": len(history), "retried": retried, "iterations": int(sum(per_step)),
             "iterations_per_step": per_step, "history": history}
 
 
