@@ -167,6 +167,7 @@ class StructuralEnergy:
         starts = dict(zip(self.blocks, np.cumsum([0] + ref["sizes"][:-1])))
         self.offsets = np.array([starts.get(b, -1) for b in structural_kernel.BLOCKS], dtype=np.int64)
         self.spec_i, self.spec_n = structural_kernel.spec_array(INTERIOR), structural_kernel.spec_array(NODAL)
+        self.supports = structural_kernel.supports(self.Ag) + structural_kernel.supports(self.An)
         self.u0_c = np.ascontiguousarray(np.broadcast_to(self.u0, self.wq.shape), dtype=float)
         self.omega = np.ascontiguousarray(self.omega)
         self.xs = np.ascontiguousarray(self.xs, dtype=float)

@@ -51,82 +51,84 @@ OK, BAD_SECTION, BAD_SLOPE = 0, 1, 2
 if AVAILABLE:
     _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
-    # ---- 3-variable jets over (a, b, c): W[k] = value, gradient (3), Hessian (3 x 3 row-major) -------------
+    # ---- 3-variable jets over (a, b, c): value, gradient g (3) and symmetric Hessian H (6: 00 01 02 11 12 22) --------
     @_jit
-    def _jmul(W, i, j, k):
-        vi, vj = W[i, 0], W[j, 0]
-        for p in range(3):
-            for q in range(3):
-                W[k, 4 + 3 * p + q] = (W[i, 4 + 3 * p + q] * vj + vi * W[j, 4 + 3 * p + q]
-                                       + W[i, 1 + p] * W[j, 1 + q] + W[j, 1 + p] * W[i, 1 + q])
-        for p in range(3):
-            W[k, 1 + p] = W[i, 1 + p] * vj + vi * W[j, 1 + p]
-        W[k, 0] = vi * vj
+    def _put(W, k, v, g, H):
+        """Store a jet in slot k of W: value, gradient, Hessian (3 x 3 row-major)."""
+        W[k, 0] = v
+        W[k, 1], W[k, 2], W[k, 3] = g[0], g[1], g[2]
+        W[k, 4], W[k, 5], W[k, 6] = H[0], H[1], H[2]
+        W[k, 7], W[k, 8], W[k, 9] = H[1], H[3], H[4]
+        W[k, 10], W[k, 11], W[k, 12] = H[2], H[4], H[5]
 
     @_jit
-    def _junary(W, i, k, f, d1, d2):
-        for p in range(3):
-            for q in range(3):
-                W[k, 4 + 3 * p + q] = W[i, 4 + 3 * p + q] * d1 + W[i, 1 + p] * W[i, 1 + q] * d2
-        for p in range(3):
-            W[k, 1 + p] = W[i, 1 + p] * d1
-        W[k, 0] = f
+    def _from_log(v, l, L):
+        """Gradient and Hessian of v from those of log v (l, L): g = v l, H = v (L + l lᵀ)."""
+        return ((v * l[0], v * l[1], v * l[2]),
+                (v * (L[0] + l[0] * l[0]), v * (L[1] + l[0] * l[1]), v * (L[2] + l[0] * l[2]),
+                 v * (L[3] + l[1] * l[1]), v * (L[4] + l[1] * l[2]), v * (L[5] + l[2] * l[2])))
 
     @_jit
-    def _jsqrt(W, i, k):
-        v = W[i, 0]
-        s = np.sqrt(v)
-        _junary(W, i, k, s, 0.5 / s, -0.25 / (s * v))
+    def _prod(W, k, v, g, H, pv, pg, pH):
+        """Slot k = the product of the jets (v, g, H) and (pv, pg, pH)."""
+        _put(W, k, v * pv, (g[0] * pv + v * pg[0], g[1] * pv + v * pg[1], g[2] * pv + v * pg[2]),
+             (H[0] * pv + v * pH[0] + 2.0 * g[0] * pg[0], H[1] * pv + v * pH[1] + g[0] * pg[1] + pg[0] * g[1],
+              H[2] * pv + v * pH[2] + g[0] * pg[2] + pg[0] * g[2], H[3] * pv + v * pH[3] + 2.0 * g[1] * pg[1],
+              H[4] * pv + v * pH[4] + g[1] * pg[2] + pg[1] * g[2], H[5] * pv + v * pH[5] + 2.0 * g[2] * pg[2]))
 
-    @_jit
-    def _jrecip(W, i, k):
-        r = 1.0 / W[i, 0]
-        _junary(W, i, k, r, -r * r, 2.0 * r * r * r)
-
-    # slots: 0 a, 1 b, 2 c, 3 ab, 4 cc, 5 D, 6 s, 7 T, 8 t, 9 st, 10 f, 11 sT, 12 h = 1/(sT), 13 1/s,
-    # 14 α, 15 β, 16 fα, 17 fβ, 18 fc, 19 hα, 20 hβ, 21 hc
+    # slots: 13 1/s, 16 fα, 17 fβ, 18 fc, 19 hα, 20 hβ, 21 hc (the others unused)
     NSLOT = 22
 
     @_jit
     def _frame(W, a, b, c):
-        """The polar frame's coefficient functions of the Gram entries (a, b, c), as 3-jets (forms.structural
-        frame_scalars): fα, fβ, fc (slots 16-18), hα, hβ, hc with h = 1/(s t²) (19-21), 1/s (13)."""
-        W[:, :] = 0.0
-        W[0, 0], W[0, 1] = a, 1.0
-        W[1, 0], W[1, 2] = b, 1.0
-        W[2, 0], W[2, 3] = c, 1.0
-        _jmul(W, 0, 1, 3)
-        _jmul(W, 2, 2, 4)
-        W[5, :] = W[3, :] - W[4, :]
-        _jsqrt(W, 5, 6)
-        W[7, :] = W[0, :] + W[1, :] + 2.0 * W[6, :]
-        _jsqrt(W, 7, 8)
-        _jmul(W, 6, 8, 9)
-        _jrecip(W, 9, 10)
-        _jmul(W, 6, 7, 11)
-        _jrecip(W, 11, 12)
-        _jrecip(W, 6, 13)
-        W[14, :] = W[0, :] + W[6, :]
-        W[15, :] = W[1, :] + W[6, :]
-        _jmul(W, 10, 14, 16)
-        _jmul(W, 10, 15, 17)
-        _jmul(W, 10, 2, 18)
-        _jmul(W, 12, 14, 19)
-        _jmul(W, 12, 15, 20)
-        _jmul(W, 12, 2, 21)
+        """The polar frame's coefficient functions of the Gram entries (a, b, c) as 3-jets (forms.structural
+        frame_scalars: s = √(ab - c²), t = √(a + b + 2s), f = 1/(st)): fα, fβ, fc (slots 16-18), hα, hβ, hc with
+        h = 1/(s t²) (19-21) and 1/s (13), α = a + s, β = b + s. Derivatives through the logarithms of s and t."""
+        s = np.sqrt(a * b - c * c)
+        i_s = 1.0 / s
+        g0, g1, g2 = 0.5 * b * i_s, 0.5 * a * i_s, -c * i_s                       # ∇s = (b, a, -2c) / 2s
+        Hs = (-g0 * g0 * i_s, (0.5 - g0 * g1) * i_s, -g0 * g2 * i_s, -g1 * g1 * i_s, -g1 * g2 * i_s,
+              -(1.0 + g2 * g2) * i_s)                                              # ∇²(ab - c²)/2s - ∇s ∇sᵀ/s
+        u0, u1, u2 = g0 * i_s, g1 * i_s, g2 * i_s                                  # ∇ log s
+        Ls = (Hs[0] * i_s - u0 * u0, Hs[1] * i_s - u0 * u1, Hs[2] * i_s - u0 * u2, Hs[3] * i_s - u1 * u1,
+              Hs[4] * i_s - u1 * u2, Hs[5] * i_s - u2 * u2)
+        T = a + b + 2.0 * s
+        i_T = 1.0 / T
+        q0, q1, q2 = (1.0 + 2.0 * g0) * i_T, (1.0 + 2.0 * g1) * i_T, 2.0 * g2 * i_T     # ∇ log T
+        Lt = ((Hs[0] * i_T - 0.5 * q0 * q0), (Hs[1] * i_T - 0.5 * q0 * q1), (Hs[2] * i_T - 0.5 * q0 * q2),
+              (Hs[3] * i_T - 0.5 * q1 * q1), (Hs[4] * i_T - 0.5 * q1 * q2), (Hs[5] * i_T - 0.5 * q2 * q2))
+        t0, t1, t2 = 0.5 * q0, 0.5 * q1, 0.5 * q2                                  # ∇ log t, ∇² log t = Lt
+        f = i_s / np.sqrt(T)
+        h = f * f * s
+        fg, fH = _from_log(f, (-u0 - t0, -u1 - t1, -u2 - t2),
+                           (-Ls[0] - Lt[0], -Ls[1] - Lt[1], -Ls[2] - Lt[2], -Ls[3] - Lt[3], -Ls[4] - Lt[4],
+                            -Ls[5] - Lt[5]))
+        hg, hH = _from_log(h, (-u0 - 2.0 * t0, -u1 - 2.0 * t1, -u2 - 2.0 * t2),
+                           (-Ls[0] - 2.0 * Lt[0], -Ls[1] - 2.0 * Lt[1], -Ls[2] - 2.0 * Lt[2], -Ls[3] - 2.0 * Lt[3],
+                            -Ls[4] - 2.0 * Lt[4], -Ls[5] - 2.0 * Lt[5]))
+        ig, iH = _from_log(i_s, (-u0, -u1, -u2), (-Ls[0], -Ls[1], -Ls[2], -Ls[3], -Ls[4], -Ls[5]))
+        _put(W, 13, i_s, ig, iH)
+        ga, gb, gc = (1.0 + g0, g1, g2), (g0, 1.0 + g1, g2), (0.0, 0.0, 1.0)
+        zero = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        _prod(W, 16, f, fg, fH, a + s, ga, Hs)
+        _prod(W, 17, f, fg, fH, b + s, gb, Hs)
+        _prod(W, 18, f, fg, fH, c, gc, zero)
+        _prod(W, 19, h, hg, hH, a + s, ga, Hs)
+        _prod(W, 20, h, hg, hH, b + s, gb, Hs)
+        _prod(W, 21, h, hg, hH, c, gc, zero)
 
     # ---- invariants: ("dot", i, j) X_i.X_j, ("det", i, j, k) (X_i x X_j).X_k (forms.structural INTERIOR, NODAL) --
     @_jit
-    def _invariants(X, A, spec, vals, G):
-        """Values (nI,) and gradients over the element coordinates G (nI, 3 ns) of the invariants of the
-        point's vectors X (nv, 3) = A (nv, ns) Q."""
+    def _invariants(X, A, spec, vals, G, order):
+        """Values (nI,) and, for order >= 1, gradients over the element coordinates G (nI, 3 ns) of the
+        invariants of the point's vectors X (nv, 3) = A (nv, ns) Q."""
         ns = A.shape[1]
         for k in range(spec.shape[0]):
             i, j, l = spec[k, 1], spec[k, 2], spec[k, 3]
-            for r in range(3 * ns):
-                G[k, r] = 0.0
             if spec[k, 0] == 0:
                 vals[k] = X[i, 0] * X[j, 0] + X[i, 1] * X[j, 1] + X[i, 2] * X[j, 2]
+                if order < 1:
+                    continue
                 for s in range(ns):
                     ai, aj = A[i, s], A[j, s]
                     for c in range(3):
@@ -142,6 +144,8 @@ if AVAILABLE:
                 cli1 = X[l, 2] * X[i, 0] - X[l, 0] * X[i, 2]
                 cli2 = X[l, 0] * X[i, 1] - X[l, 1] * X[i, 0]
                 vals[k] = cij0 * X[l, 0] + cij1 * X[l, 1] + cij2 * X[l, 2]
+                if order < 1:
+                    continue
                 for s in range(ns):
                     ai, aj, al = A[i, s], A[j, s], A[l, s]
                     G[k, 3 * s] = ai * cjl0 + aj * cli0 + al * cij0
@@ -149,40 +153,58 @@ if AVAILABLE:
                     G[k, 3 * s + 2] = ai * cjl2 + aj * cli2 + al * cij2
 
     @_jit
-    def _invariant_curvature(X, A, spec, w, S8, C):
+    def _invariant_curvature(X, A, sup, nsup, spec, w, S8, C):
         """Half of Σ_k w_k ∂²I_k/∂q²: dot products into S8 (ns, ns) (⊗ I3), triple products into C (3, ns, ns)
-        (the ε blocks, C_r[s, t] ε_cdr)."""
-        ns = A.shape[1]
+        (the ε blocks, C_r[s, t] ε_cdr); sup[v, :nsup[v]] the shape functions vector v depends on."""
         for k in range(spec.shape[0]):
             wk = w[k]
             if wk == 0.0:
                 continue
             i, j, l = spec[k, 1], spec[k, 2], spec[k, 3]
-            if spec[k, 0] == 0:
-                for s in range(ns):
+            if spec[k, 0] == 0:                      # w A_i A_jᵀ
+                for m in range(nsup[i]):
+                    s = sup[i, m]
                     ai = wk * A[i, s]
-                    if ai != 0.0:
-                        for t in range(ns):
-                            S8[s, t] += ai * A[j, t]
-            else:
-                for s in range(ns):
-                    ai, aj = wk * A[i, s], wk * A[j, s]
-                    if ai == 0.0 and aj == 0.0:
-                        continue
-                    for t in range(ns):
-                        bj, bl = A[j, t], A[l, t]
-                        for r in range(3):
-                            C[r, s, t] += ai * bj * X[l, r] + aj * bl * X[i, r] - ai * bl * X[j, r]
+                    for n in range(nsup[j]):
+                        t = sup[j, n]
+                        S8[s, t] += ai * A[j, t]
+                continue
+            # w (X_l A_i A_jᵀ + X_i A_j A_lᵀ - X_j A_i A_lᵀ), componentwise
+            xl0, xl1, xl2 = wk * X[l, 0], wk * X[l, 1], wk * X[l, 2]
+            xi0, xi1, xi2 = wk * X[i, 0], wk * X[i, 1], wk * X[i, 2]
+            xj0, xj1, xj2 = wk * X[j, 0], wk * X[j, 1], wk * X[j, 2]
+            for m in range(nsup[i]):
+                s = sup[i, m]
+                ai = A[i, s]
+                for n in range(nsup[j]):
+                    t = sup[j, n]
+                    a2 = ai * A[j, t]
+                    C[0, s, t] += a2 * xl0
+                    C[1, s, t] += a2 * xl1
+                    C[2, s, t] += a2 * xl2
+                for n in range(nsup[l]):
+                    t = sup[l, n]
+                    a2 = ai * A[l, t]
+                    C[0, s, t] -= a2 * xj0
+                    C[1, s, t] -= a2 * xj1
+                    C[2, s, t] -= a2 * xj2
+            for m in range(nsup[j]):
+                s = sup[j, m]
+                aj = A[j, s]
+                for n in range(nsup[l]):
+                    t = sup[l, n]
+                    a2 = aj * A[l, t]
+                    C[0, s, t] += a2 * xi0
+                    C[1, s, t] += a2 * xi1
+                    C[2, s, t] += a2 * xi2
 
     @_jit
-    def _outer(Kh, coef, u, v):
-        """Kh += coef u vᵀ, skipping the zero entries of u."""
-        n = u.shape[0]
-        for r in range(n):
-            ur = coef * u[r]
-            if ur != 0.0:
-                for t in range(n):
-                    Kh[r, t] += ur * v[t]
+    def _pair(Lm, Rm, row, coef, u, v):
+        """The half-matrix term coef u vᵀ as rows of the factors (Kh = Lmᵀ Rm); returns the next free row."""
+        for r in range(u.shape[0]):
+            Lm[row, r] = coef * u[r]
+            Rm[row, r] = v[r]
+        return row + 1
 
     @_jit
     def _combine(G, coef, nI, out):
@@ -233,9 +255,10 @@ if AVAILABLE:
         return W[13, 0] * xyz, W[17, 0] * xy - W[18, 0] * xz, W[16, 0] * xz - W[18, 0] * xy
 
     @_jit
-    def _interior_hessian(W, I, c, G, Z, M, Kh):
-        """Σ_m c_m Σ_IJ ∂²m/∂I∂J ∇I ∇Jᵀ (half, into Kh) at an interior point, for measure weights
-        c = (c_K1, c_K2, c_K3, c_xx); G (10, nd) the invariants' gradients, Z (4, nd) work."""
+    def _interior_hessian(W, I, c, G, M, Lm, Rm, row):
+        """Σ_m c_m Σ_IJ ∂²m/∂I∂J ∇I ∇Jᵀ at an interior point as half-matrix rows ∇L (into Lm) and Z_L (into Rm)
+        from ``row`` on, for measure weights c = (c_K1, c_K2, c_K3, c_xx); G (10, nd) the invariants' gradients.
+        Returns the next free row."""
         xx, ky, kz, yyx, zyx, yzx, zzx = I[3], I[4], I[5], I[6], I[7], I[8], I[9]
         c1, c2, c3 = c[0], c[1], c[2]
         ix = 1.0 / xx
@@ -266,21 +289,17 @@ if AVAILABLE:
         nd = G.shape[1]
         for L in range(4):
             for r in range(nd):
-                Z[L, r] = 0.0
+                Rm[row + L, r] = 0.0
+                Lm[row + L, r] = G[L, r]
             for k in range(10):
                 m = M[L, k] * (0.5 if k < 4 else 1.0)
                 if m != 0.0:
                     for r in range(nd):
-                        Z[L, r] += m * G[k, r]
-        for L in range(4):
-            for r in range(nd):
-                g = G[L, r]
-                if g != 0.0:
-                    for t in range(nd):
-                        Kh[r, t] += g * Z[L, t]
+                        Rm[row + L, r] += m * G[k, r]
+        return row + 4
 
     @_jit
-    def _nodal_hessian(W, I, c, G, Z, M, Kh):
+    def _nodal_hessian(W, I, c, G, M, Lm, Rm, row):
         """As _interior_hessian at a node, c = (c_Γ1, c_Γ2, c_Γ3, c_a, c_b, c_c) (a, b, c are invariants)."""
         xy, xz, xyz = I[3], I[4], I[5]
         c0, c1, c2 = c[0], c[1], c[2]
@@ -296,25 +315,21 @@ if AVAILABLE:
         nd = G.shape[1]
         for L in range(3):
             for r in range(nd):
-                Z[L, r] = 0.0
+                Rm[row + L, r] = 0.0
+                Lm[row + L, r] = G[L, r]
             for k in range(6):
                 m = M[L, k] * (0.5 if k < 3 else 1.0)
                 if m != 0.0:
                     for r in range(nd):
-                        Z[L, r] += m * G[k, r]
-        for L in range(3):
-            for r in range(nd):
-                g = G[L, r]
-                if g != 0.0:
-                    for t in range(nd):
-                        Kh[r, t] += g * Z[L, t]
+                        Rm[row + L, r] += m * G[k, r]
+        return row + 3
 
     @_jit
     def _check(a, b, c):
         return a * b - c * c > 1e-12 * a * b
 
     @_jit
-    def _evaluate(qe, Ag, An, xg, xs, DF, omega, eps0, u0, offs, spec_i, spec_n, timoshenko, green, order,
+    def _evaluate(qe, Ag, An, xg, xs, DF, omega, eps0, u0, offs, spec_i, spec_n, sup_i, nsup_i, sup_n, nsup_n, timoshenko, green, order,
                   stress, ue, U, R, K, eps_out):
         """Energy U (nel,), gradient R (nel, nd), Hessian K (nel, nd, nd) (order 0, 1, 2) of the structural energy;
         with ``stress`` the initial-stress matrix of the strain stresses ω ∇ε·ue into K instead. The strains
@@ -346,11 +361,12 @@ if AVAILABLE:
         duc = np.zeros(nq)
         g2h = np.zeros(nq)
         g3h = np.zeros(nq)
-        dg = np.zeros((2, nd))
+        Lm = np.zeros((neps + 4 * nq + 12, nd))
+        Rm = np.zeros((neps + 4 * nq + 12, nd))
+        W2 = np.zeros((2, 2, 2))
         cg = np.zeros((nq, 4))
         cn = np.zeros((2, 6))
         wI = np.zeros(10)
-        Z = np.zeros((4, nd))
         Mg = np.zeros((4, 10))
         Mn = np.zeros((3, 6))
         Kh = np.zeros((nd, nd))
@@ -363,10 +379,11 @@ if AVAILABLE:
                 for v in range(3):
                     for cc in range(3):
                         acc = 0.0
-                        for s in range(ns):
+                        for m in range(nsup_n[v]):
+                            s = sup_n[v, m]
                             acc += An[e, n, v, s] * Q[3 * s + cc]
                         Xn[n, v, cc] = acc
-                _invariants(Xn[n], An[e, n], spec_n, In[n], Gin[n])
+                _invariants(Xn[n], An[e, n], spec_n, In[n], Gin[n], order)
                 if not _check(In[n, 0], In[n, 1], In[n, 2]):
                     return BAD_SECTION, e
                 _frame(Wn[n], In[n, 0], In[n, 1], In[n, 2])
@@ -381,10 +398,11 @@ if AVAILABLE:
                 for v in range(nvi):
                     for cc in range(3):
                         acc = 0.0
-                        for s in range(ns):
+                        for m in range(nsup_i[v]):
+                            s = sup_i[v, m]
                             acc += Ag[e, p, v, s] * Q[3 * s + cc]
                         Xg[p, v, cc] = acc
-                _invariants(Xg[p], Ag[e, p], spec_i, Ig[p], Gig[p])
+                _invariants(Xg[p], Ag[e, p], spec_i, Ig[p], Gig[p], order)
                 if not _check(Ig[p, 0], Ig[p, 1], Ig[p, 2]):
                     return BAD_SECTION, e
                 if not Ig[p, 3] > 1e-24 * (Ig[p, 0] + 1e-300):
@@ -487,14 +505,25 @@ if AVAILABLE:
             if order < 2:
                 continue
             # ---- curvature (ancf_fem.energy.structural._curvature): measure weights and rank-one rows
-            Kh[:, :] = 0.0
             S8[:, :] = 0.0
             C[:, :, :] = 0.0
             cg[:, :] = 0.0
             cn[:, :] = 0.0
+            row = 0
             for k in range(neps):
                 coefv[k] = 0.0 if stress else omega[e, k]
-            dg[:, :] = 0.0
+            # the nodal shears' 2 x 2 forms Σ W_ij ∇Γ_i ∇Γ_jᵀ (i, j the two nodes): shear strains and linked rows
+            W2[:, :, :] = 0.0
+            if not stress:
+                for i in range(2):
+                    x = xs[i]
+                    for j, o in ((0, o_s2), (1, o_s3)):
+                        w = omega[e, o + i]
+                        W2[j, 0, 0] += w * (1.0 - x) * (1.0 - x)
+                        W2[j, 0, 1] += w * (1.0 - x) * x
+                        W2[j, 1, 1] += w * x * x
+                    coefv[o_s2 + i] = 0.0
+                    coefv[o_s3 + i] = 0.0
             for p in range(nq):
                 x = xg[p]
                 if o_ax >= 0:
@@ -510,10 +539,9 @@ if AVAILABLE:
                         cn[0, 2] += rr * g3h[p] * (1.0 - x)
                         cn[1, 2] += rr * g3h[p] * x
                         for j in range(2):
-                            node = 1 + j
-                            for r in range(nd):
-                                dg[j, r] = (1.0 - x) * Gn[0, node, r] + x * Gn[1, node, r]
-                            _outer(Kh, 0.5 * rr, dg[j], dg[j])
+                            W2[j, 0, 0] += rr * (1.0 - x) * (1.0 - x)
+                            W2[j, 0, 1] += rr * (1.0 - x) * x
+                            W2[j, 1, 1] += rr * x * x
                 if o_to >= 0:
                     cg[p, 0] += sig[o_to + p]
                 if o_b2 >= 0:
@@ -539,7 +567,11 @@ if AVAILABLE:
                     cn[n, 5] += sg
             for k in range(neps):
                 if coefv[k] != 0.0:
-                    _outer(Kh, 0.5 * coefv[k], V[k], V[k])
+                    row = _pair(Lm, Rm, row, 0.5 * coefv[k], V[k], V[k])
+            for j in range(2):
+                row = _pair(Lm, Rm, row, 0.5 * W2[j, 0, 0], Gn[0, 1 + j], Gn[0, 1 + j])
+                row = _pair(Lm, Rm, row, 0.5 * W2[j, 1, 1], Gn[1, 1 + j], Gn[1, 1 + j])
+                row = _pair(Lm, Rm, row, W2[j, 0, 1], Gn[0, 1 + j], Gn[1, 1 + j])
             # measure curvatures at the nodes and the Gauss points
             for n in range(2):
                 # w_I = Σ_m c_m ∂m/∂I (the derivatives recomputed: dmn holds the last node's)
@@ -549,8 +581,8 @@ if AVAILABLE:
                     for m in range(6):
                         acc += cn[n, m] * dmn[m, I_]
                     wI[I_] = acc
-                _invariant_curvature(Xn[n], An[e, n], spec_n, wI, S8, C)
-                _nodal_hessian(Wn[n], In[n], cn[n], Gin[n], Z, Mn, Kh)
+                _invariant_curvature(Xn[n], An[e, n], sup_n, nsup_n, spec_n, wI, S8, C)
+                row = _nodal_hessian(Wn[n], In[n], cn[n], Gin[n], Mn, Lm, Rm, row)
             for p in range(nq):
                 _interior_derivs(Wg[p], Ig[p], dmg)
                 for I_ in range(10):
@@ -558,8 +590,9 @@ if AVAILABLE:
                     for m in range(4):
                         acc += cg[p, m] * dmg[m, I_]
                     wI[I_] = acc
-                _invariant_curvature(Xg[p], Ag[e, p], spec_i, wI, S8, C)
-                _interior_hessian(Wg[p], Ig[p], cg[p], Gig[p], Z, Mg, Kh)
+                _invariant_curvature(Xg[p], Ag[e, p], sup_i, nsup_i, spec_i, wI, S8, C)
+                row = _interior_hessian(Wg[p], Ig[p], cg[p], Gig[p], Mg, Lm, Rm, row)
+            np.dot(Lm[:row].T, Rm[:row], Kh)
             # the invariants' own curvature: S8 ⊗ I3 and the ε blocks C_r[s, t] ε_cdr
             for s in range(ns):
                 for t in range(ns):
@@ -577,9 +610,23 @@ if AVAILABLE:
                     Kh[b + 2, d] += c1
                     Kh[b, d + 2] -= c1
             for r in range(nd):
-                for t in range(nd):
-                    K[e, r, t] = Kh[r, t] + Kh[t, r]
+                for t in range(r, nd):
+                    v = Kh[r, t] + Kh[t, r]
+                    K[e, r, t] = v
+                    K[e, t, r] = v
         return OK, 0
+
+
+def supports(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The shape functions each point vector depends on, over all elements and points of A (nel, np, nv, ns):
+    sup (nv, ns) with the first nsup[v] entries used (the ANCF interpolation is sparse: r_y only from the nodal
+    r_y, r_x and r_xx only from the nodal r and r_x)."""
+    used = np.any(A != 0.0, axis=(0, 1))
+    nsup = used.sum(axis=1).astype(np.int64)
+    sup = np.zeros(used.shape, dtype=np.int64)
+    for v in range(used.shape[0]):
+        sup[v, :nsup[v]] = np.flatnonzero(used[v])
+    return sup, nsup
 
 
 def spec_array(spec) -> np.ndarray:
@@ -599,6 +646,6 @@ def evaluate(ev, qe: np.ndarray, order: int, ue: np.ndarray | None = None):
     eps = np.empty((nel, ev.omega.shape[1]))
     stress = ue is not None
     status, elem = _evaluate(np.ascontiguousarray(qe, dtype=float), ev.Ag, ev.An, ev.xg, ev.xs, ev.DF, ev.omega,
-                             ev.eps0_c, ev.u0_c, ev.offsets, ev.spec_i, ev.spec_n, ev.timoshenko, ev.green, order,
+                             ev.eps0_c, ev.u0_c, ev.offsets, ev.spec_i, ev.spec_n, *ev.supports, ev.timoshenko, ev.green, order,
                              stress, np.ascontiguousarray(ue, dtype=float) if stress else qe[:0], U, R, K, eps)
     return U, (R if order >= 1 else None), (K if order >= 2 else None), eps, status
