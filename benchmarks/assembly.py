@@ -1,7 +1,17 @@
-"""Time residual + exact tangent per element (kernel and full sparse assembly) of the continuum energy and of the
-structural energy (eq. 27, ancf_fem/energy/structural.py), for 10 to 10,000 elements, against the scikit-fem form assembly
-of the continuum energy (the readable oracle) where affordable. The structural/continuum column is the ratio of
-the kernel times (issue 13 asks for at most 1.5)."""
+"""Residual + exact tangent per element of the three element energies (issue 13): the continuum model
+(ancf_fem/energy/kernel.py), the structural model (eq. 27, ancf_fem/energy/structural.py, compiled by
+structural_kernel.py) and the gradient-deficient cable (ancf_fem/energy/cable.py), at 100, 1,000 and 10,000
+elements: the element kernel alone, the same assembled on the model's sparsity pattern, the residual alone, and
+one whole iteration of the static Newton loop on a clamped beam (residual and tangent with the mixed correction,
+condensation, banded or sparse factorization, solve), with the structural/continuum ratio of the kernels (issue
+13 asks for at most 1.5), plus the scikit-fem form assembly of the continuum energy (the readable oracle) where
+affordable. Times are medians (and minima) of repeated calls, wall clock; the machine is shared, so run with
+
+    OPENBLAS_NUM_THREADS=1 python3 benchmarks/assembly.py [sizes...]      (default 100 1000 10000)
+    OPENBLAS_NUM_THREADS=1 python3 benchmarks/assembly.py cable [sizes]   (the cable and its three timed targets)
+    OPENBLAS_NUM_THREADS=1 python3 benchmarks/assembly.py newton [sizes]  (the Newton-iteration table alone)
+"""
+import os
 import sys
 import time
 
@@ -12,44 +22,100 @@ import ancf_fem as af
 from forms.continuum import continuum_forms
 from timing import median_time
 
+#: (label, Beam.straight element, Model elastic)
+MODELS = (("continuum", "cubic", "continuum"), ("structural", "cubic", "structural"), ("cable", "cable", "continuum"))
 
 
+def _times(fn, repeats: int) -> tuple[float, float]:
+    """(median, min) wall time [s] of ``repeats`` calls."""
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return float(np.median(ts)), float(np.min(ts))
 
-def main(sizes=(10, 100, 1000, 10000)):
+
+def main(sizes=(100, 1000, 10000)):
+    """One row per size, mesh kind and model: setup, kernel R+K, assembled R+K, R only, one Newton iteration
+    (all per element), the structural/continuum kernel ratio and the iteration/kernel ratio."""
+    from ancf_fem.energy import structural_kernel
+    from ancf_fem.solvers.newton import NewtonSettings
+    from ancf_fem.solvers.static import Equilibrium, LoadStep
+
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
-    sec = af.Rectangle(width=0.02, height=0.01)
+    sec = af.Rectangle(width=0.01, height=0.01)          # square: the cable has one bending stiffness
     rng = np.random.default_rng(0)
-    print("| elements | kinds | model | setup [s] | kernel R+K [us/el] | assembled R+K [us/el] | residual only [us/el] | "
-          "scikit-fem forms R+K [us/el] | structural / continuum kernel |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print(f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, structural kernel "
+          f"{'compiled (numba)' if structural_kernel.AVAILABLE else 'numpy reference (no numba)'}; "
+          "times per element in us, median (min)")
+    print("| elements | mesh | model | setup [s] | kernel R+K | assembled R+K | residual only | Newton iteration | "
+          "iteration / kernel | structural / continuum kernel | scikit-fem forms R+K |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in sizes:
         for kind in ("uniform", "graded"):
             nodes = None if kind == "uniform" else np.sort(np.r_[0.0, rng.uniform(0, 1, n - 1), 1.0])
-            beam = af.Beam.straight((0, 0, 0), (1, 0, 0), n, sec, mat, nodes=nodes)
-            base = None
-            for elastic in ("continuum", "structural"):
-                model = af.Model([beam], elastic=elastic)
-                q = model.reference_state() + 1e-3 * rng.standard_normal(model.n)
+            kernel = {}
+            for label, element, elastic in MODELS:
+                beam = af.Beam.straight((0, 0, 0), (1, 0, 0), n, sec, mat, nodes=nodes, element=element)
                 t0 = time.perf_counter()
-                model.internal(q, 2)              # builds reference data and the sparse pattern once
+                model = af.Model([beam], elastic=elastic)
+                model.clamp(beam, "start")
+                q = model.reference_state() + 1e-4 * rng.standard_normal(model.n)
+                model.internal(q, 2)              # builds the evaluator, reference data and the sparse pattern once
                 setup = time.perf_counter() - t0
                 d = model.discretization(beam)
-                ev = model.evaluator(d.beam)
-                qe = q[d.element_dofs]
-                reps = 7 if n <= 1000 else 3
-                tk = median_time(lambda: ev(qe, 2), reps) / n * 1e6
-                ta = median_time(lambda: model.internal(q, 2), reps) / n * 1e6
-                tr = median_time(lambda: model.internal(q, 1), reps) / n * 1e6
+                ev, qe = model.evaluator(d.beam), q[d.element_dofs]
+                reps = 21 if n <= 100 else (7 if n <= 1000 else 3)
+                tk = _times(lambda: ev(qe, 2), reps)
+                ta = _times(lambda: model.internal_data(q, 2), reps)
+                tr = _times(lambda: model.internal_data(q, 1), reps)
+                cond = model.condensation()
+                prob = LoadStep(Equilibrium(model, cond, NewtonSettings()), 1.0)
+                z = cond.reduce(q)
+                dz = 1e-6 * rng.standard_normal(z.size)
+
+                def iteration():
+                    e = prob.evaluate(z, True, dz)
+                    return e.factorization.solve(-e.r)
+                ti = _times(iteration, reps)
+                kernel[label] = tk
                 tf = "-"
-                if n <= 10 and elastic == "continuum":
+                if n <= 10 and label == "continuum":
                     _, res, tan = continuum_forms(mat, sec)
                     b = d.basis
                     qi, q0i = b.interpolate(q), b.interpolate(model.reference_state())
                     tf = f"{median_time(lambda: (skfem.asm(res, b, q=qi, q0=q0i), skfem.asm(tan, b, q=qi, q0=q0i)), 1) / n * 1e6:.0f}"
-                ratio = "-" if base is None else f"{tk / base:.2f}"
-                base = tk if base is None else base
-                print(f"| {n} | {kind} | {elastic} | {setup:.2f} | {tk:.1f} | {ta:.1f} | {tr:.1f} | {tf} | {ratio} |",
-                      flush=True)
+                ratio = "-"
+                if label == "structural":
+                    ratio = f"{tk[0] / kernel['continuum'][0]:.2f} ({tk[1] / kernel['continuum'][1]:.2f})"
+                f = lambda t: f"{t[0] / n * 1e6:.1f} ({t[1] / n * 1e6:.1f})"   # noqa: E731
+                print(f"| {n} | {kind} | {label} | {setup:.2f} | {f(tk)} | {f(ta)} | {f(tr)} | {f(ti)} | "
+                      f"{ti[0] / tk[0]:.2f} | {ratio} | {tf} |", flush=True)
+
+
+def fixed_cost(sizes=(1, 8, 16), repeats: int = 201):
+    """The kernel's whole cost per call on small meshes (its fixed cost shows at 1 element), continuum against
+    structural, in us per call: median (min)."""
+    mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
+    sec = af.Rectangle(width=0.01, height=0.01)
+    rng = np.random.default_rng(0)
+    print("| elements | continuum R+K [us/call] | structural R+K [us/call] | structural / continuum |")
+    print("| --- | --- | --- | --- |")
+    for n in sizes:
+        beam = af.Beam.straight((0, 0, 0), (1, 0, 0), n, sec, mat)
+        t = {}
+        for elastic in ("continuum", "structural"):
+            model = af.Model([beam], elastic=elastic)
+            q = model.reference_state() + 1e-4 * rng.standard_normal(model.n)
+            d = model.discretization(beam)
+            ev, qe = model.evaluator(d.beam), q[d.element_dofs]
+            ev(qe, 2)
+            t[elastic] = _times(lambda: ev(qe, 2), repeats)
+        c, s = t["continuum"], t["structural"]
+        print(f"| {n} | {c[0] * 1e6:.0f} ({c[1] * 1e6:.0f}) | {s[0] * 1e6:.0f} ({s[1] * 1e6:.0f}) | "
+              f"{s[0] / c[0]:.2f} ({s[1] / c[1]:.2f}) |", flush=True)
+
 
 # ---- the cable element (issue 13): kernel cost per element and its three timed targets ---------------------------
 def cable(sizes=(100, 1000, 10000), repeats: int = 7):
@@ -167,6 +233,5 @@ if __name__ == "__main__":
     elif sys.argv[1:2] == ["newton"]:
         newton_iteration(tuple(int(a) for a in sys.argv[2:]) or (100, 1000, 10000))
     else:
-        main(tuple(int(a) for a in sys.argv[1:]) or (10, 100, 1000, 10000))
-        cable()
-        newton_iteration()
+        main(tuple(int(a) for a in sys.argv[1:]) or (100, 1000, 10000))
+        fixed_cost()

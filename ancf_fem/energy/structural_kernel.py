@@ -49,7 +49,8 @@ _R8 = 1.0 / (2.0 * np.sqrt(2.0))
 OK, BAD_SECTION, BAD_SLOPE = 0, 1, 2
 
 if AVAILABLE:
-    _jit = numba.njit(cache=True, fastmath=False, nogil=True)
+    # 'contract' lets LLVM fuse multiply-adds (round-off only; NaN and inf semantics are kept)
+    _jit = numba.njit(cache=True, fastmath={'contract'}, nogil=True)
 
     # ---- 3-variable jets over (a, b, c): value, gradient g (3) and symmetric Hessian H (6: 00 01 02 11 12 22) --------
     @_jit
@@ -155,7 +156,9 @@ if AVAILABLE:
     @_jit
     def _invariant_curvature(X, A, sup, nsup, spec, w, S8, C):
         """Half of Σ_k w_k ∂²I_k/∂q²: dot products into S8 (ns, ns) (⊗ I3), triple products into C (3, ns, ns)
-        (the ε blocks, C_r[s, t] ε_cdr); sup[v, :nsup[v]] the shape functions vector v depends on."""
+        (the ε blocks, C_r[s, t] ε_cdr); rows s over sup[v, :nsup[v]], the shape functions vector v depends on,
+        columns dense (they vectorize)."""
+        ns = A.shape[1]
         for k in range(spec.shape[0]):
             wk = w[k]
             if wk == 0.0:
@@ -165,38 +168,22 @@ if AVAILABLE:
                 for m in range(nsup[i]):
                     s = sup[i, m]
                     ai = wk * A[i, s]
-                    for n in range(nsup[j]):
-                        t = sup[j, n]
+                    for t in range(ns):
                         S8[s, t] += ai * A[j, t]
                 continue
             # w (X_l A_i A_jᵀ + X_i A_j A_lᵀ - X_j A_i A_lᵀ), componentwise
-            xl0, xl1, xl2 = wk * X[l, 0], wk * X[l, 1], wk * X[l, 2]
-            xi0, xi1, xi2 = wk * X[i, 0], wk * X[i, 1], wk * X[i, 2]
-            xj0, xj1, xj2 = wk * X[j, 0], wk * X[j, 1], wk * X[j, 2]
-            for m in range(nsup[i]):
-                s = sup[i, m]
-                ai = A[i, s]
-                for n in range(nsup[j]):
-                    t = sup[j, n]
-                    a2 = ai * A[j, t]
-                    C[0, s, t] += a2 * xl0
-                    C[1, s, t] += a2 * xl1
-                    C[2, s, t] += a2 * xl2
-                for n in range(nsup[l]):
-                    t = sup[l, n]
-                    a2 = ai * A[l, t]
-                    C[0, s, t] -= a2 * xj0
-                    C[1, s, t] -= a2 * xj1
-                    C[2, s, t] -= a2 * xj2
-            for m in range(nsup[j]):
-                s = sup[j, m]
-                aj = A[j, s]
-                for n in range(nsup[l]):
-                    t = sup[l, n]
-                    a2 = aj * A[l, t]
-                    C[0, s, t] += a2 * xi0
-                    C[1, s, t] += a2 * xi1
-                    C[2, s, t] += a2 * xi2
+            for r in range(3):
+                xl, xi, xj = wk * X[l, r], wk * X[i, r], wk * X[j, r]
+                for m in range(nsup[i]):
+                    s = sup[i, m]
+                    ai = A[i, s]
+                    for t in range(ns):
+                        C[r, s, t] += ai * (xl * A[j, t] - xj * A[l, t])
+                for m in range(nsup[j]):
+                    s = sup[j, m]
+                    aj = xi * A[j, s]
+                    for t in range(ns):
+                        C[r, s, t] += aj * A[l, t]
 
     @_jit
     def _pair(Lm, Rm, row, coef, u, v):
@@ -347,8 +334,8 @@ if AVAILABLE:
         Ig = np.zeros((nq, 10))
         Gin = np.zeros((2, 6, nd))
         Gig = np.zeros((nq, 10, nd))
-        dmn = np.zeros((6, 6))
-        dmg = np.zeros((4, 10))
+        dmn = np.zeros((2, 6, 6))
+        dmg = np.zeros((nq, 4, 10))
         mn = np.zeros((2, 6))
         mg = np.zeros((nq, 4))
         Gn = np.zeros((2, 6, nd))
@@ -387,12 +374,12 @@ if AVAILABLE:
                 if not _check(In[n, 0], In[n, 1], In[n, 2]):
                     return BAD_SECTION, e
                 _frame(Wn[n], In[n, 0], In[n, 1], In[n, 2])
-                g1, g2, g3 = _nodal_derivs(Wn[n], In[n], dmn)
+                g1, g2, g3 = _nodal_derivs(Wn[n], In[n], dmn[n])
                 mn[n, 0], mn[n, 1], mn[n, 2] = g1, g2, g3
                 mn[n, 3], mn[n, 4], mn[n, 5] = In[n, 0], In[n, 1], In[n, 2]
                 if order >= 1:
                     for m in range(6):
-                        _combine(Gin[n], dmn[m], 6, Gn[n, m])
+                        _combine(Gin[n], dmn[n, m], 6, Gn[n, m])
             # ---- interior measures (K1, K2cl, K3cl, xx) at the Gauss points
             for p in range(nq):
                 for v in range(nvi):
@@ -408,11 +395,11 @@ if AVAILABLE:
                 if not Ig[p, 3] > 1e-24 * (Ig[p, 0] + 1e-300):
                     return BAD_SLOPE, e
                 _frame(Wg[p], Ig[p, 0], Ig[p, 1], Ig[p, 2])
-                k1, k2, k3, xx = _interior_derivs(Wg[p], Ig[p], dmg)
+                k1, k2, k3, xx = _interior_derivs(Wg[p], Ig[p], dmg[p])
                 mg[p, 0], mg[p, 1], mg[p, 2], mg[p, 3] = k1, k2, k3, xx
                 if order >= 1:
                     for m in range(4):
-                        _combine(Gig[p], dmg[m], 10, Gg[p, m])
+                        _combine(Gig[p], dmg[p, m], 10, Gg[p, m])
             # ---- strains (ancf_fem.energy.structural._strains) and their gradients
             dfe = DF[e]
             if timoshenko:
@@ -575,20 +562,18 @@ if AVAILABLE:
             # measure curvatures at the nodes and the Gauss points
             for n in range(2):
                 # w_I = Σ_m c_m ∂m/∂I (the derivatives recomputed: dmn holds the last node's)
-                _nodal_derivs(Wn[n], In[n], dmn)
                 for I_ in range(6):
                     acc = 0.0
                     for m in range(6):
-                        acc += cn[n, m] * dmn[m, I_]
+                        acc += cn[n, m] * dmn[n, m, I_]
                     wI[I_] = acc
                 _invariant_curvature(Xn[n], An[e, n], sup_n, nsup_n, spec_n, wI, S8, C)
                 row = _nodal_hessian(Wn[n], In[n], cn[n], Gin[n], Mn, Lm, Rm, row)
             for p in range(nq):
-                _interior_derivs(Wg[p], Ig[p], dmg)
                 for I_ in range(10):
                     acc = 0.0
                     for m in range(4):
-                        acc += cg[p, m] * dmg[m, I_]
+                        acc += cg[p, m] * dmg[p, m, I_]
                     wI[I_] = acc
                 _invariant_curvature(Xg[p], Ag[e, p], sup_i, nsup_i, spec_i, wI, S8, C)
                 row = _interior_hessian(Wg[p], Ig[p], cg[p], Gig[p], Mg, Lm, Rm, row)
