@@ -20,11 +20,14 @@ element coordinates, the element Hessian of Σ c_m m is
     Σ_I w_I ∇²I + Σ_L (∇L Z_Lᵀ + Z_L ∇Lᵀ),   w_I = Σ_m c_m ∂m/∂I,   Z_L = ½ Σ_L' M_LL' ∇L' + Σ_λ M_Lλ ∇λ,
 
 L over (a, b, c[, xx]), M = Σ_m c_m ∂²m/∂I²; the invariants' own Hessians are constant (dot products:
-(A_i A_jᵀ + A_j A_iᵀ) ⊗ I3) or linear (triple products: ε blocks) in the coordinates. The strains' Gauss-Newton
-part Σ ω ∇ε ∇εᵀ and the rank-one terms of the linked interpolation (ancf_fem.energy.structural._curvature) are
-added as weighted outer products. All of it is accumulated as one half-matrix Kh per element, K = Kh + Khᵀ.
-Rows of zeros (an invariant that does not see a coordinate) are skipped, which is where the sparsity of the
-ANCF interpolation pays."""
+(A_i A_jᵀ + A_j A_iᵀ) ⊗ I3) or linear (triple products: ε blocks) in the coordinates, accumulated on the few
+shape functions each point vector depends on (``supports``: the ANCF interpolation is sparse). The strains'
+outer products Σ ω ∇ε ∇εᵀ, the rank-one terms of the linked interpolation
+(ancf_fem.energy.structural._curvature) and the Σ_L ∇L Z_Lᵀ terms are collected as rows of two factors and
+summed by one matrix product per element (BLAS), Kh = Lᵀ R, the half-matrix of K = Kh + Khᵀ.
+
+Cost (benchmarks/assembly.py, loaded 2-core machine): about 10 us per element for residual and tangent and
+about 20 us per call of fixed cost; the numpy path 200-250 us per element and 1-3 ms per call."""
 from __future__ import annotations
 
 import os
