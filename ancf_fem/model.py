@@ -50,7 +50,9 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     """The cable's constant mass matrix rho A int S^T S dx in closed form: per element rho A (Hermite mass, 4 x 4)
     x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
-    Me = np.stack([np.kron(rho_a * cable_forms.hermite_mass(l), np.eye(3)) for l in np.diff(beam.s_nodes)])
+    lengths, which = np.unique(np.diff(beam.s_nodes), return_inverse=True)    # one Hermite mass per length
+    H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])[which.ravel()]
+    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 12, 12)          # H x I3 per element
     pattern = Pattern([element_dofs], beam.ndofs)
     return pattern.csr(pattern.data([Me]))
 
@@ -137,6 +139,7 @@ class Model:
         self._masses: dict = {}            # mass matrices assembled so far, per (rotary, translational)
         self._f_dead = None
         self._pattern = None
+        self._load_positions: dict = {}    # (load, elements) -> positions of its Jacobian blocks in pattern()
         self._condensation = None
         self._reduction = None
         self._solver = None
@@ -243,27 +246,54 @@ class Model:
                 return f"beam {d.beam.name!r} node {node} {d.beam.family.nodal_vectors[k // 3]}[{k % 3}]"
         return f"coordinate {i}"
 
-    def rigid_modes(self) -> tuple[np.ndarray, list[str]]:
-        """The 6 infinitesimal rigid-body modes of every beam about the reference, (n, 6 * beams), and
-        their names: translations along x, y, z and rotations about the axes through the origin."""
-        q0 = self.reference_state()
-        modes, names = [], []
-        for d in self._disc.values():
+    def rigid_modes(self, q=None) -> tuple[np.ndarray, list[str]]:
+        """The 6 infinitesimal rigid-body modes of every beam about the reference (or about the state ``q``),
+        (n, 6 * beams), and their names: translations along x, y, z and rotations about the axes through the
+        origin."""
+        q0 = self.reference_state() if q is None else self._check_state(q)
+        R = np.zeros((self.n, 6 * len(self._disc)))
+        names = []
+        E = np.eye(3)
+        for j, d in enumerate(self._disc.values()):
             sl = slice(d.offset, d.offset + d.beam.ndofs)
             qb = q0[sl].reshape(d.beam.nodes, -1, 3)       # every nodal vector turns; only r translates
-            for k, axis in enumerate("xyz"):
-                m = np.zeros_like(q0)
-                t = np.zeros_like(qb)
-                t[:, 0, k] = 1.0
-                m[sl] = t.reshape(-1)
-                modes.append(m)
-                names.append(f"translation along {axis} of beam {d.beam.name!r}")
-            for k, axis in enumerate("xyz"):
-                m = np.zeros_like(q0)
-                m[sl] = np.cross(np.eye(3)[k], qb).reshape(-1)
-                modes.append(m)
-                names.append(f"rotation about {axis} of beam {d.beam.name!r}")
-        return np.array(modes).T, names
+            t = np.zeros((3,) + qb.shape)
+            t[:, :, 0, :] = E[:, None, :]
+            R[sl, 6 * j:6 * j + 3] = t.reshape(3, -1).T
+            R[sl, 6 * j + 3:6 * j + 6] = np.cross(E[:, None, None, :], qb[None]).reshape(3, -1).T
+            names += [f"translation along {a} of beam {d.beam.name!r}" for a in "xyz"]
+            names += [f"rotation about {a} of beam {d.beam.name!r}" for a in "xyz"]
+        return R, names
+
+    def _constraint_rows(self, R: np.ndarray) -> np.ndarray:
+        """The supports and linear constraints applied to the columns of R (motions (n, k)): (rows, k)."""
+        rows = [R[sorted(self._fixed)]] if self._fixed else []
+        for idx, coef, _ in self._linear:
+            rows.append((coef @ R[idx])[None, :])
+        return np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+
+    def spin_modes(self, q) -> np.ndarray:
+        """The infinitesimal rigid motions about the state q that the supports and constraints leave free,
+        (n, k) with orthonormal columns (k = 0 for a supported model whose beams all have a section). On a
+        supported model these are the spins of cables: a clamp holds a cable's r and the direction of r_x, so
+        the turn of the whole cable about the clamped tangent is free; on the straight reference it moves no
+        coordinate (``free_rigid_modes`` leaves it out), but on a cable curved off that axis it moves every
+        node out of the plane of bending, and no energy of the cable resists it (no torsion). It is the
+        torsion the cable leaves out, not a deformation of the rod (``critical.PathMonitor`` excludes it)."""
+        if all(b.family.has_section for b in self.beams):
+            return np.zeros((self.n, 0))
+        R, _ = self.rigid_modes(q)
+        scale = float(np.max(np.linalg.norm(R, axis=0)))          # a unit translation of every node
+        A = self._constraint_rows(R)
+        if A.shape[0]:
+            _, sv, Vt = np.linalg.svd(A)
+            rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
+            R = R @ Vt[rank:].T
+        if R.shape[1] == 0:
+            return R
+        U, s, _ = np.linalg.svd(R, full_matrices=False)
+        # on the straight reference the spin is the zero vector (to round-off): no motion
+        return U[:, s > 1e-9 * scale]
 
     def free_rigid_modes(self) -> list[str]:
         """Rigid-body motions that the supports and constraints leave free (an unsupported static model
@@ -272,10 +302,7 @@ class Model:
         # a straight cable's spin about its own axis moves no coordinate: not a motion to support
         moves = np.linalg.norm(R, axis=0) > 1e-12 * max(float(np.abs(R).max()), 1e-300)
         R, names = R[:, moves], [nm for nm, k in zip(names, moves) if k]
-        rows = [R[sorted(self._fixed)]] if self._fixed else []
-        for idx, coef, _ in self._linear:
-            rows.append((coef @ R[idx])[None, :])
-        A = np.vstack(rows) if rows else np.zeros((0, R.shape[1]))
+        A = self._constraint_rows(R)
         scale = np.linalg.norm(R, axis=0)
         A = A / scale
         _, sv, Vt = np.linalg.svd(A) if A.shape[0] else (None, np.zeros(0), np.eye(R.shape[1]))
@@ -359,45 +386,61 @@ class Model:
         U, R, data = self.internal_data(q, order)
         return U, R, (self.pattern().csr(data) if data is not None else None)
 
-    def mixed_correction(self, dq, q=None, approximate: bool = False) -> np.ndarray | None:
-        """Pattern data of the change of the tangent by the mixed-integration-point Newton step (Magisano,
-        Leonetti & Garcea 2017, CMAME 313:986) after the increment dq, or None where the elastic model has none.
+    def mixed_data(self, q, dq, approximate: bool = False, base=None):
+        """U, dU/dq (n,) and the mixed-integration-point tangent as pattern data at q after the Newton increment dq
+        (Magisano, Leonetti & Garcea 2017, CMAME 313:986), or None where a beam's energy has none (then the
+        caller uses the plain tangent).
 
         Newton on the mixed form (displacements and the stresses at the integration points as independent
         unknowns, the stresses condensed point by point) has the right-hand side of the displacement method but
-        the geometric stiffness of the stress C (E(q_k) + dE[dq]) extrapolated with the *linearized* strain
-        increment, not of the stress C E(q_k + dq). With the Green strain quadratic in q, E(q + dq) = E(q) +
-        dE[dq] + E2(dq) with E2(dq) = dE_dq[dq] / 2, so the change is -1/2 of the initial-stress matrix of dq's
-        linearized strain about dq itself: ``-stress_matrix(dq, dq) / 2``. A rotation increment, whose linearized
-        strain is zero and quadratic strain is the spurious stretch that makes the displacement iterations
-        zig-zag through axial residuals, then carries no axial stress into the next tangent.
+        the geometric stiffness of the stress of the *linearized* strain of the last increment, sigma_lin =
+        C (E(q - dq) + dE(q - dq)[dq]), not of the stress C E(q) of the strain reached. A rotation increment, whose
+        linearized strain is zero and whose exact strain is the spurious stretch that makes the displacement
+        iterations zig-zag through axial residuals, then carries no axial stress into the next tangent.
 
-        That is exact for the continuum energy. For other evaluators (``approximate=True``, at the state q) the
-        change is taken to second order from their initial-stress matrix; it costs two ``stress_matrix`` calls per
-        iteration, about two kernel evaluations (measured, benchmarks/newton_loop.py: it saves a quarter of the
-        structural iterations but costs more time than it saves, and adds iterations to the cable's roll-up).
-        None when a beam has no such correction (then the plain tangent is used)."""
+        Continuum energy: the Green strain is quadratic in q, E(q) = E(q - dq) + dE[dq] + E2(dq) with E2(dq) =
+        dE_dq[dq] / 2, so the change of the tangent is -1/2 of the initial-stress matrix of dq's linearized strain
+        about dq itself (``quadratic_stress_blocks``), for any base state. Structural and cable energies (sums of
+        1/2 k eps(q)^2 over strain measures): the evaluator's ``mixed(qe, dqe)``, exact for them. For another
+        evaluator with only ``stress_matrix``, ``approximate=True`` takes the change to second order,
+        -(S(q, dq) - S(q - dq, dq)) / 2 (two initial-stress matrices more per iteration).
+
+        ``base``: the state q_p whose linearized strain the stresses extrapolate by dq (default q - dq); a predicted
+        start differs from it (``ancf_fem.solvers.predictor``). Continuum: with D = q - q_p, sigma_lin - C E(q) =
+        C (dE(q_p)[dq - D] - E2(D)), i.e. the change S(q_p, dq - D) - S(D, D) / 2."""
+        q = self._check_state(q)
         dq = np.asarray(dq, dtype=float)
-        q = None if q is None else np.asarray(q, dtype=float)
-        blocks = []
+        qp = None if base is None else self._check_state(base, "base")
+        U = 0.0
+        R, Ks = [], []
         for d in self._disc.values():
-            de = dq[d.element_dofs]
-            if d.beam.family.has_section and self.elastic == "continuum":
-                blocks.append(quadratic_stress_blocks(de, self.reference_tensors(d.beam)))
-                continue
-            # any evaluator with the initial-stress matrix S(q, u) = sum_k w_k (grad e_k(q) . u) d2e_k(q): the MIP
-            # change sum_k (sigma_lin - sigma(q))_k d2e_k(q), sigma_lin - sigma(q) = -w (e(q) - e(q - dq) -
-            # grad e(q - dq) dq), is to second order -(S(q, dq) - S(q - dq, dq)) / 2 (exact for strains quadratic
-            # in q, where it is the formula above)
             ev = self._energy(d)
-            if not approximate or q is None or not hasattr(ev, "stress_matrix"):
+            qe, de = q[d.element_dofs], dq[d.element_dofs]
+            pe = None if qp is None else qp[d.element_dofs]
+            if d.beam.family.has_section and self.elastic == "continuum":
+                Ue, Re, Ke = ev(qe, 2)
+                D = de if pe is None else qe - pe
+                Ke = Ke - 0.5 * quadratic_stress_blocks(D, self.reference_tensors(d.beam))
+                if pe is not None:
+                    Ke = Ke + ev.stress_matrix(pe, de - D)
+            elif hasattr(ev, "mixed"):
+                try:
+                    Ue, Re, Ke = ev.mixed(qe, de) if pe is None else ev.mixed(qe, de, pe)
+                except NotImplementedError:         # e.g. a compiled kernel without it: the plain tangent
+                    return None
+            elif approximate and hasattr(ev, "stress_matrix") and pe is None:
+                try:
+                    Ue, Re, Ke = ev(qe, 2)
+                    Ke = Ke - 0.5 * (ev.stress_matrix(qe, de) - ev.stress_matrix(qe - de, de))
+                except NotImplementedError:
+                    return None
+            else:
                 return None
-            qe = q[d.element_dofs]
-            try:
-                blocks.append(ev.stress_matrix(qe, de) - ev.stress_matrix(qe - de, de))
-            except NotImplementedError:
-                return None
-        return -0.5 * self.pattern().data(blocks)
+            U += float(np.sum(Ue))
+            R.append(Re)
+            Ks.append(Ke)
+        pattern = self.pattern()
+        return U, pattern.vector(R), pattern.data(Ks)
 
     def reference_tensors(self, beam) -> kernel.ReferenceTensors:
         """The continuum kernel's reference tensors of a beam (built on first use, then kept)."""
@@ -442,7 +485,7 @@ class Model:
                     continue
                 m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
                 blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))
-            self._masses[key] = sp.block_diag(blocks, format="csr")
+            self._masses[key] = blocks[0].tocsr() if len(blocks) == 1 else sp.block_diag(blocks, format="csr")
         return self._masses[key]
 
     # ---- supports ---------------------------------------------------------------------------
@@ -635,23 +678,39 @@ class Model:
 
     def external_force(self, q, jacobian: bool = False):
         """Generalized external force Q_ext(q) (n,): the dead loads' sum plus the state-dependent loads (point
-        moments) at q; and, if asked, dQ_ext/dq (sparse: the state-dependent loads' Jacobians, else empty)."""
+        moments) at q; and, if asked, dQ_ext/dq (sparse CSR: on ``pattern()`` with the state-dependent loads'
+        Jacobians, ``external_data``; empty without them)."""
+        if jacobian:
+            f, data = self.external_data(q)
+            return f, (self.pattern().csr(data) if data is not None else sp.csr_matrix((self.n, self.n)))
+        f = self.dead_load().copy()
+        for ld in self._loads:
+            if ld.depends_on_state:
+                ld.add_force(f, q)
+        return f
+
+    def external_data(self, q) -> tuple[np.ndarray, np.ndarray | None]:
+        """Q_ext(q) (n,) and dQ_ext/dq as data on ``pattern()``, or None without state-dependent loads: what
+        ``external_force(q, jacobian=True)`` gives, without a sparse matrix per call (a state-dependent load acts
+        on element blocks, so its Jacobian lies on the element pattern; the positions are found once per load)."""
         f = self.dead_load().copy()
         live = [ld for ld in self._loads if ld.depends_on_state]
+        if not live:
+            return f, None
+        pattern = self.pattern()
+        data = np.zeros(pattern.nnz)
         for ld in live:
-            ld.add_force(f, q)
-        if not jacobian:
-            return f
-        rows, cols, vals = [], [], []
-        for ld in live:
-            e, J = ld.jacobian(q)
+            e, F, J = ld.force_and_jacobian(q)
             dofs = ld.disc.element_dofs[e]
-            rows.append(np.broadcast_to(dofs[:, :, None], J.shape).ravel())
-            cols.append(np.broadcast_to(dofs[:, None, :], J.shape).ravel())
-            vals.append(J.ravel())
-        J = (sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(self.n, self.n))
-             if vals else sp.csr_matrix((self.n, self.n)))
-        return f, J
+            np.add.at(f, dofs, F)
+            key = (id(ld), e.tobytes())
+            pos = self._load_positions.get(key)
+            if pos is None:
+                pos = self._load_positions[key] = pattern.positions(
+                    np.broadcast_to(dofs[:, :, None], J.shape).ravel(),
+                    np.broadcast_to(dofs[:, None, :], J.shape).ravel())
+            data += np.bincount(pos, weights=J.ravel(), minlength=pattern.nnz)
+        return f, data
 
     @property
     def euler_bernoulli(self) -> bool:

@@ -82,40 +82,82 @@ def test_settings_validate_and_name_the_field():
 
 
 # ---- iterations per load step (issue 13): measured at 16 elements ---------------------------------------------------
-def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up_continuum():
-    # the mixed-integration-point tangent takes the zig-zag through axial residuals out of the iterations:
-    # measured 4.0 (elastica, 10 steps; 7.5 with the displacement tangent) and 5.0 (roll-up, 20 steps of 18 degrees;
-    # 6.0 at 10 steps, 11.6 with the displacement tangent)
-    beam, model = _cantilever()
-    model.force(beam, "end", (0, 0, -3.0 * EI))
+def _reference_path(model, beam):
+    """The structural and cable evaluators' numpy path: their compiled kernels have no mixed tangent yet (without
+    it, structural 4.8 / 10.2 and cable 4.3 / 6.0 iterations per step with the predictor alone)."""
+    ev = model.evaluator(beam)
+    if hasattr(ev, "compiled"):
+        ev.compiled = False
+
+
+
+# measured means (10 load steps; before: the displacement tangent and no predictor / the mixed tangent alone / both
+# with the path predictor): continuum elastica 7.5 / 4.0 / 3.1, roll-up 11.6 / 6.0 / 4.2; structural 7.4 / 4.2 /
+# 3.1 and 12.0 / 7.0 / 4.3; cable 5.9 / 4.0 / 3.1 and 6.0 / 6.0 / 4.2
+@pytest.mark.parametrize("elastic, element", [("continuum", None), ("structural", None), ("continuum", "cable")])
+@pytest.mark.parametrize("load", ["elastica", "rollup"])
+def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up(elastic, element, load):
+    from ancf_fem.app.cases import ELASTICA_3, steel_cantilever
+    model, beam = steel_cantilever(16, elastic, element, load=load)
+    _reference_path(model, beam)
     res = af.solve_static(model, load_steps=10)
-    assert res.mean_iterations <= 5 and len(res.iterations_per_step) == 10
+    # every step converged from its predicted start (no retry, no cut) in at most 5 iterations on average
+    assert len(res.history) == 10 and all(h["converged"] and h["predictor"] for h in res.history[1:])
+    assert res.mean_iterations <= 5
     tip = res.position(beam, "end")
-    # REFERENCE.md section 2; 16 continuum elements are 5e-3 L off (the convergence study in RESULTS.md)
-    assert tip[0] == pytest.approx(1 - 0.2544202, abs=1e-2) and -tip[2] == pytest.approx(0.6032534, abs=1e-2)
-    plain = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed=False))
-    assert plain.mean_iterations >= res.mean_iterations + 2                   # measured 7.5
-    assert np.abs(plain.state - res.state).max() < 1e-9                        # the same solution
-
-    beam, model = _cantilever()
-    model.moment(beam, "end", (0, -2.0 * math.pi * EI, 0))
-    res = af.solve_static(model, load_steps=20)
-    assert res.mean_iterations <= 5 and len(res.iterations_per_step) == 20
-    assert np.linalg.norm(res.position(beam, "end")) < 0.2                     # closing into a circle (16 elements)
+    if load == "elastica":       # REFERENCE.md section 2 (16 continuum elements are 5e-3 L off: RESULTS.md)
+        assert tip[0] == pytest.approx(1 - ELASTICA_3[0], abs=1e-2) and -tip[2] == pytest.approx(ELASTICA_3[1], abs=1e-2)
+    else:                        # closing into a circle (16 continuum elements lock: 0.17 L, README)
+        assert np.linalg.norm(tip) < (0.2 if elastic == "continuum" and element is None else 1e-3)
 
 
-def test_iterations_per_load_step_structural_elastica():
-    # the structural evaluator's initial-stress matrix gives the mixed correction to second order only (its strains
-    # are not quadratic in q); on request it cuts the elastica from 7.4 to 5.5 iterations per step (roll-up at 10
-    # steps: 12.0 to 8.0), but each iteration then costs two more strain evaluations, so it is off by default
-    beam, model = _cantilever("structural")
-    model.force(beam, "end", (0, 0, -3.0 * EI))
-    plain = af.solve_static(model, load_steps=10)
-    assert plain.mean_iterations <= 8
-    assert plain.position(beam, "end")[0] == pytest.approx(1 - 0.2544202, abs=2e-3)
-    mixed = af.solve_static(model, load_steps=10, settings=NewtonSettings(mixed_approximate=True))
-    assert mixed.mean_iterations <= 6 and mixed.mean_iterations <= plain.mean_iterations - 1.5
-    assert np.abs(mixed.state - plain.state).max() < 1e-9
+@pytest.mark.parametrize("elastic, element", [("continuum", None), ("structural", None), ("continuum", "cable")])
+def test_mixed_tangent_and_predictor_reach_the_states_of_the_displacement_newton(elastic, element):
+    # the same equilibrium path, step by step, as Newton from the converged state with the displacement tangent
+    # (8 elements, the roll-up in 10 steps); measured differences 3e-13 (continuum), 8e-13 (structural), 7e-15
+    # (cable). In 5 steps of 72 degrees the same holds (3e-15, 6e-15, 2e-15), but the structural model's first step
+    # from the straight beam fails with the mixed tangent (30 iterations) and is cut, which the plain tangent does
+    # not need: 65 iterations in all against 95 (benchmarks/newton_loop.py)
+    from ancf_fem.app.cases import steel_cantilever
+    from ancf_fem.solvers.static import LoadStepping
+    model, beam = steel_cantilever(8, elastic, element, load="rollup")
+    _reference_path(model, beam)
+    for steps in (10,):
+        res = af.solve_static(model, load_steps=steps, critical=False)
+        plain = af.solve_static(model, load_steps=steps, critical=False, settings=NewtonSettings(mixed=False),
+                                stepping=LoadStepping(predictor=False))
+        common = [lam for lam in res.load_factors if lam in plain.load_factors]
+        assert len(common) == steps and common[-1] == res.load_factors[-1] == plain.load_factors[-1]
+        assert max(np.abs(res.states[res.load_factors.index(lam)] - plain.states[plain.load_factors.index(lam)]).max()
+                   for lam in common) < 1e-11
+        # every attempt counted, the failed ones too
+        assert sum(h["iterations"] for h in res.history) < 0.75 * sum(h["iterations"] for h in plain.history)
+
+
+def test_mixed_tangent_equals_the_plain_tangent_plus_the_stress_change_structural_and_cable():
+    # ev.mixed(q, dq): the tangent at q with the stresses of the linearized strain of dq at q - dq (Magisano et al.
+    # 2017); checked against its definition through the initial-stress matrix G(s) = sum s_k d2e_k: the difference
+    # from the plain tangent is G at q of s_lin - s(q), which for s = omega e is linear in s
+    from ancf_fem.app.cases import steel_cantilever
+    rng = np.random.default_rng(4)
+    for elastic, element in (("structural", None), ("continuum", "cable")):
+        model, beam = steel_cantilever(3, elastic, element)
+        d = model.discretizations[0]
+        ev = model.evaluator(beam)
+        ev.compiled = False
+        q = model.reference_state() + 1e-2 * rng.standard_normal(model.n)
+        qe = q[d.element_dofs]
+        dq = 1e-2 * rng.standard_normal(qe.shape)
+        U, R, K = ev(qe, 2)
+        Um, Rm, Km = ev.mixed(qe, dq)
+        assert np.array_equal(U, Um) and np.abs(Rm - R).max() <= 1e-12 * np.abs(R).max()
+        # s_lin - s(q) = -omega (e(q) - e(q - dq) - grad e(q - dq) dq): second order in dq, so halving dq quarters it
+        small = ev.mixed(qe, 0.5 * dq)[2] - K
+        big = Km - K
+        assert np.abs(big).max() > 1e-8 * np.abs(K).max()
+        assert np.abs(small).max() / np.abs(big).max() == pytest.approx(0.25, abs=0.03)
+        # and a state reached by dq from base qe - dq equals the default base
+        assert np.abs(ev.mixed(qe, dq, qe - dq)[2] - Km).max() <= 1e-12 * np.abs(Km).max()
 
 
 # ---- modified Newton in dynamics -------------------------------------------------------------------------------------
@@ -126,12 +168,86 @@ def test_modified_newton_reaches_the_full_newton_states_with_fewer_factorization
     model.pin(beam, "start")
     model.gravity((0, 0, -9.81))
     kw = dict(t_end=0.05, dt=1e-3, integrator="generalized-alpha", tol=1e-10)
-    full = af.solve_dynamic(model, **kw)
-    kept = af.solve_dynamic(model, reuse=True, **kw)
+    full = af.solve_dynamic(model, reuse=False, **kw)
+    kept = af.solve_dynamic(model, **kw)                      # modified Newton: the default with fixed steps
     assert kept.steps == full.steps == 50
     tip = np.abs(kept.position("rod", "end") - full.position("rod", "end")).max()
     assert tip < 1e-8 * 1.2
     assert kept.timing["factorizations"] < 0.5 * full.timing["factorizations"]
+
+
+class _Cubic:
+    """r(x) = x + x^3 - b (componentwise), J = I + 3 diag(x^2): a Newton problem of the shared loop."""
+
+    def __init__(self, b):
+        self.b, self.tangents = np.asarray(b, float), 0
+
+    def evaluate(self, x, tangent, step):
+        from ancf_fem.fe.assembly import Factorization
+        from ancf_fem.solvers.newton import Evaluation
+        r = x + x ** 3 - self.b
+        F = None
+        if tangent:
+            self.tangents += 1
+            d = 1.0 + 3.0 * x ** 2
+            F = Factorization("dense", lambda rhs, d=d: rhs / d, None, lambda: 1.0)
+        return Evaluation(r, float(np.linalg.norm(r)), float(np.linalg.norm(self.b)), F)
+
+    def correction(self, x, ev, F):
+        return F.solve(-ev.r)
+
+    def residual_norm(self, x):
+        return self.evaluate(x, False, None).norm
+
+    def size(self, dx):
+        return float(np.max(np.abs(dx)))
+
+
+def test_rate_test_stops_on_the_contraction_estimate_and_a_diverging_kept_factorization_is_handed_back():
+    from ancf_fem.solvers.newton import newton
+    b = np.array([2.0, 10.0, 0.5])
+    exact = np.array([1.0, 2.0, 0.4238537990])
+    plain = newton(_Cubic(b), np.ones(3), NewtonSettings(tol=1e-12, xtol=1e-10), 1.0)
+    rate = newton(_Cubic(b), np.ones(3), NewtonSettings(tol=1e-12, xtol=1e-10, rate_test=True), 1.0)
+    assert plain.converged and rate.converged
+    assert np.abs(rate.x - exact).max() < 1e-9 and np.abs(rate.x - plain.x).max() < 1e-12
+    # the quadratic rate estimate Theta |dx| / (1 - Theta) <= xtol saves the last correction (measured 7 -> 6)
+    assert rate.iterations == plain.iterations - 1 and rate.reason == "converged"
+    # modified Newton on a factorization from far away (J at x = 0, started at x = 3): the first correction
+    # overshoots, the residual grows, and the loop hands back at once instead of refreshing out there
+    settings = NewtonSettings(tol=1e-12, xtol=1e-10, rate_test=True, reuse=True, line_search=False)
+    far = _Cubic(b)
+    kept = far.evaluate(np.zeros(3), True, None).factorization
+    back = newton(far, np.full(3, 3.0), settings, 1.0, kept)
+    assert not back.converged and back.reason == "diverging on the kept factorization" and back.iterations == 1
+    assert back.factorization is None and back.factorizations == 0
+    fresh = newton(_Cubic(b), np.full(3, 3.0), settings, 1.0)
+    assert fresh.converged and np.abs(fresh.x - exact).max() < 1e-9
+
+
+def test_modified_newton_keeps_the_energy_momentum_scheme_exact_with_far_fewer_factorizations():
+    # the spinning, bent free beam of tests/test_dynamics.py (tol = 1e-6 there too): what the scheme conserves
+    # it conserves up to the residual left at the end of a step, so modified Newton iterates to its round-off
+    beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 4, af.Rectangle(0.02, 0.02),
+                            af.Material(E=1e6, nu=0.0, rho=1000.0), name="f")
+    model = af.Model([beam])
+    q, v = af.rigid_state(model, angular_velocity=(0.3, 0.5, 2.0))
+    th = 0.6 * (beam.s_nodes - 0.5)
+    nodes = q.reshape(-1, 4, 3)
+    nodes[:, 0] = np.stack([0.5 + np.sin(th) / 0.6, 0 * th, (1 - np.cos(th)) / 0.6], 1)
+    nodes[:, 1] = np.stack([np.cos(th), 0 * th, np.sin(th)], 1)
+    nodes[:, 3] = np.stack([-np.sin(th), 0 * th, np.cos(th)], 1)
+    kw = dict(t_end=0.4, dt=2e-3, integrator="energy-momentum", q0=q, v0=v, tol=1e-6, xtol=1e-8)
+    full = af.solve_dynamic(model, reuse=False, **kw)
+    kept = af.solve_dynamic(model, **kw)
+    assert kept.steps == full.steps == 200
+    assert kept.timing["factorizations"] < 0.1 * full.timing["factorizations"]
+    assert np.abs(np.asarray(kept.states) - np.asarray(full.states)).max() < 1e-8
+    for run in (full, kept):
+        e, L, p = run.energy["total"], run.momentum["angular"], run.momentum["linear"]
+        assert np.abs(e - e[0]).max() <= 1e-10 * e[0]
+        assert np.abs(L - L[0]).max() <= 1e-10 * np.linalg.norm(L[0])
+        assert np.abs(p - p[0]).max() <= 1e-12
 
 
 def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():
@@ -163,3 +279,33 @@ def test_solve_dynamic_keeps_the_former_tol_rtol_call():
     assert np.array_equal(new.final_state, old.final_state)
     with pytest.raises(ValueError, match="not rtol together with xtol"):
         af.solve_dynamic(model, t_end=5e-3, dt=1e-3, rtol=1e-6, xtol=1e-9)
+
+
+def test_banded_cholesky_tells_positive_definite_from_indefinite():
+    rng = np.random.default_rng(11)
+    n = 30
+    off = [0.3 * rng.standard_normal(n - k) for k in (1, 2, 3)]
+    for coupling, expect in ((0.0, True), (5.0, False)):
+        main = rng.uniform(1.0, 3.0, n)                       # a positive diagonal either way
+        up = [o.copy() for o in off]
+        up[0][7] += coupling                                  # [[a, 5], [5, b]] with a b < 25: indefinite
+        A = sp.diags([main] + up + up, [0, 1, 2, 3, -1, -2, -3]).tocsr()
+        solver = LinearSolver(A.indptr, A.indices, n, SolverChoice(band_fill=1e9))
+        lam = np.linalg.eigvalsh(A.toarray())
+        assert (lam.min() > 0.0) == expect
+        assert solver.positive_definite(A.data.copy()) is expect
+    sparse = LinearSolver(A.indptr, A.indices, n, SolverChoice(band_fill=0.0))
+    assert sparse.positive_definite(A.data.copy()) is None         # no banded Cholesky: the caller counts
+
+
+def test_moment_load_stiffness_as_pattern_data_equals_the_sparse_jacobian():
+    beam, model = _cantilever(elements=3)
+    model.moment(beam, "end", (0.0, -2.0 * EI, 0.5 * EI))
+    q = model.reference_state() + 1e-2 * np.random.default_rng(5).standard_normal(model.n)
+    f, J = model.external_force(q, jacobian=True)
+    f2, data = model.external_data(q)
+    np.testing.assert_array_equal(f, f2)
+    np.testing.assert_allclose(model.pattern().csr(data).toarray(), J.toarray(), rtol=0, atol=1e-12 * abs(J).max())
+    assert np.abs(J).max() > 0.0
+    assert af.Model([af.Beam.straight((0, 0, 0), (1, 0, 0), 2, SECTION, STEEL)]).external_data(
+        np.zeros(36))[1] is None                                  # no state-dependent load: no Jacobian data

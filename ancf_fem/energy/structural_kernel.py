@@ -30,18 +30,9 @@ Cost (benchmarks/assembly.py, loaded 2-core machine): about 10 us per element fo
 about 20 us per call of fixed cost; the numpy path 200-250 us per element and 1-3 ms per call."""
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-try:
-    if os.environ.get("ANCF_NO_NUMBA"):
-        raise ImportError("disabled by ANCF_NO_NUMBA")
-    import numba
-except ImportError:          # the numpy reference path runs instead
-    numba = None
-
-AVAILABLE = numba is not None
+from .compiled import AVAILABLE, numba
 
 #: strain blocks of ancf_fem.energy.structural in their order; ``offsets`` gives each block's first column
 #: in the strain vector, -1 when the block is off

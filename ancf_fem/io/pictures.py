@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..post.resultants import UNITS, default_stations, nodal_section_forces, section_forces
+from ..post.resultants import UNITS, default_stations, of_state
 from ..post.units import UNIT_NAMES, unit, unit_names
 from .atomic import atomic_path
 from .output import sample
@@ -113,7 +113,7 @@ def _fmt_load(kind: str, magnitude: float, units: str | None) -> str:
     return f"{'M' if kind == 'moment' else 'F'} = {magnitude * factor:.3g}{' ' + name if name else ''}"
 
 
-def _perpendicular(t: np.ndarray) -> np.ndarray:
+def _below(t: np.ndarray) -> np.ndarray:
     """A unit vector normal to t, as close to -z as possible (supports drawn "below" the beam)."""
     down = np.array([0.0, 0.0, -1.0]) if abs(t[2]) < 0.9 else np.array([-1.0, 0.0, 0.0])
     v = down - (down @ t) * t
@@ -129,7 +129,7 @@ def _add_glyphs(plotter, pv, model, q: np.ndarray, size: float, section: float, 
         if kind == "clamp":
             plotter.add_mesh(pv.Cube(center=x, x_length=a, y_length=a, z_length=a), color=_SUPPORT)
         else:
-            n = _perpendicular(t)
+            n = _below(t)
             plotter.add_mesh(pv.Cone(center=x + 0.5 * a * n, direction=-n, height=a, radius=0.5 * a),
                              color=_SUPPORT)
     points, labels = [], []
@@ -213,16 +213,17 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
                   numbers: str | None = None, note: str | None = None, field: str | None = None,
                   q_ref: np.ndarray | None = None,
                   load_factor: float = 1.0, glyphs: bool = True, per_element: int = 8,
-                  units: str | None = None, window_size: tuple[int, int] = (1200, 800)) -> Path:
+                  units: str | None = None, window_size: tuple[int, int] = (1200, 800), forces=None) -> Path:
     """PNG of the tubes in state q over a faint ghost of the reference shape ``q_ref`` (default: the model's),
     coloured by the point field ``field`` (default: ``default_field``; vectors and tensors by magnitude) with a
     scalar bar in its units, an axes triad, supports and point loads (scaled by ``load_factor``) as glyphs, and
     a title: ``title`` over ``note`` and ``numbers`` (default: the largest displacement). Units are named where
     ``units`` declares a system ('SI', 'mm-N-t-s'). Raises RuntimeError if pyvista cannot render, ValueError for
-    a field the tubes do not carry."""
+    a field the tubes do not carry. ``forces``: the state's ``resultants.Resultants`` (shared with the other
+    writers of the state, so that its section forces are computed once)."""
     pv = _pyvista()
     q_ref = model.reference_state() if q_ref is None else np.asarray(q_ref, dtype=float)
-    tube = merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams])
+    tube = merge_meshes([tube_mesh(sample(model, q, b, per_element, forces=forces)) for b in model.beams])
     ghost = merge_meshes([tube_mesh(sample(model, q_ref, b, per_element, resultants=False)) for b in model.beams])
     field = field or default_field(tube.point_data)
     if field not in tube.point_data:
@@ -321,18 +322,21 @@ def _save_figure(plt, fig, path: str | os.PathLike[str], dpi: int = 110) -> Path
 
 
 def section_forces_plot(model, q: np.ndarray, path: str | os.PathLike[str], *, title: str | None = None,
-                        units: str | None = None, per_element: int = 8, load_factor: float | None = 1.0) -> Path:
+                        units: str | None = None, per_element: int = 8, load_factor: float | None = 1.0,
+                        forces=None) -> Path:
     """PNG of the section forces of every beam against s (``resultants.section_forces``): one panel for the
     forces N, Q2, Q3 and one for the moments T, M2, M3 (lines: method 'stress'; dots: the nodal equilibrium
-    values for the loads times ``load_factor``, none for None)."""
+    values for the loads times ``load_factor``, none for None). ``forces``: the state's ``resultants.Resultants``
+    (shared with the other writers of the state, so that its section forces are computed once)."""
     plt = _figure()
-    data = [(b.name, section_forces(model, q, b, default_stations(b, per_element))) for b in model.beams]
+    forces = of_state(model, q, forces)
+    data = [(b.name, forces.section_forces(b, default_stations(b, per_element))) for b in model.beams]
     u = unit_names(units, UNITS)
     fig, (ax_f, ax_m) = plt.subplots(2, 1, sharex=True, figsize=(8, 6), constrained_layout=True)
     styles = {"N": "-", "Q2": "--", "Q3": ":", "T": "-", "M2": "--", "M3": ":"}
     for name, sf in data:
         label = f"{name}: " if len(data) > 1 else ""
-        nodal = None if load_factor is None else nodal_section_forces(model, q, name, load_factor)
+        nodal = None if load_factor is None else forces.nodal(name, load_factor)
         for ax, keys in ((ax_f, ("N", "Q2", "Q3")), (ax_m, ("T", "M2", "M3"))):
             for k in keys:
                 (line,) = ax.plot(sf.s, sf[k], styles[k], label=f"{label}{k}")
