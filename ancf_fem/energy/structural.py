@@ -366,7 +366,7 @@ class StructuralEnergy:
         ``_compiled_mixed``)."""
         qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
         if self.compiled:
-            return _compiled_mixed(self, qe, dqe, qe - dqe if base is None else np.asarray(base, dtype=float))
+            return self._compiled_mixed(qe, dqe, qe - dqe if base is None else np.asarray(base, dtype=float))
         P = self._strains(qe - dqe if base is None else np.asarray(base, dtype=float), 1)
         sig_lin = self.omega * (P["eps"] - self.eps0 + np.einsum("ekd,ed->ek", P["V"], dqe))
         S = self._strains(qe, 2)
@@ -377,6 +377,33 @@ class StructuralEnergy:
         R = np.einsum("ek,ekd->ed", sig, V)
         K = np.matmul(V.transpose(0, 2, 1) * self.omega[:, None, :], V) + self._curvature(S, sig_lin)
         return U, R, 0.5 * (K + K.transpose(0, 2, 1))
+
+    def _compiled_mixed(self, qe: np.ndarray, dqe: np.ndarray, qp: np.ndarray):
+        """``mixed`` through the compiled kernel, which gives strains but not their gradients:
+
+        - the linearized strain at q_p along dqe, ∇ε(q_p)·dqe, is the central difference of the compiled strains at
+          q_p ± δ, δ = h dqe with |δ|_max = eps^(1/3) max(1, |q_p|_max) per element (the step that balances the
+          truncation error O(|δ|^2) against round-off O(eps / |δ|): Nocedal & Wright 2006, "Numerical Optimization",
+          section 8.1), relative error about 1e-10: an iteration matrix needs no more (Newton's converged state does
+          not depend on it);
+        - the tangent with the stresses σ_lin is the kernel's plain tangent with the reference strains shifted to
+          ε(q) - σ_lin / ω (its stresses are ω (ε - ε0)): Σ ω ∇ε ∇εᵀ + Σ σ_lin ∇²ε, exactly; U and R come from the
+          kernel with the true reference strains."""
+        U, R, _, eps_q, status = self._compiled(qe, 1)
+        step = np.max(np.abs(dqe), axis=1)
+        h = np.where(step > 0.0, np.cbrt(np.finfo(float).eps) * np.maximum(1.0, np.max(np.abs(qp), axis=1))
+                     / np.where(step > 0.0, step, 1.0), 0.0)[:, None]
+        plus, minus = self._compiled(qp + h * dqe, 0)[3], self._compiled(qp - h * dqe, 0)[3]
+        eps_p = self._compiled(qp, 0)[3]
+        lin = np.where(h > 0.0, (plus - minus) / (2.0 * np.where(h > 0.0, h, 1.0)), 0.0)
+        sig_lin = self.omega * (eps_p - self.eps0 + lin)
+        safe = np.where(self.omega != 0.0, self.omega, 1.0)
+        eps0 = np.where(self.omega != 0.0, eps_q - sig_lin / safe, eps_q)
+        out = structural_kernel.evaluate(_Shifted(self, eps0), np.ascontiguousarray(qe), 2)
+        if out[4] != structural_kernel.OK:
+            self._strains(qe, 0)                   # raises the numpy path's message naming the point
+            raise ValueError("degenerate section or centre line")
+        return U, R, out[2]
 
     def section_forces(self, qe: np.ndarray, xi) -> tuple[np.ndarray, np.ndarray]:
         """Section forces F (nel, m, 6) = (N, Q2, Q3, T, M2, M3) at local points xi (m,) in [0, 1], in the
@@ -423,34 +450,6 @@ class _Shifted:
 
     def __getattr__(self, name):
         return getattr(self._ev, name)
-
-
-def _compiled_mixed(ev: StructuralEnergy, qe: np.ndarray, dqe: np.ndarray, qp: np.ndarray):
-    """``StructuralEnergy.mixed`` through the compiled kernel, which gives strains but not their gradients:
-
-    - the linearized strain at q_p along dqe, ∇ε(q_p)·dqe, is the central difference of the compiled strains at
-      q_p ± δ, δ = h dqe with |δ|_max = eps^(1/3) max(1, |q_p|_max) per element (the step that balances the
-      truncation error O(|δ|^2) against round-off O(eps / |δ|): Nocedal & Wright 2006, "Numerical Optimization",
-      section 8.1), relative error about 1e-10: an iteration matrix needs no more (Newton's converged state does
-      not depend on it);
-    - the tangent with the stresses σ_lin is the kernel's plain tangent with the reference strains shifted to
-      ε(q) - σ_lin / ω (its stresses are ω (ε - ε0)): Σ ω ∇ε ∇εᵀ + Σ σ_lin ∇²ε, exactly; U and R come from the
-      kernel with the true reference strains."""
-    U, R, _, eps_q, status = ev._compiled(qe, 1)
-    step = np.max(np.abs(dqe), axis=1)
-    h = np.where(step > 0.0, np.cbrt(np.finfo(float).eps) * np.maximum(1.0, np.max(np.abs(qp), axis=1))
-                 / np.where(step > 0.0, step, 1.0), 0.0)[:, None]
-    plus, minus = ev._compiled(qp + h * dqe, 0)[3], ev._compiled(qp - h * dqe, 0)[3]
-    eps_p = ev._compiled(qp, 0)[3]
-    lin = np.where(h > 0.0, (plus - minus) / (2.0 * np.where(h > 0.0, h, 1.0)), 0.0)
-    sig_lin = ev.omega * (eps_p - ev.eps0 + lin)
-    safe = np.where(ev.omega != 0.0, ev.omega, 1.0)
-    eps0 = np.where(ev.omega != 0.0, eps_q - sig_lin / safe, eps_q)
-    out = structural_kernel.evaluate(_Shifted(ev, eps0), np.ascontiguousarray(qe), 2)
-    if out[4] != structural_kernel.OK:
-        ev._strains(qe, 0)                   # raises the numpy path's message naming the point
-        raise ValueError("degenerate section or centre line")
-    return U, R, out[2]
 
 
 def _along(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
