@@ -87,18 +87,29 @@ class GramEnergy:
             U += float(np.sum(np.einsum("ea,ea->e", g, _contract(g, X, shared) - 2.0 * L) + c0)) / 8.0
         return U
 
-    def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray, jacobian: bool = True, data: bool = False):
+    def start(self, q0: np.ndarray) -> list:
+        """What ``discrete_gradient`` needs of q0 alone (element coordinates and X:g(q0) per group): the same for
+        every iterate of a time step, so computed once per step."""
+        out = []
+        for bt, sl, X, L, c0, shared in self._groups():
+            Q0 = q0[bt.element_dofs[sl]].reshape(-1, 8, 3)
+            out.append((Q0, _contract(_gram(Q0), X, shared)))
+        return out
+
+    def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray, jacobian: bool = True, data: bool = False,
+                          start: list | None = None):
         """U(q1), the discrete gradient dU(q0, q1) = Kg(g_mid) Q_mid (n,) and, if asked, d dU / d q1 (CSR,
-        not symmetric; ``data``: its data on the model's pattern instead): 1/2 Kg(g_mid) x I + 1/2 B(Q_mid, Q1)."""
+        not symmetric; ``data``: its data on the model's pattern instead): 1/2 Kg(g_mid) x I + 1/2 B(Q_mid, Q1).
+        ``start``: ``self.start(q0)``, when several q1 share the q0."""
         U1 = 0.0
         locals_, blocks = [], []
-        for bt, sl, X, L, c0, shared in self._groups():
+        start = self.start(q0) if start is None else start
+        for (bt, sl, X, L, c0, shared), (Q0, Xg0) in zip(self._groups(), start):
             dofs = bt.element_dofs[sl]
-            Q0, Q1 = q0[dofs].reshape(-1, 8, 3), q1[dofs].reshape(-1, 8, 3)
-            g0, g1 = _gram(Q0), _gram(Q1)
+            Q1 = q1[dofs].reshape(-1, 8, 3)
+            g1 = _gram(Q1)
             Xg1 = _contract(g1, X, shared)
             U1 += float(np.sum(np.einsum("ea,ea->e", g1, Xg1 - 2.0 * L) + c0)) / 8.0
-            Xg0 = _contract(g0, X, shared)
             Kg = (0.25 * (Xg0 + Xg1) - 0.5 * L).reshape(-1, 8, 8)          # Kg(g_mid), affine in g
             Qm = 0.5 * (Q0 + Q1)
             locals_.append(np.matmul(Kg, Qm).reshape(-1, 24))

@@ -311,7 +311,8 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
             h = _control(h, info.iterations, adaptive, dt, h_max, ctrl, control)
             ctrl["h"] = h
             # one list append commits the step with its restart point (a blown-up state never gets here)
-            _remember(rec, entry, mem, history, buffer, store is not None, (new, dict(ctrl), scheme.kept_arrays()))
+            _remember(rec, entry, mem, history, buffer, store is not None,
+                      (new, dict(ctrl), scheme.kept_arrays()) if store is not None else None)
             state = new
             failed = 0
             steps_this_call += 1

@@ -168,7 +168,7 @@ class _StepProblem(Problem):
             r, g, A, Bl, Gz, fscale, extra = self.assemble(x[:nz], x[nz:], tangent)
         self.timing["evaluations"] += 1
         self.timing["tangents"] += bool(tangent)
-        rn = float(np.linalg.norm(r))
+        rn = _norm(r)
         gn = float(np.max(np.abs(g))) if g.size else 0.0
         side_ok = gn <= self.settings.xtol * self.qscale
         F, floor_scale = None, 0.0
@@ -384,19 +384,18 @@ class NewmarkFamily(_Implicit):
         loads_scale = None if loads is None else _norm(sys.reduce_vector(loads[0]))
         no_damping = np.zeros(sys.n)
 
-        def rates(z1):
-            zdd1 = (z1 - base) / (b * h * h)
-            return s.zd + h * ((1.0 - gm) * s.zdd + gm * zdd1), zdd1
+        k_acc = 1.0 / (b * h * h)
+        zd_base = s.zd + h * (1.0 - gm) * s.zdd
 
         def assemble(z1, lam1, tangent):
-            zd1, zdd1 = rates(z1)
+            zdd1 = (z1 - base) * k_acc
             q1 = sys.expand(z1, c1)
             U1, dU1, Kd = sys.model.internal_data(q1, 2 if tangent else 1)
             Q1, Qo1, dQ1 = sys.external(q1, tangent) if loads is None else loads
             Ff = dU1 - Q1
             fd1 = Jq = Jv = None
             if sys.damping:
-                fd1, Jq, Jv = sys.damping_force(q1, sys.expand(zd1, cd1), tangent)
+                fd1, Jq, Jv = sys.damping_force(q1, sys.expand(zd_base + (h * gm) * zdd1, cd1), tangent)
                 Ff += fd1
             g1, G1 = sys.constraints(q1)
             if sys.m:
@@ -430,7 +429,8 @@ class NewmarkFamily(_Implicit):
         if not ok:
             return None, info
         q1, U1, Ff, F1, in1, Q1, Qo1, fd1 = extra
-        zd1, zdd1 = rates(z1)
+        zdd1 = (z1 - base) * k_acc
+        zd1 = zd_base + (h * gm) * zdd1
         v1, acc1 = sys.expand(zd1, cd1), sys.expand(zdd1, cdd1)
         fd1 = no_damping if fd1 is None else fd1
         reaction = sys.Td.T @ (M @ acc1 + Ff) if d1.size else np.zeros(0)
@@ -458,9 +458,9 @@ class EnergyMomentum(_Implicit):
         super().__init__(sys)
         self.kind = discrete_gradient
 
-    def _gradient(self, q0, q1, tangent):
+    def _gradient(self, q0, q1, tangent, start=None):
         if self.kind == "gram":
-            return self.sys.gram.discrete_gradient(q0, q1, tangent, data=True)
+            return self.sys.gram.discrete_gradient(q0, q1, tangent, data=True, start=start)
         dq = q1 - q0
         dU, J = np.zeros_like(q0), None
         for s, w in zip(*gauss3()):
@@ -480,11 +480,12 @@ class EnergyMomentum(_Implicit):
         avg = None if loads is None else 0.5 * (s.Q + loads[0])
         avg_z = None if avg is None else sys.reduce_vector(avg)
         avg_scale = None if avg_z is None else _norm(avg_z)
+        start = self.sys.gram.start(s.q) if self.kind == "gram" else None      # the Gram terms of q0
 
         def assemble(z1, lam1, tangent):
             q1 = sys.expand(z1, c1)
             zd1 = 2.0 * (z1 - s.z) / h - s.zd
-            U1, dU, J = self._gradient(s.q, q1, tangent)
+            U1, dU, J = self._gradient(s.q, q1, tangent, start)
             Q1, Qo1, dQ1 = sys.external(q1, tangent) if loads is None else loads
             Qa = 0.5 * (s.Q + Q1) if avg is None else avg
             if not driven:              # no driven coordinates: T^T M (v1 - v0) = M_z (zd1 - zd0)
