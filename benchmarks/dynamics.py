@@ -1,6 +1,7 @@
 """Cost per time step of the soft Berzeri-Shabana pendulum (continuum and structural models) and where it goes
 (assembly, factorization, solve, bookkeeping, streaming, the rest: the Newton loop itself), medians of repeated
-runs, with single-threaded BLAS; then the energy-momentum conservation of a spinning free beam over 10,000 steps.
+runs, with single-threaded BLAS ("per step" and its parts: wall time of the stepping loop; "CPU per step": the
+process's CPU time of the whole call, set-up included, less sensitive to a loaded machine); then the energy-momentum conservation of a spinning free beam over 10,000 steps.
 
 Rows per model and size: the integrator (generalized-alpha, rho_inf = 0.8, and energy-momentum) under three Newton
 policies: "full (before)" is full Newton with the plain increment test (what solve_dynamic ran before modified
@@ -33,12 +34,15 @@ POLICIES = {"full (before)": dynamic_settings(reuse=False, rate_test=False),
 
 def run(model, integrator: str, steps: int, dt: float, settings, out=None):
     """One run; (per-step seconds of each part and of the whole stepping loop, the result)."""
+    cpu = time.process_time()
     sim = af.solve_dynamic(model, t_end=steps * dt, dt=dt, integrator=integrator, rho_inf=0.8, settings=settings,
                            out=out)
+    cpu = time.process_time() - cpu
     t = sim.timing
     per = {k: t[k] / sim.steps for k in PARTS}
     per["step"] = t["stepping"] / sim.steps
     per["rest"] = per["step"] - sum(per[k] for k in PARTS)
+    per["cpu"] = cpu / sim.steps                 # the process's CPU time over the whole call: robust to load
     return per, sim
 
 
@@ -58,9 +62,9 @@ def step_table(sizes=(16, 64, 256), elastic: str = "continuum", steps: int = 300
                repeats: int = 5) -> None:
     print(f"\n{elastic} model, {steps} steps of dt = {dt:g} s from the release, medians of {repeats} runs "
           f"(OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}); per step [ms]")
-    print("| elements | coordinates | integrator | Newton | per step | assembly | factorization | solve | "
-          "bookkeeping | streaming | rest | corrections / step | residuals / step | factorizations / step |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| elements | coordinates | integrator | Newton | per step | CPU per step | assembly | factorization | "
+          "solve | bookkeeping | streaming | rest | corrections / step | residuals / step | factorizations / step |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in sizes:
         model = soft_pendulum(n, elastic=elastic)
         af.solve_dynamic(model, t_end=5 * dt, dt=dt)        # set-up (mass matrix, evaluators) left out
@@ -71,6 +75,7 @@ def step_table(sizes=(16, 64, 256), elastic: str = "continuum", steps: int = 300
                 t = sim.timing
                 its = np.mean([h["iterations"] for h in sim.history[1:]])
                 print(f"| {n} | {model.n} | {integrator} | {name} | **{1e3 * med['step']:.3f}** | "
+                      f"{1e3 * med['cpu']:.3f} | "
                       + " | ".join(f"{1e3 * med[k]:.3f}" for k in PARTS + ("rest",))
                       + f" | {its:.2f} | {t['evaluations'] / sim.steps:.2f} | {t['factorizations'] / sim.steps:.2f} |",
                       flush=True)

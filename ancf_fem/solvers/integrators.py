@@ -448,7 +448,12 @@ class EnergyMomentum(_Implicit):
     ``discrete_gradient="gram"`` (continuum model): dU = Kg(g_mid) Q_mid per element, exact for the energy
     (U1 - U0 = dU . (q1 - q0)) and for angular momentum. ``"average"``: the averaged vector field
     int_0^1 dU/dq(q0 + s (q1 - q0)) ds with 3-point Gauss, exact in energy for the quartic continuum energy, not
-    exactly momentum-conserving (any elastic model; three tangent assemblies per iteration)."""
+    exactly momentum-conserving (any elastic model; three tangent assemblies per iteration).
+
+    Where the scheme is exact (the Gram form; the average on the quartic continuum energy of beams with sections)
+    each step iterates to the round-off of its residual (``_StepProblem``: the balances are off by linear
+    functionals of it); elsewhere (the average on the structural or cable energies, not exact anyway) the
+    tolerance tests end the step."""
 
     def __init__(self, sys, discrete_gradient: str = "gram") -> None:
         if discrete_gradient not in ("gram", "average"):
@@ -457,6 +462,9 @@ class EnergyMomentum(_Implicit):
             raise ValueError("discrete_gradient='gram' needs the continuum energy; use 'average'")
         super().__init__(sys)
         self.kind = discrete_gradient
+        model = sys.model
+        self.exact = discrete_gradient == "gram" or (
+            model.elastic == "continuum" and all(b.family.has_section for b in model.beams))
 
     def _gradient(self, q0, q1, tangent, start=None):
         if self.kind == "gram":
@@ -523,7 +531,7 @@ class EnergyMomentum(_Implicit):
                     Bl = (Ga @ sys.T).tocsr().T
             return r, g1, A, Bl, Gz, fscale, (zd1, q1, U1, dU, Qa, Q1, Qo1, fd, inertia, Ga, r)
 
-        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing, exact=True)
+        z1, lam1, extra, ok, info = self._newton(assemble, s, h, settings, qscale, timing, exact=self.exact)
         if not ok:
             return None, info
         zd1, q1, U1, dU, Qa, Q1, Qo1, fd, inertia, Ga, r1 = extra
