@@ -22,9 +22,10 @@ of dz_E at z_n, the stress extrapolation of the mixed method (Magisano, Leonetti
 the stresses of z_pred's own strain, nor of the linearized strain of z_pred - z_n. The secant part of z_pred - z_n
 rotates slope vectors along chords, and the linearized strain of a chord of a rotation by a is minus its spurious
 stretch ((R - I) e . e = cos a - 1): that axial stress, EA a^2 / 2, is what makes displacement iterations zig-zag.
-Measured (16 elements, 10 load steps, elastica PL^2/EI = 3 / roll-up M = 2 pi EI/L, iterations per step,
-benchmarks/newton_loop.py): the secant of the last two states alone as the start, 4.9 / 6.7 (continuum); the Euler
-predictor alone, 3.1 / 5.1; this quadratic one, 3.1 / 4.2 (structural 3.1 / 4.3, cable 3.1 / 4.2).
+Measured (16 elements, 10 load steps, elastica PL^2/EI = 3 / roll-up M = 2 pi EI/L, mean iterations per step
+with the mixed tangent; continuum, structural, cable): the secant of the last two states as the start (its stresses
+those of its own linearized strain), 4.9 / 7.2, 4.9 / 7.9, 4.0 / 5.1; the Euler predictor alone, 3.1 / 5.1, 3.3 / 5.2,
+3.2 / 4.2; this quadratic one, 3.1 / 4.2, 3.1 / 4.3, 3.1 / 4.2 (benchmarks/newton_loop.py has the last).
 
 A prediction that Newton leaves farther behind than the converged state itself (``Prediction.missed``) was no
 prediction: the state reached need not continue the path (measured: past the bifurcation of an imperfect column the
