@@ -225,6 +225,24 @@ def test_rate_test_stops_on_the_contraction_estimate_and_a_diverging_kept_factor
     assert fresh.converged and np.abs(fresh.x - exact).max() < 1e-9
 
 
+def test_a_step_modified_newton_fails_is_solved_by_full_newton_so_large_steps_run_as_before():
+    # the soft pendulum on 17 cable elements at dt = 0.02 s (RESULTS.md's coarsest step): near the edge (up to 23
+    # full-Newton iterations per step, one halved step); on modified Newton alone two steps fail elsewhere, the
+    # step sizes part and the run ends in an energy blow-up at t = 0.76 s
+    beam = af.Beam.straight((0, 0, 0), (1.2, 0, 0), 17, af.GeneralSection(area=0.0018, Iy=1.215e-8, Iz=1.215e-8),
+                            af.Material(E=0.7e6, nu=0.0, rho=5540.0), name="rod", element="cable")
+    model = af.Model([beam])
+    model.pin(beam, "start")
+    model.gravity((0, 0, -9.81))
+    kw = dict(t_end=1.0, dt=0.02, integrator="generalized-alpha", rho_inf=0.8)
+    full = af.solve_dynamic(model, reuse=False, **kw)
+    kept = af.solve_dynamic(model, **kw)
+    assert kept.complete and kept.steps == full.steps
+    assert np.abs(kept.position("rod", "end")[-1] - full.position("rod", "end")[-1]).max() < 1e-6 * 1.2
+    # a fast swing at a large step: the kept matrix goes stale within a step or two (measured 402 against 439)
+    assert kept.timing["factorizations"] < full.timing["factorizations"]
+
+
 def test_modified_newton_keeps_the_energy_momentum_scheme_exact_with_far_fewer_factorizations():
     # the spinning, bent free beam of tests/test_dynamics.py (tol = 1e-6 there too): what the scheme conserves
     # it conserves up to the residual left at the end of a step, so modified Newton iterates to its round-off

@@ -170,9 +170,12 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     ``reuse`` (modified Newton; default: on with fixed steps, off with ``adaptive``, whose step control counts
     full-Newton iterations): the factorized iteration matrix is kept across steps of equal size and refreshed at
     the current iterate when the increments contract by less than a factor 10 per iteration
-    (``dynamic_settings``); the step solves the same equations to the same tolerances, only the path is cheaper.
-    The energy-momentum scheme stays exact up to the residual left at the end of each step (the energy balance
-    of a step is off by r . dq): ``tol`` controls it, with or without reuse. A restart point stores the kept
+    (``dynamic_settings``); a step modified Newton fails is restarted with full Newton. The step solves the same
+    equations to the same tolerances, only the path is cheaper.
+    The energy-momentum scheme (where it is exact) and the Newmark members with gamma = 1/2 conserve up to the
+    residual left at the end of each step (the energy balance of a step is off by r . dq, the momenta by its
+    resultant and moment), so their steps iterate on to the residual's round-off once ``tol`` and ``xtol`` are
+    met: exact with either Newton. A restart point stores the kept
     iteration matrix, so a resumed run is bit for bit the uninterrupted one. ``settings`` replaces the Newton
     policy wholesale. The total
     energy is watched: non-finite, or grown by more than ``energy_growth`` times the energy scale of the run,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -252,15 +252,16 @@ def step_newton(sys, assemble, z, lam, settings: NewtonSettings, qscale: float, 
     """Newton on one time step (``ancf_fem.solvers.newton``) from (z, lam). With ``settings.reuse`` (modified Newton) the
     factorization ``kept`` of an earlier step with the same step size serves until the iteration contracts too
     slowly (``NewtonSettings.rate_test``/``contraction``), which refreshes it at the current iterate; a step that
-    diverges or fails on a kept factorization is restarted once with a fresh one. ``exact``: iterate to the round-off
+    modified Newton fails (or that diverges on the kept factorization) is restarted once with full Newton. ``exact``: iterate to the round-off
     of the residual (the conserving schemes, see ``_StepProblem``). Returns (z, lam, extra, ok, residuals, factorization, restarted)."""
-    prob = _StepProblem(sys, assemble, qscale, timing, settings, exact, kept)
     x0 = np.concatenate([z, lam])
-    res = newton(prob, x0, settings, qscale, kept)
-    restarted = not res.converged and kept is not None
+    res = newton(_StepProblem(sys, assemble, qscale, timing, settings, exact, kept), x0, settings, qscale, kept)
+    restarted = not res.converged and settings.reuse
     if restarted:
+        # full Newton from the predictor: modified Newton never fails a step that full Newton solves
         first = res.residuals
-        res = newton(prob, x0, settings, qscale, None)
+        full = replace(settings, reuse=False)
+        res = newton(_StepProblem(sys, assemble, qscale, timing, full, exact), x0, full, qscale, None)
         res.residuals[:0] = first          # the record keeps the evaluations of the abandoned attempt
     nz = sys.nz
     return res.x[:nz], res.x[nz:], res.extra, res.converged, res.residuals, res.factorization, restarted
