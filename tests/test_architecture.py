@@ -189,6 +189,15 @@ def test_the_layer_order_is_the_one_documented():
     assert positions == sorted(positions), f"order differs from LAYERS: {line}"
 
 
+def test_every_module_is_on_the_architecture_page():
+    """docs/architecture.md's table names every module of ancf_fem/ and forms/ (a newcomer finds each there)."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    table = text[text.index("| folder |"):text.index("Imports go one way")]
+    missing = [str(path.relative_to(ROOT)) for path in MODULES.values()
+               if path.name != "__init__.py" and f"`{path.name}`" not in table]
+    assert not missing, f"modules missing in the table of docs/architecture.md: {missing}"
+
+
 @pytest.mark.parametrize("bad, rule", [
     ("from ancf_fem.fe.joints import _GAUSS3\n", test_no_module_imports_a_private_name),
     ("def f(model):\n    return model._disc\n", test_no_object_reaches_into_another_objects_private_attributes),
