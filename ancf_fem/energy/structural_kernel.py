@@ -43,8 +43,9 @@ _R8 = 1.0 / (2.0 * np.sqrt(2.0))
 OK, BAD_SECTION, BAD_SLOPE = 0, 1, 2
 
 if AVAILABLE:
-    # 'contract' lets LLVM fuse multiply-adds (round-off only; NaN and inf semantics are kept)
-    _jit = numba.njit(cache=True, fastmath={'contract'}, nogil=True)
+    # fused multiply-adds, reassociated sums (they vectorize), reciprocals: round-off only; NaN and inf keep their
+    # IEEE meaning (the energy of a section sheared past 90 degrees stays NaN)
+    _jit = numba.njit(cache=True, fastmath={"contract", "reassoc", "nsz", "arcp"}, nogil=True)
 
     # ---- 3-variable jets over (a, b, c): value, gradient g (3) and symmetric Hessian H (6: 00 01 02 11 12 22) --------
     @_jit
@@ -334,7 +335,9 @@ if AVAILABLE:
         mg = np.zeros((nq, 4))
         Gn = np.zeros((2, 6, nd))
         Gg = np.zeros((nq, 4, nd))
-        V = np.zeros((neps, nd))
+        Lm = np.zeros((neps + 4 * nq + 12, nd))
+        Rm = np.zeros((neps + 4 * nq + 12, nd))
+        V = Rm[:neps]                 # the strain gradients are the first rows of the right factor
         eps = np.zeros(neps)
         sig = np.zeros(neps)
         coefv = np.zeros(neps)
@@ -342,8 +345,6 @@ if AVAILABLE:
         duc = np.zeros(nq)
         g2h = np.zeros(nq)
         g3h = np.zeros(nq)
-        Lm = np.zeros((neps + 4 * nq + 12, nd))
-        Rm = np.zeros((neps + 4 * nq + 12, nd))
         W2 = np.zeros((2, 2, 2))
         cg = np.zeros((nq, 4))
         cn = np.zeros((2, 6))
@@ -490,7 +491,7 @@ if AVAILABLE:
             C[:, :, :] = 0.0
             cg[:, :] = 0.0
             cn[:, :] = 0.0
-            row = 0
+            row = neps
             for k in range(neps):
                 coefv[k] = 0.0 if stress else omega[e, k]
             # the nodal shears' 2 x 2 forms Σ W_ij ∇Γ_i ∇Γ_jᵀ (i, j the two nodes): shear strains and linked rows
@@ -547,8 +548,9 @@ if AVAILABLE:
                     cn[n, 4] += _R8 * (ss - sd)
                     cn[n, 5] += sg
             for k in range(neps):
-                if coefv[k] != 0.0:
-                    row = _pair(Lm, Rm, row, 0.5 * coefv[k], V[k], V[k])
+                ck = 0.5 * coefv[k]
+                for r in range(nd):
+                    Lm[k, r] = ck * V[k, r]
             for j in range(2):
                 row = _pair(Lm, Rm, row, 0.5 * W2[j, 0, 0], Gn[0, 1 + j], Gn[0, 1 + j])
                 row = _pair(Lm, Rm, row, 0.5 * W2[j, 1, 1], Gn[1, 1 + j], Gn[1, 1 + j])
