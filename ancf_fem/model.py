@@ -7,11 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import skfem
-from skfem import asm
 
 from forms import cable as cable_forms
 from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
-from forms.mass import mass as mass_form, section_inertia
+from forms.mass import mass_blocks, section_inertia
 
 from .energy import kernel
 from .fe.assembly import LinearSolver, Pattern, Reduction
@@ -54,6 +53,21 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])[which.ravel()]
     Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 12, 12)          # H x I3 per element
     pattern = Pattern([element_dofs], beam.ndofs)
+    return pattern.csr(pattern.data([Me]))
+
+
+def _section_mass(d: Discretization, translational: bool, rotary: bool) -> sp.csr_matrix:
+    """The constant mass matrix of a beam with a section (eq. 24): ``forms.mass.mass_blocks`` (the quadrature of
+    the scikit-fem form ``forms.mass.mass``, its test oracle, as one contraction) x I3, scattered once."""
+    b, fam = d.beam, d.beam.family
+    cols = fam.scalar_columns()
+    m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
+    # scalar function s is basis function 3 s (its first component), its value in column cols[s]
+    N = np.stack([np.asarray(d.basis.basis[3 * s][0])[0, c] for s, c in enumerate(cols)])
+    H = mass_blocks(N, cols, m, d.basis.dx, translational, rotary)
+    ns = cols.shape[0]
+    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 3 * ns, 3 * ns)
+    pattern = Pattern([d.element_dofs - d.offset], b.ndofs)
     return pattern.csr(pattern.data([Me]))
 
 
@@ -483,8 +497,7 @@ class Model:
                 if not b.family.has_section:       # the cable: centre-line inertia only (no rotary inertia)
                     blocks.append(_cable_mass(b, d.element_dofs - d.offset, key[1]))
                     continue
-                m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
-                blocks.append(asm(mass_form(translational=key[1], rotary=key[0]), d.basis, inertia=m))
+                blocks.append(_section_mass(d, key[1], key[0]))
             self._masses[key] = blocks[0].tocsr() if len(blocks) == 1 else sp.block_diag(blocks, format="csr")
         return self._masses[key]
 

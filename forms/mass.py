@@ -39,3 +39,25 @@ def mass(section=None, rho: float | None = None, translational: bool = True, rot
         return out
 
     return form
+
+
+def mass_blocks(N: np.ndarray, columns: np.ndarray, inertia: np.ndarray, dx: np.ndarray,
+                translational: bool = True, rotary: bool = True) -> np.ndarray:
+    """The element mass matrices of ``mass`` (eq. 24) on the scalar shape functions, Mhat (nel, ns, ns), with
+    M_e = Mhat_e x I3 on the element coordinates ordered (s, component): the same quadrature as the scikit-fem
+    form, done as one contraction instead of one kernel call per pair of basis functions.
+
+    A basis function of the element is a scalar shape function N_s in column col_s of [r0 | r_y | r_z] times a unit
+    vector, so the form's integrand sum_ij m_ij u[:, i]·v[:, j] is m_(col_s, col_t) N_s N_t δ_cd (eq. 26's terms
+    picked by ``translational`` and ``rotary`` as in ``mass``). N: (ns, nel, nq) shape values at the axial points,
+    columns: (ns,) ``scalar_columns``, inertia: (3, 3, nel, nq) ``section_inertia``, dx: (nel, nq) the axial
+    weights times the element Jacobian."""
+    m = np.array(inertia, dtype=float, copy=True)
+    if not translational:
+        m[0, 0] = 0.0
+    if not rotary:
+        keep = m[0, 0].copy()
+        m[:] = 0.0
+        m[0, 0] = keep
+    mc = m[columns][:, columns]                           # (ns, ns, nel, nq): m_(col_s, col_t)
+    return np.einsum("steq,seq,teq,eq->est", mc, N, N, dx)

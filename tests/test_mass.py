@@ -174,3 +174,33 @@ def test_kinetic_energy_of_any_rigid_rotation_matches_the_inertia_tensor():
     for w in (np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]), np.array([0.4, -1.1, 0.7])):
         qdot = _rotation_rate(model.reference_state(), w)
         assert 0.5 * qdot @ M @ qdot == pytest.approx(0.5 * w @ Theta @ w, rel=1e-12)
+
+
+def _skfem_mass(model, beam, translational=True, rotary=True):
+    """The reference: the scikit-fem bilinear form ``forms.mass.mass`` assembled on the beam's basis."""
+    from skfem import asm
+
+    from forms.mass import mass, section_inertia
+    d = model.discretization(beam)
+    m = section_inertia(d.basis.interpolate(beam.reference_state()), beam.section, beam.material.rho)
+    return asm(mass(translational=translational, rotary=rotary), d.basis, inertia=m).toarray()
+
+
+@pytest.mark.parametrize("shape", ["straight", "arc", "quintic"])
+def test_model_mass_equals_the_scikit_fem_mass_form(shape):
+    """Model.mass_matrix (the contraction ``forms.mass.mass_blocks``) is the scikit-fem form to round-off, for
+    every combination of the eq. 26 terms, on a straight beam with uneven elements, an arc (det J0 varies over the
+    section) and the quintic element."""
+    sec = af.Rectangle(width=0.03, height=0.01)
+    if shape == "arc":
+        beam = af.Beam.arc(center=(0, 0, 0), radius=0.8, start_angle=0.2, angle=1.4, elements=3, section=sec,
+                           material=MAT, normal=(0.3, 0.1, 1.0))
+    else:
+        beam = af.Beam.straight((0.1, 0.2, 0.3), (0.9, -0.4, 0.8), 3, sec, MAT, nodes=[0.0, 0.2, 0.7, 1.0],
+                                element="quintic" if shape == "quintic" else None)
+    model = af.Model([beam])
+    for translational, rotary in ((True, True), (True, False), (False, True)):
+        ref = _skfem_mass(model, beam, translational, rotary)
+        M = model.mass_matrix(rotary=rotary, translational=translational).toarray()
+        assert np.abs(ref).max() > 0.0
+        np.testing.assert_allclose(M, ref, rtol=0, atol=1e-14 * np.abs(ref).max())
