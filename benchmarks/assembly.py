@@ -36,12 +36,28 @@ def _times(fn, repeats: int) -> tuple[float, float]:
     return float(np.median(ts)), float(np.min(ts))
 
 
+
+def iteration_call(model, q, rng):
+    """One Newton iteration of a static load step at q as a call: residual and tangent assembled and reduced, the
+    tangent factorized, the increment solved (a random 1e-6 step stands for the previous increment)."""
+    from ancf_fem.solvers.newton import NewtonSettings
+    from ancf_fem.solvers.static import Equilibrium, LoadStep
+
+    cond = model.condensation()
+    prob = LoadStep(Equilibrium(model, cond, NewtonSettings()), 1.0)
+    z = cond.reduce(q)
+    dz = 1e-6 * rng.standard_normal(z.size)
+
+    def iteration():
+        e = prob.evaluate(z, True, dz)
+        return e.factorization.solve(-e.r)
+    return iteration
+
+
 def main(sizes=(100, 1000, 10000)):
     """One row per size, mesh kind and model: setup, kernel R+K, assembled R+K, R only, one Newton iteration
     (all per element), the structural/continuum kernel ratio and the iteration/kernel ratio."""
     from ancf_fem.energy import structural_kernel
-    from ancf_fem.solvers.newton import NewtonSettings
-    from ancf_fem.solvers.static import Equilibrium, LoadStep
 
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
     sec = af.Rectangle(width=0.01, height=0.01)          # square: the cable has one bending stiffness
@@ -70,15 +86,7 @@ def main(sizes=(100, 1000, 10000)):
                 tk = _times(lambda: ev(qe, 2), reps)
                 ta = _times(lambda: model.internal_data(q, 2), reps)
                 tr = _times(lambda: model.internal_data(q, 1), reps)
-                cond = model.condensation()
-                prob = LoadStep(Equilibrium(model, cond, NewtonSettings()), 1.0)
-                z = cond.reduce(q)
-                dz = 1e-6 * rng.standard_normal(z.size)
-
-                def iteration():
-                    e = prob.evaluate(z, True, dz)
-                    return e.factorization.solve(-e.r)
-                ti = _times(iteration, reps)
+                ti = _times(iteration_call(model, q, rng), reps)
                 kernel[label] = tk
                 tf = "-"
                 if n <= 10 and label == "continuum":
@@ -192,9 +200,6 @@ def newton_iteration(sizes=(100, 1000, 10000)):
     """Per element: the kernel's residual + tangent, the same assembled on the model's pattern, and one whole
     iteration of the static Newton loop (residual and tangent with the mixed correction, condensation map, banded
     or sparse factorization, solve; ``ancf_fem.solvers.newton``), for each element and model, clamped."""
-    from ancf_fem.solvers.newton import NewtonSettings
-    from ancf_fem.solvers.static import Equilibrium, LoadStep
-
     mat = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
     sec = af.Rectangle(width=0.01, height=0.01)         # square: the cable has one bending stiffness
     rng = np.random.default_rng(0)
@@ -213,15 +218,7 @@ def newton_iteration(sizes=(100, 1000, 10000)):
             reps = 5 if n <= 1000 else 3
             tk = median_time(lambda: ev(qe, 2), reps) / n * 1e6
             ta = median_time(lambda: model.internal_data(q, 2), reps) / n * 1e6
-            cond = model.condensation()
-            prob = LoadStep(Equilibrium(model, cond, NewtonSettings()), 1.0)
-            z = cond.reduce(q)
-            dz = 1e-6 * rng.standard_normal(z.size)
-
-            def iteration():
-                e = prob.evaluate(z, True, dz)
-                return e.factorization.solve(-e.r)
-            ti = median_time(iteration, reps) / n * 1e6
+            ti = median_time(iteration_call(model, q, rng), reps) / n * 1e6
             name = "cable" if element == "cable" else f"3243 {elastic}"
             print(f"| {name} | {n} | {model.n} | {model.linear_solver().kind} | {tk:.1f} | {ta:.1f} | {ti:.1f} | "
                   f"{ti / tk:.2f} |", flush=True)

@@ -17,7 +17,6 @@ scipy's dense eigh), its median wall time.
 """
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -127,6 +126,5 @@ def markdown(rs: list[dict]) -> list[str]:
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=30)
-    print("\n".join(markdown(rows(ap.parse_args().repeats))))
+    from timing import repeats_option
+    print("\n".join(markdown(rows(repeats_option(__doc__, 30)))))

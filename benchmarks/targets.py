@@ -16,7 +16,6 @@ with BLAS threads on a shared 2-core machine.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -126,7 +125,6 @@ def markdown(rs: list[dict], repeats: int) -> list[str]:
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=9)
-    a = ap.parse_args()
-    print("\n".join(markdown(rows(a.repeats), a.repeats)))
+    from timing import repeats_option
+    repeats = repeats_option(__doc__, 9)
+    print("\n".join(markdown(rows(repeats), repeats)))
