@@ -237,6 +237,43 @@ if AVAILABLE:
         return W[13, 0] * xyz, W[17, 0] * xy - W[18, 0] * xz, W[16, 0] * xz - W[18, 0] * xy
 
     @_jit
+    def _measure_weights(c, dm, nm, nI, wI):
+        """w_I = Σ_m c_m ∂m/∂I for nm measure weights c and nI invariants (dm (nm, nI) the derivatives)."""
+        for I_ in range(nI):
+            acc = 0.0
+            for m in range(nm):
+                acc += c[m] * dm[m, I_]
+            wI[I_] = acc
+
+    @_jit
+    def _point_vectors(A, Q, nv, sup, nsup, X):
+        """X[v] = Σ_s A[v, s] q_s for nv vectors at a point from the element coordinates Q (3 ns,), s over the
+        nsup[v] shape functions sup[v] the vector depends on (the interpolation is sparse)."""
+        for v in range(nv):
+            for cc in range(3):
+                acc = 0.0
+                for m in range(nsup[v]):
+                    s = sup[v, m]
+                    acc += A[v, s] * Q[3 * s + cc]
+                X[v, cc] = acc
+
+    @_jit
+    def _factor_rows(M, G, Lm, Rm, row, nL, nk):
+        """Rows row .. row + nL of the two factors of Σ_L ∇L Z_Lᵀ: Lm = ∇L, Rm = Z_L = Σ_k M'_Lk ∇k over the nk
+        gradients G, with the (L, L) block of M halved (Kh + Khᵀ counts it once); returns the next free row."""
+        nd = G.shape[1]
+        for L in range(nL):
+            for r in range(nd):
+                Rm[row + L, r] = 0.0
+                Lm[row + L, r] = G[L, r]
+            for k in range(nk):
+                m = M[L, k] * (0.5 if k < nL else 1.0)
+                if m != 0.0:
+                    for r in range(nd):
+                        Rm[row + L, r] += m * G[k, r]
+        return row + nL
+
+    @_jit
     def _interior_hessian(W, I, c, G, M, Lm, Rm, row):
         """Σ_m c_m Σ_IJ ∂²m/∂I∂J ∇I ∇Jᵀ at an interior point as half-matrix rows ∇L (into Lm) and Z_L (into Rm)
         from ``row`` on, for measure weights c = (c_K1, c_K2, c_K3, c_xx); G (10, nd) the invariants' gradients.
@@ -268,17 +305,7 @@ if AVAILABLE:
         M[3, 3] = 2.0 * ix * ix * (c2 * K2 + c3 * K3)
         M[3, 4] = -ix * ix * (c2 * W[17, 0] - c3 * W[18, 0])
         M[3, 5] = -ix * ix * (c3 * W[16, 0] - c2 * W[18, 0])
-        nd = G.shape[1]
-        for L in range(4):
-            for r in range(nd):
-                Rm[row + L, r] = 0.0
-                Lm[row + L, r] = G[L, r]
-            for k in range(10):
-                m = M[L, k] * (0.5 if k < 4 else 1.0)
-                if m != 0.0:
-                    for r in range(nd):
-                        Rm[row + L, r] += m * G[k, r]
-        return row + 4
+        return _factor_rows(M, G, Lm, Rm, row, 4, 10)
 
     @_jit
     def _nodal_hessian(W, I, c, G, M, Lm, Rm, row):
@@ -294,17 +321,7 @@ if AVAILABLE:
             M[p, 3] = c1 * W[17, 1 + p] - c2 * W[18, 1 + p]
             M[p, 4] = c2 * W[16, 1 + p] - c1 * W[18, 1 + p]
             M[p, 5] = c0 * W[13, 1 + p]
-        nd = G.shape[1]
-        for L in range(3):
-            for r in range(nd):
-                Rm[row + L, r] = 0.0
-                Lm[row + L, r] = G[L, r]
-            for k in range(6):
-                m = M[L, k] * (0.5 if k < 3 else 1.0)
-                if m != 0.0:
-                    for r in range(nd):
-                        Rm[row + L, r] += m * G[k, r]
-        return row + 3
+        return _factor_rows(M, G, Lm, Rm, row, 3, 6)
 
     @_jit
     def _check(a, b, c):
@@ -358,13 +375,7 @@ if AVAILABLE:
             Q = qe[e]
             # ---- nodal measures (Γ1, Γ2, Γ3, a, b, c) at the two nodes
             for n in range(2):
-                for v in range(3):
-                    for cc in range(3):
-                        acc = 0.0
-                        for m in range(nsup_n[v]):
-                            s = sup_n[v, m]
-                            acc += An[e, n, v, s] * Q[3 * s + cc]
-                        Xn[n, v, cc] = acc
+                _point_vectors(An[e, n], Q, 3, sup_n, nsup_n, Xn[n])
                 _invariants(Xn[n], An[e, n], spec_n, In[n], Gin[n], order)
                 if not _check(In[n, 0], In[n, 1], In[n, 2]):
                     return BAD_SECTION, e
@@ -377,13 +388,7 @@ if AVAILABLE:
                         _combine(Gin[n], dmn[n, m], 6, Gn[n, m])
             # ---- interior measures (K1, K2cl, K3cl, xx) at the Gauss points
             for p in range(nq):
-                for v in range(nvi):
-                    for cc in range(3):
-                        acc = 0.0
-                        for m in range(nsup_i[v]):
-                            s = sup_i[v, m]
-                            acc += Ag[e, p, v, s] * Q[3 * s + cc]
-                        Xg[p, v, cc] = acc
+                _point_vectors(Ag[e, p], Q, nvi, sup_i, nsup_i, Xg[p])
                 _invariants(Xg[p], Ag[e, p], spec_i, Ig[p], Gig[p], order)
                 if not _check(Ig[p, 0], Ig[p, 1], Ig[p, 2]):
                     return BAD_SECTION, e
@@ -558,19 +563,11 @@ if AVAILABLE:
             # measure curvatures at the nodes and the Gauss points
             for n in range(2):
                 # w_I = Σ_m c_m ∂m/∂I (the derivatives recomputed: dmn holds the last node's)
-                for I_ in range(6):
-                    acc = 0.0
-                    for m in range(6):
-                        acc += cn[n, m] * dmn[n, m, I_]
-                    wI[I_] = acc
+                _measure_weights(cn[n], dmn[n], 6, 6, wI)
                 _invariant_curvature(Xn[n], An[e, n], sup_n, nsup_n, spec_n, wI, S8, C)
                 row = _nodal_hessian(Wn[n], In[n], cn[n], Gin[n], Mn, Lm, Rm, row)
             for p in range(nq):
-                for I_ in range(10):
-                    acc = 0.0
-                    for m in range(4):
-                        acc += cg[p, m] * dmg[p, m, I_]
-                    wI[I_] = acc
+                _measure_weights(cg[p], dmg[p], 4, 10, wI)
                 _invariant_curvature(Xg[p], Ag[e, p], sup_i, nsup_i, spec_i, wI, S8, C)
                 row = _interior_hessian(Wg[p], Ig[p], cg[p], Gig[p], Mg, Lm, Rm, row)
             np.dot(Lm[:row].T, Rm[:row], Kh)
