@@ -12,14 +12,14 @@ from forms import cable as cable_forms
 from forms.continuum import check_torsion, elasticity_sets, torsion_coefficients
 from forms.mass import mass_blocks, section_inertia
 
-from .energy import kernel
+from .energy import kernel, moment_kernel
 from .fe.assembly import LinearSolver, Pattern, Reduction
 from .energy.cable import CableEnergy
 from .fe.constraints import Condensation, condense
 from .energy.continuum_evaluator import ContinuumEvaluator
 from .fe.element import NODAL_VECTORS, element_for
 from .fe.geometry import Beam
-from .fe.loads import Gravity, LineLoad, Load, MOMENT_LOADS, PointForce, PointMoment
+from .fe.loads import Gravity, LineLoad, Load, MOMENT_LOADS, PointForce, PointMoment, SectionMoment
 from .fe.quadrature import gauss_line
 from .validate import finite_vector, integer_in
 
@@ -651,7 +651,11 @@ class Model:
         s = b.arc_length(where, "where")
         key = "structural-euler-bernoulli" if self.euler_bernoulli else self.elastic
         work = MOMENT_WORK[key] if b.family.has_section else "tangent"
-        self._add_load(MOMENT_LOADS[work](self._disc[b.name], s, finite_vector("M", M)))
+        M = finite_vector("M", M)
+        if work == "section":            # the compiled closed form of the reference work (energy.moment_kernel)
+            self._add_load(SectionMoment(self._disc[b.name], s, M, work=moment_kernel.section_moment))
+        else:
+            self._add_load(MOMENT_LOADS[work](self._disc[b.name], s, M))
 
     def gravity(self, g) -> None:
         """Gravity acceleration g (global axes) acting on all beams as a body force (a second call replaces it)."""

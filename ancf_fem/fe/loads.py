@@ -175,16 +175,19 @@ class PointMoment(_Point):
 
 class SectionMoment(PointMoment):
     """A moment working on the rotation of the polar section frame of (r_y, r_z) (``forms.loads.section_moment``:
-    the continuum and the Timoshenko structural model)."""
+    the continuum and the Timoshenko structural model). ``work``: a function with the arguments and results of
+    ``forms.loads.section_moment`` that evaluates it (the model passes the compiled closed form,
+    ``ancf_fem.energy.moment_kernel.section_moment``; the default is the reference form)."""
 
-    def __init__(self, disc, s: float, vector: np.ndarray) -> None:
+    def __init__(self, disc, s: float, vector: np.ndarray, work=section_moment) -> None:
         if not disc.beam.family.has_section:
             raise ValueError(f"beam {disc.beam.name!r} is a cable (no section): its moments work on the tangent "
                              "(TangentMoment)")
         super().__init__(disc, s, vector)
+        self.work = work
 
     def _work(self, qe, jacobian):
-        return section_moment(self.vector, self.N, self.columns, qe, jacobian)
+        return self.work(self.vector, self.N, self.columns, qe, jacobian)
 
 
 class TangentMoment(PointMoment):

@@ -1,0 +1,157 @@
+"""Compiled (numba) point moment on the polar section frame: the generalized force and its exact Jacobian of
+``forms.loads.section_moment`` (the readable reference; tests/test_moment_kernel.py compares the two to round-off
+and the Jacobian with finite differences) in closed form, written out per scalar. Used by the load item
+``fe.loads.SectionMoment`` when numba imports (``energy.compiled``); ``ANCF_NO_NUMBA=1`` keeps the reference.
+
+Why compiled: the reference spends about 0.7 ms per call in the fixed cost of some hundred small numpy operations
+(the jet Hessian of the frame's potential), a load evaluated at every Newton iteration of a roll-up; the closed form
+below is a few hundred flops.
+
+The closed form. With X = (r_y, r_z), a = r_y·r_y, b = r_z·r_z, c = r_y·r_z, s = √(ab - c²), t = √(a + b + 2s),
+f = 1/(s t), the polar frame (``forms.structural.section_frame``) is
+
+    e_y = f ((b + s) r_y - c r_z),   e_z = f ((a + s) r_z - c r_y),   e_x = e_y × e_z,
+
+and with m_i = M·e_i the force Q = Gᵀ M of ``forms.loads.section_spin`` reads
+
+    Q_ry = (m_x / t) e_z - f (c m_y + (b + s) m_z) e_x,
+    Q_rz = -(m_x / t) e_y + f ((a + s) m_y + c m_z) e_x.
+
+Its Jacobian dQ/dX is the forward derivative of these lines along each of the six coordinates of X (the chain rule
+through a, b, c, s, t, f and the frame vectors, ∂s = (b ∂a + a ∂b - 2c ∂c) / 2s, ∂t = (∂a + ∂b + 2 ∂s) / 2t,
+∂f = -f (∂s/s + ∂t/t)), spread on the shape functions of r_y and r_z at the point: J = Bᵀ (dQ/dX) B."""
+from __future__ import annotations
+
+import numpy as np
+
+from forms.loads import section_moment as reference_section_moment
+
+from .compiled import AVAILABLE, numba
+
+
+def _section_moment_point(M, N, columns, qe, jacobian):
+    """(Q (ns, 3), J (3 ns, 3 ns)) of the closed form (module docstring); J is zero for ``jacobian`` False.
+    Plain loops over scalars: compiled by numba, and runnable as Python for the tests."""
+    ns = N.shape[0]
+    ry = np.zeros(3)
+    rz = np.zeros(3)
+    for s_ in range(ns):
+        if columns[s_] == 1:
+            for c in range(3):
+                ry[c] += N[s_] * qe[s_, c]
+        elif columns[s_] == 2:
+            for c in range(3):
+                rz[c] += N[s_] * qe[s_, c]
+    a = ry[0] * ry[0] + ry[1] * ry[1] + ry[2] * ry[2]
+    b = rz[0] * rz[0] + rz[1] * rz[1] + rz[2] * rz[2]
+    cc = ry[0] * rz[0] + ry[1] * rz[1] + ry[2] * rz[2]
+    s = np.sqrt(a * b - cc * cc)
+    t = np.sqrt(a + b + 2.0 * s)
+    f = 1.0 / (s * t)
+    g = 1.0 / t
+    ey = np.empty(3)
+    ez = np.empty(3)
+    ex = np.empty(3)
+    for c in range(3):
+        ey[c] = f * ((b + s) * ry[c] - cc * rz[c])
+        ez[c] = f * ((a + s) * rz[c] - cc * ry[c])
+    ex[0] = ey[1] * ez[2] - ey[2] * ez[1]
+    ex[1] = ey[2] * ez[0] - ey[0] * ez[2]
+    ex[2] = ey[0] * ez[1] - ey[1] * ez[0]
+    mx = M[0] * ex[0] + M[1] * ex[1] + M[2] * ex[2]
+    my = M[0] * ey[0] + M[1] * ey[1] + M[2] * ey[2]
+    mz = M[0] * ez[0] + M[1] * ez[1] + M[2] * ez[2]
+    py = cc * my + (b + s) * mz          # Q_ry = mx g e_z - f py e_x
+    pz = (a + s) * my + cc * mz          # Q_rz = -mx g e_y + f pz e_x
+    F = np.empty(6)
+    for c in range(3):
+        F[c] = mx * g * ez[c] - f * py * ex[c]
+        F[3 + c] = -mx * g * ey[c] + f * pz * ex[c]
+    Q = np.zeros((ns, 3))
+    J = np.zeros((3 * ns, 3 * ns))
+    for s_ in range(ns):
+        if columns[s_] == 1:
+            for c in range(3):
+                Q[s_, c] = N[s_] * F[c]
+        elif columns[s_] == 2:
+            for c in range(3):
+                Q[s_, c] = N[s_] * F[3 + c]
+    if not jacobian:
+        return Q, J
+    H = np.empty((6, 6))                 # H[i, k] = dF_i / dX_k
+    dry = np.zeros(3)
+    drz = np.zeros(3)
+    dey = np.empty(3)
+    dez = np.empty(3)
+    dex = np.empty(3)
+    for k in range(6):
+        for c in range(3):
+            dry[c] = 0.0
+            drz[c] = 0.0
+        if k < 3:
+            dry[k] = 1.0
+            da, db, dc = 2.0 * ry[k], 0.0, rz[k]
+        else:
+            drz[k - 3] = 1.0
+            da, db, dc = 0.0, 2.0 * rz[k - 3], ry[k - 3]
+        ds = (b * da + a * db - 2.0 * cc * dc) / (2.0 * s)
+        dt = (da + db + 2.0 * ds) / (2.0 * t)
+        df = -f * (ds / s + dt / t)
+        dg = -dt / (t * t)
+        for c in range(3):
+            dey[c] = (df * ((b + s) * ry[c] - cc * rz[c])
+                      + f * ((db + ds) * ry[c] - dc * rz[c] + (b + s) * dry[c] - cc * drz[c]))
+            dez[c] = (df * ((a + s) * rz[c] - cc * ry[c])
+                      + f * ((da + ds) * rz[c] - dc * ry[c] + (a + s) * drz[c] - cc * dry[c]))
+        dex[0] = dey[1] * ez[2] - dey[2] * ez[1] + ey[1] * dez[2] - ey[2] * dez[1]
+        dex[1] = dey[2] * ez[0] - dey[0] * ez[2] + ey[2] * dez[0] - ey[0] * dez[2]
+        dex[2] = dey[0] * ez[1] - dey[1] * ez[0] + ey[0] * dez[1] - ey[1] * dez[0]
+        dmx = M[0] * dex[0] + M[1] * dex[1] + M[2] * dex[2]
+        dmy = M[0] * dey[0] + M[1] * dey[1] + M[2] * dey[2]
+        dmz = M[0] * dez[0] + M[1] * dez[1] + M[2] * dez[2]
+        dpy = dc * my + cc * dmy + (db + ds) * mz + (b + s) * dmz
+        dpz = (da + ds) * my + (a + s) * dmy + dc * mz + cc * dmz
+        dmg = dmx * g + mx * dg
+        dfp_y = df * py + f * dpy
+        dfp_z = df * pz + f * dpz
+        for c in range(3):
+            H[c, k] = dmg * ez[c] + mx * g * dez[c] - dfp_y * ex[c] - f * py * dex[c]
+            H[3 + c, k] = -dmg * ey[c] - mx * g * dey[c] + dfp_z * ex[c] + f * pz * dex[c]
+    for s_ in range(ns):
+        i = columns[s_] - 1
+        if i < 0 or i > 1:
+            continue
+        for t_ in range(ns):
+            j = columns[t_] - 1
+            if j < 0 or j > 1:
+                continue
+            w = N[s_] * N[t_]
+            for c in range(3):
+                for d in range(3):
+                    J[3 * s_ + c, 3 * t_ + d] = w * H[3 * i + c, 3 * j + d]
+    return Q, J
+
+
+#: the compiled closed form (None without numba)
+_compiled = (numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")(_section_moment_point)
+             if AVAILABLE else None)
+
+
+def closed_form(M: np.ndarray, N: np.ndarray, columns: np.ndarray, qe: np.ndarray,
+                jacobian: bool = True, compiled: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The closed form of the module docstring, compiled (``compiled`` and numba imports) or as plain Python:
+    (Q (ns, 3), J (3 ns, 3 ns), zero for ``jacobian`` False)."""
+    args = (np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(N, dtype=float),
+            np.ascontiguousarray(columns, dtype=np.int64), np.ascontiguousarray(qe, dtype=float), bool(jacobian))
+    fn = _compiled if compiled and _compiled is not None else _section_moment_point
+    return fn(*args)
+
+
+def section_moment(M: np.ndarray, N: np.ndarray, columns: np.ndarray, qe: np.ndarray,
+                   jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """``forms.loads.section_moment`` (same arguments and results): the compiled closed form when numba imports,
+    else the reference itself."""
+    if _compiled is None:
+        return reference_section_moment(M, N, columns, qe, jacobian)
+    Q, J = closed_form(M, N, columns, qe, jacobian)
+    return Q, (J if jacobian else None)
