@@ -51,8 +51,14 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
     lengths, which = np.unique(np.diff(beam.s_nodes), return_inverse=True)    # one Hermite mass per length
     H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])[which.ravel()]
-    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 12, 12)          # H x I3 per element
-    pattern = Pattern([element_dofs], beam.ndofs)
+    return _scalar_mass(H, element_dofs, beam.ndofs)
+
+
+def _scalar_mass(H: np.ndarray, element_dofs: np.ndarray, n: int) -> sp.csr_matrix:
+    """The (n, n) matrix of the element blocks H (nel, ns, ns) x I3 (element coordinates ordered (s, component))."""
+    ns = H.shape[1]
+    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 3 * ns, 3 * ns)
+    pattern = Pattern([element_dofs], n)
     return pattern.csr(pattern.data([Me]))
 
 
@@ -64,11 +70,7 @@ def _section_mass(d: Discretization, translational: bool, rotary: bool) -> sp.cs
     m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
     # scalar function s is basis function 3 s (its first component), its value in column cols[s]
     N = np.stack([np.asarray(d.basis.basis[3 * s][0])[0, c] for s, c in enumerate(cols)])
-    H = mass_blocks(N, cols, m, d.basis.dx, translational, rotary)
-    ns = cols.shape[0]
-    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 3 * ns, 3 * ns)
-    pattern = Pattern([d.element_dofs - d.offset], b.ndofs)
-    return pattern.csr(pattern.data([Me]))
+    return _scalar_mass(mass_blocks(N, cols, m, d.basis.dx, translational, rotary), d.element_dofs - d.offset, b.ndofs)
 
 
 def quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
