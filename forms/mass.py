@@ -60,4 +60,6 @@ def mass_blocks(N: np.ndarray, columns: np.ndarray, inertia: np.ndarray, dx: np.
         m[:] = 0.0
         m[0, 0] = keep
     mc = m[columns][:, columns]                           # (ns, ns, nel, nq): m_(col_s, col_t)
-    return np.einsum("steq,seq,teq,eq->est", mc, N, N, dx)
+    # N_s N_t first and elementwise products only: the blocks come out exactly symmetric, as the form's
+    # (the stiff section modes of an eigen solve see an asymmetry of round-off size)
+    return np.moveaxis((mc * (N[:, None] * N[None, :]) * dx).sum(axis=-1), -1, 0)

@@ -204,3 +204,4 @@ def test_model_mass_equals_the_scikit_fem_mass_form(shape):
         M = model.mass_matrix(rotary=rotary, translational=translational).toarray()
         assert np.abs(ref).max() > 0.0
         np.testing.assert_allclose(M, ref, rtol=0, atol=1e-14 * np.abs(ref).max())
+        assert np.array_equal(M, M.T)          # exactly symmetric, as the form (stiff section modes see round-off)
