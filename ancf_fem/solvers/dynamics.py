@@ -81,9 +81,6 @@ class DynamicResult:
         return np.einsum("s,tsc->tc", w, cols.reshape(cols.shape[0], -1, 3))
 
 
-_positive = finite_positive
-
-
 # ---- rigid-body initial conditions ------------------------------------------------------------------------------
 def rigid_state(model, position=None, rotation=None, velocity=None, angular_velocity=None,
                 about=None) -> tuple[np.ndarray, np.ndarray]:
@@ -183,24 +180,24 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
     run stored there. ``callback(step, t, q, v)`` runs after every accepted step; ``max_steps`` stops early
     (``complete=False``). ``progress``: a bar over the simulated time with rate and time estimate
     (``progress.Bar``: True, or a stream); ``verbose``: a line per step to ``stream`` (stderr)."""
-    t_end, dt = _positive("t_end", t_end), _positive("dt", dt)
+    t_end, dt = finite_positive("t_end", t_end), finite_positive("dt", dt)
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
     if rtol is not None:              # the former signature: tol = increment, rtol = residual tolerance
-        res_tol, inc_tol = _positive("rtol", rtol), _positive("tol", 1e-10 if tol is None else tol)
+        res_tol, inc_tol = finite_positive("rtol", rtol), finite_positive("tol", 1e-10 if tol is None else tol)
         if xtol is not None:
             raise ValueError("give either tol (residual) and xtol (increment), or the former tol (increment) and "
                              f"rtol (residual), not rtol together with xtol (got rtol={rtol!r}, xtol={xtol!r})")
     else:
-        res_tol = _positive("tol", 1e-8 if tol is None else tol)
-        inc_tol = _positive("xtol", 1e-10 if xtol is None else xtol)
-    _positive("energy_growth", energy_growth)
+        res_tol = finite_positive("tol", 1e-8 if tol is None else tol)
+        inc_tol = finite_positive("xtol", 1e-10 if xtol is None else xtol)
+    finite_positive("energy_growth", energy_growth)
     control = StepControl() if step_control is None else step_control
     integer_at_least("chunk", chunk, 1)
     if integrator == "explicit" and adaptive:
         raise ValueError("adaptive stepping is for the implicit integrators; the explicit step is fixed by stability")
-    h_min = dt / 1024.0 if min_dt is None else _positive("min_dt", min_dt)
-    h_max = (10.0 * dt if adaptive else dt) if max_dt is None else _positive("max_dt", max_dt)
+    h_min = dt / 1024.0 if min_dt is None else finite_positive("min_dt", min_dt)
+    h_max = (10.0 * dt if adaptive else dt) if max_dt is None else finite_positive("max_dt", max_dt)
     if discrete_gradient is None:
         # the Gram form (exact in energy and angular momentum) is built on the cubic element's kernel
         cubic = all(b.element == "cubic" for b in model.beams)

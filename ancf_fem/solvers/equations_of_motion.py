@@ -155,10 +155,11 @@ class MotionSystem:
 
     def external(self, q: np.ndarray, jacobian: bool):
         """Total external force (n,), its non-gravity part, and dQ/dq (sparse, moments only) or None."""
-        if self.model.has_moments and jacobian:
-            Q, dQ = self.model.external_force(q, jacobian=True)
-        else:
+        if not jacobian:
             Q, dQ = self.model.external_force(q), None
+        else:
+            Q, data = self.model.external_data(q)
+            dQ = None if data is None else self.model.pattern().csr(data)
         return Q, Q - self.f_gravity, dQ
 
     def damping_force(self, q: np.ndarray, v: np.ndarray, jacobian: bool = True):

@@ -68,9 +68,8 @@ def _resolve_state(model, state, load_factor) -> tuple[np.ndarray, float]:
 
 def _load_jacobian(model, q: np.ndarray) -> sp.csr_matrix | None:
     """dQ_ext/dq at q, or None when no load depends on the state (dead forces only)."""
-    if not model.has_moments:
-        return None
-    return model.external_force(q, jacobian=True)[1]
+    data = model.external_data(q)[1]
+    return None if data is None else model.pattern().csr(data)
 
 
 def _tangent(model, q: np.ndarray, lam: float) -> sp.csr_matrix:
@@ -138,8 +137,9 @@ def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
         raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
     red = model.reduction()
     data = model.internal_data(q, 2)[2]
-    if model.has_moments and lam != 0.0:
-        data = data - lam * model.external_data(q)[1]
+    J = model.external_data(q)[1] if lam != 0.0 else None
+    if J is not None:
+        data = data - lam * J
     nz = cond.free.size
 
     def dense(d: np.ndarray) -> np.ndarray:

@@ -144,11 +144,8 @@ class Equilibrium:
             else:
                 mixed = m.mixed_data(q, cond.T @ step, self.settings.mixed_approximate)
         _, dU, data = mixed if mixed is not None else self.internal_data(q, 2 if tangent else 1)
-        J = None
-        if tangent and m.has_moments:
-            f, J = m.external_data(q)             # the load stiffness as data on the element pattern
-        else:
-            f = m.external_force(q)
+        # the load stiffness as data on the element pattern (None without state-dependent loads)
+        f, J = m.external_data(q) if tangent else (m.external_force(q), None)
         r, fr = red.vector(dU - lam * f), red.vector(f)
         if not tangent:
             return q, r, fr, None
@@ -242,7 +239,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     (``af.CriticalSettings``): the location and branch-switch policy."""
     integer_at_least("load_steps", load_steps, 1)
     finite_positive("tol", tol)
-    _check_iterations(max_iter)
+    integer_at_least("max_iter", max_iter, 1)
     finite_positive("min_step", min_step)
     model.check_supported()
     if settings is None:
@@ -389,10 +386,6 @@ def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_aft
     return monitor
 
 
-def _check_iterations(max_iter) -> None:
-    integer_at_least("max_iter", max_iter, 1)
-
-
 def solve_linear(model) -> StaticResult:
     """Linear static solve about the reference configuration: K0 dq = Q_ext (small loads)."""
     model.check_supported()
@@ -467,7 +460,7 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
     ``verbose``: a line per step to ``stream`` (stdout); ``progress``: a bar over the steps (``progress.Bar``: True,
     or a stream). ``critical``, ``branch_switch``, ``critical_settings``: as in ``solve_static`` (critical points
     in ``result.critical_points``); ``stop_after``: stop once this many critical points are located."""
-    _check_iterations(max_iter)
+    integer_at_least("max_iter", max_iter, 1)
     model.check_supported()
     cond = model.condensation()
     if np.any(cond.target != cond.base):
