@@ -23,6 +23,7 @@ import time                                             # noqa: E402
 import numpy as np                                      # noqa: E402
 
 import ancf_fem as af                                   # noqa: E402
+from ancf_fem.app.cases import bent_spinning_state, soft_free_beam  # noqa: E402
 from ancf_fem.app.cases import soft_pendulum            # noqa: E402
 from ancf_fem.solvers.integrators import dynamic_settings   # noqa: E402
 
@@ -83,15 +84,8 @@ def step_table(sizes=(16, 64, 256), elastic: str = "continuum", steps: int = 300
 
 def conservation(steps: int = 10_000, dt: float = 2e-3) -> None:
     """Spinning, bent free beam (the test's case) over ``steps`` steps with the energy-momentum scheme."""
-    beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 4, af.Rectangle(0.02, 0.02), af.Material(E=1e6, nu=0.0, rho=1000.0),
-                            name="f")
-    model = af.Model([beam])
-    q, v = af.rigid_state(model, angular_velocity=(0.3, 0.5, 2.0))
-    th = 0.6 * (beam.s_nodes - 0.5)
-    nodes = q.reshape(-1, 4, 3)
-    nodes[:, 0] = np.stack([0.5 + np.sin(th) / 0.6, 0 * th, (1 - np.cos(th)) / 0.6], 1)
-    nodes[:, 1] = np.stack([np.cos(th), 0 * th, np.sin(th)], 1)
-    nodes[:, 3] = np.stack([-np.sin(th), 0 * th, np.cos(th)], 1)
+    model = soft_free_beam()
+    q, v = bent_spinning_state(model)
     print()
     print("| Newton | steps | wall [s] | max abs(E - E0) / E0 | max abs(L - L0) / abs(L0) | max abs(p - p0) [N s] |")
     print("| --- | --- | --- | --- | --- | --- |")

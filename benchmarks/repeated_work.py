@@ -87,8 +87,7 @@ def location_rows() -> list[str]:
 
 def arclength_rows() -> list[str]:
     out = ["| case | steps | factorizations | per step |", "| --- | --- | --- | --- |"]
-    for elastic in ("continuum", "structural"):
-        model = clamped_arch(elastic)[0]
+    for elastic, model in ((el, clamped_arch(el)[0]) for el in ("continuum", "structural")):
         with _Counting([(assembly.LinearSolver, "factor")]) as c:
             res = af.solve_arclength(model, arc_length=1e-3, max_steps=60, critical=False)
         n = len(res.history)

@@ -14,6 +14,7 @@ from scipy.interpolate import CubicHermiteSpline
 from scipy.special import ellipk
 
 import ancf_fem as af
+from ancf_fem.app.cases import bent_spinning_state, soft_free_beam
 from ancf_fem.solvers.equations_of_motion import MotionSystem
 from ancf_fem.energy.gram_energy import GramEnergy
 from ancf_fem.model import gauss_line
@@ -26,26 +27,7 @@ PL, PA, PI, PRHO = 1.2, 0.0018, 1.215e-8, 5540.0
 
 
 # ---- models (cached: the scikit-fem mass assembly dominates their set-up; tests never mutate them) --------------
-@functools.lru_cache(maxsize=None)
-def free_beam():
-    """A soft free beam, 4 elements."""
-    beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 4, af.Rectangle(0.02, 0.02), af.Material(E=1e6, nu=0.0, rho=1000.0),
-                            name="f")
-    return af.Model([beam])
-
-
-def bent_spinning_state(model, curvature=0.6, omega=(0.3, 0.5, 2.0)):
-    """The free beam bent into a circular arc (sections turned with it: a large deformation), spinning with a
-    rigid velocity field about its centre of mass."""
-    beam = model.beams[0]
-    q, v = af.rigid_state(model, angular_velocity=omega)
-    th = curvature * (beam.s_nodes - 0.5)
-    R = 1.0 / curvature
-    nodes = q.reshape(-1, 4, 3).copy()
-    nodes[:, 0] = np.stack([0.5 + R * np.sin(th), 0 * th, R * (1 - np.cos(th))], 1)
-    nodes[:, 1] = np.stack([np.cos(th), 0 * th, np.sin(th)], 1)
-    nodes[:, 3] = np.stack([-np.sin(th), 0 * th, np.cos(th)], 1)
-    return nodes.ravel(), v
+free_beam = functools.lru_cache(maxsize=None)(soft_free_beam)
 
 
 @functools.lru_cache(maxsize=None)

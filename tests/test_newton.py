@@ -7,6 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 import ancf_fem as af
+from ancf_fem.app.cases import bent_spinning_state, soft_free_beam
 from ancf_fem.fe.assembly import LinearSolver, Pattern, SolverChoice
 from ancf_fem.solvers.newton import NewtonSettings
 
@@ -243,15 +244,8 @@ def test_a_step_modified_newton_fails_is_solved_by_full_newton_so_large_steps_ru
 def test_modified_newton_keeps_the_energy_momentum_scheme_exact_with_far_fewer_factorizations():
     # the spinning, bent free beam of tests/test_dynamics.py (tol = 1e-6 there too): what the scheme conserves
     # it conserves up to the residual left at the end of a step, so modified Newton iterates to its round-off
-    beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 4, af.Rectangle(0.02, 0.02),
-                            af.Material(E=1e6, nu=0.0, rho=1000.0), name="f")
-    model = af.Model([beam])
-    q, v = af.rigid_state(model, angular_velocity=(0.3, 0.5, 2.0))
-    th = 0.6 * (beam.s_nodes - 0.5)
-    nodes = q.reshape(-1, 4, 3)
-    nodes[:, 0] = np.stack([0.5 + np.sin(th) / 0.6, 0 * th, (1 - np.cos(th)) / 0.6], 1)
-    nodes[:, 1] = np.stack([np.cos(th), 0 * th, np.sin(th)], 1)
-    nodes[:, 3] = np.stack([-np.sin(th), 0 * th, np.cos(th)], 1)
+    model = soft_free_beam()
+    q, v = bent_spinning_state(model)
     kw = dict(t_end=0.4, dt=2e-3, integrator="energy-momentum", q0=q, v0=v, tol=1e-6, xtol=1e-8)
     full = af.solve_dynamic(model, reuse=False, **kw)
     kept = af.solve_dynamic(model, **kw)
