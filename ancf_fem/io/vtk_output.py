@@ -341,16 +341,22 @@ def _is_line_mesh(mesh: meshio.Mesh) -> bool:
 _WINDOW_VARIABLE = "VTK_DEFAULT_OPENGL_WINDOW"
 
 
-def _headless_window_hint() -> bool:
-    """On Linux without an X or Wayland display VTK's render-window factory tries X first, prints
-    "bad X server connection" and only then falls back to EGL; naming EGL up front (VTK's own
-    ``VTK_DEFAULT_OPENGL_WINDOW`` switch) skips the failed attempt and its warning. A value the user set
-    is kept. Returns whether the hint was set here."""
-    if (not sys.platform.startswith("linux") or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-            or _WINDOW_VARIABLE in os.environ):
-        return False
-    os.environ[_WINDOW_VARIABLE] = "vtkEGLRenderWindow"
-    return True
+@contextmanager
+def _headless_window() -> Iterator:
+    """While a render window is created: on Linux without an X or Wayland display, VTK's render-window
+    factory tries X first, prints "bad X server connection" and only then falls back to EGL; naming EGL up
+    front (VTK's own ``VTK_DEFAULT_OPENGL_WINDOW`` switch) skips the failed attempt and its warning. The
+    factory reads the variable when the window is made, so it is set for that moment only (a value the
+    user set is left alone)."""
+    hint = (sys.platform.startswith("linux") and not os.environ.get("DISPLAY")
+            and not os.environ.get("WAYLAND_DISPLAY") and _WINDOW_VARIABLE not in os.environ)
+    if hint:
+        os.environ[_WINDOW_VARIABLE] = "vtkEGLRenderWindow"
+    try:
+        yield
+    finally:
+        if hint:
+            os.environ.pop(_WINDOW_VARIABLE, None)
 
 
 @contextmanager
@@ -359,13 +365,7 @@ def offscreen_plotter(pv, what: str, target, window_size, **kwargs) -> Iterator:
     failure while it renders becomes a RuntimeError naming ``what`` and ``target``."""
     plotter = None
     try:
-        hinted = _headless_window_hint()
-        try:
-            plotter = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], **kwargs)
-        except Exception:
-            if not hinted:
-                raise
-            os.environ.pop(_WINDOW_VARIABLE, None)      # no EGL here: let VTK choose as it would have
+        with _headless_window():
             plotter = pv.Plotter(off_screen=True, window_size=[int(window_size[0]), int(window_size[1])], **kwargs)
         plotter.set_background("white")
         yield plotter
