@@ -694,24 +694,16 @@ def _prestress(scene: Scene, model: Model, params: dict, progress: Progress):
 
 
 def _scaled(model: Model, q: np.ndarray, shape: np.ndarray) -> np.ndarray:
-    """q plus the shape scaled so that its largest nodal displacement is 10 % of the model size."""
-    r = np.concatenate([model.beam_state(shape, b).reshape(-1, 12)[:, :3] for b in model.beams])
+    """q plus the shape scaled so that its largest nodal displacement is 10 % of the reference extent."""
     x = np.concatenate([b.reference[:, :3] for b in model.beams])
-    size = float(np.linalg.norm(x.max(axis=0) - x.min(axis=0))) or 1.0
-    amp = float(np.max(np.linalg.norm(r, axis=1))) or 1.0
-    return q + 0.1 * size / amp * shape
-
-
-def _shape_columns(shapes, n: int) -> np.ndarray:
-    S = np.asarray(shapes, dtype=float)
-    return S if S.shape[0] == n else S.T
+    return pictures.scaled_mode(model, q, shape, float(np.linalg.norm(x.max(axis=0) - x.min(axis=0))) or 1.0)
 
 
 def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
     pre = _prestress(scene, model, params, progress)
     res = solve_modes(model, k=params["k"], state=pre)
     q = pre.state if pre is not None else model.reference_state()
-    S = _shape_columns(res.shapes, model.n)
+    S = pictures.mode_columns(res.shapes, model.n)
     kinds = list(getattr(res, "kind", [""] * S.shape[1]))
     data = {"modes": {"frequency_hz": np.asarray(res.frequency_hz), "omega": np.asarray(res.omega), "kind": kinds}}
     if pre is not None:
@@ -749,7 +741,7 @@ def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progres
         data["convergence"] = _convergence(pre.history)
     if hasattr(res, "table"):
         progress.note(res.table())
-    S = _shape_columns(res.shapes, model.n) if getattr(res, "shapes", None) is not None else None
+    S = pictures.mode_columns(res.shapes, model.n) if getattr(res, "shapes", None) is not None else None
 
     def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}

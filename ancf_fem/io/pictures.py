@@ -258,14 +258,27 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
     return target
 
 
+def mode_columns(shapes, n: int) -> np.ndarray:
+    """Mode shapes as the columns of an (n, k) array, whichever way round they were given."""
+    S = np.asarray(shapes, dtype=float)
+    return S if S.shape[0] == n else S.T
+
+
+def scaled_mode(model, q: np.ndarray, shape: np.ndarray, size: float) -> np.ndarray:
+    """q plus the mode ``shape`` scaled so that its largest nodal displacement is a tenth of ``size`` (the model's
+    extent): how the mode grid and the scene's mode series show a shape."""
+    r = np.concatenate([model.beam_state(shape, b).reshape(b.nodes, -1)[:, :3] for b in model.beams])
+    amp = float(np.max(np.linalg.norm(r, axis=1))) or 1.0
+    return q + 0.1 * float(size) / amp * shape
+
+
 def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str], path: str | os.PathLike[str],
                   *, count: int = 6, window_size: tuple[int, int] = (1500, 900)) -> Path:
     """PNG grid of the first ``count`` mode shapes (columns of ``shapes`` (n, k), each scaled so that its
     largest nodal displacement is a tenth of the model) over the ghost of the state q they are about, each
     coloured by its displacement relative to its largest and titled by ``labels`` (e.g. 'mode 1: 8.2 Hz')."""
     pv = _pyvista()
-    S = np.asarray(shapes, dtype=float)
-    S = S if S.shape[0] == model.n else S.T
+    S = mode_columns(shapes, model.n)
     k = min(int(count), S.shape[1])
     if k < 1:
         raise ValueError("modes_picture needs at least one mode shape")
@@ -277,9 +290,7 @@ def modes_picture(model, q: np.ndarray, shapes: np.ndarray, labels: Sequence[str
     target = Path(path)
     with offscreen_plotter(pv, "mode grid", target, window_size, shape=(rows, cols), border=False) as plotter:
         for i in range(k):
-            r = np.concatenate([model.beam_state(S[:, i], b).reshape(b.nodes, -1)[:, :3] for b in model.beams])
-            amp = float(np.max(np.linalg.norm(r, axis=1))) or 1.0
-            qi = q + 0.1 * size / amp * S[:, i]
+            qi = scaled_mode(model, q, S[:, i], size)
             tube = merge_meshes([tube_mesh(sample(model, qi, b, resultants=False)) for b in model.beams])
             plotter.subplot(i // cols, i % cols)
             plotter.add_mesh(pv.from_meshio(ghost), color=_GHOST, opacity=0.25)
