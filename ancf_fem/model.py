@@ -728,7 +728,7 @@ class Model:
                 pos = self._load_positions[key] = pattern.positions(
                     np.broadcast_to(dofs[:, :, None], J.shape).ravel(),
                     np.broadcast_to(dofs[:, None, :], J.shape).ravel())
-            data += np.bincount(pos, weights=J.ravel(), minlength=pattern.nnz)
+            np.add.at(data, pos, J.ravel())          # one element block: no array of the pattern's size per load
         return f, data
 
     @property

@@ -48,15 +48,6 @@ def _exudyn():
     return exudyn, items
 
 
-def peer_elements(ours_elements: int, peer: str, ours_per_node: int = 12) -> int | None:
-    """Element count of ``peer`` with exactly as many coordinates (before supports) as ``ours_elements`` of our
-    element with ``ours_per_node`` coordinates per node (12: the 24-coordinate cubic element; 21: the quintic;
-    6: our cable), or None when no count matches: a (n + 1) = c (m + 1)."""
-    per_node = PEER_ELEMENTS[peer][0]
-    total = int(ours_per_node) * (int(ours_elements) + 1)
-    return total // per_node - 1 if total % per_node == 0 and total // per_node >= 2 else None
-
-
 # ---- what the translation needs from the scene ---------------------------------------------------------------
 class _Case:
     """The parts of a scene dict (TOML layout) that a peer can reproduce, checked; PeerUnavailable otherwise."""

@@ -29,7 +29,6 @@ import shutil
 import sys
 import tempfile
 import time
-import uuid
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -37,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import StudyError  # noqa: F401  (also importable from ancf_fem.app.study)
+from ..io.atomic import atomic_path, atomic_write
 from ..io.output import write_json
 from ..io.progress import Bar
 from .scene import Effects, Scene
@@ -752,15 +752,7 @@ def cheapest_settings(rows: list[dict], thresholds=THRESHOLDS) -> dict[float, di
 
 # ---- writing ------------------------------------------------------------------------------------------------
 def _write_text(path: Path, text: str) -> Path:
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
-    try:
-        with open(tmp, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    return atomic_write(path, lambda fh: fh.write(text.encode()))
 
 
 def _cell(v) -> str:
@@ -925,13 +917,8 @@ def plot(res: StudyResult, directory, stem: str = "study") -> dict[str, Path]:
         else:
             ax.text(0.5, 0.5, "no finite errors to plot", ha="center", va="center", transform=ax.transAxes)
         path = d / f"{stem}_{name}.png"
-        tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex}.png")
-        try:
+        with atomic_path(path, suffix=".png") as tmp:
             fig.savefig(tmp, format="png")
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
         files[name] = path
     return files
 

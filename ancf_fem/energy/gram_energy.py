@@ -79,14 +79,6 @@ class GramEnergy:
                 L = ref.L[kinds[0]] if shared else ref.L[kinds]
                 yield bt, sl, X, L, ref.c0[kinds], shared
 
-    def energy(self, q: np.ndarray) -> float:
-        """Strain energy U(q) (equals Model.internal(q, 0))."""
-        U = 0.0
-        for bt, sl, X, L, c0, shared in self._groups():
-            g = _gram(q[bt.element_dofs[sl]].reshape(-1, 8, 3))
-            U += float(np.sum(np.einsum("ea,ea->e", g, _contract(g, X, shared) - 2.0 * L) + c0)) / 8.0
-        return U
-
     def start(self, q0: np.ndarray) -> list:
         """What ``discrete_gradient`` needs of q0 alone (element coordinates and X:g(q0) per group): the same for
         every iterate of a time step, so computed once per step."""

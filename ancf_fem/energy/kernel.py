@@ -135,10 +135,6 @@ class ReferenceTensors:
     Q0: np.ndarray | None = None      # (nel, ns, 3) reference coordinates, positions relative to node A
     positions: tuple = (0, 4)         # indices of the two position functions among the ns
 
-    def reference_gram(self) -> np.ndarray:
-        return np.matmul(self.Q0, self.Q0.transpose(0, 2, 1))
-
-
 
 def _voigt_pairs(B: np.ndarray) -> np.ndarray:
     """Ysym[..., (a, b), v] = B_aK B_bL symmetrized in Voigt form (engineering shears); (..., 64, 6)."""

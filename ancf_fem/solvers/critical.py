@@ -416,10 +416,14 @@ class PathMonitor:
             Kr = Kr - lam * (m.external_force(q, jacobian=True)[1] @ ramp)
         return -fr + self.equilibrium.red.vector(Kr)
 
+    def _tangent_data(self, z: np.ndarray, lam: float) -> np.ndarray:
+        """The reduced tangent T^T (K - lam dQ/dq) T at (z, lam) as data on the reduced pattern, exact (no mixed
+        correction)."""
+        return self.equilibrium.residual(z, lam, True)[3]
+
     def _tangent(self, z: np.ndarray, lam: float) -> sp.csc_matrix:
-        """The reduced (unsymmetric) tangent T^T (K - lam dQ/dq) T at (z, lam), exact (no mixed correction)."""
-        data = self.equilibrium.residual(z, lam, True)[3]
-        return self.equilibrium.red.csr(data).tocsc()
+        """The reduced (unsymmetric) tangent at (z, lam) as a sparse matrix."""
+        return self.equilibrium.red.csr(self._tangent_data(z, lam)).tocsc()
 
     def _solve_on_plane(self, z: np.ndarray, lam: float, normal: np.ndarray, value: float):
         """Equilibrium with normal . z = value (lambda free) by Newton's method (``newton.newton``) on the bordered
@@ -440,9 +444,10 @@ class PathMonitor:
         symmetric), or None (with a warning) where it cannot be had: monitoring never fails a solve."""
         try:
             if self.symmetric:
-                if self._stable(z, lam):
+                data = self._tangent_data(z, lam)          # one assembly for the Cholesky test and the count
+                if self._stable(data):
                     return 0
-                return negative_count(_scaled(self._tangent(z, lam))[0])
+                return negative_count(_scaled(self.equilibrium.red.csr(data).tocsc())[0])
             self.sign_checks += 1
             s = self._solver_sign(z, lam, factorization)
             if s != 0:
@@ -466,14 +471,11 @@ class PathMonitor:
             F = eq.factor(q, data)[0]
         return int(F.det_sign()) if hasattr(F, "det_sign") else 0
 
-    def _stable(self, z: np.ndarray, lam: float) -> bool:
-        """Whether the (symmetric) tangent at (z, lam) is positive definite by the solver's banded Cholesky
+    def _stable(self, data: np.ndarray) -> bool:
+        """Whether the (symmetric) reduced tangent ``data`` is positive definite by the solver's banded Cholesky
         (``LinearSolver.positive_definite``): then no eigenvalue is negative and the count is 0 without a sparse
-        L D L^T. False where it is not, or where there is no such test (then the count decides)."""
-        eq = self.equilibrium
-        if eq is None:
-            return False
-        return bool(eq.solver.positive_definite(eq.residual(z, lam, True)[3]))
+        L D L^T. False where it is not (then the count decides)."""
+        return bool(self.equilibrium.solver.positive_definite(data))
 
     # ---- the cable's spin ---------------------------------------------------------------------
     def _spins(self, z: np.ndarray, lam: float) -> np.ndarray:
