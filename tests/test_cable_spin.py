@@ -68,4 +68,4 @@ def test_the_cable_column_still_buckles_at_the_euler_load():
     assert [p.index for p in res.critical_points] == [0, 1]
     cp = res.critical_points[0]
     assert cp.kind == "bifurcation" and cp.located and res.critical_points[1].load_factor == cp.load_factor
-    assert cp.load_factor * 1.5 == pytest.approx(1.0, rel=1e-3)     # measured 1.0000228 x PE at 8 elements
+    assert cp.load_factor * 1.5 == pytest.approx(1.0, rel=1e-4)     # measured 1.0000228 x PE at 8 elements

@@ -100,7 +100,7 @@ def test_column_bifurcation_on_the_path_equals_linear_buckling(elastic):
     assert cp.kind == "bifurcation" and cp.index == 0 and cp.located
     linear = af.solve_buckling(model, k=1)
     assert linear.reliable[0]
-    assert cp.load_factor == pytest.approx(linear.load_factors[0], rel=2e-3)
+    assert cp.load_factor == pytest.approx(linear.load_factors[0], rel=1e-4)   # measured 8e-6 / 2e-5 (8 el.)
     # located to 1e-4 whatever the steps that bracket it
     other = af.solve_static(model, load_steps=2, critical=True).critical_points[0]
     assert other.load_factor == pytest.approx(cp.load_factor, rel=1e-4)
@@ -300,7 +300,7 @@ def test_displacement_control_locates_the_bifurcation_at_the_load_controlled_for
         loaded.constrain([i], [1.0], 0.0)
     loaded.force(beam, "end", (-3.0 * PE, 0.0, 0.0))
     lam = af.solve_static(loaded, load_steps=4, critical=True).critical_points[0].load_factor
-    assert -N / (3.0 * PE) == pytest.approx(lam, rel=1e-4)
+    assert -N / (3.0 * PE) == pytest.approx(lam, rel=1e-9)                # measured 3.6e-13
     assert lam * 3.0 == pytest.approx((4.4934 / np.pi) ** 2, rel=1e-3)
 
 
@@ -335,4 +335,4 @@ def test_a_square_column_reports_its_double_bifurcation_with_two_modes():
     assert cps[0].load_factor == cps[1].load_factor
     a, b = cps[0].mode, cps[1].mode
     assert abs(a @ b) <= 1e-6 * np.linalg.norm(a) * np.linalg.norm(b)
-    assert cps[0].load_factor == pytest.approx(af.solve_buckling(model, k=1).load_factors[0], rel=2e-3)
+    assert cps[0].load_factor == pytest.approx(af.solve_buckling(model, k=1).load_factors[0], rel=1e-4)

@@ -96,8 +96,10 @@ def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up
     assert len(res.history) == 10 and all(h["converged"] and h["predictor"] for h in res.history[1:])
     assert res.mean_iterations <= 5
     tip = res.position(beam, "end")
-    if load == "elastica":       # REFERENCE.md section 2 (16 continuum elements are 5e-3 L off: RESULTS.md)
-        assert tip[0] == pytest.approx(1 - ELASTICA_3[0], abs=1e-2) and -tip[2] == pytest.approx(ELASTICA_3[1], abs=1e-2)
+    if load == "elastica":       # REFERENCE.md section 2: 16 continuum elements are 5e-3 / 7e-3 L off (RESULTS.md),
+        # the structural beam and the cable 4e-5
+        tol = 1e-2 if elastic == "continuum" and element is None else 1e-4
+        assert tip[0] == pytest.approx(1 - ELASTICA_3[0], abs=tol) and -tip[2] == pytest.approx(ELASTICA_3[1], abs=tol)
     else:                        # closing into a circle (16 continuum elements lock: 0.17 L, README)
         assert np.linalg.norm(tip) < (0.2 if elastic == "continuum" and element is None else 1e-3)
 

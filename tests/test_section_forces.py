@@ -315,6 +315,7 @@ def test_cable_element():
     assert np.allclose(np.linalg.norm(nd.moment, axis=1), P * (L - nd.s), atol=1e-5 * P * L)
     # the nodal values in the section frame: the shear force P along the frame's own direction of the load
     assert np.allclose(np.abs(nd.values[:, :3]).sum(axis=1), P, atol=1e-5 * P)
+    assert np.allclose(np.einsum("mki,mk->mi", nd.frame, nd.force), nd.values[:, :3], rtol=0, atol=1e-12 * P)
 
 
 SCENE = """

@@ -31,7 +31,7 @@ def test_stocky_cantilever_tip_has_bending_and_shear_deflection(elastic, plane):
     w = -af.solve_linear(model).displacement(beam, "end")[k]
     exact = P * L**3 / (3 * MAT.E * I) + P * L / (section.shear_factor(MAT.nu) * MAT.G * section.area)
     # measured: structural < 1e-10 (the exact solution is in the element), continuum -9.5e-4 (z)
-    assert abs(w / exact - 1) < 5e-3
+    assert abs(w / exact - 1) < (1e-8 if elastic == "structural" else 2e-3)
 
 
 @pytest.mark.parametrize("elements", [1, 2, 5])
@@ -200,7 +200,7 @@ def test_hanging_soft_rod_stretches_by_its_axial_strain_law(law):
     else:
         strain = np.array([brentq(lambda lam: mat.E * lam * (lam * lam - 1) / 2 - si, 0.5, 2.0) for si in s]) - 1
     exact = np.sum(0.5 * (strain[1:] + strain[:-1]) * np.diff(x))
-    assert abs(u / exact - 1) < 1e-4                     # measured 1e-9 (stretch), 3e-9 (green)
+    assert abs(u / exact - 1) < 1e-7                     # measured 1e-9 (stretch), 3e-9 (green)
 
 
 def test_green_axial_strain_tangent_and_reference(tangent_error):

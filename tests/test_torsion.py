@@ -30,7 +30,7 @@ def tip_twist(section, elements, torsion="saint-venant", L=1.0):
 def test_tip_torque_twists_by_TL_over_GJ(ratio):
     # uniform torsion is in the element's space: measured 1 - 4e-8 at 4 elements for all three ratios
     section = af.Rectangle(width=0.01 * ratio, height=0.01)
-    assert tip_twist(section, 4) == pytest.approx(1.0, rel=1e-3)
+    assert tip_twist(section, 4) == pytest.approx(1.0, rel=1e-6)
 
 
 def test_section_field_option_keeps_the_warping_free_stiffness():
