@@ -627,8 +627,7 @@ def _static_solve(scene: Scene, model: Model, params: dict, progress: Progress, 
 
 
 def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:
-    res = solve_static(model, load_steps=params["load_steps"], tol=params["tol"], max_iter=params["max_iter"],
-                       verbose=progress.verbose, stream=progress, progress=progress.bar)
+    res = _static_solve(scene, model, params, progress)
     data = {"convergence": _convergence(res.history), "load_factors": list(res.load_factors)}
     title = scene.title or "static"
 

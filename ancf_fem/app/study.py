@@ -39,6 +39,7 @@ from ..errors import StudyError  # noqa: F401  (also importable from ancf_fem.ap
 from ..io.atomic import atomic_path, atomic_write
 from ..io.output import write_json
 from ..io.progress import Bar
+from .peers import PEER_ELEMENTS
 from .scene import Effects, Scene
 
 #: what can be varied: refinements (one per study) and categorical settings (each value a series)
@@ -47,7 +48,7 @@ CATEGORIES = ("elastic", "element")
 VARIABLES = REFINEMENTS + CATEGORIES
 #: element values: ours (the beam element), our cable (r, r_x) and the Exudyn peers
 OURS, CABLE = "beam", "cable"
-PEERS = ("exudyn-cable", "exudyn-beam")
+PEERS = tuple(PEER_ELEMENTS)
 ELEMENTS = (OURS, CABLE) + PEERS
 THRESHOLDS = (1e-2, 1e-3, 1e-4)
 #: Euler-Bernoulli cantilever eigenvalues beta_n L (REFERENCE.md section 4)
@@ -212,10 +213,10 @@ def _per_node(d: dict, element: str) -> int:
     ``peers.PEER_ELEMENTS``; ours from the element family the scene runs (the cubic beam 12, the quintic 21, the
     cable 6; ``element = 'auto'`` resolved by ``element_choice``)."""
     if element in PEERS:
-        return {"exudyn-cable": 6, "exudyn-beam": 9}[element]
-    if element == CABLE:
-        return 6
+        return PEER_ELEMENTS[element][0]
     from ..fe.element import FAMILIES
+    if element == CABLE:
+        return FAMILIES["cable"].per_node
     from .element_choice import choose
     b = d["beams"][0]
     key = b.get("element") or "beam"

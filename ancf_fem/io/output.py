@@ -8,15 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from ..post import kinematics
+from ..post.resultants import default_stations
 from .atomic import atomic_write
 from .vtk_output import BeamSamples, PvdWriter, centreline_mesh, merge_meshes, snapshot_png, tube_mesh, write_vtu
-
-
-def stations(beam, per_element: int = 8) -> np.ndarray:
-    """Arc lengths sampling every element ``per_element`` times (nodes included once)."""
-    s = beam.s_nodes
-    inner = (s[:-1, None] + np.outer(np.diff(s), np.arange(per_element) / per_element)).ravel()
-    return np.append(inner, s[-1])
 
 
 def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int = 32,
@@ -27,7 +21,7 @@ def sample(model, q: np.ndarray, beam, per_element: int = 8, outline_points: int
     on the tube surface, the fibre stresses (``ancf_fem.post.resultants.sample_fields``; ``forces``: the state's
     ``resultants.Resultants``, so that every writer of one state computes them once)."""
     b = model.beam(beam)
-    s = stations(b, per_element)
+    s = default_stations(b, per_element)
     qb, q0b = model.beam_state(q, b), b.reference_state()
     f0, f1, f2, f3 = (b.field(qb, s, k) for k in range(4))
     g0, g1 = b.field(q0b, s, 0), b.field(q0b, s, 1)
