@@ -243,6 +243,17 @@ class SingularMatrix(RuntimeError):
     """The reduced matrix has an exactly zero pivot."""
 
 
+class FailedFactorization:
+    """A factorization that failed: solving with it raises SingularMatrix with the reason (Newton then reports a
+    singular iteration matrix at the iteration it was needed)."""
+
+    def __init__(self, message: str) -> None:
+        self.message = message
+
+    def solve(self, b):
+        raise SingularMatrix(self.message)
+
+
 @dataclass(frozen=True)
 class SolverChoice:
     """How the reduced matrix is factorized. ``banded`` when the band storage of LAPACK's general banded LU,

@@ -70,7 +70,8 @@ class MotionSystem:
         # dead load, the same at every iterate
         self.state_loads = bool(model.has_moments)
         self._check_kronecker()
-        self.f_gravity = self._gravity_force()
+        # the gravity part of the dead load (its potential -q . f_g is exact; the rest is booked as work)
+        self.f_gravity = self.model.gravity_force()
         self.damping = as_damping_list(damping)
         needs_gram = gram or any(isinstance(d, KelvinVoigt) for d in self.damping)
         self.gram = GramEnergy(model) if needs_gram else None
@@ -132,27 +133,11 @@ class MotionSystem:
         sparse ``extra`` (load Jacobians, joint Hessians; on the element pattern)."""
         return self.reduction.data_with(data, extra)
 
-    def iteration_matrix(self, data: np.ndarray, extra=None) -> sp.csc_matrix:
-        """T^T (A + extra) T as a CSC matrix (see ``iteration_data``)."""
-        return self.reduction.csr(self.iteration_data(data, extra)).tocsc()
-
-    def pattern_data(self, A) -> tuple[np.ndarray | None, object]:
-        """(pattern data, None) for a matrix on the element pattern (the tangent, gram Jacobians), else (None, A)."""
-        if A is None:
-            return None, None
-        d = self.pattern.data_of(A)
-        return (d, None) if d is not None else (None, A)
-
     def coordinates(self, q: np.ndarray) -> np.ndarray:
         """z of a full state (the free coordinates are copies of q)."""
         return q[self.free].copy()
 
     # ---- forces -----------------------------------------------------------------------------------------------
-    def _gravity_force(self) -> np.ndarray:
-        """The gravity part of the dead load, assembled with the model's own gravity form (so that the gravity
-        potential -q . f_g is exact and the remaining external force can be booked as work)."""
-        return self.model.gravity_force()
-
     def external(self, q: np.ndarray, jacobian: bool):
         """Total external force (n,), its non-gravity part, and dQ/dq (sparse, moments only) or None."""
         if not jacobian:

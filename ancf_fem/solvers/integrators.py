@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..fe.assembly import SingularMatrix
+from ..fe.assembly import FailedFactorization, SingularMatrix
 from .newton import Evaluation, NewtonSettings, Problem, newton
 from ..fe.quadrature import gauss3
 
@@ -212,14 +212,6 @@ class _StepProblem(Problem):
         return float(np.max(np.abs(dx[:self.nz]))) if self.nz else 0.0
 
 
-class _FailedFactor:
-    def __init__(self, message: str) -> None:
-        self.message = message
-
-    def solve(self, b):
-        raise SingularMatrix(self.message)
-
-
 def factor_iteration(sys, A, Bl=None, Gz=None, saddle=None):
     """Factorize a step's iteration matrix: the reduced data A alone (``sys.solver``: banded LAPACK or SuperLU), or
     with joints the saddle-point matrix [[A, kappa B], [kappa G, 0]] (SuperLU; ``saddle`` is that matrix as
@@ -241,7 +233,7 @@ def factor_iteration(sys, A, Bl=None, Gz=None, saddle=None):
             F = _Saddle(S)
             F.source = {"A": A, "S_data": S.data, "S_indices": S.indices, "S_indptr": S.indptr}
     except (SingularMatrix, RuntimeError) as exc:
-        F = _FailedFactor(str(exc))
+        F = FailedFactorization(str(exc))
         F.source = None
     F.kappa = kappa
     return F

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 
-from ..fe.assembly import Factorization, SingularMatrix
+from ..fe.assembly import FailedFactorization, Factorization, SingularMatrix
 from ..errors import SolverError  # noqa: F401  (re-exported: ancf_fem.solvers.static.SolverError)
 from .newton import Evaluation, NewtonSettings, Problem, newton
 from .predictor import PathPredictor, Prediction
@@ -163,17 +163,7 @@ class Equilibrium:
         try:
             return self.solver.factor(data), scale
         except SingularMatrix as exc:
-            return _Singular(str(exc)), scale
-
-
-class _Singular:
-    """A factorization that failed: solving with it raises (Newton reports a singular iteration matrix)."""
-
-    def __init__(self, message: str) -> None:
-        self.message = message
-
-    def solve(self, b):
-        raise SingularMatrix(self.message)
+            return FailedFactorization(str(exc)), scale
 
 
 class LoadStep(Problem):
