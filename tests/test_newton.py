@@ -129,12 +129,12 @@ def test_mixed_tangent_and_predictor_reach_the_states_of_the_displacement_newton
 def test_mixed_tangent_equals_the_plain_tangent_plus_the_stress_change_structural_and_cable():
     # ev.mixed(q, dq): the tangent at q with the stresses of the linearized strain of dq at q - dq (Magisano et al.
     # 2017). Numpy path: the difference from the plain tangent is G_q(s_lin - s(q)), second order in dq, so halving
-    # dq quarters it; the compiled paths agree with it (structural: linearized strains by a central difference of
-    # the compiled strains, measured 8e-10 of |K|; cable: exact, measured 1e-15)
+    # dq quarters it; the compiled paths agree with it exactly (the linearized strains from the kernel's own
+    # gradients: measured 1e-15 of |K|, structural and cable)
     from ancf_fem.app.cases import steel_cantilever
     from ancf_fem.energy.compiled import AVAILABLE
     rng = np.random.default_rng(4)
-    for elastic, element, agree in (("structural", None, 1e-8), ("continuum", "cable", 1e-13)):
+    for elastic, element, agree in (("structural", None, 1e-12), ("continuum", "cable", 1e-13)):
         model, beam = steel_cantilever(3, elastic, element)
         d = model.discretizations[0]
         ev = model.evaluator(beam)

@@ -342,9 +342,9 @@ class StructuralEnergy:
         K = self._curvature(S, sig)
         return 0.5 * (K + K.transpose(0, 2, 1))
 
-    def _compiled(self, qe: np.ndarray, order: int, ue: np.ndarray | None = None):
+    def _compiled(self, qe: np.ndarray, order: int, ue: np.ndarray | None = None, linearized=None):
         qe = np.asarray(qe, dtype=float)
-        out = structural_kernel.evaluate(self, qe, order, ue)
+        out = structural_kernel.evaluate(self, qe, order, ue, linearized)
         if out[4] != structural_kernel.OK:
             self._strains(qe, 0)              # raises the numpy path's message naming the point
             raise ValueError("degenerate section or centre line")
@@ -379,23 +379,16 @@ class StructuralEnergy:
         return U, R, 0.5 * (K + K.transpose(0, 2, 1))
 
     def _compiled_mixed(self, qe: np.ndarray, dqe: np.ndarray, qp: np.ndarray):
-        """``mixed`` through the compiled kernel, which gives strains but not their gradients:
+        """``mixed`` through the compiled kernel:
 
-        - the linearized strain at q_p along dqe, ∇ε(q_p)·dqe, is the central difference of the compiled strains at
-          q_p ± δ, δ = h dqe with |δ|_max = eps^(1/3) max(1, |q_p|_max) per element (the step that balances the
-          truncation error O(|δ|^2) against round-off O(eps / |δ|): Nocedal & Wright 2006, "Numerical Optimization",
-          section 8.1), relative error about 1e-10: an iteration matrix needs no more (Newton's converged state does
-          not depend on it);
+        - the strains at q_p and their linearization along dqe, ∇ε(q_p)·dqe, from one first-order pass of the
+          kernel in its stress mode (which forms ∇ε·ue for the initial-stress matrix anyway);
         - the tangent with the stresses σ_lin is the kernel's plain tangent with the reference strains shifted to
           ε(q) - σ_lin / ω (its stresses are ω (ε - ε0)): Σ ω ∇ε ∇εᵀ + Σ σ_lin ∇²ε, exactly; U and R come from the
           kernel with the true reference strains."""
-        U, R, _, eps_q, status = self._compiled(qe, 1)
-        step = np.max(np.abs(dqe), axis=1)
-        h = np.where(step > 0.0, np.cbrt(np.finfo(float).eps) * np.maximum(1.0, np.max(np.abs(qp), axis=1))
-                     / np.where(step > 0.0, step, 1.0), 0.0)[:, None]
-        plus, minus = self._compiled(qp + h * dqe, 0)[3], self._compiled(qp - h * dqe, 0)[3]
-        eps_p = self._compiled(qp, 0)[3]
-        lin = np.where(h > 0.0, (plus - minus) / (2.0 * np.where(h > 0.0, h, 1.0)), 0.0)
+        U, R, _, eps_q, _ = self._compiled(qe, 1)
+        lin = np.empty_like(eps_q)
+        eps_p = self._compiled(np.ascontiguousarray(qp), 1, np.ascontiguousarray(dqe), lin)[3]
         sig_lin = self.omega * (eps_p - self.eps0 + lin)
         safe = np.where(self.omega != 0.0, self.omega, 1.0)
         eps0 = np.where(self.omega != 0.0, eps_q - sig_lin / safe, eps_q)

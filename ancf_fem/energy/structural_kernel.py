@@ -329,10 +329,11 @@ if AVAILABLE:
 
     @_jit
     def _evaluate(qe, Ag, An, xg, xs, DF, omega, eps0, u0, offs, spec_i, spec_n, sup_i, nsup_i, sup_n, nsup_n, timoshenko, green, order,
-                  stress, ue, U, R, K, eps_out):
+                  stress, ue, U, R, K, eps_out, lin_out):
         """Energy U (nel,), gradient R (nel, nd), Hessian K (nel, nd, nd) (order 0, 1, 2) of the structural energy;
-        with ``stress`` the initial-stress matrix of the strain stresses ω ∇ε·ue into K instead. The strains
-        go to eps_out (nel, nε). Returns (status, element) of the first degenerate point (status 0: none)."""
+        with ``stress`` the initial-stress matrix of the strain stresses ω ∇ε·ue into K instead, and the
+        linearized strains ∇ε·ue into lin_out (nel, nε) where it has rows. The strains go to eps_out (nel, nε).
+        Returns (status, element) of the first degenerate point (status 0: none)."""
         nel, nq, nvi, ns = Ag.shape
         nd = 3 * ns
         neps = omega.shape[1]
@@ -483,6 +484,8 @@ if AVAILABLE:
                     for r in range(nd):
                         acc += V[k, r] * ue[e, r]
                     sig[k] = omega[e, k] * acc
+                    if lin_out.shape[0] > 0:
+                        lin_out[e, k] = acc
             else:
                 for r in range(nd):
                     acc = 0.0
@@ -613,9 +616,10 @@ def spec_array(spec) -> np.ndarray:
                     dtype=np.int64)
 
 
-def evaluate(ev, qe: np.ndarray, order: int, ue: np.ndarray | None = None):
+def evaluate(ev, qe: np.ndarray, order: int, ue: np.ndarray | None = None, linearized: np.ndarray | None = None):
     """(U, R, K, eps, status) of the compiled kernel for the StructuralEnergy ev (its operators, weights and
-    reference strains); ``ue`` given: K is the initial-stress matrix of the increment ue (R is not computed)."""
+    reference strains); ``ue`` given: K is the initial-stress matrix of the increment ue (R is not computed), and
+    ``linearized`` (nel, nε), if given, receives the linearized strains ∇ε(qe)·ue (order >= 1)."""
     nel = qe.shape[0]
     nd = ev.nd
     U = np.empty(nel)
@@ -625,5 +629,6 @@ def evaluate(ev, qe: np.ndarray, order: int, ue: np.ndarray | None = None):
     stress = ue is not None
     status, elem = _evaluate(np.ascontiguousarray(qe, dtype=float), ev.Ag, ev.An, ev.xg, ev.xs, ev.DF, ev.omega,
                              ev.eps0_c, ev.u0_c, ev.offsets, ev.spec_i, ev.spec_n, *ev.supports, ev.timoshenko, ev.green, order,
-                             stress, np.ascontiguousarray(ue, dtype=float) if stress else qe[:0], U, R, K, eps)
+                             stress, np.ascontiguousarray(ue, dtype=float) if stress else qe[:0], U, R, K, eps,
+                             linearized if linearized is not None else eps[:0])
     return U, (R if order >= 1 else None), (K if order >= 2 else None), eps, status
