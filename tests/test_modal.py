@@ -332,3 +332,19 @@ def test_invalid_requests_raise_naming_the_field():
         af.solve_modes(model, state=af.solve_linear(other))
     with pytest.raises(ValueError, match="no loads"):
         af.solve_buckling(model)
+
+
+def test_buckling_takes_the_modal_settings_and_refuses_anything_else():
+    from ancf_fem.solvers.modal import ModalSettings
+    beam = af.Beam.straight((0, 0, 0), (1, 0, 0), 4, af.Rectangle(0.01, 0.01), af.Material(E=2.1e11, nu=0.3, rho=7850.0))
+    model = af.Model([beam])
+    model.clamp(beam, "start")
+    model.force(beam, "end", (-1.0, 0.0, 0.0))
+    sparse = af.solve_buckling(model, k=1, settings=ModalSettings(dense_limit=0))    # 48 free coordinates
+    default = af.solve_buckling(model, k=1)
+    assert (sparse.method, default.method) == ("eigsh", "dense")
+    assert sparse.load_factors[0] == pytest.approx(default.load_factors[0], rel=1e-8)
+    with pytest.raises(TypeError, match="settings must be a ModalSettings"):
+        af.solve_buckling(model, k=1, settings={"dense_limit": 0})
+    with pytest.raises(TypeError, match="settings must be a ModalSettings"):
+        af.solve_modes(model, k=1, settings=3)

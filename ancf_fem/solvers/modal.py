@@ -37,9 +37,15 @@ class ModalSettings:
 
 
 _DEFAULTS = ModalSettings()
-#: the defaults under their former module names
-DENSE_LIMIT = _DEFAULTS.dense_limit
-_DENSE_MAX = _DEFAULTS.dense_max
+
+
+def _settings(settings) -> ModalSettings:
+    """The analysis policy: the defaults for None, else a ModalSettings (checked before any work)."""
+    if settings is None:
+        return _DEFAULTS
+    if not isinstance(settings, ModalSettings):
+        raise TypeError(f"settings must be a ModalSettings or None, got {type(settings).__name__}")
+    return settings
 
 
 # ---- shared helpers -------------------------------------------------------------------------
@@ -295,12 +301,12 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     ``sigma``: shift of the shift-invert solver (default slightly below 0, so that the rigid modes of
     a free beam are found); ``rotary``: include the rotary inertia of the section (None: the model's
     switch); ``dense``: force (True) or forbid (False) the dense solver, default dense up to
-    ``DENSE_LIMIT`` free coordinates, and as fallback when eigsh fails."""
+    ``settings.dense_limit`` free coordinates, and as fallback when eigsh fails."""
+    settings = _settings(settings)
     q, lam = _resolve_state(model, state, load_factor)
     if sigma is not None and not (math.isfinite(float(sigma))):
         raise ValueError(f"sigma must be a finite number or None, got {sigma!r}")
     Mfull = model.mass_matrix(rotary=rotary)
-    settings = _DEFAULTS if settings is None else settings
     nz = model.condensation().free.size
     k = _count("k", k, nz) if nz else k
     if nz and ((nz <= settings.dense_limit or k >= nz - 1) if dense is None else bool(dense)):
@@ -509,7 +515,7 @@ SOFTENING_LIMIT = 0.05
 
 def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None = None,
                    dense: bool | None = None, method: str = "linear", path_limit: float | None = None,
-                   rotation_limit: float = ROTATION_LIMIT) -> Buckling:
+                   rotation_limit: float = ROTATION_LIMIT, settings: ModalSettings | None = None) -> Buckling:
     """Linear buckling (K0 + dlam K_G) phi = 0 under the model's loads about ``state`` (None: the
     reference state, unloaded; a StaticResult or array: loaded with factor 1 or ``load_factor`` lam0).
 
@@ -542,6 +548,7 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
         raise ValueError(f"rotation_limit must be a positive angle in radians, got {rotation_limit!r}")
     if path_limit is not None and not (math.isfinite(float(path_limit)) and path_limit > 0.0):
         raise ValueError(f"path_limit must be a positive load factor or None, got {path_limit!r}")
+    settings = _settings(settings)
     route = method                  # "method" below names the eigensolver, as in the result's field
     if route == "path" and (state is not None or load_factor is not None):
         raise ValueError("method='path' follows the path from the reference state: pass neither state nor load_factor")
@@ -565,7 +572,7 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
                     "the geometric stiffness")
     # K0 phi = dlam (-K_G) phi, K0 positive definite: solve -K_G phi = mu K0 phi, dlam = 1/mu, so
     # the smallest positive factors are the largest positive mu (well separated, quick to converge)
-    use_dense = (nz <= DENSE_LIMIT or k >= nz - 1) if dense is None else bool(dense)
+    use_dense = (nz <= settings.dense_limit or k >= nz - 1) if dense is None else bool(dense)
     method = "dense"
     mu = V = None
     if not use_dense:
@@ -574,9 +581,9 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
             mu, V = spla.eigsh(-KG, k=min(k + 2, nz - 1), M=K0, Minv=Minv, which="LA")
             method = "eigsh"
         except (spla.ArpackError, spla.ArpackNoConvergence, RuntimeError, ValueError) as exc:
-            if nz > _DENSE_MAX:
+            if nz > settings.dense_max:
                 raise SolverError(f"eigsh failed ({exc}) and {nz} free coordinates are too many for the dense "
-                                  f"fallback (limit {_DENSE_MAX})") from exc
+                                  f"fallback (limit {settings.dense_max})") from exc
             warnings.warn(f"eigsh failed ({exc}); falling back to the dense solver", RuntimeWarning, stacklevel=2)
     if mu is None:
         try:
