@@ -199,7 +199,8 @@ def test_cantilever_buckling_load_matches_euler_with_engesser_correction():
 def test_linear_buckling_under_a_weak_axis_end_moment_is_flagged_unreliable():
     # Bending about the weak axis cannot buckle laterally (the pre-buckling curvature removes the instability).
     # Linear buckling, which neglects the pre-buckling deformation, still finds the classical lateral-torsional
-    # factor (measured 71.8 with G J; it was above 100 only while the continuum twisted with k G I_p), at which the
+    # factor (measured 72.31 at 8 elements and 71.61 at 16 with G J, i.e. 1.011 and 1.0012 x (pi / L) sqrt(E Iz G J);
+    # it was above 100 only while the continuum twisted with k G I_p), at which the
     # linear pre-buckling path would turn the sections by about 14 rad: flagged unreliable, with a warning naming
     # method="path". The nonlinear path at factor 1 is stable.
     sec = af.Rectangle(width=0.04, height=0.01)
@@ -210,6 +211,7 @@ def test_linear_buckling_under_a_weak_axis_end_moment_is_flagged_unreliable():
     with pytest.warns(RuntimeWarning, match="unreliable.*method='path'"):
         buckling = af.solve_buckling(model, k=1)
     assert not buckling.reliable[0] and buckling.prebuckling_rotation[0] > 1.0
+    assert buckling.load_factors[0] == pytest.approx(72.31, rel=1e-3)
     assert "unreliable" in buckling.table()
     modes = af.solve_modes(model, k=3, state=af.solve_static(model, load_steps=2))
     assert np.all(modes.eigenvalues > 0.0)

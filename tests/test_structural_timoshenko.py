@@ -93,7 +93,8 @@ def test_thin_beams_small_load_elastica_and_roll_up():
     P = 1e-4 * MAT.E * thin.Iy
     model.force(beam, "end", (0, 0, -P))
     w = -af.solve_linear(model).displacement(beam, "end")[2]
-    assert abs(w / (P / (3 * MAT.E * thin.Iy)) - 1) < 1e-3                 # measured 2.5e-10 (with the shear term)
+    exact = P * L**3 / (3 * MAT.E * thin.Iy) + P * L / (thin.shear_factor(MAT.nu) * MAT.G * thin.area)
+    assert abs(w / exact - 1) < 1e-8                                       # measured 2.5e-10
     slender = af.Rectangle(width=0.01, height=0.01)                        # L/h = 100
     EI = MAT.E * slender.Iy
     beam, model = _cantilever(slender, 8)
