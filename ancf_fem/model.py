@@ -45,32 +45,30 @@ class Discretization:
     reference: object = None            # continuum reference tensors (kernel.ReferenceTensors)
 
 
-def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp.csr_matrix:
-    """The cable's constant mass matrix rho A int S^T S dx in closed form: per element rho A (Hermite mass, 4 x 4)
-    x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
+def _cable_mass(beam: Beam, translational: bool) -> np.ndarray:
+    """The cable's element mass blocks rho A int S^T S dx in closed form (nel, 12, 12): per element rho A (Hermite
+    mass, 4 x 4) x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
     lengths, which = np.unique(np.diff(beam.s_nodes), return_inverse=True)    # one Hermite mass per length
-    H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])[which.ravel()]
-    return _scalar_mass(H, element_dofs, beam.ndofs)
+    H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])
+    return _times_identity(H)[which.ravel()]
 
 
-def _scalar_mass(H: np.ndarray, element_dofs: np.ndarray, n: int) -> sp.csr_matrix:
-    """The (n, n) matrix of the element blocks H (nel, ns, ns) x I3 (element coordinates ordered (s, component))."""
+def _times_identity(H: np.ndarray) -> np.ndarray:
+    """The element blocks H (nel, ns, ns) x I3 (element coordinates ordered (s, component))."""
     ns = H.shape[1]
-    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 3 * ns, 3 * ns)
-    pattern = Pattern([element_dofs], n)
-    return pattern.csr(pattern.data([Me]))
+    return np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 3 * ns, 3 * ns)
 
 
-def _section_mass(d: Discretization, translational: bool, rotary: bool) -> sp.csr_matrix:
-    """The constant mass matrix of a beam with a section (eq. 24): ``forms.mass.mass_blocks`` (the quadrature of
-    the scikit-fem form ``forms.mass.mass``, its test oracle, as one contraction) x I3, scattered once."""
+def _section_mass(d: Discretization, translational: bool, rotary: bool) -> np.ndarray:
+    """The element mass blocks of a beam with a section (eq. 24), (nel, nd, nd): ``forms.mass.mass_blocks`` (the
+    quadrature of the scikit-fem form ``forms.mass.mass``, its test oracle, as one contraction) x I3."""
     b, fam = d.beam, d.beam.family
     cols = fam.scalar_columns()
     m = section_inertia(d.basis.interpolate(b.reference_state()), b.section, b.material.rho)
     # scalar function s is basis function 3 s (its first component), its value in column cols[s]
     N = np.stack([np.asarray(d.basis.basis[3 * s][0])[0, c] for s, c in enumerate(cols)])
-    return _scalar_mass(mass_blocks(N, cols, m, d.basis.dx, translational, rotary), d.element_dofs - d.offset, b.ndofs)
+    return _times_identity(mass_blocks(N, cols, m, d.basis.dx, translational, rotary))
 
 
 def quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
@@ -493,14 +491,12 @@ class Model:
         rot = self.rotary_inertia if rotary is None else bool(rotary)
         key = (rot, bool(translational))
         if key not in self._masses:
-            blocks = []
-            for d in self._disc.values():
-                b = d.beam
-                if not b.family.has_section:       # the cable: centre-line inertia only (no rotary inertia)
-                    blocks.append(_cable_mass(b, d.element_dofs - d.offset, key[1]))
-                    continue
-                blocks.append(_section_mass(d, key[1], key[0]))
-            self._masses[key] = blocks[0].tocsr() if len(blocks) == 1 else sp.block_diag(blocks, format="csr")
+            # the element blocks of all beams scattered once through the model's pattern (the stiffness's: a
+            # modal analysis then takes both matrices' data in the same order, ``Pattern.data_of`` a no-op)
+            blocks = [_section_mass(d, key[1], key[0]) if d.beam.family.has_section
+                      else _cable_mass(d.beam, key[1])     # the cable: centre-line inertia only (no rotary inertia)
+                      for d in self._disc.values()]
+            self._masses[key] = self.pattern().matrix(blocks)
         return self._masses[key]
 
     # ---- supports ---------------------------------------------------------------------------

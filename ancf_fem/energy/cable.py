@@ -303,6 +303,8 @@ def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.nd
 def _minimal_rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """The rotation by the smallest angle that takes unit u to unit v (3, 3) (a half-turn about a normal of u if
     v = -u)."""
+    if np.array_equal(u, v):            # the reference tangent itself (a modal analysis about the reference)
+        return np.eye(3)
     w = np.cross(u, v)
     c = float(u @ v)
     if c < -1.0 + 1e-12:

@@ -10,6 +10,7 @@ import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg import lapack
 
 from .critical import LOAD_SHARE_LIMIT
 from ..errors import SolverError
@@ -200,7 +201,7 @@ class Modes:
         """Indices (ascending frequency) of the modes of one kind."""
         if kind not in CHANNELS + ("rigid",):
             raise ValueError(f"kind must be one of {CHANNELS + ('rigid',)}, got {kind!r}")
-        return np.array([i for i, k in enumerate(self.kind) if k == kind], dtype=int)
+        return np.flatnonzero(np.asarray(self.kind, dtype=object) == kind)
 
     def table(self) -> str:
         """Printable table: one header line, a rule, then one row per mode."""
@@ -246,19 +247,41 @@ def _default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
     return -1e-10 * max(float(ratio), 1e-300)
 
 
-def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+#: LAPACK's symmetric-definite drivers (``?sygvd``: divide and conquer, every eigenpair; ``?sygvx``: a subset by
+#: index), called directly: scipy.linalg.eigh's argument checks cost as much as the solve of a 22 x 22 pencil
+_SYGVD = lapack.get_lapack_funcs("sygvd", (np.zeros(1),))
+_SYGVX = lapack.get_lapack_funcs("sygvx", (np.zeros(1),))
+
+
+def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int, subset: bool) -> tuple[np.ndarray, np.ndarray] | None:
+    """The k largest eigenpairs (ascending) of A v = mu B v, B symmetric positive definite; None when B is not
+    (LAPACK's info > n: its Cholesky factor does not exist). ``subset``: the subset driver (only the k pairs) instead
+    of divide and conquer (all pairs; faster below a few hundred coordinates, where the tridiagonal reduction that
+    both share dominates and the subset driver's bisection and inverse iteration cost more than the full
+    back-transformation, benchmarks/RESULTS.md). None also when LAPACK did not converge (info 1..n): the caller's
+    fallbacks take over, as they did for scipy's LinAlgError."""
+    n = A.shape[0]
+    if subset and k < n:
+        mu, V, m, _, info = _SYGVX(A, B, itype=1, jobz="V", range="I", uplo="L", il=n - k + 1, iu=n)
+        mu, V = mu[:m], V[:, :m]
+    else:
+        mu, V, info = _SYGVD(A, B, itype=1, jobz="V", uplo="L")
+        mu, V = mu[n - k:], V[:, n - k:]
+    return (mu, V) if info == 0 else None
+
+
+def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
+                  subset: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Lowest k eigenpairs of K phi = lam M phi (dense), in shift-invert form M phi = mu (K - sigma M) phi,
     lam = sigma + 1/mu. Unlike eigh(K, M), whose absolute error eps lam_max swamps the lowest modes of a
     slender beam (relative 4e-7 for the first bending mode at L/h = 100), this keeps their relative
     accuracy, and a singular M (no rotary inertia: the section vectors carry no mass) only adds
     infinite eigenvalues at mu = 0, which are dropped."""
-    n = K.shape[0]
-    try:
-        mu, V = sl.eigh(M, K - sigma * M, subset_by_index=[n - k, n - 1])
+    got = _largest_of_pencil(M, K - sigma * M, k, subset)
+    if got is not None:
+        mu, V = got
         finite = mu > 1e-13 * max(float(np.max(np.abs(mu))), 1e-300)
         return sigma + 1.0 / mu[finite][::-1], V[:, finite][:, ::-1]
-    except sl.LinAlgError:
-        pass
     # K - sigma M indefinite: the state is beyond a stability limit (negative eigenvalues)
     try:
         return sl.eigh(K, M, subset_by_index=[0, k - 1])
@@ -272,22 +295,104 @@ def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[n
     return lam[order], V[:, order]
 
 
+def coupling_components(K: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """Labels (n,) of the connected components of the graph of the entries of K and M (dense, symmetric) above round-off:
+    coordinates i, j are joined where |K_ij| > eps max|K| or |M_ij| > eps max|M|. Each label is the smallest
+    coordinate of its component.
+
+    Why dropping the rest is exact to the solver's own accuracy: LAPACK's symmetric-definite eigensolver is backward
+    stable, its computed eigenpairs are exact for a pencil (K + E, M + F) with ||E||_2 <= p(n) eps ||K||_2,
+    ||F||_2 <= p(n) eps ||M||_2, p(n) a modestly growing function of n (Anderson et al., LAPACK Users' Guide, 3rd ed.
+    1999, sections 4.7 and 4.10; Golub & Van Loan, Matrix Computations, 4th ed. 2013, sections 8.4 and 8.7). The
+    dropped entries form a symmetric D with ||D||_2 <= ||D||_F <= n eps max|K| <= n eps ||K||_2 (max|K_ij| <= ||K||_2),
+    a perturbation of the same order, so the block solve is as accurate as the full one. In a straight reference
+    state the cross terms are exact zeros (a beam along x: axial, bending in each plane and torsion decouple); in
+    a curved one (an arc) everything couples and there is one component.
+
+    Min-label propagation over the edges with pointer jumping (lab <- lab[lab]): labels only fall and stay within
+    their component, and at the fixed point every edge joins equal labels, a few passes for a chain of elements."""
+    n = K.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    eps = np.finfo(float).eps
+    mask = np.abs(K) > eps * float(np.max(np.abs(K)))
+    mask |= np.abs(M) > eps * float(np.max(np.abs(M)))
+    rows, cols = np.nonzero(mask | mask.T)
+    lab = np.arange(n)
+    while True:
+        new = lab.copy()
+        np.minimum.at(new, rows, lab[cols])
+        new = new[new]
+        if np.array_equal(new, lab):
+            return lab
+        lab = new
+
+
+def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
+                  labels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``_dense_pencil`` on each coupling component (``coupling_components``) separately: the same lowest k
+    eigenpairs (each component gives its lowest min(k, size), merged ascending; a stable sort keeps components in
+    coordinate order among equal eigenvalues), at the cost of the blocks: three 22 x 22 pencils instead of one
+    66 x 66 for a straight cable. Components with identical matrices (bending in y and z of a square section) are
+    solved once: equal input, equal eigenpairs."""
+    labels = coupling_components(K, M) if labels is None else labels
+    n = K.shape[0]
+    order = np.argsort(labels, kind="stable")
+    starts = np.flatnonzero(np.r_[True, labels[order][1:] != labels[order][:-1]])
+    if starts.size == 1:
+        return _dense_pencil(K, M, k, sigma)
+    groups = np.split(order, starts[1:])
+    lams, vecs, where, seen = [], [], [], []
+    for idx in groups:
+        Kc, Mc = K[np.ix_(idx, idx)], M[np.ix_(idx, idx)]
+        got = next((r for Ko, Mo, r in seen if Ko.shape == Kc.shape and np.array_equal(Ko, Kc)
+                    and np.array_equal(Mo, Mc)), None)
+        if got is None:
+            got = _dense_pencil(Kc, Mc, min(k, idx.size), sigma)
+            seen.append((Kc, Mc, got))
+        lams.append(got[0])
+        vecs.append(got[1])
+        where.append(idx)
+    lam = np.concatenate(lams)
+    pick = np.argsort(lam, kind="stable")[:k]
+    block = np.repeat(np.arange(len(lams)), [x.size for x in lams])[pick]
+    column = np.concatenate([np.arange(x.size) for x in lams])[pick]
+    V = np.zeros((n, pick.size))
+    for c in np.unique(block):
+        j = np.flatnonzero(block == c)
+        V[np.ix_(where[c], j)] = vecs[c][:, column[j]]
+    return lam[pick], V
+
+
+def _use_dense(n: int, k: int, dense: bool | None, settings: ModalSettings) -> bool:
+    """The dense solver up to ``settings.dense_limit`` coordinates (or for nearly all modes), unless forced."""
+    return (n <= settings.dense_limit or k >= n - 1) if dense is None else bool(dense)
+
+
+def _sparse_or_dense(n: int, sparse, dense, settings: ModalSettings, stacklevel: int = 3):
+    """``sparse()`` (ARPACK's eigsh), and the dense ``dense()`` when it fails, up to ``settings.dense_max``
+    coordinates (beyond, SolverError): the one fallback of both analyses. Returns (result, method)."""
+    try:
+        return sparse(), "eigsh"
+    except (spla.ArpackError, spla.ArpackNoConvergence, RuntimeError, ValueError) as exc:
+        if n > settings.dense_max:
+            raise SolverError(f"eigsh failed ({exc}) and {n} free coordinates are too many for the dense "
+                              f"fallback (limit {settings.dense_max})") from exc
+        warnings.warn(f"eigsh failed ({exc}); falling back to the dense solver", RuntimeWarning,
+                      stacklevel=stacklevel + 1)
+    return dense(), "dense"
+
+
 def _eigen_lowest(K: sp.csc_matrix, M: sp.csc_matrix, k: int, sigma: float | None, dense: bool | None,
                   settings: ModalSettings = _DEFAULTS):
     n = K.shape[0]
     s = _default_shift(K, M) if sigma is None else float(sigma)
-    use_dense = (n <= settings.dense_limit or k >= n - 1) if dense is None else bool(dense)
-    if not use_dense:
-        try:
-            lam, V = spla.eigsh(K, k=k, M=M, sigma=s, which="LM")
-            return lam, V, "eigsh"
-        except (spla.ArpackError, spla.ArpackNoConvergence, RuntimeError, ValueError) as exc:
-            if n > settings.dense_max:
-                raise SolverError(f"eigsh failed ({exc}) and {n} free coordinates are too many for the dense "
-                                  f"fallback (limit {settings.dense_max})") from exc
-            warnings.warn(f"eigsh failed ({exc}); falling back to the dense solver", RuntimeWarning, stacklevel=3)
-    lam, V = _dense_pencil(K.toarray(), M.toarray(), k, s)
-    return lam, V, "dense"
+    if _use_dense(n, k, dense, settings):
+        lam, V = _block_pencil(K.toarray(), M.toarray(), k, s)
+        return lam, V, "dense"
+    (lam, V), method = _sparse_or_dense(n, lambda: spla.eigsh(K, k=k, M=M, sigma=s, which="LM"),
+                                        lambda: _block_pencil(K.toarray(), M.toarray(), k, s), settings)
+    return lam, V, method
 
 
 def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rotary: bool | None = None, *,
@@ -309,55 +414,63 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     Mfull = model.mass_matrix(rotary=rotary)
     nz = model.condensation().free.size
     k = _count("k", k, nz) if nz else k
-    if nz and ((nz <= settings.dense_limit or k >= nz - 1) if dense is None else bool(dense)):
+    if nz and _use_dense(nz, k, dense, settings):
         cond, T, K, M = _reduced_dense(model, q, lam, Mfull)
-        s = _default_shift(K, M) if sigma is None else float(sigma)
-        ev, V = _dense_pencil(K, M, k, s)
+        ev, V = _block_pencil(K, M, k, _default_shift(K, M) if sigma is None else float(sigma))
         method = "dense"
     else:
         cond, T, K, M = _reduced(model, q, lam, Mfull)
         k = _count("k", k, cond.free.size)
         ev, V, method = _eigen_lowest(K, M, k, sigma, dense, settings)
-    order = np.argsort(ev)
+    order = np.argsort(ev, kind="stable")
     ev, V = ev[order], V[:, order]
     # mass-normalize and fix the sign (largest coordinate positive) so results are reproducible
     V = V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))
     V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
     shapes = np.asarray(T @ V)
     shares, rigid = _classify(model, q, shapes, Mfull)
-    kind = ["rigid" if r >= settings.rigid_share else CHANNELS[int(np.argmax(s))] for s, r in zip(shares, rigid)]
+    kind = np.where(rigid >= settings.rigid_share, "rigid", np.asarray(CHANNELS)[np.argmax(shares, axis=1)]).tolist()
     return Modes(model, q, ev, shapes, kind, shares, rigid, method)
 
 
 # ---- naming the modes -------------------------------------------------------------------------
-def _batch_field(beam, X: np.ndarray, s: np.ndarray, order: int = 0, shape=None) -> tuple[np.ndarray, ...]:
-    """r0, r_y, r_z (or their x-derivatives) at arc lengths s (m,) for a batch of beam coordinate
-    vectors X (12 nodes, k): each (m, 3, k). ``shape``: ``beam.shape_at(s, order)`` when already at hand."""
-    dofs, N = beam.shape_at(s, order) if shape is None else shape
-    col = beam.family.scalar_columns()
-    Xe = X[dofs].reshape(s.size, col.size, 3, -1)
-    r0 = np.einsum("ms,msck->mck", N[:, col == 0], Xe[:, col == 0])
-    ry = np.einsum("ms,msck->mck", N[:, col == 1], Xe[:, col == 1])
-    rz = np.einsum("ms,msck->mck", N[:, col == 2], Xe[:, col == 2])
-    return r0, ry, rz
+def _gauss_fields(beam, X: np.ndarray, gp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The field's vectors r0, r_y, r_z (3, m, 3, k) at the Gauss points gp (p,) of every element (m = elements p,
+    element-major, along the beam) for a batch of beam coordinate columns X (ndofs, k), and the x-derivative of r0
+    of the first column (m, 3): one gather and two contractions for all points and columns."""
+    fam = beam.family
+    nel, p = beam.elements, gp.size
+    le = np.diff(beam.s_nodes)[:, None]
+    dofs = fam.per_node * np.arange(nel)[:, None] + np.arange(fam.element_dofs)[None, :]
+    Xe = X[dofs].reshape(nel, fam.ns, 3, -1)
+    groups = (fam.scalar_columns()[None, :] == np.arange(3)[:, None]).astype(float)     # (3, ns): r0, r_y, r_z
+    N0 = groups[:, :, None, None] * fam.scalar_shape(gp[None, :], le, 0)[None]          # (3, ns, nel, p)
+    F = np.einsum("gsep,esck->gepck", N0, Xe).reshape(3, nel * p, 3, -1)
+    rx = np.einsum("sep,esc->epc", groups[0][:, None, None] * fam.scalar_shape(gp[None, :], le, 1), Xe[..., 0])
+    return F, rx.reshape(nel * p, 3)
+
+
+#: the permutation symbol eps_abc: (u x v)_a = eps_abc u_b v_c
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
+_LEVI_CIVITA[[0, 1, 2], [2, 0, 1], [1, 2, 0]] = -1.0
 
 
 def _rigid_motions(model, q: np.ndarray) -> np.ndarray:
     """The six rigid-body velocity fields of state q (n, 6): translations along e_i, and rotations
     theta e_i x (r - c) of positions, theta e_i x v of the gradient vectors r_x, r_y, r_z."""
     R = np.zeros((model.n, 6))
-    pts = np.concatenate([model.beam_state(q, b).reshape(b.nodes, -1, 3)[:, 0] for b in model.beams])
-    c = pts.mean(axis=0)
+    states = [model.beam_state(q, b).reshape(b.nodes, b.family.nvec, 3) for b in model.beams]
+    c = np.concatenate([X[:, 0] for X in states]).mean(axis=0)
     E = np.eye(3)
-    for b in model.beams:
-        o = model.offset(b)
-        X = model.beam_state(q, b).reshape(b.nodes, b.family.nvec, 3).copy()
+    for b, X in zip(model.beams, states):
+        X = X.copy()
         X[:, 0] -= c
-        for i in range(3):
-            blk = np.zeros((b.nodes, b.family.nvec, 3))
-            blk[:, 0] = E[i]
-            R[o:o + b.ndofs, i] = blk.ravel()
-            R[o:o + b.ndofs, 3 + i] = np.cross(E[i], X).ravel()
+        blk = np.zeros((b.nodes, b.family.nvec, 3, 6))
+        blk[:, 0, :, :3] = E
+        blk[..., 3:] = np.einsum("aic,nvc->nvai", _LEVI_CIVITA, X)          # (e_i x X)_a = eps_aic X_c
+        o = model.offset(b)
+        R[o:o + b.ndofs] = blk.reshape(b.ndofs, 6)
     return R
 
 
@@ -379,13 +492,9 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
     energy = np.zeros((k, len(CHANNELS)))
     gp, gw = gauss_legendre(4)
     for b in model.beams:
-        le = np.diff(b.s_nodes)
-        s = (b.s_nodes[:-1, None] + le[:, None] * gp[None, :]).ravel()
-        w = (le[:, None] * gw[None, :]).ravel()
-        qb = model.beam_state(q, b)[:, None]
-        at = b.shape_at(s, 0)
-        r00, ry0, rz0 = (a[..., 0] for a in _batch_field(b, qb, s, shape=at))
-        rx0 = _batch_field(b, qb, s, 1)[0][..., 0]
+        w = (np.diff(b.s_nodes)[:, None] * gw[None, :]).ravel()
+        F, rx0 = _gauss_fields(b, np.column_stack([model.beam_state(q, b), model.beam_state(shapes, b)]), gp)
+        r00, ry0, rz0 = F[..., 0]
         if b.family.has_section:
             _, n, bn = section_triad(ry0, rz0)
         else:
@@ -393,22 +502,17 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
             frame = frames_along(b, r00, rx0)
             n, bn = frame[..., 1], frame[..., 2]
         t = rx0 / np.linalg.norm(rx0, axis=1, keepdims=True)
-        d0, dy, dz = _batch_field(b, model.beam_state(shapes, b), s, shape=at)
-
-        def comp(v, e):
-            return np.einsum("mck,mc->mk", v, e)
-
-        sec, rho = b.section, b.material.rho
-        theta = 0.5 * (comp(dy, bn) - comp(dz, n))
-        gamma = 0.5 * (comp(dy, bn) + comp(dz, n))
-        dens = np.stack([
-            sec.area * comp(d0, t) ** 2,
-            sec.area * comp(d0, bn) ** 2 + sec.Iy * comp(dz, t) ** 2,
-            sec.area * comp(d0, n) ** 2 + sec.Iz * comp(dy, t) ** 2,
-            sec.Ip * theta ** 2,
-            sec.Iz * comp(dy, n) ** 2 + sec.Iy * comp(dz, bn) ** 2 + sec.Ip * gamma ** 2,
-        ], axis=-1)                                            # (m, k, 5)
-        energy += rho * np.einsum("m,mkc->kc", w, dens)
+        # P[g, m, j, mode]: velocity of vector g (r0, r_y, r_z) along frame axis j (t, n, b)
+        P = np.einsum("gmck,mcj->gmjk", F[..., 1:], np.stack([t, n, bn], axis=-1))
+        (d0t, d0n, d0b), (dyt, dyn, dyb), (dzt, dzn, dzb) = P.transpose(0, 2, 1, 3)
+        sec = b.section
+        dens = np.empty((len(CHANNELS),) + d0t.shape)          # (5, m, k)
+        dens[0] = sec.area * d0t ** 2
+        dens[1] = sec.area * d0b ** 2 + sec.Iy * dzt ** 2
+        dens[2] = sec.area * d0n ** 2 + sec.Iz * dyt ** 2
+        dens[3] = sec.Ip * (0.5 * (dyb - dzn)) ** 2           # theta: the in-plane spin of the section
+        dens[4] = sec.Iz * dyn ** 2 + sec.Iy * dzb ** 2 + sec.Ip * (0.5 * (dyb + dzn)) ** 2     # gamma: its shear
+        energy += b.material.rho * np.einsum("cmk,m->kc", dens, w)
     shares = energy / np.maximum(energy.sum(axis=1, keepdims=True), 1e-300)
     R = _rigid_motions(model, q)
     MR = M @ R
@@ -572,25 +676,21 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
                     "the geometric stiffness")
     # K0 phi = dlam (-K_G) phi, K0 positive definite: solve -K_G phi = mu K0 phi, dlam = 1/mu, so
     # the smallest positive factors are the largest positive mu (well separated, quick to converge)
-    use_dense = (nz <= settings.dense_limit or k >= nz - 1) if dense is None else bool(dense)
-    method = "dense"
-    mu = V = None
-    if not use_dense:
+    def dense_solve():
         try:
-            Minv = spla.LinearOperator(K0.shape, matvec=lu.solve, dtype=float)
-            mu, V = spla.eigsh(-KG, k=min(k + 2, nz - 1), M=K0, Minv=Minv, which="LA")
-            method = "eigsh"
-        except (spla.ArpackError, spla.ArpackNoConvergence, RuntimeError, ValueError) as exc:
-            if nz > settings.dense_max:
-                raise SolverError(f"eigsh failed ({exc}) and {nz} free coordinates are too many for the dense "
-                                  f"fallback (limit {settings.dense_max})") from exc
-            warnings.warn(f"eigsh failed ({exc}); falling back to the dense solver", RuntimeWarning, stacklevel=2)
-    if mu is None:
-        try:
-            mu, V = sl.eigh(-KG.toarray(), K0.toarray())
+            return sl.eigh(-KG.toarray(), K0.toarray())
         except sl.LinAlgError as exc:
             raise SolverError(f"the tangent stiffness about the state is not positive definite ({exc}): "
                               "the state is beyond a stability limit") from exc
+
+    def sparse_solve():
+        Minv = spla.LinearOperator(K0.shape, matvec=lu.solve, dtype=float)
+        return spla.eigsh(-KG, k=min(k + 2, nz - 1), M=K0, Minv=Minv, which="LA")
+
+    if _use_dense(nz, k, dense, settings):
+        (mu, V), method = dense_solve(), "dense"
+    else:
+        (mu, V), method = _sparse_or_dense(nz, sparse_solve, dense_solve, settings, stacklevel=2)
     keep = mu > 1e-12 * max(float(np.max(np.abs(mu))), 1e-300)
     mu, V = mu[keep], V[:, keep]
     order = np.argsort(mu)[::-1][:k]
