@@ -225,6 +225,38 @@ def test_rate_test_stops_on_the_contraction_estimate_and_a_diverging_kept_factor
     assert fresh.converged and np.abs(fresh.x - exact).max() < 1e-9
 
 
+class _Offset(_Cubic):
+    """The cubic with a residual offset the corrections cannot remove (round-off noise of size |c|), and an
+    iteration matrix whose |A|_inf |q|_max is ``floor_scale``."""
+
+    def __init__(self, b, c, floor_scale):
+        super().__init__(b)
+        self.c, self.floor_scale = np.asarray(c, float), floor_scale
+
+    def evaluate(self, x, tangent, step):
+        ev = super().evaluate(x, tangent, step)
+        ev.r, ev.floor_scale = ev.r + self.c, self.floor_scale
+        ev.norm = float(np.linalg.norm(ev.r))
+        return ev
+
+    def correction(self, x, ev, F):
+        return F.solve(-(ev.r - self.c))
+
+
+def test_a_residual_at_the_round_off_floor_is_converged_and_the_floor_is_one_formula():
+    from ancf_fem.solvers.newton import newton
+    settings = NewtonSettings(tol=1e-12, xtol=1e-10, stall_rtol=0.0)     # no stall test: the floor alone
+    b, c = np.array([2.0, 10.0, 0.5]), np.array([3e-9, 0.0, 0.0])   # |c| = 3e-9 above tol |b| = 1.0e-11
+    scale = 1e-8 / (10.0 * np.finfo(float).eps * math.sqrt(3))       # floor = 1e-8 for n = 3
+    assert settings.round_off_floor(scale, 3) == pytest.approx(1e-8, rel=1e-15)
+    assert settings.round_off_floor(scale, 0) == settings.round_off_floor(scale, 1)
+    at = newton(_Offset(b, c, scale), np.ones(3), settings, 1.0)
+    assert at.converged and at.reason == "converged" and abs(at.residuals[-1] - 3e-9) < 1e-12
+    # ten times the offset is above the floor: the same iteration never converges
+    above = newton(_Offset(b, 10 * c, scale), np.ones(3), settings, 1.0)
+    assert not above.converged and above.reason.startswith("no convergence")
+
+
 def test_a_step_modified_newton_fails_is_solved_by_full_newton_so_large_steps_run_as_before():
     # the soft pendulum on 17 cable elements at dt = 0.02 s (RESULTS.md's coarsest step): near the edge (up to 23
     # full-Newton iterations per step, one halved step); on modified Newton alone two steps fail elsewhere, the

@@ -181,7 +181,7 @@ class _StepProblem(Problem):
             F.floor_scale = self.floor_scale = floor_scale
         if self.exact and math.isfinite(rn):
             st = self.settings
-            floor = st.floor_factor * np.finfo(float).eps * self.floor_scale * math.sqrt(max(x.size, 1))
+            floor = st.round_off_floor(self.floor_scale, x.size)
             if rn <= max(st.tol * fscale, floor):              # within the tolerance: is it still falling?
                 if rn < self._best:
                     self._best = rn

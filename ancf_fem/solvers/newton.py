@@ -78,6 +78,12 @@ class NewtonSettings:
         integer_at_least("max_iter", self.max_iter, 1)
         integer_at_least("line_search_tries", self.line_search_tries, 0)
 
+    def round_off_floor(self, floor_scale: float, n: int) -> float:
+        """The residual norm below which round-off hides convergence: ``floor_factor`` eps |A|_inf |q|_max sqrt(n)
+        for an iteration matrix and state with |A|_inf |q|_max = ``floor_scale`` and n unknowns (the one formula
+        of the loop and of the callers that test the residual themselves)."""
+        return self.floor_factor * np.finfo(float).eps * floor_scale * math.sqrt(max(n, 1))
+
 
 @dataclass
 class Evaluation:
@@ -168,7 +174,7 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
         if not (math.isfinite(ev.norm)):
             return _stop(out, x, False, "non-finite residual", ev, F)
         if floor is None and ev.floor_scale:
-            floor = settings.floor_factor * np.finfo(float).eps * ev.floor_scale * math.sqrt(max(x.size, 1))
+            floor = settings.round_off_floor(ev.floor_scale, x.size)
         small_r = ev.norm <= max(settings.tol * ev.scale, floor or 0.0)
         if small_dx and small_r and ev.side_ok:
             return _stop(out, x, True, "converged", ev, F)
@@ -189,7 +195,7 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
             ev = problem.evaluate(x, True, dx_last)
             F, out.factorizations = ev.factorization, out.factorizations + 1
             if floor is None and ev.floor_scale:
-                floor = settings.floor_factor * np.finfo(float).eps * ev.floor_scale * math.sqrt(max(x.size, 1))
+                floor = settings.round_off_floor(ev.floor_scale, x.size)
         try:
             dx = problem.correction(x, ev, F)
         except (SingularMatrix, RuntimeError, ValueError, np.linalg.LinAlgError):
