@@ -318,6 +318,61 @@ def test_cable_element():
     assert np.allclose(np.einsum("mki,mk->mi", nd.frame, nd.force), nd.values[:, :3], rtol=0, atol=1e-12 * P)
 
 
+def _graded_cable(ne, alpha, steps=1, ratio=4.0):
+    """A cable cantilever along +x on a graded mesh (element lengths in geometric progression, the last ``ratio``
+    times the first), clamped at 0, with a dead tip force P = alpha EI / L^2 along +z."""
+    sec = af.Circle(0.02)
+    g = ratio ** (1.0 / (ne - 1))
+    f = np.cumsum(np.r_[0.0, g ** np.arange(ne)])
+    b = af.Beam.straight([0, 0, 0], [L, 0, 0], ne, sec, STEEL, element="cable", nodes=f / f[-1])
+    m = af.Model(b)
+    m.clamp(b, "start")
+    P = np.array([0.0, 0.0, alpha * STEEL.E * sec.Iy / L**2])
+    m.force(b, "end", P)
+    return b, m, P, af.solve_static(m, steps)
+
+
+def test_cable_section_forces_on_a_graded_mesh_against_equilibrium():
+    """Graded mesh (last element 4 x the first): the constitutive values use each element's own length and the
+    nodal values balance the tip load. Small load (alpha = 1e-6, linear theory): M = P (L - s), |Q| = P, N = 0;
+    the cubic Hermite cable holds the cubic deflection exactly, so EI kappa is exact at nodes and midpoints
+    (a wrong element length scales kappa by (l / l_wrong)^2). Large load (alpha = 1, REFERENCE.md section 2):
+    at every cut of the deformed cantilever the force is P and the moment (r(L) - r(s)) x P."""
+    b, m, P, res = _graded_cable(8, 1e-6)
+    p = np.linalg.norm(P)
+    s = np.r_[b.s_nodes, midpoints(b)]
+    sf = res.section_forces(b, s)
+    # measured 7.2e-14 and 5.3e-5 (N = EA eps: the residual tolerance times EA / (EI / L^2) = 1e4)
+    assert np.max(np.abs(np.linalg.norm(sf.moment, axis=1) - p * (L - s))) < 1e-10 * p * L
+    assert np.max(np.abs(sf.N)) < 1e-3 * p
+    nd = res.section_forces(b, method="nodal")
+    # measured 3.7e-5 (the solver's residual tolerance at this tiny load) and 7.0e-14
+    assert np.max(np.abs(np.hypot(nd.Q2, nd.Q3) - p)) < 1e-4 * p
+    assert np.max(np.abs(np.linalg.norm(nd.moment, axis=1) - p * (L - nd.s))) < 1e-10 * p * L
+
+    b, m, P, res = _graded_cable(16, 1.0)
+    p, q = np.linalg.norm(P), res.state
+    tip = res.position(b, "end")
+    assert abs(tip[2] / L - 0.3017208) < 1e-4 and abs(1.0 - tip[0] / L - 0.05643324) < 1e-4   # measured 4.5e-6, 6.3e-6
+    nd = res.section_forces(b, method="nodal")
+    r = q.reshape(-1, 2, 3)[:, 0]
+    # exact statics of the discrete model: measured 5e-11 (force) and 5e-14 (moment)
+    assert np.max(np.abs(nd.force - P)) < 1e-9 * p
+    assert np.max(np.abs(nd.moment - np.cross(r[-1] - r, P))) < 1e-12 * p * L
+    t = nd.frame[:, :, 0]
+    assert np.max(np.abs(nd.N - t @ P)) < 1e-9 * p                 # N = P . t (measured 5e-11)
+    assert np.max(np.abs(np.hypot(nd.Q2, nd.Q3) - np.linalg.norm(np.cross(t, P), axis=1))) < 1e-9 * p
+    # the constitutive moment EI kappa at nodes and midpoints: the discretization error, measured 9.8e-5 on 16
+    # elements (1.4e-3 on 8, 1.7e-5 on 32)
+    sf = res.section_forces(b, s := np.r_[b.s_nodes, midpoints(b)])
+    rs = np.stack([b.field(q, [v], 0)["r"][0] for v in s])
+    assert np.max(np.abs(sf.moment - np.cross(tip - rs, P))) < 2e-4 * p * L
+    # a subset of the elements has no lengths to take: refused by name
+    d = m.discretization(b)
+    with pytest.raises(ValueError, match="all 16 elements"):
+        m.evaluator(d.beam).section_forces(q[d.element_dofs][3:5], [0.5])
+
+
 SCENE = """
 title = "cantilever, tip force"
 units = "SI"

@@ -239,18 +239,25 @@ class CableEnergy:
         display frame (t, n, b) there. N = EA eps and the bending moment m = EI kappa resolved on n and b (M2, M3);
         Q2 = Q3 = T = 0: the cable's energy has no shear strain and no torsion (equilibrium shear forces
         -t x dm/ds are not part of its constitutive law). The frame is rotation-minimizing (``transport_frame``),
-        for display and for naming the two bending components only: the cable has no material section frame."""
+        for display and for naming the two bending components only: the cable has no material section frame.
+        qe holds all elements of the beam in their order (each row of its own length; the frame runs along the
+        chain), as ``Model`` passes them."""
         xi = np.atleast_1d(np.asarray(xi, dtype=float))
-        nel, m = qe.shape[0], xi.size
-        X = self._points(qe, self._rows_for(xi, nel)).reshape(nel, m, 2, 3)
+        if xi.ndim != 1 or np.any(xi < 0.0) or np.any(xi > 1.0):
+            raise ValueError(f"xi must be local points in [0, 1], got {xi.tolist()}")
+        qe = np.asarray(qe, dtype=float)
+        nel, m = self.beam.elements, xi.size
+        if qe.shape != (nel, 3 * self.ns):
+            # every element in its chain: the rows take each element's own length and the display frame is
+            # transported along the whole beam
+            raise ValueError(f"qe must hold the coordinates of all {nel} elements of beam {self.beam.name!r}, "
+                             f"shape ({nel}, {3 * self.ns}), got {qe.shape}")
+        X = self._points(qe, self._rows(xi)).reshape(nel, m, 2, 3)
         eps, kappa = self.strains(X.reshape(-1, 2, 3))
         r = self._positions(qe, xi)
-        if nel == self.beam.elements:
-            order = np.argsort(xi, kind="stable")
-            A = frames_along(self.beam, r[:, order].reshape(-1, 3), X[:, order, 0].reshape(-1, 3))
-            A = A.reshape(nel, m, 3, 3)[:, np.argsort(order)]
-        else:      # elements out of their chain: each from the minimal rotation of the reference frame
-            A = np.stack([frames_along(self.beam, r[e], X[e, :, 0]) for e in range(nel)])
+        order = np.argsort(xi, kind="stable")
+        A = frames_along(self.beam, r[:, order].reshape(-1, 3), X[:, order, 0].reshape(-1, 3))
+        A = A.reshape(nel, m, 3, 3)[:, np.argsort(order)]
         mvec = self.EI * kappa.reshape(nel, m, 3)
         F = np.zeros((nel, m, 6))
         F[..., 0] = self.EA * eps.reshape(nel, m)
@@ -258,13 +265,9 @@ class CableEnergy:
         F[..., 5] = np.einsum("emi,emi->em", mvec, A[..., 2])
         return F, A
 
-    def _rows_for(self, xi: np.ndarray, nel: int) -> np.ndarray:
-        S = self._rows(xi)
-        return S if S.shape[0] == nel else S[:nel]
-
     def _positions(self, qe: np.ndarray, xi: np.ndarray) -> np.ndarray:
         fam = self.beam.family
-        N = fam.scalar_shape(xi[None, :], self.l[:qe.shape[0], None], 0)          # (4, nel, m)
+        N = fam.scalar_shape(xi[None, :], self.l[:, None], 0)                     # (4, nel, m)
         return np.einsum("sem,esc->emc", N, qe.reshape(qe.shape[0], 4, 3))
 
 
