@@ -443,6 +443,36 @@ def test_static_scene_writes_section_forces(tmp_path, monkeypatch):
     assert np.allclose(np.asarray(st["axial_max"])[mid], 0.01 * (1.0 - s[mid]) * 0.01 / SEC.Iz, rtol=1e-3)
 
 
+def test_a_scene_run_samples_the_shown_state_once(tmp_path, monkeypatch):
+    """The tubes (.vtu), the state PNG and the path's last frame of a static scene share one StateSamples; the
+    reference is sampled for the path's first frame and, without section forces, for the PNG's ghost."""
+    from ancf_fem.io import output, pictures
+
+    calls = []
+    orig = output.sample
+
+    def counted(model, q, beam, per_element=8, outline_points=32, resultants=True, forces=None):
+        calls.append((np.asarray(q).copy(), resultants))
+        return orig(model, q, beam, per_element, outline_points, resultants, forces)
+    monkeypatch.setattr(output, "sample", counted)
+    monkeypatch.setattr(pictures, "sample", counted)
+    path = tmp_path / "scene.toml"
+    path.write_text(SCENE.replace("load_steps = 1", "load_steps = 3"))
+    run = af.Scene.from_toml(path).run(tmp_path / "out", quiet=True)
+    assert {"tube", "line", "png", "path"} <= set(run.files)
+    shown = run.result.state
+    assert sum(np.array_equal(q, shown) for q, _ in calls) == 1
+    assert len(calls) == 5           # the reference twice (path frame, ghost), steps 1 and 2, the shown state
+    # a series (dynamics, modes) takes the shown state's samples for its frame of that state
+    from ancf_fem.io.output import StateSamples, write_series
+    m = run.model
+    calls.clear()
+    samples = StateSamples(m, shown)
+    write_series(m, [m.reference_state(), shown], [0.0, 1.0], tmp_path / "series", shown=samples)
+    output.write_state(m, shown, tmp_path / "series", shown=samples)
+    assert sum(np.array_equal(q, shown) for q, _ in calls) == 1 and len(calls) == 2
+
+
 def test_dynamic_result_section_forces():
     """A recorded step's resultants are those of its state (the elastic forces, without inertia)."""
     b = af.Beam.straight([0, 0, 0], [L, 0, 0], 2, SEC, STEEL)

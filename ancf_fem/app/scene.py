@@ -24,7 +24,7 @@ from ..fe.material import Material
 from ..model import Model
 from ..version import __version__
 from ..io import pictures
-from ..io.output import write_json, write_path, write_series, write_state
+from ..io.output import StateSamples, write_json, write_path, write_series, write_state
 from ..post.resultants import Resultants
 from .reference import elastica_tip
 from ..io import scene_schema as schema
@@ -592,26 +592,28 @@ def _convergence(history: list[dict]) -> dict:
             "iterations_per_step": per_step, "history": history}
 
 
-def _state_files(scene: Scene, model: Model, q: np.ndarray, directory: Path, title: str,
-                 note: str | None = None, load_factor: float = 1.0, forces: Resultants | None = None) -> dict[str, Path]:
-    out, files = scene.output, {}
+def _state_files(scene: Scene, model: Model, shown: StateSamples, directory: Path, title: str,
+                 note: str | None = None, load_factor: float = 1.0) -> dict[str, Path]:
+    """The shown state's tubes and picture, from its samples ``shown`` (taken once for both)."""
+    out, files, q = scene.output, {}, shown.q
     if out.vtk:
-        for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element, forces=forces).items():
+        for k, p in write_state(model, q, directory, out.stem, per_element=out.per_element, shown=shown).items():
             files[k] = p
     if out.png:
         files["png"] = pictures.state_picture(model, q, directory / f"{out.stem}.png", title=title, note=note,
                                               load_factor=load_factor, per_element=out.per_element,
-                                              units=scene.units, forces=forces)
+                                              units=scene.units, shown=shown)
     return files
 
 
 def _path_files(scene: Scene, model: Model, res, directory: Path, title: str,
-                forces: Resultants | None = None) -> dict[str, Path]:
-    """A static path: its .pvd series and its load-displacement plot (beam ends and load points)."""
+                shown: StateSamples | None = None) -> dict[str, Path]:
+    """A static path: its .pvd series (its last frame from the shown state's samples) and its load-displacement
+    plot (beam ends and load points)."""
     out, files = scene.output, {}
     if out.vtk and res.states:
         files["path"] = write_path(model, res.states, res.load_factors, directory, f"{out.stem}_path",
-                                   per_element=out.per_element, forces=forces)
+                                   per_element=out.per_element, shown=shown)
     if out.png and res.states:
         points = [(f"load {i + 1} point", ld.beam, ld.at) for i, ld in enumerate(scene.loads) if ld.at is not None]
         files["load_path_png"] = pictures.load_path_plot(model, res.states, res.load_factors,
@@ -635,10 +637,10 @@ def _run_static(scene: Scene, model: Model, *, params: dict, progress: Progress)
         # the nodal values balance the loads at the factor the solve ended on (1 up to the round-off of the summed
         # steps), the factor result.json's nodal values use too: one computation for both
         lam = res.load_factors[-1] if res.load_factors else 1.0
+        shown = StateSamples(m, res.state, forces)
         files = _section_forces_png(s, m, res.state, d, title, lam,
-                                    _state_files(s, m, res.state, d, title, note="load factor 1", forces=forces),
-                                    forces)
-        return {**files, **_path_files(s, m, res, d, title, forces)}
+                                    _state_files(s, m, shown, d, title, note="load factor 1"), forces)
+        return {**files, **_path_files(s, m, res, d, title, shown)}
 
     return _Outcome(res, res.state, data, res.history, write)
 
@@ -678,10 +680,11 @@ def _run_arclength(scene: Scene, model: Model, *, params: dict, progress: Progre
     def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         last = f"load factor {res.load_factors[-1]:.4g}" if res.load_factors else None
         lam = res.load_factors[-1] if res.load_factors else 0.0
+        shown = StateSamples(m, res.state, forces)
         files = _section_forces_png(s, m, res.state, d, s.title or "arc length", lam,
-                                    _state_files(s, m, res.state, d, s.title or "arc length", note=last,
-                                                 load_factor=lam, forces=forces), forces)
-        return {**files, **_path_files(s, m, res, d, s.title or "arc length", forces)}
+                                    _state_files(s, m, shown, d, s.title or "arc length", note=last,
+                                                 load_factor=lam), forces)
+        return {**files, **_path_files(s, m, res, d, s.title or "arc length", shown)}
 
     return _Outcome(res, res.state, data, res.history, write)
 
@@ -772,13 +775,14 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
     def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
         keep = sorted(set(range(0, len(states), s.output.every)) | {len(states) - 1})
+        shown = StateSamples(m, states[-1], forces)          # the series' last frame and the picture
         if s.output.vtk:
             files["series"] = write_series(m, [states[i] for i in keep], times[keep], d, s.output.stem,
-                                              per_element=s.output.per_element)
+                                              per_element=s.output.per_element, shown=shown)
         if s.output.png:
             files["png"] = pictures.state_picture(m, states[-1], d / f"{s.output.stem}.png", title=s.title,
                                                   note=f"t = {times[-1]:.4g} s", per_element=s.output.per_element,
-                                                  units=s.units, forces=forces)
+                                                  units=s.units, shown=shown)
             files["motion_png"] = pictures.motion_plot(m, times, states, energy, d / f"{s.output.stem}_motion.png",
                                                        title=s.title, units=s.units)
             gif = pictures.animation_gif(m, states, times, d / f"{s.output.stem}.gif", title=s.title, units=s.units)

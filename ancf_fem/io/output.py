@@ -70,32 +70,68 @@ def _cable_sample(b, s, f0, f1, f2, f3, g0, g1, outline_points: int) -> BeamSamp
                        outline=b.section.outline(outline_points), point_data=data, displacement=f0["r"] - g0["r"])
 
 
+class StateSamples:
+    """The samples of one state q of a model for every writer of it (the tubes and centre lines, the state
+    picture, its frame in a load path or time series): each beam's ``sample`` at a number of stations per
+    element computed once. ``forces``: the state's ``resultants.Resultants``. ``holds(model, q)``: whether it
+    is that state."""
+
+    def __init__(self, model, q: np.ndarray, forces=None) -> None:
+        self.model, self.forces = model, forces
+        self.q = np.array(q, dtype=float, copy=True)
+        self._beams: dict[int, list[BeamSamples]] = {}
+
+    def holds(self, model, q) -> bool:
+        q = np.asarray(q)
+        return model is self.model and q.shape == self.q.shape and bool(np.array_equal(q, self.q))
+
+    def beams(self, per_element: int) -> list[BeamSamples]:
+        """Every beam's samples at ``per_element`` stations per element (with the section forces)."""
+        if per_element not in self._beams:
+            self._beams[per_element] = [sample(self.model, self.q, b, per_element, forces=self.forces)
+                                        for b in self.model.beams]
+        return self._beams[per_element]
+
+
+def state_samples(model, q: np.ndarray, per_element: int = 8, forces=None,
+                  shown: StateSamples | None = None) -> list[BeamSamples]:
+    """Every beam's ``sample`` of state q: ``shown``'s where it holds that state, else computed."""
+    if shown is not None and shown.holds(model, q):
+        return shown.beams(per_element)
+    return [sample(model, q, b, per_element, forces=forces) for b in model.beams]
+
+
 def write_state(model, q: np.ndarray, directory, stem: str = "beam", per_element: int = 8,
-                forces=None) -> dict[str, Path]:
+                forces=None, shown: StateSamples | None = None) -> dict[str, Path]:
     """Write the deformed tubes (``stem_tube.vtu``) and centre lines (``stem_line.vtu``) of all beams
-    (``forces``: the state's ``resultants.Resultants``, see ``sample``)."""
+    (``forces``: the state's ``resultants.Resultants``, see ``sample``; ``shown``: the state's samples, shared
+    with its other writers)."""
     d = Path(directory)
-    samples = [sample(model, q, b, per_element, forces=forces) for b in model.beams]
+    samples = state_samples(model, q, per_element, forces, shown)
     tube = merge_meshes([tube_mesh(s) for s in samples])
     line = merge_meshes([centreline_mesh(s) for s in samples])
     return {"tube": write_vtu(d / f"{stem}_tube.vtu", tube), "line": write_vtu(d / f"{stem}_line.vtu", line)}
 
 
-def write_series(model, states, times, directory, stem: str = "beam", per_element: int = 8) -> Path:
-    """A time series (or mode animation) of deformed tubes as .vtu frames plus a .pvd collection."""
+def write_series(model, states, times, directory, stem: str = "beam", per_element: int = 8,
+                 shown: StateSamples | None = None) -> Path:
+    """A time series (or mode animation) of deformed tubes as .vtu frames plus a .pvd collection (``shown``:
+    the samples of one of the states, shared with its other writers)."""
     with PvdWriter(directory, stem) as pvd:
         for q, t in zip(states, times):
-            pvd.add(merge_meshes([tube_mesh(sample(model, q, b, per_element)) for b in model.beams]), float(t))
+            pvd.add(merge_meshes([tube_mesh(s) for s in state_samples(model, q, per_element, shown=shown)]),
+                    float(t))
     return pvd.pvd_path
 
 
 def write_path(model, states, load_factors, directory, stem: str = "beam", per_element: int = 8,
-               reference: bool = True, forces=None) -> Path:
+               reference: bool = True, forces=None, shown: StateSamples | None = None) -> Path:
     """A static load path as a .pvd series of deformed tubes: the reference state at load factor 0 (if
     ``reference``), then one frame per converged step. Every frame carries the point array ``load_factor``.
     The frame time is the load factor where it increases along the path (load stepping); where it does not
     (an arc-length path through a limit point) it is the step number, since ParaView orders frames by time.
-    ``forces``: the ``resultants.Resultants`` of one of the states (the final one, shared with the other writers)."""
+    ``forces``: the ``resultants.Resultants`` of one of the states (the final one, shared with the other writers);
+    ``shown``: that state's samples."""
     states, lam = list(states), [float(x) for x in load_factors]
     if len(states) != len(lam):
         raise ValueError(f"got {len(states)} states but {len(lam)} load factors")
@@ -104,7 +140,7 @@ def write_path(model, states, load_factors, directory, stem: str = "beam", per_e
     increasing = all(b > a for a, b in zip(lam, lam[1:]))
     with PvdWriter(directory, stem) as pvd:
         for i, (q, f) in enumerate(zip(states, lam)):
-            mesh = merge_meshes([tube_mesh(sample(model, q, b, per_element, forces=forces)) for b in model.beams])
+            mesh = merge_meshes([tube_mesh(s) for s in state_samples(model, q, per_element, forces, shown)])
             mesh.point_data["load_factor"] = np.full(len(mesh.points), f)
             pvd.add(mesh, f if increasing else float(i))
     return pvd.pvd_path

@@ -16,7 +16,7 @@ import numpy as np
 from ..post.resultants import UNITS, default_stations, of_state
 from ..post.units import UNIT_NAMES, unit, unit_names
 from .atomic import atomic_path
-from .output import sample
+from .output import StateSamples, sample, state_samples
 from .vtk_output import merge_meshes, offscreen_plotter, tube_mesh
 
 __all__ = ["FIELD_DIMENSIONS", "UNIT_NAMES", "DEFAULT_FIELDS", "default_field", "state_picture", "modes_picture",
@@ -213,17 +213,19 @@ def state_picture(model, q: np.ndarray, path: str | os.PathLike[str], *, title: 
                   numbers: str | None = None, note: str | None = None, field: str | None = None,
                   q_ref: np.ndarray | None = None,
                   load_factor: float = 1.0, glyphs: bool = True, per_element: int = 8,
-                  units: str | None = None, window_size: tuple[int, int] = (1200, 800), forces=None) -> Path:
+                  units: str | None = None, window_size: tuple[int, int] = (1200, 800), forces=None,
+                  shown: StateSamples | None = None) -> Path:
     """PNG of the tubes in state q over a faint ghost of the reference shape ``q_ref`` (default: the model's),
     coloured by the point field ``field`` (default: ``default_field``; vectors and tensors by magnitude) with a
     scalar bar in its units, an axes triad, supports and point loads (scaled by ``load_factor``) as glyphs, and
     a title: ``title`` over ``note`` and ``numbers`` (default: the largest displacement). Units are named where
     ``units`` declares a system ('SI', 'mm-N-t-s'). Raises RuntimeError if pyvista cannot render, ValueError for
     a field the tubes do not carry. ``forces``: the state's ``resultants.Resultants`` (shared with the other
-    writers of the state, so that its section forces are computed once)."""
+    writers of the state, so that its section forces are computed once); ``shown``: the state's samples (shared
+    with its other writers, so that it is sampled once)."""
     pv = _pyvista()
     q_ref = model.reference_state() if q_ref is None else np.asarray(q_ref, dtype=float)
-    tube = merge_meshes([tube_mesh(sample(model, q, b, per_element, forces=forces)) for b in model.beams])
+    tube = merge_meshes([tube_mesh(s) for s in state_samples(model, q, per_element, forces, shown)])
     ghost = merge_meshes([tube_mesh(sample(model, q_ref, b, per_element, resultants=False)) for b in model.beams])
     field = field or default_field(tube.point_data)
     if field not in tube.point_data:
