@@ -22,17 +22,19 @@ CHOICES = (("continuum", None), ("structural", None), ("continuum", "cable"))
 
 def tip_error(elastic: str, element: str | None, elements: int, case: str) -> tuple[float, float]:
     """(error / L, median seconds of the static solve)."""
-    model, beam = steel_cantilever(elements, elastic, element, load=case)
-    p = af.solve_static(model, load_steps=10).position(beam, "end")
-    err = float(np.hypot(1.0 - p[0] - ELASTICA_3[0], -p[2] - ELASTICA_3[1])) if case == "elastica" \
-        else float(np.linalg.norm(p))
-    seconds = median_time(lambda: af.solve_static(steel_cantilever(elements, elastic, element, load=case)[0],
-                                                  load_steps=10), repeats=3)
+    with warnings.catch_warnings():
+        # the critical-point notes (RuntimeWarning) of the roll-up's moment steps: expected, not news here
+        warnings.simplefilter("ignore", RuntimeWarning)
+        model, beam = steel_cantilever(elements, elastic, element, load=case)
+        p = af.solve_static(model, load_steps=10).position(beam, "end")
+        err = float(np.hypot(1.0 - p[0] - ELASTICA_3[0], -p[2] - ELASTICA_3[1])) if case == "elastica" \
+            else float(np.linalg.norm(p))
+        seconds = median_time(lambda: af.solve_static(steel_cantilever(elements, elastic, element, load=case)[0],
+                                                      load_steps=10), repeats=3)
     return err, seconds
 
 
 def main() -> None:
-    warnings.simplefilter("ignore")   # critical-point notes of the roll-up's moment steps
     print(f"{'model':<12}{'element':<8}{'n':>4}  {'elastica err/L':>15}{'time [s]':>10}  {'roll-up gap/L':>14}{'time [s]':>10}")
     for elastic, element in CHOICES:
         for n in (8, 16):

@@ -88,14 +88,18 @@ def column_arch_table() -> list[str]:
 
 
 def main() -> None:
-    warnings.simplefilter("ignore", RuntimeWarning)
-    parts = ["# Torsion and stability (benchmarks/stability.py)", "",
-             f"M_cr = (pi/L) sqrt(E I_z G J) = {M_CR:.6g} N m for the fork beam (b/h = 1/10, L = 2 m).", "",
-             "## Tip torque: twist / (T L / G J)", *torsion_table(), "",
-             "## Torsion frequencies of a cantilever, (2n - 1) pi / (2L) sqrt(GJ / (rho I_p))", *frequency_table(), "",
-             "## Lateral-torsional buckling, fork supports, equal end moments "
-             "(path expected 1 / sqrt((1 - EI_z/EI_y)(1 - GJ/EI_y)) = 1.0123)", *ltb_table(), "",
-             "## Euler column and clamped shallow arch", *column_arch_table(), ""]
+    with warnings.catch_warnings():
+        # the solvers' RuntimeWarnings (unreliable linear buckling factors, critical points not located) are what
+        # the tables print (the reliability flag, the kind of each critical point): silenced for these runs only
+        warnings.simplefilter("ignore", RuntimeWarning)
+        parts = ["# Torsion and stability (benchmarks/stability.py)", "",
+                 f"M_cr = (pi/L) sqrt(E I_z G J) = {M_CR:.6g} N m for the fork beam (b/h = 1/10, L = 2 m).", "",
+                 "## Tip torque: twist / (T L / G J)", *torsion_table(), "",
+                 "## Torsion frequencies of a cantilever, (2n - 1) pi / (2L) sqrt(GJ / (rho I_p))",
+                 *frequency_table(), "",
+                 "## Lateral-torsional buckling, fork supports, equal end moments "
+                 "(path expected 1 / sqrt((1 - EI_z/EI_y)(1 - GJ/EI_y)) = 1.0123)", *ltb_table(), "",
+                 "## Euler column and clamped shallow arch", *column_arch_table(), ""]
     text = "\n".join(parts)
     print(text)
     atomic_write(RESULTS, lambda fh: fh.write(text.encode()))

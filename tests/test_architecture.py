@@ -1,6 +1,6 @@
 """The package reads one way (issue 15, docs/architecture.md): no module imports a private name of another, no
 object reads or writes another's private attributes, no importlib/inspect dispatch, and imports go down the layer
-order and never up.
+order and never up. And no module, benchmark or example sets a warning filter for the whole process.
 
 The checks read the source of `ancf_fem/` and `forms/` with `ast`, so lazy imports inside functions count like
 top-level ones; they import nothing of the package.
@@ -214,3 +214,41 @@ def test_each_rule_catches_its_violation(bad, rule, monkeypatch):
     monkeypatch.setitem(TREES, name, ast.parse(bad))
     with pytest.raises(AssertionError, match="planted.py"):
         rule()
+
+
+# ---- no process-wide warning filter ----------------------------------------------------------------------------
+FILTERS = ("simplefilter", "filterwarnings", "resetwarnings")
+
+
+def _global_warning_filters(tree: ast.AST) -> list[int]:
+    """Lines of warnings.simplefilter / filterwarnings / resetwarnings calls outside a ``with
+    warnings.catch_warnings()`` block (which restores the filters on leaving it)."""
+    found: list[int] = []
+
+    def scoped(node: ast.With) -> bool:
+        return any(isinstance(i.context_expr, ast.Call) and isinstance(i.context_expr.func, ast.Attribute) and
+                   i.context_expr.func.attr == "catch_warnings" for i in node.items)
+
+    def visit(node: ast.AST, inside: bool) -> None:
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in FILTERS \
+                and isinstance(node.func.value, ast.Name) and node.func.value.id == "warnings" and not inside:
+            found.append(node.lineno)
+        inside = inside or (isinstance(node, (ast.With, ast.AsyncWith)) and scoped(node))
+        for child in ast.iter_child_nodes(node):
+            visit(child, inside)
+
+    visit(tree, False)
+    return found
+
+
+def test_no_module_or_script_changes_the_warning_filters_for_the_whole_process():
+    """A filter set at module level or in a function outside ``warnings.catch_warnings`` stays for everything run
+    after it in the process (the test session, a caller of a benchmark's function): scope it or leave it out."""
+    found = []
+    for folder in PACKAGES + ("benchmarks", "examples"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            found += [f"{path.relative_to(ROOT)}:{line}" for line in _global_warning_filters(ast.parse(path.read_text()))]
+    assert not found, f"process-wide warning filters: {found}"
+    planted = "import warnings\ndef main():\n    warnings.simplefilter('ignore')\n" \
+              "    with warnings.catch_warnings():\n        warnings.simplefilter('ignore')\n"
+    assert _global_warning_filters(ast.parse(planted)) == [3]          # the check is not vacuous
