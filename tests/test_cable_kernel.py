@@ -27,13 +27,17 @@ def test_compiled_cable_kernel_equals_the_numpy_path(elements, amplitude):
         fast = ev(qe, order)
         ev.compiled = False
         ref = ev(qe, order)
-        for x, y in zip(fast, ref):
+        for k, (x, y) in enumerate(zip(fast, ref)):
             if y is None:
                 assert x is None
                 continue
             assert x.shape == y.shape
-            # round-off of the axial part, EA (sqrt(A) - 1): about eps EA (the reference state's energy is 1e-24)
-            np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-12 * max(np.abs(y).max(), ev.EA))
+            # measured: at most 1.3e-15 of max |y| on the bent states and for the Hessian at the reference; at the
+            # reference U and dU are round-off themselves, of the axial part EA (sqrt(A) - 1) with A = 1 + O(eps):
+            # U about EA eps^2 (|U| 1.3e-24, the two differ by 5.7e-25 = 2.7e-32 EA), dU about EA eps (2.1e-9 =
+            # 1.0e-16 EA)
+            floor = (1e-30, 1e-15, 1e-15)[k] * ev.EA
+            np.testing.assert_allclose(x, y, rtol=0.0, atol=max(1e-14 * np.abs(y).max(), floor))
     ev.compiled = True
     K = ev(qe, 2)[2]
     np.testing.assert_array_equal(K, np.swapaxes(K, 1, 2))               # assembled symmetric, exactly
