@@ -6,9 +6,11 @@ Stages (CPU time, ``time.process_time``: on the shared machine wall time adds ot
 repeats, each on a freshly built model as the study's scene runs are):
 
 - set-up: what a first solve of a new model builds once: the supports check (free rigid modes), the condensation,
-  the reduction map, the linear solver, the element evaluator (and the mass matrix, modes);
+  the reduction map, the linear solver, the element evaluator (and for modes the mass matrix, also shown alone);
 - solve: the rest of the analysis on the set-up model, and within it, for statics, the path monitor (the same solve
-  with ``critical=False`` subtracted), for modes, the dense eigensolver alone.
+  with ``critical=False`` subtracted), for modes its three parts: the reduced dense K and M (``modal._reduced_dense``:
+  the tangent at the state), the eigensolve (``modal._block_pencil``: the coupling components and LAPACK's pencil
+  per component) and the naming of the modes (``modal._classify``: kinetic-energy shares and rigid-body share).
 
 Exudyn: the study's own driver (``ancf_fem.app.peers``: mbs.Assemble and the solve; for modes Exudyn's matrices and
 scipy's dense eigh), its median wall time.
@@ -65,7 +67,7 @@ def _clock(f) -> float:
 
 def stages(case: str, n: int, analysis: str, repeats: int) -> dict:
     """Median CPU times [s] of the stages of one case (see the module docstring)."""
-    out = {k: [] for k in ("total", "setup", "solve", "monitor", "eigensolver")}
+    out = {k: [] for k in ("total", "setup", "mass", "solve", "monitor", "matrices", "eigensolver", "naming")}
     for _ in range(repeats):
         m, b = _model(case, n)
         if analysis == "static":
@@ -81,9 +83,17 @@ def stages(case: str, n: int, analysis: str, repeats: int) -> dict:
             m, b = _model(case, n)
             out["setup"].append(_clock(lambda: _setup(m, b, analysis)))
             out["solve"].append(_clock(lambda: af.solve_modes(m, k=12)))
-            _, _, K, M = modal._reduced_dense(m, m.reference_state(), 0.0, m.mass_matrix())
+            m, b = _model(case, n)
+            _setup(m, b, "static")
+            out["mass"].append(_clock(m.mass_matrix))
+            q, Mf = m.reference_state(), m.mass_matrix()
+            out["matrices"].append(_clock(lambda: modal._reduced_dense(m, q, 0.0, Mf)))
+            _, T, K, M = modal._reduced_dense(m, q, 0.0, Mf)
             s = modal._default_shift(K, M)
-            out["eigensolver"].append(_clock(lambda: modal._dense_pencil(K, M, 12, s)))
+            out["eigensolver"].append(_clock(lambda: modal._block_pencil(K, M, 12, s)))
+            V = modal._block_pencil(K, M, 12, s)[1]
+            shapes = np.asarray(T @ (V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))))
+            out["naming"].append(_clock(lambda: modal._classify(m, q, shapes, Mf)))
     return {k: float(np.median(v)) if v else None for k, v in out.items()}
 
 
@@ -115,13 +125,15 @@ def rows(repeats: int = 30) -> list[dict]:
 
 def markdown(rs: list[dict]) -> list[str]:
     ms = lambda x: "–" if x is None else f"{1e3 * x:.2f}"  # noqa: E731
-    out = ["| case | cable elements | ours total [ms] | set-up [ms] | solve [ms] | of it: path monitor [ms] | "
-           "of it: dense eigensolver [ms] | Exudyn's cable [ms] | ratio |",
-           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    out = ["| case | cable elements | ours total [ms] | set-up [ms] | of it: mass [ms] | solve [ms] | "
+           "of it: path monitor [ms] | of it: K, M reduced [ms] | of it: eigensolve [ms] | of it: mode naming [ms] | "
+           "Exudyn's cable [ms] | ratio |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rs:
         ratio = "–" if not r["exudyn"] else f"{r['total'] / r['exudyn']:.2g}"
-        out.append(f"| {r['case']} | {r['elements']} | {ms(r['total'])} | {ms(r['setup'])} | {ms(r['solve'])} | "
-                   f"{ms(r['monitor'])} | {ms(r['eigensolver'])} | {ms(r['exudyn'])} | {ratio} |")
+        out.append(f"| {r['case']} | {r['elements']} | {ms(r['total'])} | {ms(r['setup'])} | {ms(r['mass'])} | "
+                   f"{ms(r['solve'])} | {ms(r['monitor'])} | {ms(r['matrices'])} | {ms(r['eigensolver'])} | "
+                   f"{ms(r['naming'])} | {ms(r['exudyn'])} | {ratio} |")
     return out
 
 

@@ -272,6 +272,17 @@ class CableEnergy:
 
 
 # ---- the display frame ---------------------------------------------------------------------------------------------
+#: the permutation symbol: (a x b)_i = eps_ijk a_j b_k (one contraction: np.cross costs a dozen calls in axis handling)
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
+_LEVI_CIVITA[[0, 1, 2], [2, 0, 1], [1, 2, 0]] = -1.0
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (broadcast), the same sums of two products as np.cross."""
+    return np.einsum("ijk,...j,...k->...i", _LEVI_CIVITA, a, b)
+
+
 def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotation-minimizing frame along stations r (m, 3) with unit tangents t (m, 3), starting from the normal n0
     (3,) (perpendicular to t[0]): the double-reflection method of Wang, Juettler, Zheng & Liu (2008, ACM Trans.
@@ -282,9 +293,9 @@ def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.nd
         # a straight run (the reference, a modal analysis about it): every reflection maps n0 to itself when
         # the chords lie along the common tangent, so the frame is n0 throughout (no loop over the stations)
         chords = np.diff(r, axis=0)
-        if np.all(np.abs(np.cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
+        if np.all(np.abs(_cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
             n = np.broadcast_to(n0, (m, 3)).copy()
-            return n, np.cross(t, n)
+            return n, _cross(t, n)
     n = np.empty((m, 3))
     n[0] = n0
     for i in range(m - 1):
@@ -324,7 +335,8 @@ def frames_along(beam, r: np.ndarray, r_x: np.ndarray) -> np.ndarray:
     rotation, then transported (``transport_frame``)."""
     t = r_x / np.linalg.norm(r_x, axis=1, keepdims=True)
     t0 = beam.reference[0, 3:6] / np.linalg.norm(beam.reference[0, 3:6])
-    y0 = np.asarray(beam.meta.get("y_axis", perpendicular(t0)), dtype=float)
+    y0 = beam.meta.get("y_axis")
+    y0 = perpendicular(t0) if y0 is None else np.asarray(y0, dtype=float)
     n0 = _minimal_rotation(t0, t[0]) @ y0
     n0 = n0 - (n0 @ t[0]) * t[0]
     n, b = transport_frame(r, t, n0 / np.linalg.norm(n0))

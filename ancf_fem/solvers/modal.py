@@ -251,6 +251,7 @@ def _default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
 #: index), called directly: scipy.linalg.eigh's argument checks cost as much as the solve of a 22 x 22 pencil
 _SYGVD = lapack.get_lapack_funcs("sygvd", (np.zeros(1),))
 _SYGVX = lapack.get_lapack_funcs("sygvx", (np.zeros(1),))
+_POTRF = lapack.get_lapack_funcs("potrf", (np.zeros(1),))
 
 
 def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int, subset: bool) -> tuple[np.ndarray, np.ndarray] | None:
@@ -332,9 +333,15 @@ def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
                   labels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``_dense_pencil`` on each coupling component (``coupling_components``) separately: the same lowest k
     eigenpairs (each component gives its lowest min(k, size), merged ascending; a stable sort keeps components in
-    coordinate order among equal eigenvalues), at the cost of the blocks: three 22 x 22 pencils instead of one
-    66 x 66 for a straight cable. Components with identical matrices (bending in y and z of a square section) are
-    solved once: equal input, equal eigenpairs."""
+    coordinate order among equal eigenvalues), at the cost of the blocks: 22 x 22 pencils instead of one 67 x 67
+    for a straight cable of 11 elements.
+
+    Two exact savings. Components with identical matrices (bending in y and z of a square section) are solved
+    once: equal input, equal eigenpairs. And once k eigenvalues are known, tau the k-th lowest, a component whose
+    K_c - tau M_c has a Cholesky factor (positive definite) has no eigenvalue at or below tau (Sylvester's law of
+    inertia; Parlett, The Symmetric Eigenvalue Problem, 1998, section 3.3), so it holds none of the lowest k and is
+    not solved (the axial block of a slender cable). Components are taken in the order of min_i K_ii / M_ii, the
+    Rayleigh quotient of a unit vector, an upper bound of their lowest eigenvalue: the low ones come first."""
     labels = coupling_components(K, M) if labels is None else labels
     n = K.shape[0]
     order = np.argsort(labels, kind="stable")
@@ -342,25 +349,34 @@ def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
     if starts.size == 1:
         return _dense_pencil(K, M, k, sigma)
     groups = np.split(order, starts[1:])
-    lams, vecs, where, seen = [], [], [], []
-    for idx in groups:
-        Kc, Mc = K[np.ix_(idx, idx)], M[np.ix_(idx, idx)]
-        got = next((r for Ko, Mo, r in seen if Ko.shape == Kc.shape and np.array_equal(Ko, Kc)
-                    and np.array_equal(Mo, Mc)), None)
-        if got is None:
-            got = _dense_pencil(Kc, Mc, min(k, idx.size), sigma)
-            seen.append((Kc, Mc, got))
-        lams.append(got[0])
-        vecs.append(got[1])
-        where.append(idx)
-    lam = np.concatenate(lams)
+    blocks = [(K[np.ix_(idx, idx)], M[np.ix_(idx, idx)]) for idx in groups]
+    dk = np.diagonal(K)
+    dm = np.diagonal(M)
+    bound = np.full(n, np.inf)
+    np.divide(dk, dm, out=bound, where=dm > 0.0)
+    solved: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    lams = np.zeros(0)
+    for c in np.argsort([float(np.min(bound[idx])) for idx in groups], kind="stable"):
+        Kc, Mc = blocks[c]
+        if lams.size >= k:
+            tau = float(np.partition(lams, k - 1)[k - 1])
+            if _POTRF(Kc - tau * Mc, lower=1, clean=0)[1] == 0:
+                continue                     # every eigenvalue of this component lies above tau
+        got = next((solved[o] for o in solved if blocks[o][0].shape == Kc.shape and np.array_equal(blocks[o][0], Kc)
+                    and np.array_equal(blocks[o][1], Mc)), None)
+        solved[int(c)] = got if got is not None else _dense_pencil(Kc, Mc, min(k, Kc.shape[0]), sigma)
+        lams = np.concatenate([lams, solved[int(c)][0]])
+    keys = sorted(solved)                    # coordinate order of the components: the tie-break among equal values
+    lam = np.concatenate([solved[c][0] for c in keys])
     pick = np.argsort(lam, kind="stable")[:k]
-    block = np.repeat(np.arange(len(lams)), [x.size for x in lams])[pick]
-    column = np.concatenate([np.arange(x.size) for x in lams])[pick]
+    sizes = [solved[c][0].size for c in keys]
+    block = np.repeat(np.arange(len(keys)), sizes)[pick]
+    column = np.concatenate([np.arange(m) for m in sizes])[pick]
     V = np.zeros((n, pick.size))
-    for c in np.unique(block):
-        j = np.flatnonzero(block == c)
-        V[np.ix_(where[c], j)] = vecs[c][:, column[j]]
+    for j, c in enumerate(keys):
+        cols = np.flatnonzero(block == j)
+        if cols.size:
+            V[np.ix_(groups[c], cols)] = solved[c][1][:, column[cols]]
     return lam[pick], V
 
 
