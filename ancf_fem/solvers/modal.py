@@ -453,17 +453,20 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
 def _gauss_fields(beam, X: np.ndarray, gp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The field's vectors r0, r_y, r_z (3, m, 3, k) at the Gauss points gp (p,) of every element (m = elements p,
     element-major, along the beam) for a batch of beam coordinate columns X (ndofs, k), and the x-derivative of r0
-    of the first column (m, 3): one gather and two contractions for all points and columns."""
+    of the first column (m, 3): one gather and one batched product (per element: the (4 p, ns) rows of the values
+    of r0, r_y, r_z and of r0's derivative times the element's (ns, 3 k) coordinates) for all points and columns."""
     fam = beam.family
-    nel, p = beam.elements, gp.size
+    nel, p, k = beam.elements, gp.size, X.shape[1]
     le = np.diff(beam.s_nodes)[:, None]
     dofs = fam.per_node * np.arange(nel)[:, None] + np.arange(fam.element_dofs)[None, :]
-    Xe = X[dofs].reshape(nel, fam.ns, 3, -1)
-    groups = (fam.scalar_columns()[None, :] == np.arange(3)[:, None]).astype(float)     # (3, ns): r0, r_y, r_z
-    N0 = groups[:, :, None, None] * fam.scalar_shape(gp[None, :], le, 0)[None]          # (3, ns, nel, p)
-    F = np.einsum("gsep,esck->gepck", N0, Xe).reshape(3, nel * p, 3, -1)
-    rx = np.einsum("sep,esc->epc", groups[0][:, None, None] * fam.scalar_shape(gp[None, :], le, 1), Xe[..., 0])
-    return F, rx.reshape(nel * p, 3)
+    Xe = X[dofs].reshape(nel, fam.ns, 3 * k)
+    cols = fam.scalar_columns()[:, None, None]
+    N0 = fam.scalar_shape(gp[None, :], le, 0)                                          # (ns, nel, p)
+    rows = np.concatenate([N0 * (cols == 0), N0 * (cols == 1), N0 * (cols == 2),
+                           fam.scalar_shape(gp[None, :], le, 1) * (cols == 0)], axis=2)     # (ns, nel, 4 p)
+    Y = np.matmul(rows.transpose(1, 2, 0), Xe).reshape(nel, 4, p, 3, k)
+    F = Y[:, :3].transpose(1, 0, 2, 3, 4).reshape(3, nel * p, 3, k)
+    return F, Y[:, 3, :, :, 0].reshape(nel * p, 3)
 
 
 #: the permutation symbol eps_abc: (u x v)_a = eps_abc u_b v_c
