@@ -1,5 +1,7 @@
 """Convergence of the first four cantilever bending frequencies with 4 to 64 elements (error against
-Euler-Bernoulli and Timoshenko, observed order) and the time per eigen solve; prints markdown tables."""
+Euler-Bernoulli and Timoshenko, observed order) and the time per eigen solve, and LAPACK's two symmetric-definite
+drivers on a cable's bending block (``python benchmarks/modal.py drivers`` for that table alone); prints markdown
+tables."""
 import sys
 import time
 
@@ -78,5 +80,39 @@ def main(sizes=(4, 8, 16, 32, 64)):
           "assembles the tangent, reduces, solves and classifies).")
 
 
+def drivers(sizes=(11, 23, 46, 92), k: int = 12) -> None:
+    """LAPACK's two symmetric-definite drivers on the shift-invert pencil of a straight cable's bending block (the
+    block ``modal._block_pencil`` solves): divide and conquer (all pairs) against the subset driver (k pairs), CPU
+    time, median of 200; ``modal._largest_of_pencil`` takes the subset driver where k < n / 4."""
+    from ancf_fem.app.cases import steel_cantilever
+    from ancf_fem.solvers import modal
+
+    def cpu(f, repeats=200):
+        ts = []
+        for _ in range(repeats):
+            t0 = time.process_time()
+            f()
+            ts.append(time.process_time() - t0)
+        return float(np.median(ts))
+
+    print(f"\n| cable elements | block size n | divide and conquer, all pairs [us] | subset, {k} pairs [us] |")
+    print("| --- | --- | --- | --- |")
+    for n in sizes:
+        model = steel_cantilever(n, element="cable", height=0.002)[0]
+        _, _, K, M = modal._reduced_dense(model, model.reference_state(), 0.0, model.mass_matrix())
+        labels = modal.coupling_components(K, M)
+        i = np.flatnonzero(labels == labels[-1])          # a bending block
+        Kc, Mc = K[np.ix_(i, i)], M[np.ix_(i, i)]
+        B = Kc - modal._default_shift(K, M) * Mc
+        nb = i.size
+        gvd = cpu(lambda: modal._SYGVD(Mc, B, itype=1, jobz="V", uplo="L"))
+        gvx = cpu(lambda: modal._SYGVX(Mc, B, itype=1, jobz="V", range="I", uplo="L", il=nb - k + 1, iu=nb))
+        print(f"| {n} | {nb} | {1e6 * gvd:.0f} | {1e6 * gvx:.0f} |")
+
+
 if __name__ == "__main__":
+    if sys.argv[1:] == ["drivers"]:
+        drivers()
+        sys.exit()
     main(tuple(int(a) for a in sys.argv[1:]) or (4, 8, 16, 32, 64))
+    drivers()

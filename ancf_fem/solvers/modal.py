@@ -254,15 +254,18 @@ _SYGVX = lapack.get_lapack_funcs("sygvx", (np.zeros(1),))
 _POTRF = lapack.get_lapack_funcs("potrf", (np.zeros(1),))
 
 
-def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int, subset: bool) -> tuple[np.ndarray, np.ndarray] | None:
+def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray] | None:
     """The k largest eigenpairs (ascending) of A v = mu B v, B symmetric positive definite; None when B is not
-    (LAPACK's info > n: its Cholesky factor does not exist). ``subset``: the subset driver (only the k pairs) instead
-    of divide and conquer (all pairs; faster below a few hundred coordinates, where the tridiagonal reduction that
-    both share dominates and the subset driver's bisection and inverse iteration cost more than the full
-    back-transformation, benchmarks/RESULTS.md). None also when LAPACK did not converge (info 1..n): the caller's
-    fallbacks take over, as they did for scipy's LinAlgError."""
+    (LAPACK's info > n: its Cholesky factor does not exist) or LAPACK did not converge (info 1..n): the caller's
+    fallbacks take over, as they did for scipy's LinAlgError.
+
+    Both drivers share the Cholesky factor, the reduction to standard form and to tridiagonal form (4/3 n^3); then
+    divide and conquer finds all n pairs and back-transforms all n vectors (order n^3 again), the subset driver
+    (bisection and inverse iteration) the k wanted ones (order n^2 k, with a larger constant per vector). Measured
+    (``benchmarks/modal.py``, the drivers table, k = 12): divide and conquer is faster at n = 22 and 46, the subset
+    driver from n = 92, so the subset driver runs where k < n / 4."""
     n = A.shape[0]
-    if subset and k < n:
+    if 4 * k < n:
         mu, V, m, _, info = _SYGVX(A, B, itype=1, jobz="V", range="I", uplo="L", il=n - k + 1, iu=n)
         mu, V = mu[:m], V[:, :m]
     else:
@@ -271,14 +274,13 @@ def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int, subset: bool) -> tu
     return (mu, V) if info == 0 else None
 
 
-def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
-                  subset: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     """Lowest k eigenpairs of K phi = lam M phi (dense), in shift-invert form M phi = mu (K - sigma M) phi,
     lam = sigma + 1/mu. Unlike eigh(K, M), whose absolute error eps lam_max swamps the lowest modes of a
     slender beam (relative 4e-7 for the first bending mode at L/h = 100), this keeps their relative
     accuracy, and a singular M (no rotary inertia: the section vectors carry no mass) only adds
     infinite eigenvalues at mu = 0, which are dropped."""
-    got = _largest_of_pencil(M, K - sigma * M, k, subset)
+    got = _largest_of_pencil(M, K - sigma * M, k)
     if got is not None:
         mu, V = got
         finite = mu > 1e-13 * max(float(np.max(np.abs(mu))), 1e-300)
