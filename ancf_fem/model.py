@@ -29,6 +29,11 @@ ELASTIC_MODELS = ("continuum", "structural")
 #: the section: ``fe.loads.TangentMoment``; the cable's moments always work on its tangent);
 #: ``forms.loads.point_moment`` (the spin of [r_x r_y r_z], Chrono's load) stays as the test oracle of the
 #: former load
+#: (e_k x v)_c = v @ _CROSS[:, 3 c + k]: the cross products of the axes with a vector v (3,), _CROSS[j, 3 c + k] =
+#: eps_ckj (Levi-Civita), for ``Model.rigid_modes``
+_CROSS = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]],
+                   [[0.0, 0.0, -1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
+                   [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]]).reshape(3, 9)
 MOMENT_WORK = {"continuum": "section", "structural": "section", "structural-euler-bernoulli": "tangent"}
 
 
@@ -157,6 +162,7 @@ class Model:
         self._pattern = None
         self._load_positions: dict = {}    # (load, elements) -> positions of its Jacobian blocks in pattern()
         self._condensation = None
+        self._supported = False            # check_supported passed for the present supports
         self._reduction = None
         self._solver = None
 
@@ -269,14 +275,13 @@ class Model:
         q0 = self.reference_state() if q is None else self._check_state(q)
         R = np.zeros((self.n, 6 * len(self._disc)))
         names = []
-        E = np.eye(3)
         for j, d in enumerate(self._disc.values()):
-            sl = slice(d.offset, d.offset + d.beam.ndofs)
-            qb = q0[sl].reshape(d.beam.nodes, -1, 3)       # every nodal vector turns; only r translates
-            t = np.zeros((3,) + qb.shape)
-            t[:, :, 0, :] = E[:, None, :]
-            R[sl, 6 * j:6 * j + 3] = t.reshape(3, -1).T
-            R[sl, 6 * j + 3:6 * j + 6] = np.cross(E[:, None, None, :], qb[None]).reshape(3, -1).T
+            o, nd, fam = d.offset, d.beam.ndofs, d.beam.family
+            # only r translates: the first vector of every node, component c along axis c
+            rows = o + fam.per_node * np.arange(d.beam.nodes)[:, None] + np.arange(3)[None, :]
+            R[rows, 6 * j + np.arange(3)[None, :]] = 1.0
+            # every nodal vector v turns: e_k x v, one product with the Levi-Civita symbol for all of them
+            R[o:o + nd, 6 * j + 3:6 * j + 6] = (q0[o:o + nd].reshape(-1, 3) @ _CROSS).reshape(nd, 3)
             names += [f"translation along {a} of beam {d.beam.name!r}" for a in "xyz"]
             names += [f"rotation about {a} of beam {d.beam.name!r}" for a in "xyz"]
         return R, names
@@ -316,11 +321,11 @@ class Model:
         is singular): empty for a supported model, else one description per free mode."""
         R, names = self.rigid_modes()
         # a straight cable's spin about its own axis moves no coordinate: not a motion to support
-        moves = np.linalg.norm(R, axis=0) > 1e-12 * max(float(np.abs(R).max()), 1e-300)
-        R, names = R[:, moves], [nm for nm, k in zip(names, moves) if k]
-        A = self._constraint_rows(R)
         scale = np.linalg.norm(R, axis=0)
-        A = A / scale
+        moves = scale > 1e-12 * max(float(np.abs(R).max()), 1e-300)
+        if not moves.all():
+            R, names, scale = R[:, moves], [nm for nm, k in zip(names, moves) if k], scale[moves]
+        A = self._constraint_rows(R) / scale
         _, sv, Vt = np.linalg.svd(A) if A.shape[0] else (None, np.zeros(0), np.eye(R.shape[1]))
         rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
         free = Vt[rank:]
@@ -337,11 +342,15 @@ class Model:
         return out
 
     def check_supported(self) -> None:
-        """Raise ValueError naming the free rigid-body modes of an unsupported model (before any solve)."""
+        """Raise ValueError naming the free rigid-body modes of an unsupported model (before any solve). Checked
+        once for a set of supports (a support or constraint added checks again)."""
+        if self._supported:
+            return
         free = self.free_rigid_modes()
         if free:
             raise ValueError(f"the model is not supported: {len(free)} free rigid-body mode(s) make the static "
                              f"system singular: {'; '.join(free)}. Add supports (clamp, pin, prescribe) or joints.")
+        self._supported = True
 
     # ---- elastic energy ---------------------------------------------------------------------
     def _energy(self, d: Discretization):
@@ -379,7 +388,7 @@ class Model:
         """The model's condensation applied to the pattern: T^T A T as data (built once per set of supports)."""
         cond = self.condensation()
         if self._reduction is None or self._reduction[0] is not cond:
-            self._reduction = (cond, Reduction(self.pattern(), cond.T, cond.free))
+            self._reduction = (cond, Reduction(self.pattern(), None if cond.selection else cond.T, cond.free))
         return self._reduction[1]
 
     def internal_data(self, q, order: int = 2):
@@ -510,6 +519,7 @@ class Model:
         for i, v in zip(idx, vals):
             self._fixed[int(i)] = (float(q0[i]), float(v))
         self._condensation = None
+        self._supported = False
 
     def clamp(self, beam, where="start") -> None:
         """Clamp a node: r, r_y and r_z fixed at their reference values; r_x stays free so that axial
@@ -572,6 +582,7 @@ class Model:
             raise ValueError(f"coefficients and rhs must be finite, got {c.tolist()}, {rhs!r}")
         self._linear.append((idx, c, float(rhs)))
         self._condensation = None
+        self._supported = False
 
     def connect(self, beam_a, where_a, beam_b, where_b, vectors=NODAL_VECTORS) -> None:
         """Connect two nodes whose reference positions coincide. With all four vectors: a rigid joint;

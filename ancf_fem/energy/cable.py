@@ -24,6 +24,8 @@ five zero eigenvalues of its rigid motions, see tests/test_cable.py).
 """
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from . import cable_kernel, cable_mixed
@@ -61,14 +63,11 @@ class CableEnergy:
         self.w = np.abs(l)[:, None] * wq[None, :]                                # (nel, nq)
         nq = xi.size
         self.nq = nq
-        unit = np.ones(1)
-        d1, d2 = (fam.scalar_shape(xi, unit[0], k) for k in (1, 2))            # (4, nq) on l = 1
+        d1, d2 = fam.scalar_shape(xi, 1.0, 1), fam.scalar_shape(xi, 1.0, 2)    # (4, nq) on l = 1
         self.Shat = np.stack([d1.T, d2.T], axis=1).reshape(nq * 2, 4)          # rows (p, k)
-        self.Z = (self.Shat.reshape(nq, 2, 1, 4, 1) * self.Shat.reshape(nq, 1, 2, 1, 4)).reshape(nq * 4, 16)
         dv = np.array(fam.derivatives * 2, dtype=float)                          # d_s per scalar function
         self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
         self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)
-        self.lst = self.ls[:, :, None] * self.ls[:, None, :]                      # (nel, 4, 4)
         # the rows of every element from the shared ones (the factoring above): (nel, nq, 2, 4)
         self.S = self.Shat.reshape(1, nq, 2, 4) * self.ls[:, None, None, :] * self.lk[:, None, :, None]
         # the compiled kernel's view of the same rows (cable_kernel.evaluate); False: the numpy reference path
@@ -76,6 +75,17 @@ class CableEnergy:
         self._S1 = np.ascontiguousarray(self.S[:, :, 0, :])
         self._S2 = np.ascontiguousarray(self.S[:, :, 1, :])
         self._wc = np.ascontiguousarray(self.w)
+
+    @cached_property
+    def Z(self) -> np.ndarray:
+        """The products of the shared rows, (nq 4, 16): the numpy path's element sum (built on its first use)."""
+        nq = self.nq
+        return (self.Shat.reshape(nq, 2, 1, 4, 1) * self.Shat.reshape(nq, 1, 2, 1, 4)).reshape(nq * 4, 16)
+
+    @cached_property
+    def lst(self) -> np.ndarray:
+        """l^(d_s + d_t) per element, (nel, 4, 4): the numpy path's length factors (built on its first use)."""
+        return self.ls[:, :, None] * self.ls[:, None, :]
 
     def _rows(self, xi: np.ndarray) -> np.ndarray:
         fam = self.beam.family

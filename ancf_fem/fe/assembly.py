@@ -34,11 +34,20 @@ class Pattern:
     def __init__(self, element_dofs: list[np.ndarray], n: int) -> None:
         self.n = int(n)
         self.flat = np.concatenate([d.reshape(-1) for d in element_dofs]).astype(np.int64)
-        rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in element_dofs]).astype(np.int64)
-        cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in element_dofs]).astype(np.int64)
-        uniq, inverse = np.unique(rows * self.n + cols, return_inverse=True)
+        # key row * n + column of every entry of every element block (row-major within a block)
+        keys = np.concatenate([(d.astype(np.int64)[:, :, None] * self.n + d[:, None, :]).ravel()
+                               for d in element_dofs])
+        # the distinct keys, sorted, and where each entry goes (np.unique(keys, return_inverse=True), spelled
+        # out: a stable sort and the first of each run)
+        order = np.argsort(keys, kind="stable")
+        ks = keys[order]
+        first = np.empty(ks.size, dtype=bool)
+        first[:1] = True
+        np.not_equal(ks[1:], ks[:-1], out=first[1:])
+        uniq = ks[first]
+        self.inverse = np.empty(ks.size, dtype=np.int64)
+        self.inverse[order] = np.cumsum(first) - 1
         self.rows, self.cols = np.divmod(uniq, self.n)
-        self.inverse = inverse.reshape(-1)
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.rows, minlength=self.n))]).astype(np.int32)
         self.indices = self.cols.astype(np.int32)
         self.keys = uniq                     # row * n + column of every stored entry, sorted
@@ -106,13 +115,21 @@ class Reduction:
     """The condensation applied to a pattern: the pattern of T^T A T (CSR, nz x nz) and the sparse map P with
     data(T^T A T) = P @ data(A), built once. Vectors reduce as T^T f (a slice when T selects columns)."""
 
-    def __init__(self, pattern: Pattern, T: sp.spmatrix, free: np.ndarray | None = None) -> None:
-        T = T if sp.issparse(T) and T.format == "csr" and T.has_canonical_format else sp.csr_matrix(T)
-        T.sum_duplicates()
-        self.n, self.nz = T.shape
-        self.T = T
+    def __init__(self, pattern: Pattern, T: sp.spmatrix | None, free: np.ndarray | None = None) -> None:
+        """``T`` None: the selection of the columns ``free`` of the identity (supports only: no matrix needed)."""
         self._TT = None
-        self.selection = bool(free is not None and T.nnz == self.nz and free.size == self.nz)
+        if T is None:
+            if free is None:
+                raise ValueError("Reduction: T None needs the free columns")
+            self.n, self.nz = pattern.n, int(free.size)
+            self._T = None
+            self.selection = True
+        else:
+            T = T if sp.issparse(T) and T.format == "csr" and T.has_canonical_format else sp.csr_matrix(T)
+            T.sum_duplicates()
+            self.n, self.nz = T.shape
+            self._T = T
+            self.selection = bool(free is not None and T.nnz == self.nz and free.size == self.nz)
         self.free = free
         self.pattern = pattern
         rows, cols = pattern.rows_cols()
@@ -145,6 +162,14 @@ class Reduction:
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(ra, minlength=self.nz))]).astype(np.int32)
         self.indices = rb.astype(np.int32)
         self.P = sp.csr_matrix((w, (red.reshape(-1), k)), shape=(uniq.size, pattern.nnz))
+
+    @property
+    def T(self) -> sp.csr_matrix:
+        """The condensation matrix (n, nz) (CSR; for a selection built on first use)."""
+        if self._T is None:
+            self._T = sp.csr_matrix((np.ones(self.nz), np.arange(self.nz), np.searchsorted(
+                self.free, np.arange(self.n + 1))), shape=(self.n, self.nz))
+        return self._T
 
     @property
     def nnz(self) -> int:
@@ -276,23 +301,29 @@ class LinearSolver:
         cols = np.asarray(indices, dtype=np.int64)
         self.rows, self.cols = rows, cols
         nnz = max(int(cols.size), 1)
-        self.kl = int(np.max(rows - cols)) if cols.size else 0
-        self.ku = int(np.max(cols - rows)) if cols.size else 0
-        self.kl, self.ku = max(self.kl, 0), max(self.ku, 0)
+        off = rows - cols
+        self.kl = max(int(off.max()), 0) if cols.size else 0
+        self.ku = max(int(-off.min()), 0) if cols.size else 0
         band = (2 * self.kl + self.ku + 1) * self.n
         self.kind = "banded" if self.n > 0 and band <= choice.band_fill * nnz else "sparse"
         self.indptr, self.indices = indptr, indices
-        on = rows == cols
+        self._spd = None                 # (data bytes, Cholesky factor, scaling) of the last positive definite test
+        on = np.flatnonzero(off == 0)
         self._diag = np.full(self.n, -1, dtype=np.int64)
-        self._diag[rows[on]] = np.flatnonzero(on)
+        self._diag[rows[on]] = on
+        # every diagonal entry stored (the usual case): the diagonal is one gather
+        self._full_diag = bool(on.size == self.n)
         if self.kind == "banded":
             self._ab_shape = (2 * self.kl + self.ku + 1, self.n)
-            self._ab_index = (self.kl + self.ku + rows - cols) * self.n + cols
-            upper = cols >= rows                       # the upper band, LAPACK's symmetric band storage
-            self._upper = np.flatnonzero(upper)
-            self._sb_index = (self.ku + rows[upper] - cols[upper]) * self.n + cols[upper]
+            self._ab_index = (self.kl + self.ku + off) * self.n + cols
+            upper = np.flatnonzero(off <= 0)           # the upper band, LAPACK's symmetric band storage
+            self._upper = upper
+            self._sb_index = (self.ku + off[upper]) * self.n + cols[upper]
+            self._up_rows, self._up_cols = rows[upper], cols[upper]
 
     def diagonal(self, data: np.ndarray) -> np.ndarray:
+        if self._full_diag:
+            return data[self._diag]
         d = np.zeros(self.n)
         has = self._diag >= 0
         d[has] = data[self._diag[has]]
@@ -314,13 +345,36 @@ class LinearSolver:
         scale = 1.0 / np.sqrt(d)
         up = self._upper
         ab = np.zeros((self.ku + 1, self.n))
-        ab.ravel()[self._sb_index] = data[up] * (scale[self.rows[up]] * scale[self.cols[up]])
-        _, info = lapack.dpbtrf(ab, lower=0, overwrite_ab=1)
+        ab.ravel()[self._sb_index] = data[up] * (scale[self._up_rows] * scale[self._up_cols])
+        c, info = lapack.dpbtrf(ab, lower=0, overwrite_ab=1)
+        if info == 0:
+            # the Cholesky factor is a factorization of this very matrix: ``factor`` of the same data (the static
+            # solver's first iteration at a state the path monitor just tested) returns it instead of a new LU
+            self._spd = (data.tobytes(), c, scale)
         return info == 0
+
+    def _cholesky(self, data: np.ndarray) -> Factorization | None:
+        """The factorization of the last matrix ``positive_definite`` found positive definite, if ``data`` is that
+        matrix (bit for bit), else None. Its scaling is the Jacobi scaling ``factor`` takes (``jacobi_scale`` of a
+        positive diagonal), so the solve is the one ``factor`` would give, to round-off."""
+        if self._spd is None or self._spd[0] != data.tobytes():
+            return None
+        _, c, scale = self._spd
+
+        def solve(b):
+            x, inf = lapack.dpbtrs(c, b, lower=0)
+            if inf != 0:
+                raise SingularMatrix(f"banded Cholesky solve failed (info {inf})")
+            return x
+        return Factorization("banded", solve, scale, lambda: 1)
 
     def factor(self, data: np.ndarray, jacobi: bool | None = None) -> Factorization:
         """Factorize the matrix with this pattern and ``data``; raises SingularMatrix on a zero pivot."""
         jacobi = self.choice.jacobi if jacobi is None else jacobi
+        if jacobi and self._spd is not None:
+            F = self._cholesky(data)
+            if F is not None:
+                return F
         scale = None
         if jacobi:
             scale = jacobi_scale(self.diagonal(data))

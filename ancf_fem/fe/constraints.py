@@ -1,20 +1,40 @@
 """Supports and linear constraints eliminated by condensation: q = q_p + T z with z the free coordinates."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import scipy.sparse as sp
 
 
-@dataclass
 class Condensation:
-    """q = base + T z (+ the ramp of prescribed values with the load factor)."""
+    """q = base + T z (+ the ramp of prescribed values with the load factor).
 
-    T: sp.csr_matrix          # (n, nz)
-    base: np.ndarray          # (n,) values at load factor 0 (reference values of fixed coordinates)
-    target: np.ndarray        # (n,) values at load factor 1 (prescribed values)
-    free: np.ndarray          # indices of q that are independent coordinates (nz,)
+    ``T`` (n, nz) is a sparse CSR matrix, or its CSR arrays (data, indices, indptr), made into the matrix on first
+    use: with supports only T selects the free columns of the identity, and the solvers never need it as a matrix
+    (``expand`` and ``lift`` scatter, ``Reduction`` gathers), so a solve of a new model does not build it."""
+
+    def __init__(self, T, base: np.ndarray, target: np.ndarray, free: np.ndarray) -> None:
+        self.base, self.target, self.free = base, target, free
+        self._T = T if sp.issparse(T) else None
+        self._csr = None if sp.issparse(T) else T
+        nnz = T.nnz if sp.issparse(T) else T[0].size
+        nz = T.shape[1] if sp.issparse(T) else free.size
+        # supports only (no linear constraint with masters): T is the free columns of the identity, and
+        # expand scatters z instead of a sparse product (it runs in every residual evaluation)
+        self._selection = bool(nnz == free.size == nz)
+        self._ramp = target - base
+        self._ramps = bool(self._ramp.any())
+
+    @property
+    def T(self) -> sp.csr_matrix:
+        """(n, nz) CSR: q = base + T z."""
+        if self._T is None:
+            self._T = sp.csr_matrix(self._csr, shape=(self.base.size, self.free.size))
+        return self._T
+
+    @property
+    def selection(self) -> bool:
+        """Whether T selects the free columns of the identity (supports only, no constraint with masters)."""
+        return self._selection
 
     def starting_from(self, q: np.ndarray) -> "Condensation":
         """The same condensation with the prescribed coordinates ramping from their values in q."""
@@ -23,19 +43,20 @@ class Condensation:
         base[fixed] = q[fixed]
         return Condensation(self.T, base, self.target, self.free)
 
-    def __post_init__(self) -> None:
-        # supports only (no linear constraint with masters): T is the free columns of the identity, and
-        # expand scatters z instead of a sparse product (it runs in every residual evaluation)
-        self._selection = bool(self.T.nnz == self.free.size == self.T.shape[1])
-        self._ramp = self.target - self.base
-        self._ramps = bool(np.any(self._ramp))
-
     def expand(self, z: np.ndarray, lam: float = 1.0) -> np.ndarray:
         q = self.base + lam * self._ramp if self._ramps else self.base.copy()
         if self._selection and np.ndim(z) == 1:
             q[self.free] += z
             return q
         return q + self.T @ z
+
+    def lift(self, dz: np.ndarray) -> np.ndarray:
+        """T dz (n,): the change of q of a change dz of the free coordinates (a scatter for a selection)."""
+        if self._selection and np.ndim(dz) == 1:
+            dq = np.zeros(self.base.size)
+            dq[self.free] = dz
+            return dq
+        return self.T @ dz
 
     def reduce(self, q: np.ndarray) -> np.ndarray:
         return q[self.free]
@@ -44,67 +65,77 @@ class Condensation:
 def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[np.ndarray, np.ndarray, float]],
              tol: float = 1e-12) -> Condensation:
     """Build the condensation for fixed coordinates {index: (reference value, prescribed value)} and
-    linear constraints sum_k c_k q_{i_k} = d (master-slave elimination by reduced row echelon form)."""
+    linear constraints sum_k c_k q_{i_k} = d (master-slave elimination by reduced row echelon form).
+
+    Set-up work of every solve of a new model, so written with a fixed number of array operations per pivot
+    (the elimination of a pivot column in all rows at once) and none per coordinate."""
     base = np.zeros(n)
     target = np.zeros(n)
     is_fixed = np.zeros(n, bool)
-    for i, (v0, v1) in fixed.items():
-        is_fixed[i] = True
-        base[i], target[i] = v0, v1
-    slaves: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
+    if fixed:
+        idx = np.fromiter(fixed.keys(), dtype=np.int64, count=len(fixed))
+        vals = np.array(list(fixed.values()), dtype=float).reshape(-1, 2)
+        is_fixed[idx] = True
+        base[idx], target[idx] = vals[:, 0], vals[:, 1]
+    is_dep = is_fixed.copy()
+    s_rows = s_cols = s_vals = np.zeros(0)
     if linear:
-        cols = np.unique(np.concatenate([idx for idx, _, _ in linear]))
-        cols = cols[~is_fixed[cols]]
-        pos = {c: k for k, c in enumerate(cols)}
-        A = np.zeros((len(linear), cols.size))
-        b = np.zeros((len(linear), 2))             # right-hand sides at load factor 0 and 1
-        for r, (idx, coef, d) in enumerate(linear):
-            b[r] = d
-            for i, c in zip(idx, coef):
-                if is_fixed[i]:
-                    b[r] -= c * np.array([base[i], target[i]])   # fixed values enter the right-hand side
-                else:
-                    A[r, pos[i]] += c
+        m = len(linear)
+        sizes = [idx.size for idx, _, _ in linear]
+        idx_all = np.concatenate([idx for idx, _, _ in linear]).astype(np.int64)
+        coef_all = np.concatenate([coef for _, coef, _ in linear]).astype(float)
+        row_all = np.repeat(np.arange(m), sizes)
+        fx = is_fixed[idx_all]
+        # right-hand sides at load factor 0 and 1; fixed values enter them (in the order the terms were given)
+        b = np.repeat(np.array([d for _, _, d in linear], dtype=float)[:, None], 2, axis=1)
+        if fx.any():
+            i = idx_all[fx]
+            np.subtract.at(b, row_all[fx], coef_all[fx, None] * np.stack([base[i], target[i]], axis=1))
+        cols = np.unique(idx_all[~fx])
+        A = np.zeros((m, cols.size))
+        np.add.at(A, (row_all[~fx], np.searchsorted(cols, idx_all[~fx])), coef_all[~fx])
         # reduced row echelon form with partial pivoting: pivot columns become slaves
         row = 0
         pivots = []
         scale = np.max(np.abs(A)) if A.size else 1.0
         for col in range(cols.size):
-            if row == A.shape[0]:
+            if row == m:
                 break
             p = row + int(np.argmax(np.abs(A[row:, col])))
             if abs(A[p, col]) <= tol * scale:
                 continue
-            A[[row, p]], b[[row, p]] = A[[p, row]], b[[p, row]]
-            b[row] /= A[row, col]
-            A[row] /= A[row, col]
-            for r in range(A.shape[0]):
-                if r != row and A[r, col] != 0.0:
-                    b[r] -= A[r, col] * b[row]
-                    A[r] -= A[r, col] * A[row]
+            if p != row:
+                A[[row, p]], b[[row, p]] = A[[p, row]], b[[p, row]]
+            piv = A[row, col]
+            b[row] /= piv
+            A[row] /= piv
+            f = A[:, col].copy()
+            f[row] = 0.0                 # every other row loses its multiple of the pivot row (rows with f = 0 keep)
+            b -= f[:, None] * b[row]
+            A -= f[:, None] * A[row]
             pivots.append(col)
             row += 1
         if np.any(np.abs(b[row:]) > 1e-9 * (1.0 + np.max(np.abs(b)))):
             raise ValueError("constraints are inconsistent: after elimination a row reads 0 = "
                              f"{b[row:][np.argmax(np.abs(b[row:]))]:.6g}")
-        for r, col in enumerate(pivots):
-            others = np.array([k for k in range(cols.size) if k not in pivots and A[r, k] != 0.0], dtype=int)
-            slaves[int(cols[col])] = (cols[others], -A[r, others], b[r].copy())
-    is_dep = is_fixed.copy()
-    for i in slaves:
-        is_dep[i] = True
+        piv = np.asarray(pivots, dtype=np.int64)
+        slaves = cols[piv]
+        base[slaves], target[slaves] = b[:piv.size, 0], b[:piv.size, 1]
+        is_dep[slaves] = True
+        # slave = b - sum over the non-pivot columns of its row: the masters
+        masters = np.ones(cols.size, bool)
+        masters[piv] = False
+        r, k = np.nonzero((A[:piv.size] != 0.0) & masters[None, :])
+        s_rows, s_cols, s_vals = slaves[r], cols[k], -A[r, k]
     free = np.flatnonzero(~is_dep)
-    col_of = -np.ones(n, dtype=int)
+    col_of = np.full(n, -1, dtype=np.int64)
     col_of[free] = np.arange(free.size)
-    rows, cols_, vals = [free], [np.arange(free.size)], [np.ones(free.size)]
-    for i, (masters, coef, d) in slaves.items():
-        base[i], target[i] = d
-        rows.append(np.full(len(masters), i, dtype=np.int64))
-        cols_.append(col_of[np.asarray(masters, dtype=np.int64)])
-        vals.append(np.asarray(coef, dtype=float))
-    rows, cols_, vals = np.concatenate(rows), np.concatenate(cols_), np.concatenate(vals)
-    # CSR directly (rows in order, one column list per row): no COO conversion
-    order = np.lexsort((cols_, rows))
+    # CSR directly (one column list per row, columns ascending): no COO conversion
+    rows = np.concatenate([free, s_rows]).astype(np.int64)
+    cols_ = np.concatenate([np.arange(free.size), col_of[s_cols.astype(np.int64)]])
+    vals = np.concatenate([np.ones(free.size), s_vals])
+    if s_rows.size:
+        order = np.lexsort((cols_, rows))
+        rows, cols_, vals = rows[order], cols_[order], vals[order]
     indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
-    T = sp.csr_matrix((vals[order], cols_[order], indptr), shape=(n, free.size))
-    return Condensation(T, base, target, free)
+    return Condensation((vals, cols_, indptr), base, target, free)

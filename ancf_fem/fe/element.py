@@ -32,6 +32,27 @@ NODAL_VECTORS = ("r", "r_x", "r_y", "r_z")
 _COLUMN = (0, 0, 1, 2)
 
 
+def hermite_shape(xi: np.ndarray, length, order: int = 0) -> np.ndarray:
+    """The 4 cubic Hermite functions of the centre line (position A, slope A scaled by the length, position B,
+    slope B), or their ``order``-th x-derivative, shape (4,) + broadcast shape of ``xi`` and ``length``: the r0
+    part of ``scalar_shape`` and all of the cable's."""
+    xi, l = np.asarray(xi, dtype=float), np.asarray(length, dtype=float)
+    if l.ndim and l.shape != xi.shape:
+        xi, l = np.broadcast_arrays(xi, l)
+    if order == 0:
+        h = [1 - 3 * xi**2 + 2 * xi**3, l * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3, l * (xi**3 - xi**2)]
+    elif order == 1:
+        h = [(-6 * xi + 6 * xi**2) / l, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / l, 3 * xi**2 - 2 * xi]
+    elif order == 2:
+        h = [(-6 + 12 * xi) / l**2, (-4 + 6 * xi) / l, (6 - 12 * xi) / l**2, (6 * xi - 2) / l]
+    elif order == 3:
+        one = np.ones(np.broadcast(xi, l).shape)
+        h = [12 / l**3 * one, 6 / l**2 * one, -12 / l**3 * one, 6 / l**2 * one]
+    else:
+        return np.zeros((4,) + np.broadcast(xi, l).shape)
+    return np.stack(h)
+
+
 def scalar_shape(xi: np.ndarray, length: np.ndarray, order: int = 0) -> np.ndarray:
     """The 8 scalar shape functions of the element, or their ``order``-th x-derivative.
 
@@ -40,25 +61,15 @@ def scalar_shape(xi: np.ndarray, length: np.ndarray, order: int = 0) -> np.ndarr
     position function, the Hermite slope function (scaled by the length, so that r_x is dr/dx), and
     the linear function twice (for r_y and r_z).
     """
+    h = hermite_shape(xi, length, order)
     xi, l = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(length, dtype=float))
-    one, zero = np.ones_like(xi), np.zeros_like(xi)
     if order == 0:
-        h = [1 - 3 * xi**2 + 2 * xi**3, l * (xi - 2 * xi**2 + xi**3),
-             3 * xi**2 - 2 * xi**3, l * (xi**3 - xi**2)]
         n = [1 - xi, xi]
     elif order == 1:
-        h = [(-6 * xi + 6 * xi**2) / l, 1 - 4 * xi + 3 * xi**2,
-             (6 * xi - 6 * xi**2) / l, 3 * xi**2 - 2 * xi]
+        one = np.ones_like(xi)
         n = [-one / l, one / l]
-    elif order == 2:
-        h = [(-6 + 12 * xi) / l**2, (-4 + 6 * xi) / l,
-             (6 - 12 * xi) / l**2, (6 * xi - 2) / l]
-        n = [zero, zero]
-    elif order == 3:
-        h = [12 / l**3 * one, 6 / l**2 * one, -12 / l**3 * one, 6 / l**2 * one]
-        n = [zero, zero]
     else:
-        return np.zeros((8,) + xi.shape)
+        n = [np.zeros_like(xi)] * 2
     return np.stack([h[0], h[1], n[0], n[0], h[2], h[3], n[1], n[1]])
 
 
@@ -157,6 +168,8 @@ class Family:
         self.per_node = 3 * self.nvec
         self.element_dofs = 2 * self.per_node
         self.positions = (0, self.nvec)        # the two position functions (translation: they sum to 1)
+        self._scalar_columns = np.array([self.columns[s % self.nvec] for s in range(self.ns)])
+        self._scalar_columns.flags.writeable = False
         self.has_section = "r_y" in self.nodal_vectors
         # the x-derivatives of r, r_y, r_z at the node (the quintic member's r_xx, r_yx, r_zx; none on the others)
         self.curvature_vectors = tuple(v for v in self.nodal_vectors if v.endswith("x") and v != "r_x")
@@ -179,7 +192,7 @@ class Family:
         return self.nodal_vectors.index(vector)
 
     def scalar_columns(self) -> np.ndarray:
-        return np.array([self.columns[s % self.nvec] for s in range(self.ns)])
+        return self._scalar_columns
 
     def position_rows(self, nodes: int) -> np.ndarray:
         """Indices of the position coordinates' scalar rows (one per node) in a beam's coordinates taken three at a
@@ -191,7 +204,7 @@ class Family:
         if self.name == "cubic":
             return scalar_shape(xi, length, order)
         if self.name == "cable":
-            return scalar_shape(xi, length, order)[[0, 1, 4, 5]]   # the Hermite part of the paper's element
+            return hermite_shape(xi, length, order)                  # the Hermite part of the paper's element
         xi, l = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(length, dtype=float))
         return np.stack([self.shape_function(s, xi, l, order) for s in range(self.ns)])
 

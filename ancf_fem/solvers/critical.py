@@ -183,6 +183,10 @@ class CriticalPoint:
         return f"CriticalPoint({self.kind}, load_factor={self.load_factor:.8g}, index={self.index}{extra})"
 
 
+#: the default policy (frozen, so one instance serves every monitor)
+_DEFAULT_SETTINGS = CriticalSettings()
+
+
 def check_option(critical, nz: int) -> bool:
     """Resolve the ``critical`` keyword of the static solvers: True, False or "auto" (on up to AUTO_LIMIT)."""
     if critical == "auto":
@@ -367,7 +371,7 @@ class PathMonitor:
         if settings is not None and not isinstance(settings, CriticalSettings):
             raise ValueError(f"settings must be a CriticalSettings, got {settings!r}")
         self.model, self.cond = model, cond
-        self.settings = settings if settings is not None else CriticalSettings()
+        self.settings = settings if settings is not None else _DEFAULT_SETTINGS
         # dead loads: a symmetric tangent, whose inertia counts the crossings; a moment's load stiffness is not
         # symmetric (its symmetric part turns indefinite in a plain roll-up, measured, with no real eigenvalue of
         # the tangent anywhere near zero), so there the real eigenvalues of the tangent itself are followed

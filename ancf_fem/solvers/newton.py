@@ -130,7 +130,7 @@ class Problem:
         return self.evaluate(x, False, None).norm
 
     def size(self, dx: np.ndarray) -> float:
-        return float(np.max(np.abs(dx))) if dx.size else 0.0
+        return float(np.abs(dx).max()) if dx.size else 0.0
 
 
 def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: float,
@@ -194,7 +194,7 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
             dx = problem.correction(x, ev, F)
         except (SingularMatrix, RuntimeError, ValueError, np.linalg.LinAlgError):
             return _stop(out, x, False, "singular iteration matrix", ev, None)
-        if not np.all(np.isfinite(dx)):
+        if not np.isfinite(dx).all():
             return _stop(out, x, False, "non-finite correction", ev, None)
         alpha = 1.0
         if settings.line_search and it > 0:

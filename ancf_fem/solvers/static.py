@@ -139,10 +139,10 @@ class Equilibrium:
         mixed = None
         if tangent and self.settings.mixed and step is not None:
             if isinstance(step, Prediction):        # a predicted start: the stresses of its tangent part
-                mixed = m.mixed_data(q, cond.T @ step.stress_increment, self.settings.mixed_approximate,
+                mixed = m.mixed_data(q, cond.lift(step.stress_increment), self.settings.mixed_approximate,
                                      base=cond.expand(step.base, lam))
             else:
-                mixed = m.mixed_data(q, cond.T @ step, self.settings.mixed_approximate)
+                mixed = m.mixed_data(q, cond.lift(step), self.settings.mixed_approximate)
         _, dU, data = mixed if mixed is not None else self.internal_data(q, 2 if tangent else 1)
         # the load stiffness as data on the element pattern (None without state-dependent loads)
         f, J = m.external_data(q) if tangent else (m.external_force(q), None)
@@ -159,11 +159,15 @@ class Equilibrium:
         return float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
 
     def factor(self, q, data):
-        scale = self.floor_scale(q, data)
+        """(the factorization of the reduced matrix ``data``, or a FailedFactorization; ``floor_scale``)."""
+        return self.factor_only(data), self.floor_scale(q, data)
+
+    def factor_only(self, data):
+        """The factorization of the reduced matrix ``data`` (a FailedFactorization on a zero pivot)."""
         try:
-            return self.solver.factor(data), scale
+            return self.solver.factor(data)
         except SingularMatrix as exc:
-            return FailedFactorization(str(exc)), scale
+            return FailedFactorization(str(exc))
 
 
 class LoadStep(Problem):
@@ -172,18 +176,29 @@ class LoadStep(Problem):
     def __init__(self, eq: Equilibrium, lam: float, first: float | None = None) -> None:
         self.eq, self.lam = eq, lam
         self.first = first              # the residual norm the step starts from (its force scale)
+        self._floor = False             # Newton has the round-off floor's scale (it reads the first one only)
 
     def evaluate(self, z, tangent, step):
         q, r, fr, data = self.eq.residual(z, self.lam, tangent, step)
-        rn = float(np.linalg.norm(r))
+        rn = _norm(r)
         if self.first is None:
             self.first = rn
-        scale = max(self.lam * float(np.linalg.norm(fr)), self.first, 1e-300)
-        F, fs = self.eq.factor(q, data) if tangent else (None, 0.0)
+        scale = max(self.lam * _norm(fr), self.first, 1e-300)
+        if not tangent:
+            return Evaluation(r, rn, scale)
+        if self._floor:
+            return Evaluation(r, rn, scale, self.eq.factor_only(data), 0.0)
+        F, fs = self.eq.factor(q, data)
+        self._floor = fs > 0.0
         return Evaluation(r, rn, scale, F, fs)
 
     def residual_norm(self, z):
-        return float(np.linalg.norm(self.eq.residual(z, self.lam, False)[1]))
+        return _norm(self.eq.residual(z, self.lam, False)[1])
+
+
+def _norm(x: np.ndarray) -> float:
+    """|x|_2 of a vector, as np.linalg.norm computes it (sqrt of x . x) without its dispatch."""
+    return math.sqrt(float(x @ x))
 
 
 def _newton(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
