@@ -304,11 +304,11 @@ class Model:
         if all(b.family.has_section for b in self.beams):
             return np.zeros((self.n, 0))
         R, _ = self.rigid_modes(q)
-        scale = float(np.max(np.linalg.norm(R, axis=0)))          # a unit translation of every node
+        scale = float(np.linalg.norm(R, axis=0).max())          # a unit translation of every node
         A = self._constraint_rows(R)
         if A.shape[0]:
             _, sv, Vt = np.linalg.svd(A)
-            rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
+            rank = int((sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)).sum())
             R = R @ Vt[rank:].T
         if R.shape[1] == 0:
             return R
@@ -327,7 +327,7 @@ class Model:
             R, names, scale = R[:, moves], [nm for nm, k in zip(names, moves) if k], scale[moves]
         A = self._constraint_rows(R) / scale
         _, sv, Vt = np.linalg.svd(A) if A.shape[0] else (None, np.zeros(0), np.eye(R.shape[1]))
-        rank = int(np.sum(sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)))
+        rank = int((sv > 1e-9 * max(float(sv.max()) if sv.size else 1.0, 1e-300)).sum())
         free = Vt[rank:]
         if free.shape[0] and any(not b.family.has_section for b in self.beams):
             # ... nor does a combination that amounts to that spin (a cable off the origin's axes)
@@ -398,7 +398,7 @@ class Model:
         R, Ks = [], []
         for d in self._disc.values():
             Ue, Re, Ke = self._energy(d)(q[d.element_dofs], order)
-            U += float(np.sum(Ue))
+            U += float(Ue.sum())
             if order >= 1:
                 R.append(Re)
             if order >= 2:
@@ -461,7 +461,7 @@ class Model:
                     return None
             else:
                 return None
-            U += float(np.sum(Ue))
+            U += float(Ue.sum())
             R.append(Re)
             Ks.append(Ke)
         pattern = self.pattern()

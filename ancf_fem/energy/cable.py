@@ -56,7 +56,8 @@ class CableEnergy:
         self.EA = beam.material.E * beam.section.area
         self.EI = beam.material.E * beam.section.Iy          # isotropic: Iy == Iz (checked by Beam)
         self.D = np.array([self.EA, self.EI, self.EI, self.EI])
-        l = np.diff(beam.s_nodes)
+        s = beam.s_nodes
+        l = s[1:] - s[:-1]
         self.l = l
         self.ns = fam.ns
         xi, wq = np.asarray(points, float), np.asarray(weights, float)
@@ -64,7 +65,7 @@ class CableEnergy:
         nq = xi.size
         self.nq = nq
         d1, d2 = fam.scalar_shape(xi, 1.0, 1), fam.scalar_shape(xi, 1.0, 2)    # (4, nq) on l = 1
-        self.Shat = np.stack([d1.T, d2.T], axis=1).reshape(nq * 2, 4)          # rows (p, k)
+        self.Shat = np.array([d1.T, d2.T]).transpose(1, 0, 2).reshape(nq * 2, 4)    # rows (p, k)
         dv = np.array(fam.derivatives * 2, dtype=float)                          # d_s per scalar function
         self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
         self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)

@@ -340,7 +340,7 @@ class LinearSolver:
         d = self.diagonal(data)
         if self.n == 0:
             return True
-        if not np.all(d > 0.0):
+        if not (d > 0.0).all():
             return False
         scale = 1.0 / np.sqrt(d)
         up = self._upper
@@ -396,7 +396,7 @@ class LinearSolver:
             def det_sign():
                 # A = P L U with unit-diagonal L: sign(det) = sign(prod U_ii) x (-1)^(row interchanges)
                 swaps = int(np.count_nonzero(piv != np.arange(piv.size)))
-                return np.prod(np.sign(lu[kl + ku])) * (-1) ** swaps
+                return np.sign(lu[kl + ku]).prod() * (-1) ** swaps
             return Factorization("banded", solve, scale, det_sign)
         A = sp.csc_matrix(sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n)))
         try:

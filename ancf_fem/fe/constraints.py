@@ -97,7 +97,7 @@ def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[n
         # reduced row echelon form with partial pivoting: pivot columns become slaves
         row = 0
         pivots = []
-        scale = np.max(np.abs(A)) if A.size else 1.0
+        scale = np.abs(A).max() if A.size else 1.0
         for col in range(cols.size):
             if row == m:
                 break
@@ -115,7 +115,7 @@ def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[n
             A -= f[:, None] * A[row]
             pivots.append(col)
             row += 1
-        if np.any(np.abs(b[row:]) > 1e-9 * (1.0 + np.max(np.abs(b)))):
+        if row < m and np.any(np.abs(b[row:]) > 1e-9 * (1.0 + np.max(np.abs(b)))):
             raise ValueError("constraints are inconsistent: after elimination a row reads 0 = "
                              f"{b[row:][np.argmax(np.abs(b[row:]))]:.6g}")
         piv = np.asarray(pivots, dtype=np.int64)
@@ -128,14 +128,18 @@ def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[n
         r, k = np.nonzero((A[:piv.size] != 0.0) & masters[None, :])
         s_rows, s_cols, s_vals = slaves[r], cols[k], -A[r, k]
     free = np.flatnonzero(~is_dep)
+    if not s_rows.size:
+        # T selects the free columns of the identity: row i holds one entry where i is free
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(~is_dep, out=indptr[1:])
+        return Condensation((np.ones(free.size), np.arange(free.size), indptr), base, target, free)
     col_of = np.full(n, -1, dtype=np.int64)
     col_of[free] = np.arange(free.size)
     # CSR directly (one column list per row, columns ascending): no COO conversion
     rows = np.concatenate([free, s_rows]).astype(np.int64)
     cols_ = np.concatenate([np.arange(free.size), col_of[s_cols.astype(np.int64)]])
     vals = np.concatenate([np.ones(free.size), s_vals])
-    if s_rows.size:
-        order = np.lexsort((cols_, rows))
-        rows, cols_, vals = rows[order], cols_[order], vals[order]
+    order = np.lexsort((cols_, rows))
+    rows, cols_, vals = rows[order], cols_[order], vals[order]
     indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
     return Condensation((vals, cols_, indptr), base, target, free)

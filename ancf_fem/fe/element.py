@@ -50,7 +50,7 @@ def hermite_shape(xi: np.ndarray, length, order: int = 0) -> np.ndarray:
         h = [12 / l**3 * one, 6 / l**2 * one, -12 / l**3 * one, 6 / l**2 * one]
     else:
         return np.zeros((4,) + np.broadcast(xi, l).shape)
-    return np.stack(h)
+    return np.array(h)                     # (np.stack's checks cost more than the rows at a few points)
 
 
 def scalar_shape(xi: np.ndarray, length: np.ndarray, order: int = 0) -> np.ndarray:
@@ -70,7 +70,7 @@ def scalar_shape(xi: np.ndarray, length: np.ndarray, order: int = 0) -> np.ndarr
         n = [-one / l, one / l]
     else:
         n = [np.zeros_like(xi)] * 2
-    return np.stack([h[0], h[1], n[0], n[0], h[2], h[3], n[1], n[1]])
+    return np.array([h[0], h[1], n[0], n[0], h[2], h[3], n[1], n[1]])
 
 
 def scalar_columns() -> np.ndarray:

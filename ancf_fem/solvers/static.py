@@ -156,7 +156,7 @@ class Equilibrium:
     def floor_scale(self, q, data) -> float:
         """|A|_inf |q|_max of the reduced matrix with ``data`` at state q (Newton's round-off floor is eps times it)."""
         rowsum = np.bincount(self.red.rows, weights=np.abs(data), minlength=self.red.nz)
-        return float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
+        return float(rowsum.max() if rowsum.size else 0.0) * float(np.abs(q).max())
 
     def factor(self, q, data):
         """(the factorization of the reduced matrix ``data``, or a FailedFactorization; ``floor_scale``)."""
@@ -265,7 +265,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     top = base if stepping.max_step is None else max(float(stepping.max_step), base)
     lam, dlam = 0.0, base
     res = StaticResult(model, q.copy())
-    qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    qscale = max(1.0, float(np.abs(model.reference_state()).max()))
     # the sign test needs a symmetric tangent (its determinant's sign then counts negative eigenvalues): dead loads
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
