@@ -19,7 +19,7 @@ from .fe.constraints import Condensation, condense
 from .energy.continuum_evaluator import ContinuumEvaluator
 from .fe.element import NODAL_VECTORS, element_for
 from .fe.geometry import Beam
-from .fe.loads import Gravity, LineLoad, Load, MOMENT_LOADS, PointForce, PointMoment, SectionMoment
+from .fe.loads import Gravity, LineLoad, Load, MOMENT_LOADS, PointForce, PointMoment
 from .fe.quadrature import gauss_line
 from .validate import finite_vector, integer_in
 
@@ -654,10 +654,9 @@ class Model:
         key = "structural-euler-bernoulli" if self.euler_bernoulli else self.elastic
         work = MOMENT_WORK[key] if b.family.has_section else "tangent"
         M = finite_vector("M", M)
-        if work == "section":            # the compiled closed form of the reference work (energy.moment_kernel)
-            self._add_load(SectionMoment(self._disc[b.name], s, M, work=moment_kernel.section_moment))
-        else:
-            self._add_load(MOMENT_LOADS[work](self._disc[b.name], s, M))
+        # the compiled closed form of the reference work (energy.moment_kernel)
+        kernel_work = {"section": moment_kernel.section_moment, "tangent": moment_kernel.tangent_moment}[work]
+        self._add_load(MOMENT_LOADS[work](self._disc[b.name], s, M, work=kernel_work))
 
     def gravity(self, g) -> None:
         """Gravity acceleration g (global axes) acting on all beams as a body force (a second call replaces it)."""

@@ -3,9 +3,10 @@ M = 2 pi EI / L and the elastica PL^2/EI = 3 (10 load steps, steel, L = 1 m, 10 
 elements for each element/model, with the defaults (the path predictor and the mixed-integration-point tangent where
 the evaluator has it: ancf_fem.solvers.predictor, Model.mixed_data), without the predictor, and as before both (the
 displacement tangent from the converged state). Per Newton iteration: the whole loop, the element kernel's residual +
-tangent (the mixed one included), the rest of the assembly (scatter, condensation, loads) and the factorization +
-solve; and the largest difference of the final state from the one of the displacement Newton. Medians of 3 runs;
-the machine may be loaded (run with OPENBLAS_NUM_THREADS=1)."""
+tangent (the mixed one included), the factorization + solve, the state-dependent load items (the roll-up's tip
+moment: force and Jacobian) and the rest of the assembly (scatter, condensation, dead loads); and the largest
+difference of the final state from the one of the displacement Newton. Medians of 3 runs; the machine may be loaded
+(run with OPENBLAS_NUM_THREADS=1)."""
 import sys
 import time
 
@@ -24,10 +25,11 @@ def _case(case: str, elastic: str, element: str, n: int):
 
 
 class _Clock:
-    """Wall time spent in the kernel (element residual + tangent) and in factorization + solves."""
+    """Wall time spent in the kernel (element residual + tangent), in factorization + solves and in the
+    state-dependent load items (the point moments: force and Jacobian)."""
 
     def __init__(self, model):
-        self.kernel = self.linear = 0.0
+        self.kernel = self.linear = self.loads = 0.0
         self.evaluators = []
         for d in model.discretizations:
             ev = model.evaluator(d.beam)
@@ -44,6 +46,10 @@ class _Clock:
                 clock.kernel += time.perf_counter() - t
                 return out
             d.energy = _Timed(ev, timed)
+        for ld in model.loads:
+            if ld.depends_on_state:
+                for name in ("force", "jacobian", "force_and_jacobian"):
+                    setattr(ld, name, self._timed_load(getattr(ld, name)))
         solver = model.linear_solver()
         factor = solver.factor
 
@@ -61,6 +67,14 @@ class _Clock:
             F.solve = timed_solve
             return F
         solver.factor = timed_factor
+
+    def _timed_load(self, fn):
+        def timed(q):
+            t = time.perf_counter()
+            out = fn(q)
+            self.loads += time.perf_counter() - t
+            return out
+        return timed
 
 
 class _Timed:
@@ -90,9 +104,9 @@ def run(case, elastic, element, n, settings, stepping):
         res = af.solve_static(model, load_steps=10, settings=settings, stepping=stepping)
         wall = time.perf_counter() - t
         its = sum(h["iterations"] for h in res.history)          # every attempt, failed ones too
-        rows.append((wall, its, res.mean_iterations, clock.kernel, clock.linear))
-    wall, its, mean, kern, lin = (float(np.median([r[k] for r in rows])) for k in range(5))
-    return wall, int(its), mean, kern, lin, res.state
+        rows.append((wall, its, res.mean_iterations, clock.kernel, clock.linear, clock.loads))
+    wall, its, mean, kern, lin, loads = (float(np.median([r[k] for r in rows])) for k in range(6))
+    return wall, int(its), mean, kern, lin, loads, res.state
 
 
 VARIANTS = (("predictor + mixed (default)", af.NewtonSettings(), LoadStepping()),
@@ -103,8 +117,9 @@ VARIANTS = (("predictor + mixed (default)", af.NewtonSettings(), LoadStepping())
 def table(sizes=(8, 16), out=None) -> list[str]:
     """The profile table as markdown lines (printed to ``out`` as they come, when given)."""
     lines = ["| case | element / model | elements | variant | iterations per step | total iterations | solve [s] | "
-             "per iteration [ms] | kernel R+K [ms] | factor + solve [ms] | rest [ms] | state vs before |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "per iteration [ms] | kernel R+K [ms] | factor + solve [ms] | moment loads [ms] | rest [ms] | "
+             "state vs before |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     if out:
         print("\n".join(lines), file=out, flush=True)
     for case in ("elastica", "roll-up"):
@@ -113,12 +128,13 @@ def table(sizes=(8, 16), out=None) -> list[str]:
                 runs = [(label,) + run(case, elastic, element, n, settings, stepping)
                         for label, settings, stepping in VARIANTS]
                 before = runs[-1][-1]
-                for label, wall, its, mean, kern, lin, state in runs:
+                for label, wall, its, mean, kern, lin, loads, state in runs:
                     per = 1e3 * wall / max(its, 1)
-                    k, f = 1e3 * kern / max(its, 1), 1e3 * lin / max(its, 1)
+                    k, f, ml = (1e3 * x / max(its, 1) for x in (kern, lin, loads))
                     name = "cable" if element == "cable" else f"3243 {elastic}"
                     lines.append(f"| {case} | {name} | {n} | {label} | {mean:.1f} | {its} | {wall:.3f} | {per:.2f} | "
-                                 f"{k:.2f} | {f:.2f} | {per - k - f:.2f} | {np.abs(state - before).max():.0e} |")
+                                 f"{k:.2f} | {f:.2f} | {ml:.3f} | {per - k - f - ml:.2f} | "
+                                 f"{np.abs(state - before).max():.0e} |")
                     if out:
                         print(lines[-1], file=out, flush=True)
     return lines

@@ -19,20 +19,89 @@ and with m_i = M·e_i the force Q = Gᵀ M of ``forms.loads.section_spin`` reads
 
 Its Jacobian dQ/dX is the forward derivative of these lines along each of the six coordinates of X (the chain rule
 through a, b, c, s, t, f and the frame vectors, ∂s = (b ∂a + a ∂b - 2c ∂c) / 2s, ∂t = (∂a + ∂b + 2 ∂s) / 2t,
-∂f = -f (∂s/s + ∂t/t)), spread on the shape functions of r_y and r_z at the point: J = Bᵀ (dQ/dX) B."""
+∂f = -f (∂s/s + ∂t/t)), spread on the shape functions of r_y and r_z at the point: J = Bᵀ (dQ/dX) B.
+
+The same closed form serves the moment that works on the tangent (``forms.loads.tangent_moment``, the
+Euler-Bernoulli structural variant; ``forms.cable.point_moment``, the cable), which cost some 1.2 ms (the former: its
+section part is the jet path above) and 20 µs (the latter) per call in numpy. With a = r_x (the slope functions of
+the position at the point), A = a·a, t = a / √A:
+
+    tangent part:   Q_a = f1 = (M × a) / A,   ∂f1/∂a = [M]× / A - 2 f1 aᵀ / A     (the cable's whole work),
+    section spin:   the force above with the moment m = (M·t) t,  and its turn with t,
+                    ∂Q/∂a = (∂F/∂m) (t Mᵀ + (M·t) I)(I - t tᵀ) / √A,
+
+where ∂F/∂m (6 × 3) is linear-in-M's coefficient of the lines Q_ry, Q_rz: ∂F/∂m_k = (e_x)_k (e_z / t, -e_y / t)
+- f e_x ⊗ (c e_y + (b + s) e_z, -(a + s) e_y - c e_z)_k. The works are ``SECTION``, ``TANGENT`` and ``CABLE``."""
 from __future__ import annotations
 
 import numpy as np
 
+from forms.cable import point_moment as reference_cable_moment
 from forms.loads import section_moment as reference_section_moment
+from forms.loads import tangent_moment as reference_tangent_moment
 
 from .compiled import AVAILABLE, numba
 
 
-def _section_moment_point(M, N, columns, qe, jacobian):
-    """(Q (ns, 3), J (3 ns, 3 ns)) of the closed form (module docstring); J is zero for ``jacobian`` False.
-    Plain loops over scalars: compiled by numba, and runnable as Python for the tests."""
+#: the works of the closed form: on the polar section frame, on the tangent with the torque on the section's spin
+#: (Euler-Bernoulli), on the tangent alone (cable)
+SECTION, TANGENT, CABLE = 0, 1, 2
+
+
+def _moment_point(M, N, dN, columns, qe, work, jacobian):
+    """(Q (ns, 3), J (3 ns, 3 ns)) of the closed form (module docstring) of ``work``; J is zero for ``jacobian``
+    False. N, dN: the shape values and x-derivatives at the point (dN unused by SECTION). Plain loops over
+    scalars: compiled by numba, and runnable as Python for the tests."""
     ns = N.shape[0]
+    Q = np.zeros((ns, 3))
+    J = np.zeros((3 * ns, 3 * ns))
+    Mw = np.empty(3)                     # the moment on the section frame: M, or (M.t) t on the tangent
+    for c in range(3):
+        Mw[c] = M[c]
+    ax = np.zeros(3)
+    tv = np.zeros(3)
+    la = 1.0
+    mt = 0.0
+    if work != SECTION:
+        for s_ in range(ns):
+            if columns[s_] == 0:
+                for c in range(3):
+                    ax[c] += dN[s_] * qe[s_, c]
+        A = ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]
+        la = np.sqrt(A)
+        f1 = np.empty(3)
+        f1[0] = (M[1] * ax[2] - M[2] * ax[1]) / A
+        f1[1] = (M[2] * ax[0] - M[0] * ax[2]) / A
+        f1[2] = (M[0] * ax[1] - M[1] * ax[0]) / A
+        for s_ in range(ns):
+            if columns[s_] == 0:
+                for c in range(3):
+                    Q[s_, c] = dN[s_] * f1[c]
+        if jacobian:
+            D1 = np.empty((3, 3))        # [M]x / A - 2 f1 a^T / A
+            D1[0, 0], D1[0, 1], D1[0, 2] = 0.0, -M[2] / A, M[1] / A
+            D1[1, 0], D1[1, 1], D1[1, 2] = M[2] / A, 0.0, -M[0] / A
+            D1[2, 0], D1[2, 1], D1[2, 2] = -M[1] / A, M[0] / A, 0.0
+            for c in range(3):
+                for d in range(3):
+                    D1[c, d] -= 2.0 * f1[c] * ax[d] / A
+            for s_ in range(ns):
+                if columns[s_] != 0:
+                    continue
+                for t_ in range(ns):
+                    if columns[t_] != 0:
+                        continue
+                    w = dN[s_] * dN[t_]
+                    for c in range(3):
+                        for d in range(3):
+                            J[3 * s_ + c, 3 * t_ + d] = w * D1[c, d]
+        if work == CABLE:
+            return Q, J
+        for c in range(3):
+            tv[c] = ax[c] / la
+        mt = M[0] * tv[0] + M[1] * tv[1] + M[2] * tv[2]
+        for c in range(3):
+            Mw[c] = mt * tv[c]
     ry = np.zeros(3)
     rz = np.zeros(3)
     for s_ in range(ns):
@@ -58,17 +127,15 @@ def _section_moment_point(M, N, columns, qe, jacobian):
     ex[0] = ey[1] * ez[2] - ey[2] * ez[1]
     ex[1] = ey[2] * ez[0] - ey[0] * ez[2]
     ex[2] = ey[0] * ez[1] - ey[1] * ez[0]
-    mx = M[0] * ex[0] + M[1] * ex[1] + M[2] * ex[2]
-    my = M[0] * ey[0] + M[1] * ey[1] + M[2] * ey[2]
-    mz = M[0] * ez[0] + M[1] * ez[1] + M[2] * ez[2]
+    mx = Mw[0] * ex[0] + Mw[1] * ex[1] + Mw[2] * ex[2]
+    my = Mw[0] * ey[0] + Mw[1] * ey[1] + Mw[2] * ey[2]
+    mz = Mw[0] * ez[0] + Mw[1] * ez[1] + Mw[2] * ez[2]
     py = cc * my + (b + s) * mz          # Q_ry = mx g e_z - f py e_x
     pz = (a + s) * my + cc * mz          # Q_rz = -mx g e_y + f pz e_x
     F = np.empty(6)
     for c in range(3):
         F[c] = mx * g * ez[c] - f * py * ex[c]
         F[3 + c] = -mx * g * ey[c] + f * pz * ex[c]
-    Q = np.zeros((ns, 3))
-    J = np.zeros((3 * ns, 3 * ns))
     for s_ in range(ns):
         if columns[s_] == 1:
             for c in range(3):
@@ -106,9 +173,9 @@ def _section_moment_point(M, N, columns, qe, jacobian):
         dex[0] = dey[1] * ez[2] - dey[2] * ez[1] + ey[1] * dez[2] - ey[2] * dez[1]
         dex[1] = dey[2] * ez[0] - dey[0] * ez[2] + ey[2] * dez[0] - ey[0] * dez[2]
         dex[2] = dey[0] * ez[1] - dey[1] * ez[0] + ey[0] * dez[1] - ey[1] * dez[0]
-        dmx = M[0] * dex[0] + M[1] * dex[1] + M[2] * dex[2]
-        dmy = M[0] * dey[0] + M[1] * dey[1] + M[2] * dey[2]
-        dmz = M[0] * dez[0] + M[1] * dez[1] + M[2] * dez[2]
+        dmx = Mw[0] * dex[0] + Mw[1] * dex[1] + Mw[2] * dex[2]
+        dmy = Mw[0] * dey[0] + Mw[1] * dey[1] + Mw[2] * dey[2]
+        dmz = Mw[0] * dez[0] + Mw[1] * dez[1] + Mw[2] * dez[2]
         dpy = dc * my + cc * dmy + (db + ds) * mz + (b + s) * dmz
         dpz = (da + ds) * my + (a + s) * dmy + dc * mz + cc * dmz
         dmg = dmx * g + mx * dg
@@ -129,21 +196,57 @@ def _section_moment_point(M, N, columns, qe, jacobian):
             for c in range(3):
                 for d in range(3):
                     J[3 * s_ + c, 3 * t_ + d] = w * H[3 * i + c, 3 * j + d]
+    if work != TANGENT:
+        return Q, J
+    # the turn of m = (M.t) t with the tangent: E = (dF/dm) (t M^T + mt I)(I - t t^T) / |a| (module docstring)
+    P = np.empty((3, 3))                 # (t M^T + mt I)(I - t t^T) / |a|
+    for k in range(3):
+        for d in range(3):
+            acc = 0.0
+            for j in range(3):
+                lhs = tv[k] * M[j] + (mt if j == k else 0.0)
+                acc += lhs * ((1.0 if j == d else 0.0) - tv[j] * tv[d])
+            P[k, d] = acc / la
+    E = np.zeros((6, 3))
+    for c in range(3):
+        for k in range(3):
+            Dy = g * ez[c] * ex[k] - f * ex[c] * (cc * ey[k] + (b + s) * ez[k])       # dF_c / dm_k
+            Dz = -g * ey[c] * ex[k] + f * ex[c] * ((a + s) * ey[k] + cc * ez[k])    # dF_3+c / dm_k
+            for d in range(3):
+                E[c, d] += Dy * P[k, d]
+                E[3 + c, d] += Dz * P[k, d]
+    for s_ in range(ns):
+        i = columns[s_] - 1
+        if i < 0 or i > 1:
+            continue
+        for t_ in range(ns):
+            if columns[t_] != 0:
+                continue
+            w = N[s_] * dN[t_]
+            for c in range(3):
+                for d in range(3):
+                    J[3 * s_ + c, 3 * t_ + d] = w * E[3 * i + c, d]
     return Q, J
 
 
 #: the compiled closed form (None without numba)
-_compiled = (numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")(_section_moment_point)
+_compiled = (numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")(_moment_point)
              if AVAILABLE else None)
 
 
 def closed_form(M: np.ndarray, N: np.ndarray, columns: np.ndarray, qe: np.ndarray,
-                jacobian: bool = True, compiled: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """The closed form of the module docstring, compiled (``compiled`` and numba imports) or as plain Python:
-    (Q (ns, 3), J (3 ns, 3 ns), zero for ``jacobian`` False)."""
-    args = (np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(N, dtype=float),
-            np.ascontiguousarray(columns, dtype=np.int64), np.ascontiguousarray(qe, dtype=float), bool(jacobian))
-    fn = _compiled if compiled and _compiled is not None else _section_moment_point
+                jacobian: bool = True, compiled: bool = True, dN: np.ndarray | None = None,
+                work: int = SECTION) -> tuple[np.ndarray, np.ndarray]:
+    """The closed form of the module docstring for ``work`` (SECTION, TANGENT, CABLE; the last two need the
+    shape derivatives ``dN``), compiled (``compiled`` and numba imports) or as plain Python: (Q (ns, 3),
+    J (3 ns, 3 ns), zero for ``jacobian`` False)."""
+    if work != SECTION and dN is None:
+        raise ValueError("the tangent works need the shape derivatives dN at the point")
+    N = np.ascontiguousarray(N, dtype=float)
+    args = (np.ascontiguousarray(M, dtype=float), N, np.ascontiguousarray(N if dN is None else dN, dtype=float),
+            np.ascontiguousarray(columns, dtype=np.int64), np.ascontiguousarray(qe, dtype=float), int(work),
+            bool(jacobian))
+    fn = _compiled if compiled and _compiled is not None else _moment_point
     return fn(*args)
 
 
@@ -154,4 +257,19 @@ def section_moment(M: np.ndarray, N: np.ndarray, columns: np.ndarray, qe: np.nda
     if _compiled is None:
         return reference_section_moment(M, N, columns, qe, jacobian)
     Q, J = closed_form(M, N, columns, qe, jacobian)
+    return Q, (J if jacobian else None)
+
+
+def tangent_moment(M: np.ndarray, N: np.ndarray, dN: np.ndarray, columns: np.ndarray, qe: np.ndarray,
+                   jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """The moment on the tangent: ``forms.loads.tangent_moment`` (same arguments and results) on an element with
+    section vectors, ``forms.cable.point_moment`` on the cable (no column of r_y, r_z; no torque); the compiled
+    closed form when numba imports, else the reference itself."""
+    cable = not np.any(columns != 0)
+    if _compiled is None:
+        if cable:
+            Q, J = reference_cable_moment(np.asarray(M, dtype=float), dN, qe)
+            return Q, (J if jacobian else None)
+        return reference_tangent_moment(M, N, dN, columns, qe, jacobian)
+    Q, J = closed_form(M, N, columns, qe, jacobian, dN=dN, work=CABLE if cable else TANGENT)
     return Q, (J if jacobian else None)

@@ -193,12 +193,23 @@ class SectionMoment(PointMoment):
 class TangentMoment(PointMoment):
     """A moment whose bending works on the turn of the tangent and whose torque on the section's spin
     (``forms.loads.tangent_moment``: the Euler-Bernoulli structural variant); on the cable, which has no section,
-    the tangent alone (``forms.cable.point_moment``: no torque)."""
+    the tangent alone (``forms.cable.point_moment``: no torque). ``work``: a function with the arguments and
+    results of ``forms.loads.tangent_moment`` that evaluates either (the model passes the compiled closed form,
+    ``ancf_fem.energy.moment_kernel.tangent_moment``; the default is the reference form of the element)."""
+
+    def __init__(self, disc, s: float, vector: np.ndarray, work=None) -> None:
+        super().__init__(disc, s, vector)
+        self.work = work if work is not None else \
+            (tangent_moment if disc.beam.family.has_section else _cable_tangent_moment)
 
     def _work(self, qe, jacobian):
-        if not self.beam.family.has_section:
-            return cable_forms.point_moment(self.vector, self.dN, qe)
-        return tangent_moment(self.vector, self.N, self.dN, self.columns, qe, jacobian)
+        return self.work(self.vector, self.N, self.dN, self.columns, qe, jacobian)
+
+
+def _cable_tangent_moment(M, N, dN, columns, qe, jacobian=True):
+    """``forms.cable.point_moment`` with the arguments and results of ``forms.loads.tangent_moment``."""
+    Q, J = cable_forms.point_moment(M, dN, qe)
+    return Q, (J if jacobian else None)
 
 
 #: the point-moment item of each moment work (``ancf_fem.model.MOMENT_WORK``)
