@@ -46,37 +46,6 @@ def test_closed_form_equals_the_reference_force_and_jacobian(family, compiled, s
     np.testing.assert_allclose(Qs, Q0, rtol=0, atol=1e-12 * np.abs(Q0).max())
 
 
-@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
-def test_closed_form_jacobian_equals_central_differences_of_its_force(compiled):
-    N, cols, qe, M = _point(CUBIC, 11)
-    _, J = moment_kernel.closed_form(M, N, cols, qe, True, compiled)
-    h = 1e-6
-    fd = np.zeros_like(J)
-    for j in range(qe.size):
-        dq = np.zeros(qe.size)
-        dq[j] = h
-        plus = moment_kernel.closed_form(M, N, cols, qe + dq.reshape(qe.shape), False, compiled)[0]
-        minus = moment_kernel.closed_form(M, N, cols, qe - dq.reshape(qe.shape), False, compiled)[0]
-        fd[:, j] = (plus - minus).ravel() / (2 * h)
-    np.testing.assert_allclose(J, fd, rtol=0, atol=1e-7 * np.abs(J).max())
-    assert np.abs(J - J.T).max() > 1e-3 * np.abs(J).max()      # a dead moment in 3-D is not conservative
-
-
-def test_the_model_moment_item_runs_the_closed_form_and_agrees_with_the_reference_item():
-    b = af.Beam.straight((0.1, 0.2, -0.3), (0.8, -0.5, 0.4), 3, SEC, MAT, name="b")
-    m = af.Model(b, elastic="structural")
-    m.moment(b, 0.55, (0.8, -1.5, 2.2))
-    (ld,) = m.loads
-    assert type(ld) is loads.SectionMoment and ld.work is moment_kernel.section_moment
-    ref = loads.SectionMoment(ld.disc, ld.s, ld.vector)
-    q = m.reference_state() + 0.03 * np.random.default_rng(5).standard_normal(m.n)
-    e, F, J = ld.force_and_jacobian(q)
-    e0, F0, J0 = ref.force_and_jacobian(q)
-    assert e.tolist() == e0.tolist()
-    np.testing.assert_allclose(F, F0, rtol=0, atol=1e-12 * np.abs(F0).max())
-    np.testing.assert_allclose(J, J0, rtol=0, atol=1e-12 * np.abs(J0).max())
-
-
 # ---- the moment on the tangent (Euler-Bernoulli structural variant, cable) ----------------------------------------
 def _tangent_point(family, seed):
     """``_point`` plus the shape derivatives dN at the point (the slope r_x from those of column 0)."""
@@ -119,11 +88,11 @@ def test_tangent_closed_form_equals_the_reference_force_and_jacobian(family, com
     np.testing.assert_allclose(Qs, Q0, rtol=0, atol=1e-12 * np.abs(Q0).max())
 
 
-@pytest.mark.parametrize("family", [CUBIC, CABLE], ids=["cubic", "cable"])
+@pytest.mark.parametrize("family, work", [(CUBIC, moment_kernel.SECTION), (CUBIC, moment_kernel.TANGENT),
+                                          (CABLE, moment_kernel.CABLE)], ids=["section", "tangent", "cable"])
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
-def test_tangent_closed_form_jacobian_equals_central_differences_of_its_force(family, compiled):
+def test_closed_form_jacobian_equals_central_differences_of_its_force(family, work, compiled):
     N, dN, cols, qe, M = _tangent_point(family, 11)
-    work = moment_kernel.TANGENT if family.has_section else moment_kernel.CABLE
     _, J = moment_kernel.closed_form(M, N, cols, qe, True, compiled, dN=dN, work=work)
     h = 1e-6
     fd = np.zeros_like(J)
@@ -137,16 +106,19 @@ def test_tangent_closed_form_jacobian_equals_central_differences_of_its_force(fa
     assert np.abs(J - J.T).max() > 1e-3 * np.abs(J).max()      # a dead moment in 3-D is not conservative
 
 
-@pytest.mark.parametrize("element, terms", [("cubic", af.StructuralTerms(shear=False)), ("cable", None)])
-def test_the_model_tangent_moment_item_runs_the_closed_form_and_agrees_with_the_reference_item(element, terms):
+@pytest.mark.parametrize("element, terms, kind, work", [
+    ("cubic", None, loads.SectionMoment, moment_kernel.section_moment),
+    ("cubic", af.StructuralTerms(shear=False), loads.TangentMoment, moment_kernel.tangent_moment),
+    ("cable", None, loads.TangentMoment, moment_kernel.tangent_moment)])
+def test_the_model_moment_item_runs_the_closed_form_and_agrees_with_the_reference_item(element, terms, kind, work):
     b = af.Beam.straight((0.1, 0.2, -0.3), (0.8, -0.5, 0.4), 3, af.Circle(0.01) if element == "cable" else SEC,
                          MAT, name="b", element=None if element == "cubic" else element)
-    m = af.Model(b, elastic="structural" if terms else "continuum", structural_terms=terms)
+    m = af.Model(b, elastic="continuum" if element == "cable" else "structural", structural_terms=terms)
     m.moment(b, 0.55, (0.8, -1.5, 2.2))
     (ld,) = m.loads
-    assert type(ld) is loads.TangentMoment and ld.work is moment_kernel.tangent_moment
-    ref = loads.TangentMoment(ld.disc, ld.s, ld.vector)
-    assert ref.work is not moment_kernel.tangent_moment
+    assert type(ld) is kind and ld.work is work
+    ref = kind(ld.disc, ld.s, ld.vector)                     # the reference form of the element
+    assert ref.work is not work
     q = m.reference_state() + 0.03 * np.random.default_rng(5).standard_normal(m.n)
     e, F, J = ld.force_and_jacobian(q)
     e0, F0, J0 = ref.force_and_jacobian(q)

@@ -50,182 +50,143 @@ SECTION, TANGENT, CABLE = 0, 1, 2
 
 def _moment_point(M, N, dN, columns, qe, work, jacobian):
     """(Q (ns, 3), J (3 ns, 3 ns)) of the closed form (module docstring) of ``work``; J is zero for ``jacobian``
-    False. N, dN: the shape values and x-derivatives at the point (dN unused by SECTION). Plain loops over
-    scalars: compiled by numba, and runnable as Python for the tests."""
+    False. N, dN: the shape values and x-derivatives at the point (dN unused by SECTION). The work is written on
+    the point's vectors X = (r_x, r_y, r_z) = sum_s w_s q_s (r_x from the slopes w = dN of the functions of
+    column 0, r_y and r_z from the values w = N of columns 1 and 2) as F = dW/dX (9,) and K = dF/dX (9, 9), then
+    spread on the functions: Q_s = w_s F_(col s), J_st = w_s w_t K_(col s, col t). Plain loops over scalars:
+    compiled by numba, and runnable as Python for the tests."""
     ns = N.shape[0]
-    Q = np.zeros((ns, 3))
-    J = np.zeros((3 * ns, 3 * ns))
+    w = np.empty(ns)
+    X = np.zeros((3, 3))
+    for s_ in range(ns):
+        w[s_] = dN[s_] if columns[s_] == 0 else N[s_]
+        for c in range(3):
+            X[columns[s_], c] += w[s_] * qe[s_, c]
+    F = np.zeros(9)
+    K = np.zeros((9, 9))
     Mw = np.empty(3)                     # the moment on the section frame: M, or (M.t) t on the tangent
     for c in range(3):
         Mw[c] = M[c]
-    ax = np.zeros(3)
     tv = np.zeros(3)
     la = 1.0
     mt = 0.0
     if work != SECTION:
-        for s_ in range(ns):
-            if columns[s_] == 0:
-                for c in range(3):
-                    ax[c] += dN[s_] * qe[s_, c]
+        ax = X[0]
         A = ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]
         la = np.sqrt(A)
-        f1 = np.empty(3)
-        f1[0] = (M[1] * ax[2] - M[2] * ax[1]) / A
-        f1[1] = (M[2] * ax[0] - M[0] * ax[2]) / A
-        f1[2] = (M[0] * ax[1] - M[1] * ax[0]) / A
-        for s_ in range(ns):
-            if columns[s_] == 0:
-                for c in range(3):
-                    Q[s_, c] = dN[s_] * f1[c]
-        if jacobian:
-            D1 = np.empty((3, 3))        # [M]x / A - 2 f1 a^T / A
-            D1[0, 0], D1[0, 1], D1[0, 2] = 0.0, -M[2] / A, M[1] / A
-            D1[1, 0], D1[1, 1], D1[1, 2] = M[2] / A, 0.0, -M[0] / A
-            D1[2, 0], D1[2, 1], D1[2, 2] = -M[1] / A, M[0] / A, 0.0
+        F[0] = (M[1] * ax[2] - M[2] * ax[1]) / A          # f1 = M x a / A
+        F[1] = (M[2] * ax[0] - M[0] * ax[2]) / A
+        F[2] = (M[0] * ax[1] - M[1] * ax[0]) / A
+        if jacobian:                                       # [M]x / A - 2 f1 a^T / A
+            K[0, 1], K[0, 2] = -M[2] / A, M[1] / A
+            K[1, 0], K[1, 2] = M[2] / A, -M[0] / A
+            K[2, 0], K[2, 1] = -M[1] / A, M[0] / A
             for c in range(3):
                 for d in range(3):
-                    D1[c, d] -= 2.0 * f1[c] * ax[d] / A
-            for s_ in range(ns):
-                if columns[s_] != 0:
-                    continue
-                for t_ in range(ns):
-                    if columns[t_] != 0:
-                        continue
-                    w = dN[s_] * dN[t_]
-                    for c in range(3):
-                        for d in range(3):
-                            J[3 * s_ + c, 3 * t_ + d] = w * D1[c, d]
-        if work == CABLE:
-            return Q, J
+                    K[c, d] -= 2.0 * F[c] * ax[d] / A
         for c in range(3):
             tv[c] = ax[c] / la
         mt = M[0] * tv[0] + M[1] * tv[1] + M[2] * tv[2]
         for c in range(3):
             Mw[c] = mt * tv[c]
-    ry = np.zeros(3)
-    rz = np.zeros(3)
+    if work != CABLE:
+        ry, rz = X[1], X[2]
+        a = ry[0] * ry[0] + ry[1] * ry[1] + ry[2] * ry[2]
+        b = rz[0] * rz[0] + rz[1] * rz[1] + rz[2] * rz[2]
+        cc = ry[0] * rz[0] + ry[1] * rz[1] + ry[2] * rz[2]
+        s = np.sqrt(a * b - cc * cc)
+        t = np.sqrt(a + b + 2.0 * s)
+        f = 1.0 / (s * t)
+        g = 1.0 / t
+        ey = np.empty(3)
+        ez = np.empty(3)
+        ex = np.empty(3)
+        for c in range(3):
+            ey[c] = f * ((b + s) * ry[c] - cc * rz[c])
+            ez[c] = f * ((a + s) * rz[c] - cc * ry[c])
+        ex[0] = ey[1] * ez[2] - ey[2] * ez[1]
+        ex[1] = ey[2] * ez[0] - ey[0] * ez[2]
+        ex[2] = ey[0] * ez[1] - ey[1] * ez[0]
+        mx = Mw[0] * ex[0] + Mw[1] * ex[1] + Mw[2] * ex[2]
+        my = Mw[0] * ey[0] + Mw[1] * ey[1] + Mw[2] * ey[2]
+        mz = Mw[0] * ez[0] + Mw[1] * ez[1] + Mw[2] * ez[2]
+        py = cc * my + (b + s) * mz          # Q_ry = mx g e_z - f py e_x
+        pz = (a + s) * my + cc * mz          # Q_rz = -mx g e_y + f pz e_x
+        for c in range(3):
+            F[3 + c] = mx * g * ez[c] - f * py * ex[c]
+            F[6 + c] = -mx * g * ey[c] + f * pz * ex[c]
+        if jacobian:
+            dry = np.zeros(3)                # K[3 + i, 3 + k] = dF_i / dX_k over (r_y, r_z)
+            drz = np.zeros(3)
+            dey = np.empty(3)
+            dez = np.empty(3)
+            dex = np.empty(3)
+            for k in range(6):
+                for c in range(3):
+                    dry[c] = 0.0
+                    drz[c] = 0.0
+                if k < 3:
+                    dry[k] = 1.0
+                    da, db, dc = 2.0 * ry[k], 0.0, rz[k]
+                else:
+                    drz[k - 3] = 1.0
+                    da, db, dc = 0.0, 2.0 * rz[k - 3], ry[k - 3]
+                ds = (b * da + a * db - 2.0 * cc * dc) / (2.0 * s)
+                dt = (da + db + 2.0 * ds) / (2.0 * t)
+                df = -f * (ds / s + dt / t)
+                dg = -dt / (t * t)
+                for c in range(3):
+                    dey[c] = (df * ((b + s) * ry[c] - cc * rz[c])
+                              + f * ((db + ds) * ry[c] - dc * rz[c] + (b + s) * dry[c] - cc * drz[c]))
+                    dez[c] = (df * ((a + s) * rz[c] - cc * ry[c])
+                              + f * ((da + ds) * rz[c] - dc * ry[c] + (a + s) * drz[c] - cc * dry[c]))
+                dex[0] = dey[1] * ez[2] - dey[2] * ez[1] + ey[1] * dez[2] - ey[2] * dez[1]
+                dex[1] = dey[2] * ez[0] - dey[0] * ez[2] + ey[2] * dez[0] - ey[0] * dez[2]
+                dex[2] = dey[0] * ez[1] - dey[1] * ez[0] + ey[0] * dez[1] - ey[1] * dez[0]
+                dmx = Mw[0] * dex[0] + Mw[1] * dex[1] + Mw[2] * dex[2]
+                dmy = Mw[0] * dey[0] + Mw[1] * dey[1] + Mw[2] * dey[2]
+                dmz = Mw[0] * dez[0] + Mw[1] * dez[1] + Mw[2] * dez[2]
+                dpy = dc * my + cc * dmy + (db + ds) * mz + (b + s) * dmz
+                dpz = (da + ds) * my + (a + s) * dmy + dc * mz + cc * dmz
+                dmg = dmx * g + mx * dg
+                dfp_y = df * py + f * dpy
+                dfp_z = df * pz + f * dpz
+                for c in range(3):
+                    K[3 + c, 3 + k] = dmg * ez[c] + mx * g * dez[c] - dfp_y * ex[c] - f * py * dex[c]
+                    K[6 + c, 3 + k] = -dmg * ey[c] - mx * g * dey[c] + dfp_z * ex[c] + f * pz * dex[c]
+        if jacobian and work == TANGENT:
+            # the turn of m = (M.t) t with the tangent: K[3 + i, d] = (dF_i/dm) (t M^T + mt I)(I - t t^T) / |a|
+            P = np.empty((3, 3))             # (t M^T + mt I)(I - t t^T) / |a|
+            for k in range(3):
+                for d in range(3):
+                    acc = 0.0
+                    for j in range(3):
+                        lhs = tv[k] * M[j] + (mt if j == k else 0.0)
+                        acc += lhs * ((1.0 if j == d else 0.0) - tv[j] * tv[d])
+                    P[k, d] = acc / la
+            for c in range(3):
+                for k in range(3):
+                    Dy = g * ez[c] * ex[k] - f * ex[c] * (cc * ey[k] + (b + s) * ez[k])       # dF_ry,c / dm_k
+                    Dz = -g * ey[c] * ex[k] + f * ex[c] * ((a + s) * ey[k] + cc * ez[k])    # dF_rz,c / dm_k
+                    for d in range(3):
+                        K[3 + c, d] += Dy * P[k, d]
+                        K[6 + c, d] += Dz * P[k, d]
+    Q = np.zeros((ns, 3))
+    J = np.zeros((3 * ns, 3 * ns))
     for s_ in range(ns):
-        if columns[s_] == 1:
-            for c in range(3):
-                ry[c] += N[s_] * qe[s_, c]
-        elif columns[s_] == 2:
-            for c in range(3):
-                rz[c] += N[s_] * qe[s_, c]
-    a = ry[0] * ry[0] + ry[1] * ry[1] + ry[2] * ry[2]
-    b = rz[0] * rz[0] + rz[1] * rz[1] + rz[2] * rz[2]
-    cc = ry[0] * rz[0] + ry[1] * rz[1] + ry[2] * rz[2]
-    s = np.sqrt(a * b - cc * cc)
-    t = np.sqrt(a + b + 2.0 * s)
-    f = 1.0 / (s * t)
-    g = 1.0 / t
-    ey = np.empty(3)
-    ez = np.empty(3)
-    ex = np.empty(3)
-    for c in range(3):
-        ey[c] = f * ((b + s) * ry[c] - cc * rz[c])
-        ez[c] = f * ((a + s) * rz[c] - cc * ry[c])
-    ex[0] = ey[1] * ez[2] - ey[2] * ez[1]
-    ex[1] = ey[2] * ez[0] - ey[0] * ez[2]
-    ex[2] = ey[0] * ez[1] - ey[1] * ez[0]
-    mx = Mw[0] * ex[0] + Mw[1] * ex[1] + Mw[2] * ex[2]
-    my = Mw[0] * ey[0] + Mw[1] * ey[1] + Mw[2] * ey[2]
-    mz = Mw[0] * ez[0] + Mw[1] * ez[1] + Mw[2] * ez[2]
-    py = cc * my + (b + s) * mz          # Q_ry = mx g e_z - f py e_x
-    pz = (a + s) * my + cc * mz          # Q_rz = -mx g e_y + f pz e_x
-    F = np.empty(6)
-    for c in range(3):
-        F[c] = mx * g * ez[c] - f * py * ex[c]
-        F[3 + c] = -mx * g * ey[c] + f * pz * ex[c]
-    for s_ in range(ns):
-        if columns[s_] == 1:
-            for c in range(3):
-                Q[s_, c] = N[s_] * F[c]
-        elif columns[s_] == 2:
-            for c in range(3):
-                Q[s_, c] = N[s_] * F[3 + c]
+        i = columns[s_]
+        for c in range(3):
+            Q[s_, c] = w[s_] * F[3 * i + c]
     if not jacobian:
         return Q, J
-    H = np.empty((6, 6))                 # H[i, k] = dF_i / dX_k
-    dry = np.zeros(3)
-    drz = np.zeros(3)
-    dey = np.empty(3)
-    dez = np.empty(3)
-    dex = np.empty(3)
-    for k in range(6):
-        for c in range(3):
-            dry[c] = 0.0
-            drz[c] = 0.0
-        if k < 3:
-            dry[k] = 1.0
-            da, db, dc = 2.0 * ry[k], 0.0, rz[k]
-        else:
-            drz[k - 3] = 1.0
-            da, db, dc = 0.0, 2.0 * rz[k - 3], ry[k - 3]
-        ds = (b * da + a * db - 2.0 * cc * dc) / (2.0 * s)
-        dt = (da + db + 2.0 * ds) / (2.0 * t)
-        df = -f * (ds / s + dt / t)
-        dg = -dt / (t * t)
-        for c in range(3):
-            dey[c] = (df * ((b + s) * ry[c] - cc * rz[c])
-                      + f * ((db + ds) * ry[c] - dc * rz[c] + (b + s) * dry[c] - cc * drz[c]))
-            dez[c] = (df * ((a + s) * rz[c] - cc * ry[c])
-                      + f * ((da + ds) * rz[c] - dc * ry[c] + (a + s) * drz[c] - cc * dry[c]))
-        dex[0] = dey[1] * ez[2] - dey[2] * ez[1] + ey[1] * dez[2] - ey[2] * dez[1]
-        dex[1] = dey[2] * ez[0] - dey[0] * ez[2] + ey[2] * dez[0] - ey[0] * dez[2]
-        dex[2] = dey[0] * ez[1] - dey[1] * ez[0] + ey[0] * dez[1] - ey[1] * dez[0]
-        dmx = Mw[0] * dex[0] + Mw[1] * dex[1] + Mw[2] * dex[2]
-        dmy = Mw[0] * dey[0] + Mw[1] * dey[1] + Mw[2] * dey[2]
-        dmz = Mw[0] * dez[0] + Mw[1] * dez[1] + Mw[2] * dez[2]
-        dpy = dc * my + cc * dmy + (db + ds) * mz + (b + s) * dmz
-        dpz = (da + ds) * my + (a + s) * dmy + dc * mz + cc * dmz
-        dmg = dmx * g + mx * dg
-        dfp_y = df * py + f * dpy
-        dfp_z = df * pz + f * dpz
-        for c in range(3):
-            H[c, k] = dmg * ez[c] + mx * g * dez[c] - dfp_y * ex[c] - f * py * dex[c]
-            H[3 + c, k] = -dmg * ey[c] - mx * g * dey[c] + dfp_z * ex[c] + f * pz * dex[c]
     for s_ in range(ns):
-        i = columns[s_] - 1
-        if i < 0 or i > 1:
-            continue
+        i = columns[s_]
         for t_ in range(ns):
-            j = columns[t_] - 1
-            if j < 0 or j > 1:
-                continue
-            w = N[s_] * N[t_]
+            j = columns[t_]
+            ww = w[s_] * w[t_]
             for c in range(3):
                 for d in range(3):
-                    J[3 * s_ + c, 3 * t_ + d] = w * H[3 * i + c, 3 * j + d]
-    if work != TANGENT:
-        return Q, J
-    # the turn of m = (M.t) t with the tangent: E = (dF/dm) (t M^T + mt I)(I - t t^T) / |a| (module docstring)
-    P = np.empty((3, 3))                 # (t M^T + mt I)(I - t t^T) / |a|
-    for k in range(3):
-        for d in range(3):
-            acc = 0.0
-            for j in range(3):
-                lhs = tv[k] * M[j] + (mt if j == k else 0.0)
-                acc += lhs * ((1.0 if j == d else 0.0) - tv[j] * tv[d])
-            P[k, d] = acc / la
-    E = np.zeros((6, 3))
-    for c in range(3):
-        for k in range(3):
-            Dy = g * ez[c] * ex[k] - f * ex[c] * (cc * ey[k] + (b + s) * ez[k])       # dF_c / dm_k
-            Dz = -g * ey[c] * ex[k] + f * ex[c] * ((a + s) * ey[k] + cc * ez[k])    # dF_3+c / dm_k
-            for d in range(3):
-                E[c, d] += Dy * P[k, d]
-                E[3 + c, d] += Dz * P[k, d]
-    for s_ in range(ns):
-        i = columns[s_] - 1
-        if i < 0 or i > 1:
-            continue
-        for t_ in range(ns):
-            if columns[t_] != 0:
-                continue
-            w = N[s_] * dN[t_]
-            for c in range(3):
-                for d in range(3):
-                    J[3 * s_ + c, 3 * t_ + d] = w * E[3 * i + c, d]
+                    J[3 * s_ + c, 3 * t_ + d] = ww * K[3 * i + c, 3 * j + d]
     return Q, J
 
 
