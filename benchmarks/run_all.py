@@ -56,6 +56,8 @@ def side_by_side(res: study.StudyResult) -> str:
                 cells.append(r["status"])
             else:
                 e = "reference" if r.get("is_reference") else study.short(r.get("error"), 2)
+                if not r.get("is_reference") and r.get("reference_error") is not None:
+                    e += f" (<= {study.short(r.get('error_bound'), 2)})"     # with the reference's own error
                 cells.append(f"{e} / {r['wall_time_s']:.3g}")
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
@@ -83,7 +85,8 @@ PHYSICS = {
               "through a Python load user function (PEERS.md)",
     "frequencies": "the reference is Euler-Bernoulli (no shear, no rotary inertia): the cables have neither, the "
                    "beams both (below 1e-4 for mode 4 at L/h = 500)",
-    "pendulum": "each series' own finest time step is its reference: the time discretization error of different "
+    "pendulum": "each series' reference is its own finest run, its error bounded by Richardson's estimate from its "
+                "three finest runs and added to every scored error: the time-discretization error of different "
                 "spatial models (Exudyn's ANCFBeam runs at spectral radius 0.6, the others 0.8)",
 }
 
@@ -309,7 +312,8 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
            "shared 2-core machine; Exudyn runs single-threaded as well.", "",
            f"Timing: one case at a time (jobs = 1), median of up to {args.repeats} solves per case (fewer once a "
            f"case's solves passed {args.max_repeat_time:g} s), measured inside the process that ran the case. Ours: "
-           "the analysis (`Scene.run`'s solve time: assembly of the forms it needs and the solver); Exudyn: "
+           "the analysis (`Scene.run`'s solve time for the first solve, `Scene.analyse` for the repeats: assembly "
+           "of the forms it needs and the solver, no result.json or other output); Exudyn: "
            "`mbs.Assemble()` and the solve (modal: the matrices and scipy's dense eigensolver). The machine is shared "
            "with other work, so single timings can scatter by a factor of two; compare orders of magnitude.", "",
            "Errors: static and dynamic positions |x - x_ref| / |x_ref - x_0| (relative to the reference "
@@ -323,7 +327,8 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
                 "Per study and error: the fastest of our series that reaches it (element and model named, with its "
                 "setting), its wall time, each Exudyn element's time to the same error and the ratio ours / Exudyn "
                 "(bold: above 1, ours slower); the last two columns compare like with like. Within the studied "
-                "refinements (elements 2-95, 191 for the frequencies; dt 0.02-0.000625 s), so a time is that of the "
+                "refinements (elements 2-95, 191 for the frequencies; dt 0.02-0.000156 s, each series' finest "
+                "run its reference), so a time is that of the "
                 "cheapest studied setting, not of the exact error.", ""] + table + [""]
         out += ["### Rows with a ratio above 1, and why", ""]
         out += [f"- {line}" for line in over] or ["- none"]

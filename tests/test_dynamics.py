@@ -530,3 +530,33 @@ def test_a_step_limit_returns_an_incomplete_run_that_resume_completes(tmp_path):
     assert rest.complete and rest.steps == 20
     assert np.array_equal(rest.final_state, whole.final_state)
     assert [h["iterations"] for h in rest.history] == [h["iterations"] for h in whole.history]
+
+
+def test_driven_node_rates_are_exact_where_given_and_finite_differences_of_the_run_step_agree():
+    sec = af.GeneralSection(area=PA, Iy=PI, Iz=PI)
+    model = af.Model([af.Beam.straight((0, 0, 0), (PL, 0, 0), 2, sec, af.Material(E=2e11, nu=0.0, rho=PRHO),
+                                       name="p")])
+    w0 = 0.7
+
+    def R(t):
+        c, s = math.cos(w0 * t * t), math.sin(w0 * t * t)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    pos = lambda t: np.array([0.1 * math.sin(3 * t), 0.0, 0.0])              # noqa: E731
+    exact = af.DrivenNode("p", "start", pos, R, vectors="all",
+                          velocity=lambda t: np.array([0.3 * math.cos(3 * t), 0.0, 0.0]),
+                          acceleration=lambda t: np.array([-0.9 * math.sin(3 * t), 0.0, 0.0]),
+                          angular_velocity=lambda t: np.array([0.0, 0.0, 2 * w0 * t]),
+                          angular_acceleration=lambda t: np.array([0.0, 0.0, 2 * w0]))
+    fd = af.DrivenNode("p", "start", pos, R, vectors="all")
+    _, values = exact.bind(model)
+    t = 0.8
+    v, rate, acc = exact.derivatives(values, t)
+    v2, rate2, acc2 = fd.derivatives(values, t, 1e-3)                          # 4th order: h^4 ~ 1e-12
+    assert np.array_equal(v, v2)
+    assert np.abs(rate - rate2).max() <= 1e-10 and np.abs(acc - acc2).max() <= 1e-7
+    assert np.abs(acc).max() > 0.5                                            # the test moves
+    with pytest.raises(ValueError, match="need a step"):
+        fd.derivatives(values, t)
+    with pytest.raises(ValueError, match="given together"):
+        af.DrivenNode("p", "start", pos, R, velocity=lambda t: np.zeros(3))

@@ -257,3 +257,39 @@ def test_quadrature_below_three_points_is_refused_before_any_run():
     # two axial points leave zero-energy modes (a singular tangent): refused with the bad text named
     with pytest.raises(study.StudyError, match="quadrature = 2"):
         study.run_study(cantilever(4), ["quadrature=2,3"], repeats=1, jobs=1)
+
+
+# ---- the Richardson reference of a dt series ---------------------------------------------------------------------
+def _dt_rows(values, x):
+    return [{"parameter": "dt", "value": h, "position": list(p), "status": "ok"} for h, p in zip(values, x)]
+
+
+@pytest.mark.parametrize("third", [0.0, 40.0, -40.0])
+def test_richardson_reference_bounds_the_finest_runs_own_error(third):
+    # x(h) = x* + C h^2 + D h^3: order 2 with a third-order term that slows (D < 0) or speeds (D > 0) the approach
+    x_star, C, D = np.array([1.0, -0.3, 0.2]), np.array([3.0, -2.0, 1.0]), third * np.array([1.0, 1.0, -1.0])
+    hs = [0.02, 0.01, 0.005, 0.0025]
+    rich = study.richardson_reference(_dt_rows(hs, [x_star + C * h**2 + D * h**3 for h in hs]))
+    true = float(np.linalg.norm(np.asarray(rich.row["position"]) - x_star))
+    assert rich.row["value"] == 0.0025
+    assert rich.observed_order == pytest.approx(2.0, abs=0.25)
+    assert true <= rich.error <= 3.0 * true          # a bound, and not a vacuous one
+    assert "observed order" in rich.source
+
+
+def test_richardson_reference_gives_no_bound_without_convergence_and_none_for_uneven_steps():
+    x = [np.array([1.0, 0.0, 0.0]) + 1e-3 * np.array([k % 2, 0.0, 0.0]) for k in range(3)]
+    assert study.richardson_reference(_dt_rows([0.01, 0.005, 0.0025], x)).error is None
+    assert study.richardson_reference(_dt_rows([0.01, 0.004, 0.002], x)) is None
+    assert study.richardson_reference(_dt_rows([0.01, 0.005], x[:2])) is None
+
+
+def test_cheapest_settings_test_the_error_bound_not_the_measured_error():
+    rows = [{"status": "ok", "parameter": "dt", "value": 0.01, "coordinates": 10, "error": 8e-4, "error_bound": 1.2e-3,
+             "wall_time_s": 1.0},
+            {"status": "ok", "parameter": "dt", "value": 0.005, "coordinates": 10, "error": 5e-4,
+             "error_bound": 9e-4, "wall_time_s": 2.0},
+            {"status": "ok", "parameter": "dt", "value": 0.0025, "coordinates": 10, "error": 1e-5,
+             "error_bound": None, "wall_time_s": 4.0}]
+    best = study.cheapest_settings(rows, (1e-3, 1e-4))
+    assert best[1e-3]["value"] == 0.005 and best[1e-4] is None

@@ -342,7 +342,7 @@ class Scene:
         if verbose:
             progress.residuals(outcome.history)
         files = outcome.write(self, model, directory) if (self.output.vtk or self.output.png) else {}
-        data.update(status="converged", **outcome.data)
+        data.update(status="converged", **outcome.data, **(outcome.summary() if outcome.summary else {}))
         data["mass_matrix_assembled"] = model.mass_assembled
         data["beams"] = _beam_entries(model, outcome.state, self.units, _equilibrium_factor(self, outcome),
                                       outcome.forces(model))
@@ -356,6 +356,17 @@ class Scene:
         data["wall_time_s"] = {"solve": solve_time, "total": time.perf_counter() - t0}
         files["result"] = write_json(directory / "result.json", data)
         return SceneRun(self, model, outcome.result, outcome.state, data, files, directory)
+
+    def analyse(self, model: Model | None = None) -> tuple[Any, float]:
+        """The analysis alone, timed as ``run`` times it (its ``wall_time_s.solve``): the solver on ``model``
+        (default: a freshly built one, not timed) and nothing else, no result.json, files or messages. Returns the
+        solver's result and the seconds it took (what a convergence study repeats)."""
+        model = self.build_model() if model is None else model
+        progress = Progress(sys.stdout, quiet=True, label=self.analysis.kind, bar=False)
+        params = self.analysis.parameters()
+        t0 = time.perf_counter()
+        outcome = _RUNNERS[self.analysis.kind](self, model, params=params, progress=progress)
+        return outcome.result, time.perf_counter() - t0
 
     def _header(self, model: Model) -> dict:
         effects = {"elastic": model.elastic, **self.effects.switches(),
@@ -572,6 +583,7 @@ class _Outcome:
     history: list = field(default_factory=list)
     writer: Any = None
     _forces: Resultants | None = field(default=None, repr=False)
+    summary: Any = None        # () -> more of result.json, computed after the analysis' time is taken
 
     def forces(self, model: Model) -> Resultants:
         """The shown state's section forces, each computed once for every writer (VTK, PNGs, result.json)."""
@@ -764,10 +776,13 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
                         rho_inf=params["rho_inf"], verbose=progress.verbose, stream=progress, progress=progress.bar)
     times = np.asarray(res.time, dtype=float)
     states = list(res.states)
-    ends = {b.name: {"start": [model.position(q, b, "start") for q in states],
-                     "end": [model.position(q, b, "end") for q in states]} for b in model.beams}
     energy = {k: np.asarray(v, dtype=float) for k, v in dict(getattr(res, "energy", {}) or {}).items()}
-    data = {"dynamic": {"time": times, "energy": energy, "end_points": ends, "steps": len(states) - 1}}
+
+    def summary() -> dict:
+        # the end points over the history: bookkeeping of result.json, outside the analysis' time
+        ends = {b.name: {"start": [model.position(q, b, "start") for q in states],
+                         "end": [model.position(q, b, "end") for q in states]} for b in model.beams}
+        return {"dynamic": {"time": times, "energy": energy, "end_points": ends, "steps": len(states) - 1}}
 
     def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
@@ -786,7 +801,7 @@ def _run_dynamic(scene: Scene, model: Model, *, params: dict, progress: Progress
                 files["gif"] = gif
         return files
 
-    return _Outcome(res, states[-1], data, [], write)
+    return _Outcome(res, states[-1], {}, [], write, summary=summary)
 
 
 #: the runner of each analysis kind: (scene, model, *, params, progress) -> _Outcome; each calls its solver

@@ -11,11 +11,16 @@ scene's own analysis, and reads one quantity of interest per analysis kind:
   planar cantilever, else the finest run;
 - modal: the lowest bending frequencies; reference Euler-Bernoulli (both bending planes) for a clamped-free straight
   beam, else the finest run;
-- dynamic: the position of the beam's end at t_end; reference the finest run (smallest dt, most coordinates).
+- dynamic: the position of the beam's end at t_end; varied in dt, each series' reference is its finest run with
+  its own time-discretization error bounded by the Richardson estimate from its three finest runs
+  (``richardson_reference``; every scene integrator is of order 2); otherwise the finest run.
 
 The error of a position is |x - x_ref| / |x_ref - x_0| (relative to the reference displacement), of frequencies the
-largest relative error over the modes. Wall times are medians of repeated solves measured inside the process that ran
-the case. Cases run in parallel on the local cores (``jobs``) or on a Dask cluster (``scheduler``).
+largest relative error over the modes; where the reference carries a bounded error of its own (``reference_error``),
+a row reaches an error threshold only when its error plus that bound is below it (``error_bound``). Wall times are
+medians of repeated analyses (``Scene.analyse``: the solver alone, no files) measured inside the process that ran the
+case. Cases run in parallel on the local cores (``jobs``) or on a Dask cluster (``scheduler``); run one at a time, a
+series skips the refinements whose estimated time exceeds ``max_case_time``.
 """
 from __future__ import annotations
 
@@ -56,9 +61,14 @@ CANTILEVER_BETA_L = (1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349, 14
 #: tip load parameter P L^2 / EI up to which the small-deflection closed form is the reference (its nonlinear
 #: correction is about 0.11 alpha^2 relative: 1e-7 here)
 SMALL_LOAD = 1e-3
+#: the order of accuracy in dt of every integrator a scene can name: generalized-alpha (Chung & Hulbert 1993), HHT
+#: (Hilber, Hughes & Taylor 1977), Newmark's average acceleration (the scenes' newmark: beta = 1/4, gamma = 1/2), the
+#: energy-momentum scheme (an implicit-midpoint method: order 2, Hairer, Lubich & Wanner, Geometric Numerical
+#: Integration, ch. V) and central differences are all second order (Hairer, Norsett & Wanner I, ch. II)
+TIME_ORDER = 2
 CSV_COLUMNS = ("series", "case", "parameter", "value", "element", "elastic", "coordinates", "quantity", "result",
-               "reference", "reference_source", "error", "mode_errors", "wall_time_s", "repeats", "iterations",
-               "status", "note")
+               "reference", "reference_source", "error", "reference_error", "error_bound", "mode_errors",
+               "wall_time_s", "repeats", "iterations", "status", "note")
 
 
 # ---- variations ------------------------------------------------------------------------------------------------
@@ -185,6 +195,7 @@ class Case:
     n_modes: int = 4
     note: str = ""
     coordinates: int | None = None     # expected (before supports), so that a failed row still has it
+    max_case_time: float = math.inf    # skip the case when its estimated solve time exceeds this (sequential runs)
 
 
 @dataclass(kw_only=True)
@@ -255,7 +266,7 @@ def _apply(d: dict, name: str, value) -> str:
 
 
 def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float = math.inf, n_modes: int = 4,
-           equal_coordinates: bool = True) -> list[Case]:
+           equal_coordinates: bool = True, max_case_time: float = math.inf) -> list[Case]:
     """The cases of a study: the product of the variations, plus the peer elements (each a series) at the same
     refinements. A peer varied by elements gets the element count with as many coordinates as ours where one exists
     (ours: the scene's beam element, its coordinates per node from the element family: 12 cubic, 21 quintic, 6
@@ -316,7 +327,7 @@ def family(scene, varies, *, peers=(), repeats: int = 3, max_repeat_time: float 
                         b["elements"] = m
                 coords = sum(per_node * (int(b["elements"]) + 1) for b in d["beams"])
                 cases.append(Case(len(cases), series, r.name, value, element, elastic or "", d, axial, int(repeats),
-                                  float(max_repeat_time), int(n_modes), note, coords))
+                                  float(max_repeat_time), int(n_modes), note, coords, float(max_case_time)))
     return cases
 
 
@@ -365,18 +376,18 @@ def _run_ours(case: Case, kind: str) -> dict:
     if kind == "modal":
         free = int(model.condensation().free.size)
         scene.analysis.k = max(1, min(2 * case.n_modes + 4, free - 2))
-    times, run = [], None
+    # the scene runs once whole (result.json in a scratch directory: the data read below); the repeats time the
+    # analysis alone (Scene.analyse: a fresh model, its solver, no output), what the tables call the solve time
     tmp = tempfile.mkdtemp(prefix="ancf-study-")
     try:
-        spent = 0.0
-        for _ in range(max(1, case.repeats)):
-            run = scene.run(out=tmp, quiet=True)
-            times.append(float(run.data["wall_time_s"]["solve"]))
-            spent += times[-1]
-            if spent > case.max_repeat_time:
-                break
+        run = scene.run(out=tmp, quiet=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    times = [float(run.data["wall_time_s"]["solve"])]
+    spent = times[0]
+    while len(times) < max(1, case.repeats) and spent <= case.max_repeat_time:
+        times.append(float(scene.analyse()[1]))
+        spent += times[-1]
     data = run.data
     out = {"coordinates": int(data["n_coordinates"]), "wall_time_s": float(np.median(times)), "times": times,
            "repeats": len(times), "initial": x0.tolist()}
@@ -529,11 +540,14 @@ class StudyResult:
 
 def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, scheduler: str | None = None,
               reference: str | Reference = "auto", peers=(), n_modes: int = 4, max_repeat_time: float = math.inf,
-              equal_coordinates: bool = True, progress=None, verbose: bool = False) -> StudyResult:
+              equal_coordinates: bool = True, progress=None, verbose: bool = False,
+              max_case_time: float = math.inf) -> StudyResult:
     """Run a study (see the module docstring). ``reference``: "auto" (closed form, elastica or Euler-Bernoulli
     where the scene allows, else the finest run), "finest", or a Reference. ``jobs``: parallel local processes
     (default: the number of cores; 1 runs in this process); ``scheduler``: a Dask scheduler address instead.
-    ``max_repeat_time``: stop repeating a case once its solves took this long (seconds). ``progress``: a bar over
+    ``max_repeat_time``: stop repeating a case once its solves took this long (seconds); ``max_case_time``: run one
+    at a time, a series skips its further refinements once the next one's time, estimated from the last one's
+    (``estimated_time``), exceeds this (seconds; rows with status "skipped"). ``progress``: a bar over
     the cases with rate and time estimate (True: on stderr, or a stream; shown on a terminal only);
     ``verbose``: one line per finished case (to the ``progress`` stream, else stderr)."""
     if isinstance(reference, str) and reference not in ("auto", "finest"):
@@ -541,7 +555,7 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
     if isinstance(repeats, bool) or not isinstance(repeats, (int, np.integer)) or repeats < 1:
         raise StudyError(f"repeats = {repeats!r}: must be an integer >= 1")
     cases = family(scene, varies, peers=peers, repeats=repeats, max_repeat_time=max_repeat_time, n_modes=n_modes,
-                   equal_coordinates=equal_coordinates)
+                   equal_coordinates=equal_coordinates, max_case_time=max_case_time)
     jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     if jobs < 1:
         raise StudyError(f"jobs = {jobs}: must be >= 1")
@@ -557,6 +571,7 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
             "varies": [{"name": v.name, "values": list(v.values)} for v in
                        (parse_vary(x) if isinstance(x, str) else x for x in varies)],
             "peers": list(peers), "repeats": repeats, "max_repeat_time_s": max_repeat_time,
+            "max_case_time_s": max_case_time,
             "jobs": 1 if scheduler is None and jobs == 1 else jobs, "scheduler": scheduler,
             "cores": os.cpu_count(), "workers": len(workers), "elapsed_s": elapsed, "n_modes": n_modes,
             "concurrent": scheduler is not None or (jobs > 1 and len(cases) > 1), "scene": base}
@@ -602,8 +617,16 @@ def _execute(cases: list[Case], jobs: int, scheduler: str | None, report) -> lis
         return sorted(out, key=lambda r: r["index"])
     if jobs == 1 or len(cases) == 1:
         out = []
+        last: dict[str, dict] = {}            # per series: the last case run (its value and wall time)
         for c in cases:
-            out.append(run_case(c))
+            prev = last.get(c.series)
+            est = None if prev is None else estimated_time(prev, c)
+            if est is not None and est > c.max_case_time:
+                out.append(_skipped(c, est))
+            else:
+                out.append(run_case(c))
+                if out[-1]["status"] == "ok":
+                    last[c.series] = out[-1]
             report(out[-1])
         return out
     from concurrent.futures import ProcessPoolExecutor, as_completed as done
@@ -613,6 +636,25 @@ def _execute(cases: list[Case], jobs: int, scheduler: str | None, report) -> lis
             out.append(fut.result())
             report(out[-1])
     return sorted(out, key=lambda r: r["index"])
+
+
+def estimated_time(prev: dict, case: Case) -> float | None:
+    """The solve time of ``case`` estimated from the last run row of its series (``prev``): proportional to the number
+    of time steps (dt: prev dt / dt) or at least to the coordinates (elements, quadrature points); None for a
+    categorical case."""
+    t = prev.get("wall_time_s")
+    if t is None or case.parameter not in REFINEMENTS:
+        return None
+    a, b = float(prev["value"]), float(case.value)
+    return float(t) * (a / b if case.parameter == "dt" else b / a)
+
+
+def _skipped(case: Case, estimate: float) -> dict:
+    return {"index": case.index, "series": case.series, "parameter": case.parameter, "value": case.value,
+            "element": case.element, "elastic": case.elastic, "coordinates": case.coordinates,
+            "elements_used": sum(int(b["elements"]) for b in case.scene["beams"]), "status": "skipped",
+            "note": "; ".join(x for x in (case.note, f"not run: estimated {estimate:.3g} s > max_case_time "
+                                                      f"{case.max_case_time:g} s") if x)}
 
 
 def _refinement_key(r: dict):
@@ -643,7 +685,15 @@ def _evaluate(cases: list[Case], raw: list[dict], base: dict, reference, n_modes
                 eb = euler_bernoulli(case_scene, n_modes)
                 if eb is not None:
                     ref, source = eb, f"Euler-Bernoulli cantilever, modes 1-{n_modes}, both bending planes"
-        if ref is None and ok and series[0]["parameter"] != "case":
+        ref_error, rich = None, None
+        if ref is None and reference == "auto" and kind == "dynamic" and ok and ok[0]["parameter"] == "dt":
+            rich = richardson_reference(ok)
+        if rich is not None:
+            ref_row, ref, source = rich.row, rich.row["position"], rich.source
+            x0 = np.asarray(ref_row["initial"], float)
+            ref_error = rich.error / max(float(np.linalg.norm(np.asarray(ref, float) - x0)), 1e-300) \
+                if rich.error is not None else None
+        elif ref is None and ok and series[0]["parameter"] != "case":
             ref_row = ok[-1]
             ref = ref_row["bending_hz"] if kind == "modal" else ref_row["position"]
             source = f"finest run ({ref_row['parameter']} = {ref_row['value']})"
@@ -655,6 +705,7 @@ def _evaluate(cases: list[Case], raw: list[dict], base: dict, reference, n_modes
             row["reference_source"] = source or "none"
             row["quantity"] = _quantity_name(kind, base, n_modes)
             row["result"], row["reference"], row["error"], row["mode_errors"] = None, None, None, None
+            row["reference_error"], row["error_bound"] = None, None
             if r["status"] == "ok":
                 if kind == "modal":
                     row["result"] = r["bending_hz"][:2 * n_modes]
@@ -671,9 +722,17 @@ def _evaluate(cases: list[Case], raw: list[dict], base: dict, reference, n_modes
                             row["error"] = float(abs((x - xr) @ e) / max(abs((xr - x0) @ e), 1e-300))
                         else:
                             row["error"] = float(np.linalg.norm(x - xr) / max(np.linalg.norm(xr - x0), 1e-300))
+                row["error_bound"] = row["error"]
+                if rich is not None and r is not ref_row:
+                    # the true error lies within the reference's own bound of the measured one; a row counts as
+                    # reaching a threshold by the upper end; without a bound (no convergence seen) by none
+                    row["reference_error"] = ref_error
+                    row["error_bound"] = None if ref_error is None or row["error"] is None \
+                        else row["error"] + ref_error
                 if r is ref_row:
                     row["note"] = "; ".join(x for x in (row["note"], "the reference run") if x)
                     row["is_reference"] = True
+                    row["reference_error"], row["error_bound"] = ref_error, None
             rows.append(row)
     return rows
 
@@ -740,15 +799,74 @@ def fit(rows: list[dict]) -> Fit | None:
 
 def cheapest_settings(rows: list[dict], thresholds=THRESHOLDS) -> dict[float, dict | None]:
     """Per error threshold, the fastest run of a series whose error is at most it (the reference run itself, whose
-    error is zero by construction, does not count)."""
-    ok = [r for r in rows if r["status"] == "ok" and r.get("error") is not None and not r.get("is_reference")]
+    error is zero by construction, does not count). Against a reference with an error of its own (Richardson) the
+    test is on the upper bound, error + reference error (``error_bound``); a row whose reference has no bound
+    reaches nothing."""
+    def worst(r: dict) -> float | None:
+        return r.get("error_bound", r.get("error"))
+
+    ok = [r for r in rows if r["status"] == "ok" and r.get("error") is not None and not r.get("is_reference")
+          and worst(r) is not None]
     out = {}
     for thr in thresholds:
-        good = [r for r in ok if r["error"] <= thr]
+        good = [r for r in ok if worst(r) <= thr]
         best = min(good, key=lambda r: r["wall_time_s"]) if good else None
         out[thr] = None if best is None else {k: best.get(k) for k in ("parameter", "value", "coordinates", "error",
-                                                                       "wall_time_s", "elements_used")}
+                                                                       "error_bound", "wall_time_s",
+                                                                       "elements_used")}
     return out
+
+
+@dataclass
+class Richardson:
+    """A dt series' reference: its finest run (``row``), the bound ``error`` on that run's own distance to the
+    dt -> 0 limit (absolute, in the units of the position; None when the three finest runs show no convergence),
+    the observed order from the three finest runs and a description (``source``)."""
+
+    row: dict
+    error: float | None
+    observed_order: float | None
+    source: str
+
+
+def richardson_reference(ok: list[dict], order: int = TIME_ORDER) -> Richardson | None:
+    """The reference of a series of runs refined in dt (rows sorted coarse to fine, status ok, with ``position``):
+    its finest run x_K, with its own time-discretization error bounded by the Richardson estimate.
+
+    With d_K = |x_K - x_{K-1}|, d_{K-1} = |x_{K-1} - x_{K-2}| over three steps refined by a common ratio q, the
+    observed ratio is r = d_{K-1} / d_K (observed order log r / log q). In the asymptotic range of a scheme of order
+    p the differences shrink by q^p per refinement (Richardson; Hairer, Norsett & Wanner I, section II.4), and the
+    remaining error of x_K is the tail sum_{j > K} d_j <= d_K / (s - 1) for differences shrinking at least by
+    s per refinement. The bound takes s = min(r, q^p): the observed ratio where it is below the asymptotic one
+    (a series still approaching its asymptotic range, whose differences shrink by more and more), the asymptotic
+    ratio where the observed one is above it (a lucky cancellation is not trusted). r <= 1 (no convergence seen)
+    gives no bound (``error`` None). None for fewer than three runs or unequal refinement ratios."""
+    if len(ok) < 3:
+        return None
+    last = ok[-3:]
+    h = [float(r["value"]) for r in last]
+    if not h[0] > h[1] > h[2] > 0.0:
+        return None
+    q = h[1] / h[2]
+    if abs(h[0] / h[1] - q) > 1e-6 * q:
+        return None
+    x = [np.asarray(r["position"], float) for r in last]
+    d1, d2 = float(np.linalg.norm(x[1] - x[0])), float(np.linalg.norm(x[2] - x[1]))
+    row = last[-1]
+    where = f"finest run ({row['parameter']} = {row['value']:g})"
+    steps = ", ".join(f"{v:g}" for v in h)
+    if d2 == 0.0:
+        return Richardson(row, 0.0, None, f"{where}, equal to the run before it")
+    r = d1 / d2
+    p_obs = math.log(r) / math.log(q) if r > 0.0 else None
+    if r <= 1.0:
+        return Richardson(row, None, p_obs, f"{where}: no convergence seen over dt = {steps} (observed order "
+                                            f"{'–' if p_obs is None else format(p_obs, '.2f')}), no error bound")
+    s = min(r, q ** order)
+    err = d2 / (s - 1.0)
+    return Richardson(row, err, p_obs, f"{where}, its own error bounded by Richardson's estimate "
+                                       f"|x(dt) - x(q dt)| / (min(r, q^{order}) - 1) = {err:.2g} [m] (observed "
+                                       f"order {p_obs:.2f} over dt = {steps}; scheme order {order})")
 
 
 # ---- writing ------------------------------------------------------------------------------------------------
@@ -816,6 +934,9 @@ def _markdown(res: StudyResult, title: str | None, level: int) -> str:
                + (f"; peers: {', '.join(meta['peers'])}" if meta["peers"] else "") + ".")
     refs = dict.fromkeys((r["series"], r["reference_source"]) for r in res.rows)
     out.append("Reference: " + "; ".join(f"{s}: {src}" for s, src in refs) + ".")
+    if any(r.get("reference_error") is not None for r in res.rows):
+        out.append("Reference error: the bound on the reference's own error (relative, as the errors); error bound: "
+                   "error + reference error, what the thresholds are tested on.")
     if meta["analysis"] == "modal":
         out.append("Error: largest relative frequency error over the modes (per mode in the last column).")
     else:
@@ -826,14 +947,18 @@ def _markdown(res: StudyResult, title: str | None, level: int) -> str:
     out.append(timing_note(meta))
     out.append("")
     modal = meta["analysis"] == "modal"
-    head = ["series", "parameter", "value", "coordinates", "result", "error", "wall time [s]", "repeats",
-            "iterations", "status", "note"] + (["error per mode"] if modal else [])
+    bounded = any(r.get("reference_error") is not None for r in res.rows)
+    head = ["series", "parameter", "value", "coordinates", "result", "error"] + \
+        (["reference error", "error bound"] if bounded else []) + \
+        ["wall time [s]", "repeats", "iterations", "status", "note"] + (["error per mode"] if modal else [])
     out.append("| " + " | ".join(head) + " |")
     out.append("|" + " --- |" * len(head))
     for r in res.rows:
         cells = [r["series"], r["parameter"], short(r["value"], 6), short(r.get("coordinates")), _result_text(r),
-                 short(r.get("error")), short(r.get("wall_time_s")), short(r.get("repeats")),
-                 short(r.get("iterations")), r["status"], (r.get("note") or "").replace("|", "/")]
+                 short(r.get("error"))] + \
+            ([short(r.get("reference_error")), short(r.get("error_bound"))] if bounded else []) + \
+            [short(r.get("wall_time_s")), short(r.get("repeats")), short(r.get("iterations")), r["status"],
+             (r.get("note") or "").replace("|", "/")]
         if modal:
             cells.append(", ".join(short(e, 2) for e in (r.get("mode_errors") or [])) or "–")
         out.append("| " + " | ".join(cells) + " |")
@@ -863,7 +988,9 @@ def fits_markdown(res: StudyResult) -> str:
         for t in THRESHOLDS:
             c = res.cheapest[s].get(t)
             cells.append("not reached" if c is None else
-                         f"{setting(c)} ({c['coordinates']} coord.): {c['error']:.2g} in {c['wall_time_s']:.3g} s")
+                         f"{setting(c)} ({c['coordinates']} coord.): {c['error']:.2g}"
+                         + ("" if c.get("error_bound") in (None, c["error"]) else f" (<= {c['error_bound']:.2g})")
+                         + f" in {c['wall_time_s']:.3g} s")
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
@@ -924,5 +1051,6 @@ def plot(res: StudyResult, directory, stem: str = "study") -> dict[str, Path]:
     return files
 
 
-__all__ = ["Case", "Fit", "Reference", "StudyError", "StudyResult", "Vary", "closed_form", "cheapest_settings",
-           "euler_bernoulli", "execute", "family", "fit", "parse_vary", "plot", "run_case", "run_study"]
+__all__ = ["Case", "Fit", "Reference", "Richardson", "StudyError", "StudyResult", "Vary", "closed_form",
+           "cheapest_settings", "euler_bernoulli", "execute", "family", "fit", "parse_vary", "plot", "richardson_reference",
+           "run_case", "run_study"]

@@ -204,7 +204,7 @@ def solve_dynamic(model, t_end: float = 1.0, dt: float = 1e-3, integrator: str =
         discrete_gradient = "gram" if model.elastic == "continuum" and cubic else "average"
     out_stream = stream if stream is not None else _sys.stderr
     system = MotionSystem(model, prescribed, joints, damping,
-                          gram=integrator == "energy-momentum" and discrete_gradient == "gram")
+                          gram=integrator == "energy-momentum" and discrete_gradient == "gram", step=dt)
     mass_lu = spla.splu(system.Mz) if system.nz else None
     if integrator == "explicit":
         Kz = system.reduce_matrix(model.internal(model.reference_state(), 2)[2])

@@ -19,11 +19,13 @@ class MotionSystem:
     model's condensation, removed from z). Residuals and tangents are assembled in full coordinates and reduced
     with T."""
 
-    def __init__(self, model, prescribed=None, joints=(), damping=None, gram: bool = False) -> None:
+    def __init__(self, model, prescribed=None, joints=(), damping=None, gram: bool = False,
+                 step: float | None = None) -> None:
         if joints:
             model.require_cubic("joints")
         self.model = model
         self.n = model.n
+        self.step = step          # the run's time step: the finite-difference step of drivers without their own
         cond = model.condensation()
         self.drivers: list[tuple[DrivenNode, np.ndarray, object]] = []
         col_of = -np.ones(self.n, dtype=int)
@@ -43,14 +45,10 @@ class MotionSystem:
         dcols = np.concatenate(driven_cols) if driven_cols else np.zeros(0, int)
         keep = np.setdiff1d(np.arange(cond.free.size), dcols)
         T = cond.T.tocsc()
-        self.T = T[:, keep].tocsr()
         self.Td = T[:, dcols].tocsr()
-        self.TT = self.T.T.tocsr()
         self.target = cond.target.copy()
         self.nz = keep.size
         self.free = cond.free[keep]
-        # without linear constraints T is a selection of columns of the identity: reduce by slicing (cheaper)
-        self.selection = bool(self.T.nnz == self.nz)
         self.joints: list[BoundJoint] = []
         for j in joints or ():
             if not hasattr(j, "bind"):
@@ -60,7 +58,10 @@ class MotionSystem:
         dofs = [d.element_dofs for d in model.discretizations] + [j.idx[None, :] for j in self.joints]
         self.pattern = Pattern(dofs, self.n) if self.joints else model.pattern()
         self._embed = None if self.pattern is model.pattern() else self.pattern.embedding(model.pattern())
-        self.reduction = Reduction(self.pattern, self.T, self.free)
+        # the one reduction by T (supports and driven coordinates out): its data map for matrices, T^T for vectors
+        # (a slice where T selects columns of the identity)
+        self.reduction = Reduction(self.pattern, T[:, keep].tocsr(), self.free)
+        self.T = self.reduction.T
         self.solver = LinearSolver(self.reduction.indptr, self.reduction.indices, self.nz)
         self.M = model.mass_matrix()
         self.M_data = self._data_or_fail(self.M, "mass matrix")
@@ -89,7 +90,7 @@ class MotionSystem:
         if not self.drivers:
             z = np.zeros(0)
             return z, z, z
-        parts = [drv.derivatives(values, t) for drv, _, values in self.drivers]
+        parts = [drv.derivatives(values, t, self.step) for drv, _, values in self.drivers]
         return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
 
     def offsets(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -101,14 +102,16 @@ class MotionSystem:
         return self.target + self.Td @ d, self.Td @ dd, self.Td @ ddd, d
 
     def expand(self, z: np.ndarray, c: np.ndarray) -> np.ndarray:
-        if self.selection:                  # T selects columns: c is zero at the free coordinates
+        """q = c + T z."""
+        if self.reduction.selection:        # T selects columns of the identity: a scatter
             q = c.copy()
             q[self.free] += z
             return q
         return c + self.T @ z
 
     def reduce_vector(self, f: np.ndarray) -> np.ndarray:
-        return f[self.free] if self.selection else self.TT @ f
+        """T^T f (``Reduction.vector``)."""
+        return self.reduction.vector(f)
 
     def reduce_matrix(self, A) -> sp.csc_matrix:
         return self.reduction.matrix(A).tocsc()
@@ -139,13 +142,13 @@ class MotionSystem:
 
     # ---- forces -----------------------------------------------------------------------------------------------
     def external(self, q: np.ndarray, jacobian: bool):
-        """Total external force (n,), its non-gravity part, and dQ/dq (sparse, moments only) or None."""
+        """Total external force (n,), its non-gravity part, and dQ/dq as data on this system's pattern (point
+        moments only; ``Model.external_data``, kept as data: it joins the iteration matrix's data) or None."""
         if not jacobian:
-            Q, dQ = self.model.external_force(q), None
-        else:
-            Q, data = self.model.external_data(q)
-            dQ = None if data is None else self.model.pattern().csr(data)
-        return Q, Q - self.f_gravity, dQ
+            Q = self.model.external_force(q)
+            return Q, Q - self.f_gravity, None
+        Q, data = self.model.external_data(q)
+        return Q, Q - self.f_gravity, None if data is None else self.model_data(data)
 
     def damping_force(self, q: np.ndarray, v: np.ndarray, jacobian: bool = True):
         """Sum of the damping forces (n,) and their Jacobians df/dq, df/dv as element-pattern data (None when

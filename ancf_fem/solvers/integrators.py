@@ -400,16 +400,14 @@ class NewmarkFamily(_Implicit):
                 (_norm(sys.reduce_vector(Q1)) if loads_scale is None else loads_scale)
             A = Bl = Gz = None
             if tangent:
-                extra_m = None
                 data = cm * sys.M_data + sys.model_data(Kd)
                 if Jq is not None:
                     data = data + Jq
                 if Jv is not None:
                     data = data + cv * Jv
-                for E in (None if dQ1 is None else -dQ1, sys.constraint_hessian(q1, lam1)):
-                    if E is not None:
-                        extra_m = E if extra_m is None else extra_m + E
-                A = sys.iteration_data(data, extra_m)
+                if dQ1 is not None:             # the point moments' load Jacobian, pattern data like the rest
+                    data = data - dQ1
+                A = sys.iteration_data(data, sys.constraint_hessian(q1, lam1))
                 if sys.m:
                     Gz = (G1 @ sys.T).tocsr()
                     Bl = Gz.T
@@ -509,16 +507,15 @@ class EnergyMomentum(_Implicit):
             fscale = _norm(in_z) + _norm(dU_z) + (_norm(Qa_z) if avg_scale is None else avg_scale)
             A = Bl = Gz = None
             if tangent:
-                Jd, extra_m = sys.model_data(J), None    # model-pattern data (the Gram form and the averaged tangent)
+                Jd = sys.model_data(J)    # model-pattern data (the Gram form and the averaged tangent)
                 data = (2.0 / (h * h)) * sys.M_data + (Jd if Jd is not None else 0.0)
                 if Jq is not None:
                     data = data + 0.5 * Jq
                 if Jv is not None:
                     data = data + Jv / h
-                for E in (None if dQ1 is None else -0.5 * dQ1, Ha):
-                    if E is not None:
-                        extra_m = E if extra_m is None else extra_m + E
-                A = sys.iteration_data(data, extra_m)
+                if dQ1 is not None:             # the point moments' load Jacobian, pattern data like the rest
+                    data = data - 0.5 * dQ1
+                A = sys.iteration_data(data, Ha)
                 if sys.m:
                     Gz = (G1 @ sys.T).tocsr()
                     Bl = (Ga @ sys.T).tocsr().T

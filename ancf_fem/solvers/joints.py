@@ -195,12 +195,20 @@ def joint_curvature(joint: BoundJoint, ql: np.ndarray, vl: np.ndarray) -> np.nda
 class DrivenNode:
     """A node whose position r(t) and orientation R(t) (rotation of the node's reference frame) are prescribed:
     r = position(t), r_x, r_y, r_z = R(t) times their reference values. The driven coordinates are eliminated
-    (time-dependent fixed coordinates); their rates and accelerations come from 4th-order central differences
-    with step ``step`` (seconds; small against the time scale of the motion). ``vectors`` lists the driven
-    nodal vectors: by default r, r_y, r_z as in ``Model.clamp`` (r_x stays free), "all" for all four."""
+    (time-dependent fixed coordinates). Their rates and accelerations are exact where they can be: a constant
+    position or no rotation has none; ``velocity`` and ``acceleration`` (t -> (3,)) give r's, ``angular_velocity``
+    and ``angular_acceleration`` (t -> (3,), spatial w and w_dot) give R's, R_dot = [w] R and
+    R_ddot = ([w_dot] + [w]^2) R. The rest come from 4th-order central differences of the values with step ``step``
+    (seconds); by default the run's time step dt: their truncation errors, h^4 f^(5) / 30 for the rate and
+    h^4 f^(6) / 90 for the acceleration, are then O(dt^4), below the integrators' O(dt^2) for any motion the run's
+    steps resolve, and their round-off, (16/3) eps |f| / h^2 against f'' ~ |f| / tau^2, stays at eps (tau / dt)^2.
+    ``vectors`` lists the driven nodal vectors: by default r, r_y, r_z as in ``Model.clamp`` (r_x stays free),
+    "all" for all four."""
 
     def __init__(self, beam, where, position: Callable | object = None, rotation: Callable | None = None,
-                 vectors=("r", "r_y", "r_z"), step: float = 1e-3) -> None:
+                 vectors=("r", "r_y", "r_z"), step: float | None = None, *, velocity: Callable | None = None,
+                 acceleration: Callable | None = None, angular_velocity: Callable | None = None,
+                 angular_acceleration: Callable | None = None) -> None:
         self.beam, self.where = beam, where
         self.position, self.rotation = position, rotation
         self.vectors = ("r", "r_x", "r_y", "r_z") if vectors == "all" else tuple(vectors)
@@ -208,9 +216,19 @@ class DrivenNode:
         if bad or not self.vectors:
             raise ValueError("vectors must be 'all' or a non-empty subset of ('r', 'r_x', 'r_y', 'r_z'), "
                              f"got {vectors!r}")
-        self.step = float(step)
-        if not (math.isfinite(self.step) and self.step > 0.0):
-            raise ValueError(f"step must be a finite positive number, got {step!r}")
+        self.step = None if step is None else float(step)
+        if self.step is not None and not (math.isfinite(self.step) and self.step > 0.0):
+            raise ValueError(f"step must be None or a finite positive number, got {step!r}")
+        for name, a, b in (("velocity and acceleration", velocity, acceleration),
+                           ("angular_velocity and angular_acceleration", angular_velocity, angular_acceleration)):
+            if (a is None) != (b is None) or any(f is not None and not callable(f) for f in (a, b)):
+                raise ValueError(f"{name} are given together, as callables t -> (3,), or not at all")
+        if velocity is not None and not callable(position):
+            raise ValueError("velocity and acceleration need a position callable t -> (3,)")
+        if angular_velocity is not None and rotation is None:
+            raise ValueError("angular_velocity and angular_acceleration need a rotation callable t -> (3, 3)")
+        self.velocity, self.acceleration = velocity, acceleration
+        self.angular_velocity, self.angular_acceleration = angular_velocity, angular_acceleration
 
     @classmethod
     def from_callable(cls, beam, where, motion: Callable, **kw) -> "DrivenNode":
@@ -233,11 +251,41 @@ class DrivenNode:
             out = {"r": r, "r_x": R @ ref["r_x"], "r_y": R @ ref["r_y"], "r_z": R @ ref["r_z"]}
             return np.concatenate([out[v] for v in self.vectors])
 
+        values.reference = ref            # the reference vectors the exact rotation rates turn
         return idx, values
 
-    def derivatives(self, values: Callable[[float], np.ndarray], t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Value, rate and acceleration of the driven coordinates at t (4th-order central differences)."""
-        h = self.step
+    def _exact(self, values, t: float) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Rate and acceleration of the driven coordinates where every part is exact, else (None, None)."""
+        pos_exact = not callable(self.position) or self.velocity is not None
+        rot_exact = self.rotation is None or self.angular_velocity is not None
+        if not ((pos_exact or "r" not in self.vectors) and
+                (rot_exact or not {"r_x", "r_y", "r_z"} & set(self.vectors))):
+            return None, None
+        zero = np.zeros(3)
+        rate, acc = {"r": zero, "r_x": zero, "r_y": zero, "r_z": zero}, dict.fromkeys(("r", "r_x", "r_y", "r_z"), zero)
+        if self.velocity is not None:
+            rate["r"] = as_finite("velocity(t)", self.velocity(t), (3,)).reshape(3)
+            acc["r"] = as_finite("acceleration(t)", self.acceleration(t), (3,)).reshape(3)
+        if self.angular_velocity is not None:
+            R = as_finite("rotation(t)", self.rotation(t), (3, 3)).reshape(3, 3)
+            W = skew(as_finite("angular_velocity(t)", self.angular_velocity(t), (3,)).reshape(3))
+            A = skew(as_finite("angular_acceleration(t)", self.angular_acceleration(t), (3,)).reshape(3))
+            for k in ("r_x", "r_y", "r_z"):
+                g = R @ values.reference[k]
+                rate[k], acc[k] = W @ g, (A + W @ W) @ g
+        return (np.concatenate([rate[v] for v in self.vectors]), np.concatenate([acc[v] for v in self.vectors]))
+
+    def derivatives(self, values: Callable[[float], np.ndarray], t: float,
+                    step: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Value, rate and acceleration of the driven coordinates at t: exact where the motion gives them, else
+        4th-order central differences with the node's ``step``, else with ``step`` (the run's time step)."""
+        rate, acc = self._exact(values, t)
+        if rate is not None:
+            return values(t), rate, acc
+        h = self.step if self.step is not None else step
+        if h is None:
+            raise ValueError(f"driven node ({self.beam!r}, {self.where!r}): its rates come from finite differences "
+                             "and need a step: give DrivenNode(step=...) or the run's time step")
         f = [values(t + k * h) for k in (-2, -1, 0, 1, 2)]
         rate = (f[0] - 8.0 * f[1] + 8.0 * f[3] - f[4]) / (12.0 * h)
         acc = (-f[0] + 16.0 * f[1] - 30.0 * f[2] + 16.0 * f[3] - f[4]) / (12.0 * h * h)
