@@ -88,11 +88,11 @@ def stages(case: str, n: int, analysis: str, repeats: int) -> dict:
             out["mass"].append(_clock(m.mass_matrix))
             q, Mf = m.reference_state(), m.mass_matrix()
             out["matrices"].append(_clock(lambda: modal._reduced_dense(m, q, 0.0, Mf)))
-            _, T, K, M = modal._reduced_dense(m, q, 0.0, Mf)
+            cond, K, M = modal._reduced_dense(m, q, 0.0, Mf)
             s = modal._default_shift(K, M)
             out["eigensolver"].append(_clock(lambda: modal._block_pencil(K, M, 12, s)))
             V = modal._block_pencil(K, M, 12, s)[1]
-            shapes = np.asarray(T @ (V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))))
+            shapes = modal._lift(cond, V / np.sqrt(np.einsum("ik,ik->k", V, M @ V)))
             out["naming"].append(_clock(lambda: modal._classify(m, q, shapes, Mf)))
     return {k: float(np.median(v)) if v else None for k, v in out.items()}
 

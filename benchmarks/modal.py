@@ -99,7 +99,7 @@ def drivers(sizes=(11, 23, 46, 92), k: int = 12) -> None:
     print("| --- | --- | --- | --- |")
     for n in sizes:
         model = steel_cantilever(n, element="cable", height=0.002)[0]
-        _, _, K, M = modal._reduced_dense(model, model.reference_state(), 0.0, model.mass_matrix())
+        _, K, M = modal._reduced_dense(model, model.reference_state(), 0.0, model.mass_matrix())
         labels = modal.coupling_components(K, M)
         i = np.flatnonzero(labels == labels[-1])          # a bending block
         Kc, Mc = K[np.ix_(i, i)], M[np.ix_(i, i)]

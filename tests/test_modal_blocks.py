@@ -20,10 +20,12 @@ def _model(kind: str, shape: str, section=None) -> af.Model:
     """A clamped beam of 6 elements: "straight" along x; "arc" a quarter-ish arc in the x-y plane; "skew" the arc in
     a plane with a skew normal (the cable, which takes straight references only: a straight cable along a skew axis)."""
     section = section or (SQUARE if kind == "cable" else SEC)
-    elastic, order = {"continuum": ("continuum", 3), "structural": ("structural", 3), "cable": ("continuum", "cable")}[kind]
+    elastic, order = {"continuum": ("continuum", 3), "structural": ("structural", 3),
+                      "cable": ("continuum", "cable")}[kind]
     if shape == "straight" or order == "cable":
         end = (1.0, 0, 0) if shape == "straight" else (0.6, 0.48, 0.64)
-        beam = af.Beam.straight((0, 0, 0), end, 6, section, MAT, name="b", element="cable" if order == "cable" else None)
+        beam = af.Beam.straight((0, 0, 0), end, 6, section, MAT, name="b",
+                                element="cable" if order == "cable" else None)
     else:
         normal = (0.0, 0.0, 1.0) if shape == "arc" else (0.36, 0.48, 0.8)
         beam = af.Beam.arc((0, 0, 0), 1.0, 0.0, 1.5, 6, section, MAT, normal=normal, name="b", order=order)
@@ -33,7 +35,7 @@ def _model(kind: str, shape: str, section=None) -> af.Model:
 
 
 def _pencil(m: af.Model):
-    _, _, K, M = modal._reduced_dense(m, m.reference_state(), 0.0, m.mass_matrix())
+    _, K, M = modal._reduced_dense(m, m.reference_state(), 0.0, m.mass_matrix())
     return K, M, modal._default_shift(K, M)
 
 
@@ -92,7 +94,8 @@ def test_square_section_solves_identical_blocks_once_and_keeps_degenerate_pairs(
 
 
 def test_coupling_components_cut_round_off_and_keep_real_coupling():
-    """Entries at or below eps max|A| are round-off (LAPACK's backward error is of that order); anything above couples."""
+    """Entries at or below eps max|A| are round-off (LAPACK's backward error is of that order); anything above
+    couples."""
     eps = np.finfo(float).eps
     rng = np.random.default_rng(1)
     A = np.zeros((6, 6))

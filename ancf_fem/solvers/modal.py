@@ -135,10 +135,20 @@ def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None, 
     return cond, T, K, M
 
 
+def _lift(cond, V: np.ndarray) -> np.ndarray:
+    """T V (n, k) in full coordinates: a scatter when T selects free coordinates (supports only; T is then never
+    built), else the sparse product."""
+    if cond.selection:
+        out = np.zeros((cond.base.size, V.shape[1]))
+        out[cond.free] = V
+        return out
+    return np.asarray(cond.T @ V)
+
+
 def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
-    """The reduced symmetric T^T K_t T and T^T M T as dense arrays for the dense eigensolver: straight from the
-    pattern data through the model's Reduction (no sparse matrix is built and converted: at the sizes the dense
-    solver takes, those conversions cost more than the eigensolver, benchmarks/RESULTS.md)."""
+    """(condensation, T^T K_t T, T^T M T): the reduced symmetric matrices as dense arrays for the dense eigensolver,
+    straight from the pattern data through the model's Reduction (no sparse matrix is built and converted: at the
+    sizes the dense solver takes, those conversions cost more than the eigensolver, benchmarks/RESULTS.md)."""
     cond = model.condensation()
     if cond.free.size == 0:
         raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
@@ -163,7 +173,7 @@ def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
     K = 0.5 * (K + K.T)
     md = model.pattern().data_of(mass)
     M = dense(red.data(md)) if md is not None else red.matrix(mass).toarray()
-    return cond, cond.T, K, M
+    return cond, K, M
 
 
 # ---- natural frequencies --------------------------------------------------------------------
@@ -299,8 +309,8 @@ def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[n
 
 
 def coupling_components(K: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Labels (n,) of the connected components of the graph of the entries of K and M (dense, symmetric) above round-off:
-    coordinates i, j are joined where |K_ij| > eps max|K| or |M_ij| > eps max|M|. Each label is the smallest
+    """Labels (n,) of the connected components of the graph of the entries of K and M (dense, symmetric) above
+    round-off: coordinates i, j are joined where |K_ij| > eps max|K| or |M_ij| > eps max|M|. Each label is the smallest
     coordinate of its component.
 
     Why dropping the rest is exact to the solver's own accuracy: LAPACK's symmetric-definite eigensolver is backward
@@ -351,14 +361,13 @@ def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
     if starts.size == 1:
         return _dense_pencil(K, M, k, sigma)
     groups = np.split(order, starts[1:])
-    blocks = [(K[np.ix_(idx, idx)], M[np.ix_(idx, idx)]) for idx in groups]
-    dk = np.diagonal(K)
+    blocks = [(K[idx][:, idx], M[idx][:, idx]) for idx in groups]
     dm = np.diagonal(M)
     bound = np.full(n, np.inf)
-    np.divide(dk, dm, out=bound, where=dm > 0.0)
+    np.divide(np.diagonal(K), dm, out=bound, where=dm > 0.0)
     solved: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     lams = np.zeros(0)
-    for c in np.argsort([float(np.min(bound[idx])) for idx in groups], kind="stable"):
+    for c in np.argsort(np.minimum.reduceat(bound[order], starts), kind="stable"):
         Kc, Mc = blocks[c]
         if lams.size >= k:
             tau = float(np.partition(lams, k - 1)[k - 1])
@@ -433,7 +442,7 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     nz = model.condensation().free.size
     k = _count("k", k, nz) if nz else k
     if nz and _use_dense(nz, k, dense, settings):
-        cond, T, K, M = _reduced_dense(model, q, lam, Mfull)
+        cond, K, M = _reduced_dense(model, q, lam, Mfull)
         ev, V = _block_pencil(K, M, k, _default_shift(K, M) if sigma is None else float(sigma))
         method = "dense"
     else:
@@ -445,7 +454,7 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     # mass-normalize and fix the sign (largest coordinate positive) so results are reproducible
     V = V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))
     V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
-    shapes = np.asarray(T @ V)
+    shapes = _lift(cond, V)
     shares, rigid = _classify(model, q, shapes, Mfull)
     kind = np.where(rigid >= settings.rigid_share, "rigid", np.asarray(CHANNELS)[np.argmax(shares, axis=1)]).tolist()
     return Modes(model, q, ev, shapes, kind, shares, rigid, method)
