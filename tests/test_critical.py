@@ -8,6 +8,7 @@ import scipy.sparse as sp
 
 import ancf_fem as af
 from ancf_fem.solvers import critical
+from ancf_fem.solvers.newton import NewtonSettings
 
 STEEL = af.Material(E=2.1e11, nu=0.3, rho=7850.0)
 
@@ -244,21 +245,28 @@ def test_a_perfect_column_past_its_buckling_load_stays_on_the_fundamental_path_w
 
 
 def test_a_jump_to_another_branch_is_still_refused_without_monitoring():
-    # the imperfect column at 1.5 P_E in one load step: Newton from the straight state converges first on the
-    # near-straight (unstable) equilibrium; the step is refused and cut, with or without monitoring, and the solve
-    # ends on the bent branch (tip deflection measured 0.6126 L at 8 elements with 1, 2, 4 or 8 load steps)
+    # the imperfect column at 1.5 P_E in one load step: Newton from the straight state without the monotonicity
+    # test converges first on the near-straight (unstable) equilibrium; the step is refused and cut, with or without
+    # monitoring, and the solve ends on the bent branch (tip deflection measured 0.6126 L at 8 elements with 1, 2,
+    # 4 or 8 load steps). With the test (the default) those corrections grow (Theta 3.1) and the step is cut as
+    # diverging before it lands there; the solve ends on the same branch
     model, beam = column("continuum", 1.5)
     imperfect = af.Model([beam])
     imperfect.clamp(beam, "start")
     v = model.point_loads[0].vector
     imperfect.force(beam, "end", v + np.array([0.0, 0.0, 1e-3 * abs(v[0])]))
-    res = af.solve_static(imperfect, load_steps=1, critical=False)
+    plain = NewtonSettings(monotonicity=False)
+    res = af.solve_static(imperfect, load_steps=1, critical=False, settings=plain)
     assert any("another branch" in h.get("note", "") for h in res.history)
     assert res.displacement(beam, "end")[2] / beam.length == pytest.approx(0.6126, rel=1e-3)
+    default = af.solve_static(imperfect, load_steps=1, critical=False)
+    assert "diverging" in default.history[0]["reason"]
+    assert default.displacement(beam, "end")[2] / beam.length == pytest.approx(0.6126, rel=1e-3)
     # refused down to min_step: the error names the load step and why (not "failed" after a converged Newton)
     with pytest.raises(af.SolverError, match=r"stopped at load factor 0\.5: the load step to 1 .* converged .* on "
                                              r"another branch"):
-        af.solve_static(imperfect, load_steps=1, critical=False, stepping=af.LoadStepping(min_step=0.3))
+        af.solve_static(imperfect, load_steps=1, critical=False, stepping=af.LoadStepping(min_step=0.3),
+                        settings=plain)
 
 
 def test_critical_settings_set_the_location_accuracy():

@@ -352,3 +352,56 @@ def test_moment_load_stiffness_as_pattern_data_equals_the_sparse_jacobian():
     assert np.abs(J).max() > 0.0
     assert af.Model([af.Beam.straight((0, 0, 0), (1, 0, 0), 2, SECTION, STEEL)]).external_data(
         np.zeros(36))[1] is None                                  # no state-dependent load: no Jacobian data
+
+
+class _Arctan(_Cubic):
+    """r(x) = arctan(x) (componentwise), J = diag(1 / (1 + x^2)): Newton's method converges from |x0| < 1.39 and
+    diverges, its corrections growing, from farther out (Deuflhard 2004, section 1.1, the classical example)."""
+
+    def evaluate(self, x, tangent, step):
+        from ancf_fem.fe.assembly import Factorization
+        from ancf_fem.solvers.newton import Evaluation
+        r = np.arctan(x)
+        F = None
+        if tangent:
+            d = 1.0 / (1.0 + x ** 2)
+            F = Factorization("dense", lambda rhs, d=d: rhs / d, None, lambda: 1.0)
+        return Evaluation(r, float(np.linalg.norm(r)), 1.0, F)
+
+
+def test_monotonicity_test_stops_a_diverging_newton_at_the_first_growing_correction():
+    from ancf_fem.solvers.newton import newton
+    on = NewtonSettings(line_search=False, monotonicity=True, max_iter=30)
+    off = NewtonSettings(line_search=False, monotonicity=False, max_iter=30)
+    # from x0 = 2 the corrections are dx0 = -5 arctan 2 = -5.54, dx1 = -(1 + x1^2) arctan x1 = +17.5 (x1 = -3.54):
+    # stopped at the second (Theta = 3.16), not at max_iter
+    x1 = 2.0 - 5.0 * math.atan(2.0)
+    theta = (1.0 + x1 ** 2) * abs(math.atan(x1)) / (5.0 * math.atan(2.0))
+    far = newton(_Arctan([0.0]), np.array([2.0]), on, 1.0)
+    assert not far.converged and far.iterations == 1 and "diverging" in far.reason
+    assert float(far.reason.split("Theta = ")[1].split()[0]) == pytest.approx(theta, abs=0.005)
+    run = newton(_Arctan([0.0]), np.array([2.0]), off, 1.0)
+    assert not run.converged and run.iterations > 1
+    # from x0 = 1 the corrections contract: the test never fires and the iterates are the plain loop's
+    near, plain = (newton(_Arctan([0.0]), np.array([1.0]), s, 1.0) for s in (on, off))
+    assert near.converged and plain.converged and near.iterations == plain.iterations
+    assert near.x[0] == plain.x[0] and abs(near.x[0]) < 1e-12
+    with pytest.raises(ValueError, match="monotonicity must be None, True or False"):
+        NewtonSettings(monotonicity="yes")
+
+
+def test_a_diverging_load_step_is_cut_after_a_few_iterations_and_the_history_says_why():
+    # issue 13: the structural roll-up in one load step. Without the test every step that fails runs to max_iter
+    # (measured 200 iterations in all: 5 attempts of 30); with it each is handed back after 1-4 corrections (54 in
+    # all), and the path and the final state are the same (measured 4e-15)
+    from ancf_fem.app.cases import steel_cantilever
+    model, beam = steel_cantilever(8, "structural", load="rollup")
+    res = af.solve_static(model, load_steps=1, critical=False)
+    slow = af.solve_static(model, load_steps=1, critical=False, settings=NewtonSettings(monotonicity=False))
+    failed = [h for h in res.history if not h["converged"]]
+    assert failed and all(h["iterations"] <= 5 for h in failed)                    # max_iter is 30
+    assert all("diverging" in h["reason"] and "Theta" in h["reason"] for h in failed)
+    assert all(h["reason"] == "no convergence in 30 iterations" for h in slow.history if not h["converged"])
+    assert sum(h["iterations"] for h in res.history) < 0.4 * sum(h["iterations"] for h in slow.history)
+    assert np.abs(res.state - slow.state).max() < 1e-10
+    assert np.linalg.norm(res.position(beam, "end")) < 3e-3                          # measured 1.96e-3 at 8 elements

@@ -48,7 +48,25 @@ class NewtonSettings:
     the mixed-integration-point tangent where the problem offers it (``Model.mixed_data``: exact for the continuum,
     structural and cable energies); ``mixed_approximate`` also for an evaluator that has only an initial-stress
     matrix (its second-order form, two ``stress_matrix`` calls per iteration). ``probe``: once
-    the increment test holds, evaluate the residual alone first (the tangent only if that is not yet converged)."""
+    the increment test holds, evaluate the residual alone first (the tangent only if that is not yet converged).
+
+    ``monotonicity`` (None: on with the mixed tangent, ``mixed``, and without ``reuse``; True, False: on, off): stop
+    as soon as a correction is not smaller than the one before, Theta_k = |dx_k+1| / |dx_k| >= 1 (``Problem.size``; the undamped corrections), while the residual is
+    above the tolerance: the contraction test of the local Newton method (Deuflhard, Newton Methods for Nonlinear
+    Problems, 2004, section 2.1: the affine covariant Newton-Mysovskikh theorem bounds |dx_k+1| <= (omega / 2)
+    |dx_k|^2, so Theta_k <= h_k / 2 with the Kantorovich quantity h_k = omega |dx_k|; the iteration is guaranteed
+    to converge only for h_k < 2, and Theta_k >= 1 shows h_k >= 2, the iterate outside the region of local
+    convergence). The bound is 1 by the theorem, not chosen: a load step whose corrections stop contracting is
+    handed back after a few iterations (the caller cuts it) instead of running to ``max_iter``. The test is on the
+    corrections, not on the residual: the residual is not affine invariant, and ANCF iterations that converge
+    pass through residuals many times their start. Deuflhard's own test takes the simplified correction
+    -J_k^-1 r(x_k+1) of the old matrix; with the mixed tangent, whose matrix holds stresses other than those of
+    r(x_k+1), that correction is no estimate of the next one (measured: 10^2 to 10^8 |dx_k| on steps that converge
+    quadratically), so the ordinary correction is compared, as in his a-posteriori estimate [h_k] = 2 Theta_k.
+    Not by default with the displacement tangent (``mixed=False``): its stresses of the spurious stretch make the
+    corrections alternate between axial and bending modes, the zig-zag the mixed tangent removes, so they are not
+    monotone even on steps that converge (measured Theta up to 13 on roll-up steps that converge in 10-13
+    iterations); the test would cut every such step. Modified Newton (``reuse``) has its own tests."""
 
     tol: float = 1e-8
     xtol: float = 1e-8
@@ -66,6 +84,7 @@ class NewtonSettings:
     mixed_approximate: bool = False
     probe: bool = True
     rate_test: bool = False
+    monotonicity: bool | None = None
 
     def __post_init__(self) -> None:
         from ..validate import finite_positive, integer_at_least, nonnegative
@@ -77,6 +96,8 @@ class NewtonSettings:
             nonnegative(name, getattr(self, name))
         integer_at_least("max_iter", self.max_iter, 1)
         integer_at_least("line_search_tries", self.line_search_tries, 0)
+        if self.monotonicity not in (None, True, False):
+            raise ValueError(f"monotonicity must be None, True or False, got {self.monotonicity!r}")
 
     def round_off_floor(self, floor_scale: float, n: int) -> float:
         """The residual norm below which round-off hides convergence: ``floor_factor`` eps |A|_inf |q|_max sqrt(n)
@@ -155,6 +176,8 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
     energy = math.inf
     dx_last = increment
     theta = None                        # contraction rate of the increments (rate_test)
+    full = 0.0                          # size of the last undamped correction (monotonicity)
+    monotone = settings.monotonicity if settings.monotonicity is not None else (settings.mixed and not settings.reuse)
     pending = None                      # the line search's accepted trial: this iteration's evaluation
     for it in range(settings.max_iter + 1):
         # a residual-only evaluation first when the last correction was already small (the final test) or when a
@@ -202,6 +225,12 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
             return _stop(out, x, False, "singular iteration matrix", ev, None)
         if not np.all(np.isfinite(dx)):
             return _stop(out, x, False, "non-finite correction", ev, None)
+        if monotone:
+            size, previous_full = problem.size(dx), full
+            full = size
+            if it > 0 and previous_full > 0.0 and not small_r and size >= previous_full:
+                return _stop(out, x, False, f"diverging: the correction grew by Theta = {size / previous_full:.3g} "
+                             ">= 1 (monotonicity test)", ev, F)
         alpha = 1.0
         if settings.line_search and it > 0:
             # the full step is tried with the evaluation the next iteration needs (residual and, unless that will

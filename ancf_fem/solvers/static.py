@@ -244,6 +244,12 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         q = model.check_state(q_start, "q_start").copy()
         # prescribed coordinates ramp from the start state's values, not from the reference
         cond = cond.starting_from(q)
+    if settings.monotonicity is None and np.any(cond.target != cond.base):
+        # Newton's monotonicity test hands a step back to be cut; a cut shortens a load path, but a prescribed ramp
+        # interpolates coordinates linearly, so a cut step of a prescribed rotation ends at a chord (a shrunk,
+        # strained root), not part way along the motion (measured: the 30 degree spins of tests/hard, cut down to
+        # min_step, fail there; uncut they converge in 38 iterations)
+        settings = replace(settings, monotonicity=False)
     eq = Equilibrium(model, cond, settings)
     z = cond.reduce(q).copy()
     base = 1.0 / load_steps
@@ -272,7 +278,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             zt, ok, norms = step.x, step.converged, step.residuals
             it = len(norms) - 1
             entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok,
-                     "factorizations": step.factorizations, "predictor": start is not None}
+                     "factorizations": step.factorizations, "predictor": start is not None, "reason": step.reason}
             jumped = False
             if not ok and start is not None:
                 entry["note"] = "not converged from the predicted start: again from the converged state"
@@ -333,7 +339,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                         "limit point)", res.history, cond.expand(z, lam))
                 raise SolverError(
                     f"static solve failed at load factor {target:.6g} (step {dlam / stepping.cut:.3g} after "
-                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history,
+                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e} ({entry['reason']})", res.history,
                     cond.expand(z, lam))
     bar.close()
     res.state = cond.expand(z, 1.0)

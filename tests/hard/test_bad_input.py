@@ -266,7 +266,8 @@ def test_linear_solve_of_a_free_floating_model_raises_instead_of_returning_nan_o
 def test_newton_failure_past_a_limit_point_reports_step_iterations_residuals_and_last_converged_state():
     # load control cannot pass the limit point of a shallow arch (limit at 0.667 of this load, see
     # test_limit_points.py): with 8 iterations per step the step to 0.7 fails, is cut to 0.65 (converges), fails
-    # again at 0.7 and the cut-back limit 0.05 stops the solve
+    # again at 0.7 and the cut-back limit 0.05 stops the solve. Past the limit the corrections grow: Newton's
+    # monotonicity test hands the step back early (measured: after 1-3 corrections, Theta 1.4-5.6), and says so
     width = 0.01
     rise = 3.5 * width / math.sqrt(12)
     radius = (0.25 + rise**2) / (2 * rise)
@@ -283,11 +284,13 @@ def test_newton_failure_past_a_limit_point_reports_step_iterations_residuals_and
     err = info.value
     last = err.history[-1]
     assert not last["converged"] and last["load_factor"] == pytest.approx(0.7)
-    assert last["iterations"] == len(last["residuals"]) - 1 == 8        # max_iter corrections, each one evaluated
-    # the message states the failed load factor, the step, the iterations and the residual of the history
+    assert last["iterations"] == len(last["residuals"]) - 1 < 8         # each correction evaluated; cut early
+    assert "diverging" in last["reason"] and "monotonicity test" in last["reason"]
+    # the message states the failed load factor, the step, the iterations, the residual and the reason of the history
     m = re.match(r"static solve failed at load factor ([0-9.e+-]+) \(step ([0-9.e+-]+) after cut-backs\): "
-                 r"(\d+) iterations, residual ([0-9.e+-]+)$", str(err))
+                 r"(\d+) iterations, residual ([0-9.e+-]+) \((.+)\)$", str(err))
     assert m, str(err)
+    assert m.group(5) == last["reason"]
     assert float(m.group(1)) == pytest.approx(last["load_factor"], rel=1e-5)
     assert float(m.group(2)) == pytest.approx(0.05, rel=1e-2)
     assert int(m.group(3)) == last["iterations"]

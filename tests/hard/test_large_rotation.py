@@ -126,8 +126,11 @@ def test_roll_up_into_two_full_circles_closes_with_uniform_curvature_structural(
     kappa = 4 * np.pi / beam.length                              # M = 4 pi EI / L: two full turns
     model.moment(beam, "end", (0, -kappa * EI, 0))               # dead moment about -y: planar bending in x-z
     res = af.solve_static(model, load_steps=12)
-    assert all(h["converged"] for h in res.history) and len(res.history) == 12
-    assert max(h["iterations"] for h in res.history) <= 25       # measured 17-18
+    # every step converged, but the first from the straight beam, which the monotonicity test cuts after 2
+    # corrections (Theta 1.37; without it that step took 12 iterations); measured 5-6 iterations per step after it
+    assert res.load_factors[-1] == 1.0 and len(res.history) <= 14
+    assert all(h["converged"] or "diverging" in h["reason"] for h in res.history)
+    assert max(h["iterations"] for h in res.history) <= 8
 
     assert np.linalg.norm(res.position(beam, "end")) < 3e-4 * beam.length       # measured 9.5e-5
     qb = model.beam_state(res.state, beam).reshape(-1, 4, 3)
