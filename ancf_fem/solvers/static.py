@@ -511,9 +511,12 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
                                   res.history, cond.expand(z, lam))
             continue
         if lam + Dlam > lam_max and lam < lam_max:
-            # land exactly on lam_max: Newton at fixed load from the interpolated state
+            # land exactly on lam_max: Newton at fixed load from the interpolated state (to the end: no cut of the
+            # landing would follow a failure of the monotonicity test)
             t = (lam_max - lam) / Dlam
-            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, replace(settings, line_search=True), qscale)
+            landing = replace(settings, line_search=True,
+                              monotonicity=False if settings.monotonicity is None else settings.monotonicity)
+            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, landing, qscale)
             if okl:
                 z, lam = zl, lam_max
                 if monitor is not None:
