@@ -51,8 +51,8 @@ class NewtonSettings:
     the increment test holds, evaluate the residual alone first (the tangent only if that is not yet converged).
 
     ``monotonicity`` (None: on with the mixed tangent, ``mixed``, and without ``reuse``; True, False: on, off): stop
-    as soon as a correction is not smaller than the one before, Theta_k = |dx_k+1| / |dx_k| >= 1 (``Problem.size``; the undamped corrections), while the residual is
-    above the tolerance: the contraction test of the local Newton method (Deuflhard, Newton Methods for Nonlinear
+    as soon as a correction is not smaller than the one before, Theta_k = |dx_k+1| / |dx_k| >= 1 (``Problem.size``
+    of the undamped corrections), while the residual is above the tolerance: the contraction test of the local Newton method (Deuflhard, Newton Methods for Nonlinear
     Problems, 2004, section 2.1: the affine covariant Newton-Mysovskikh theorem bounds |dx_k+1| <= (omega / 2)
     |dx_k|^2, so Theta_k <= h_k / 2 with the Kantorovich quantity h_k = omega |dx_k|; the iteration is guaranteed
     to converge only for h_k < 2, and Theta_k >= 1 shows h_k >= 2, the iterate outside the region of local
