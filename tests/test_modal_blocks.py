@@ -79,12 +79,18 @@ def test_block_solve_equals_the_full_dense_solve(kind, shape):
     assert np.max(np.linalg.norm(res, axis=0) / np.linalg.norm(K @ V_b, axis=0)) < 1e-10
 
 
-def test_square_section_solves_identical_blocks_once_and_keeps_degenerate_pairs():
-    """Square section: bending in y and z have identical blocks (one solve, equal eigenvalues), and the full solve's
-    pair spans the same plane."""
+def test_square_section_solves_identical_blocks_once_and_keeps_degenerate_pairs(monkeypatch):
+    """Square section: bending in y and z have identical blocks (one solve, equal eigenvalues), the axial block of the
+    slender cable holds none of the lowest 8 (its K - tau M is positive definite: not solved), and the full solve's
+    pairs span the same planes."""
     m = _model("cable", "straight", af.Rectangle(0.002, 0.002))
     K, M, s = _pencil(m)
+    sizes = []
+    solve = modal._dense_pencil
+    monkeypatch.setattr(modal, "_dense_pencil", lambda K, M, k, sigma: sizes.append(K.shape[0]) or solve(K, M, k, sigma))
     lam_b, V_b = modal._block_pencil(K, M, 8, s)
+    monkeypatch.undo()
+    assert sizes == [12]           # one bending block: r.y and r_x.y of 7 nodes, the clamped root's two fixed
     lam_f, V_f = modal._dense_pencil(K, M, 8, s)
     np.testing.assert_allclose(1.0 / (lam_b - s), 1.0 / (lam_f - s), rtol=0.0, atol=1e-12 / (lam_f[0] - s))
     assert np.all(lam_b[0::2] == lam_b[1::2])               # exact pairs from one solve
