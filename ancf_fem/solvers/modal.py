@@ -549,9 +549,10 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
     G = R.T @ MR
     # M-orthogonal projection on the rigid motions; lstsq copes with a rank-deficient G
     # (no rotary inertia: the spin of a straight beam about its axis carries no mass)
-    coef = np.linalg.lstsq(G, MR.T @ shapes, rcond=1e-10)[0]
+    RMs = MR.T @ shapes
+    coef = np.linalg.lstsq(G, RMs, rcond=1e-10)[0]
     norm2 = np.einsum("ik,ik->k", shapes, M @ shapes)
-    rigid = np.einsum("ik,ik->k", coef, MR.T @ shapes) / np.maximum(norm2, 1e-300)
+    rigid = np.einsum("ik,ik->k", coef, RMs) / np.maximum(norm2, 1e-300)
     return shares, rigid
 
 
