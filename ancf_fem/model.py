@@ -253,6 +253,8 @@ class Model:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n,):
             raise ValueError(f"{name} must have shape ({self.n},), got {q.shape}")
+        if np.isfinite(q).all():
+            return q
         bad = np.flatnonzero(~np.isfinite(q))
         if bad.size:
             raise ValueError(f"{name} must be finite: {name}[{bad[0]}] = {q[bad[0]]} ({self.describe_dof(bad[0])})")

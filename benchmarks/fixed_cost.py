@@ -125,6 +125,31 @@ def markdown(rs: list[dict]) -> list[str]:
     return out
 
 
+#: the set-up stages in the order a first solve builds them (each on what the ones before built)
+SETUP_PARTS = (("supports check", lambda m, b: m.check_supported()), ("condensation", lambda m, b: m.condensation()),
+               ("pattern and reduction map", lambda m, b: m.reduction()),
+               ("linear solver", lambda m, b: m.linear_solver()), ("element evaluator", lambda m, b: m.evaluator(b)),
+               ("dead loads", lambda m, b: m.dead_load()))
+
+
+def setup_parts(repeats: int = 30) -> list[str]:
+    """The set-up split into its stages (median CPU time of each on freshly built models), per case: a table."""
+    out = ["| case | cable elements | " + " | ".join(f"{name} [ms]" for name, _ in SETUP_PARTS) + " | sum [ms] |",
+           "| --- | --- | " + "--- | " * len(SETUP_PARTS) + "--- |"]
+    for case, n, _ in CASES[:2]:
+        t = {name: [] for name, _ in SETUP_PARTS}
+        for _ in range(repeats):
+            m, b = _model(case, n)
+            for name, f in SETUP_PARTS:
+                t[name].append(_clock(lambda: f(m, b)))
+        med = [float(np.median(t[name])) for name, _ in SETUP_PARTS]
+        out.append(f"| {case} | {n} | " + " | ".join(f"{1e3 * x:.3f}" for x in med) + f" | {1e3 * sum(med):.3f} |")
+    return out
+
+
 if __name__ == "__main__":
     from timing import repeats_option
-    print("\n".join(markdown(rows(repeats_option(__doc__, 30)))))
+    _repeats = repeats_option(__doc__, 30)
+    print("\n".join(markdown(rows(_repeats))))
+    print()
+    print("\n".join(setup_parts(_repeats)))

@@ -27,6 +27,13 @@ def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.repeat(np.asarray(starts, dtype=np.int64), counts) + (np.arange(total) - offsets)
 
 
+def _flat(blocks) -> np.ndarray:
+    """Element blocks or vectors (an array, or a list of arrays, one per beam) as one flat array."""
+    if isinstance(blocks, (list, tuple)):
+        return np.ravel(blocks[0]) if len(blocks) == 1 else np.concatenate([np.ravel(b) for b in blocks])
+    return np.ravel(blocks)
+
+
 class Pattern:
     """Scatter element blocks (nel, m, m) and vectors (nel, m) into a global CSR pattern / dense vector (n,). Beams
     may differ in m (element order); their blocks then come concatenated flat in the same beam order."""
@@ -62,8 +69,7 @@ class Pattern:
 
     def data(self, blocks) -> np.ndarray:
         """CSR data (nnz,) of the sum of element blocks (flat, concatenated over beams, or a list of arrays)."""
-        w = np.concatenate([np.ravel(b) for b in blocks]) if isinstance(blocks, (list, tuple)) else np.ravel(blocks)
-        return np.bincount(self.inverse, weights=w, minlength=self.nnz)
+        return np.bincount(self.inverse, weights=_flat(blocks), minlength=self.nnz)
 
     def csr(self, data: np.ndarray) -> sp.csr_matrix:
         """The (n, n) CSR matrix with this pattern and ``data``."""
@@ -74,8 +80,7 @@ class Pattern:
 
     def vector(self, local) -> np.ndarray:
         """The (n,) sum of element vectors (nel, m) (flat, concatenated over beams, or a list)."""
-        w = np.concatenate([np.ravel(b) for b in local]) if isinstance(local, (list, tuple)) else np.ravel(local)
-        return np.bincount(self.flat, weights=w, minlength=self.n)
+        return np.bincount(self.flat, weights=_flat(local), minlength=self.n)
 
     def positions(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Positions in the CSR data of the entries (rows, cols); ValueError if one is outside the pattern."""

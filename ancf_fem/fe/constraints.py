@@ -62,6 +62,95 @@ class Condensation:
         return q[self.free]
 
 
+#: systems up to this many coefficients are eliminated on Python floats (``rref``): a few constraints (a clamped
+#: cable's tangent, a joint) take fewer operations than array calls would cost
+SMALL_SYSTEM = 64
+
+
+def rref(A: np.ndarray, b: np.ndarray, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Reduced row echelon form of A (m, c) with partial pivoting (the first largest |entry| of the column at or
+    below the current row; a column whose largest entry is at most tol max |A| is skipped), the same row operations
+    applied to b (m, k): (A, b, the pivot columns). The same operations in the same order on arrays or, for at most
+    SMALL_SYSTEM coefficients, on Python floats (IEEE arithmetic either way: the results are identical)."""
+    m, c = A.shape
+    scale = np.abs(A).max() if A.size else 1.0
+    if A.size > SMALL_SYSTEM:
+        A, b = A.copy(), b.copy()
+        row = 0
+        pivots = []
+        for col in range(c):
+            if row == m:
+                break
+            p = row + int(np.argmax(np.abs(A[row:, col])))
+            if abs(A[p, col]) <= tol * scale:
+                continue
+            if p != row:
+                A[[row, p]], b[[row, p]] = A[[p, row]], b[[p, row]]
+            piv = A[row, col]
+            b[row] /= piv
+            A[row] /= piv
+            f = A[:, col].copy()
+            f[row] = 0.0                 # every other row loses its multiple of the pivot row (rows with f = 0 keep)
+            b -= f[:, None] * b[row]
+            A -= f[:, None] * A[row]
+            pivots.append(col)
+            row += 1
+        return A, b, pivots
+    Al, bl, lim = A.tolist(), b.tolist(), tol * float(scale)
+    row = 0
+    pivots = []
+    for col in range(c):
+        if row == m:
+            break
+        p = max(range(row, m), key=lambda r: abs(Al[r][col]))        # the first largest, as np.argmax
+        if abs(Al[p][col]) <= lim:
+            continue
+        Al[row], Al[p], bl[row], bl[p] = Al[p], Al[row], bl[p], bl[row]
+        piv = Al[row][col]
+        bl[row] = [x / piv for x in bl[row]]
+        Al[row] = [x / piv for x in Al[row]]
+        for r in range(m):
+            f = Al[r][col]
+            if r != row and f != 0.0:
+                bl[r] = [x - f * y for x, y in zip(bl[r], bl[row])]
+                Al[r] = [x - f * y for x, y in zip(Al[r], Al[row])]
+        pivots.append(col)
+        row += 1
+    return np.array(Al, dtype=float).reshape(m, c), np.array(bl, dtype=float).reshape(b.shape), pivots
+
+
+def _linear_system(linear, is_fixed: np.ndarray, base: np.ndarray, target: np.ndarray):
+    """The linear constraints on the coordinates that are not fixed: (their columns, ascending; A (m, columns);
+    b (m, 2), the right-hand sides at load factor 0 and 1, fixed values moved into them in the order the terms
+    were given). Term by term on Python floats for a few terms (the same sums in the same order), else by arrays."""
+    m = len(linear)
+    sizes = [idx.size for idx, _, _ in linear]
+    if sum(sizes) <= SMALL_SYSTEM:
+        terms = [(r, int(i), float(c)) for r, (idx, coef, _) in enumerate(linear) for i, c in zip(idx, coef)]
+        cols = sorted({i for _, i, _ in terms if not is_fixed[i]})
+        pos = {c: k for k, c in enumerate(cols)}
+        Al = [[0.0] * len(cols) for _ in range(m)]
+        bl = [[float(d), float(d)] for _, _, d in linear]
+        for r, i, c in terms:
+            if is_fixed[i]:
+                bl[r] = [bl[r][0] - c * float(base[i]), bl[r][1] - c * float(target[i])]
+            else:
+                Al[r][pos[i]] += c
+        return np.array(cols, dtype=np.int64), np.array(Al, dtype=float).reshape(m, len(cols)), np.array(bl)
+    idx_all = np.concatenate([idx for idx, _, _ in linear]).astype(np.int64)
+    coef_all = np.concatenate([coef for _, coef, _ in linear]).astype(float)
+    row_all = np.repeat(np.arange(m), sizes)
+    fx = is_fixed[idx_all]
+    b = np.repeat(np.array([d for _, _, d in linear], dtype=float)[:, None], 2, axis=1)
+    if fx.any():
+        i = idx_all[fx]
+        np.subtract.at(b, row_all[fx], coef_all[fx, None] * np.stack([base[i], target[i]], axis=1))
+    cols = np.unique(idx_all[~fx])
+    A = np.zeros((m, cols.size))
+    np.add.at(A, (row_all[~fx], np.searchsorted(cols, idx_all[~fx])), coef_all[~fx])
+    return cols, A, b
+
+
 def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[np.ndarray, np.ndarray, float]],
              tol: float = 1e-12) -> Condensation:
     """Build the condensation for fixed coordinates {index: (reference value, prescribed value)} and
@@ -81,43 +170,13 @@ def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[n
     s_rows = s_cols = s_vals = np.zeros(0)
     if linear:
         m = len(linear)
-        sizes = [idx.size for idx, _, _ in linear]
-        idx_all = np.concatenate([idx for idx, _, _ in linear]).astype(np.int64)
-        coef_all = np.concatenate([coef for _, coef, _ in linear]).astype(float)
-        row_all = np.repeat(np.arange(m), sizes)
-        fx = is_fixed[idx_all]
-        # right-hand sides at load factor 0 and 1; fixed values enter them (in the order the terms were given)
-        b = np.repeat(np.array([d for _, _, d in linear], dtype=float)[:, None], 2, axis=1)
-        if fx.any():
-            i = idx_all[fx]
-            np.subtract.at(b, row_all[fx], coef_all[fx, None] * np.stack([base[i], target[i]], axis=1))
-        cols = np.unique(idx_all[~fx])
-        A = np.zeros((m, cols.size))
-        np.add.at(A, (row_all[~fx], np.searchsorted(cols, idx_all[~fx])), coef_all[~fx])
+        cols, A, b = _linear_system(linear, is_fixed, base, target)
         # reduced row echelon form with partial pivoting: pivot columns become slaves
-        row = 0
-        pivots = []
-        scale = np.abs(A).max() if A.size else 1.0
-        for col in range(cols.size):
-            if row == m:
-                break
-            p = row + int(np.argmax(np.abs(A[row:, col])))
-            if abs(A[p, col]) <= tol * scale:
-                continue
-            if p != row:
-                A[[row, p]], b[[row, p]] = A[[p, row]], b[[p, row]]
-            piv = A[row, col]
-            b[row] /= piv
-            A[row] /= piv
-            f = A[:, col].copy()
-            f[row] = 0.0                 # every other row loses its multiple of the pivot row (rows with f = 0 keep)
-            b -= f[:, None] * b[row]
-            A -= f[:, None] * A[row]
-            pivots.append(col)
-            row += 1
+        A, b, pivots = rref(A, b, tol)
+        row = len(pivots)
         if row < m and np.any(np.abs(b[row:]) > 1e-9 * (1.0 + np.max(np.abs(b)))):
             raise ValueError("constraints are inconsistent: after elimination a row reads 0 = "
-                             f"{b[row:][np.argmax(np.abs(b[row:]))]:.6g}")
+                             f"{b[row:].ravel()[np.argmax(np.abs(b[row:]))]:.6g}")
         piv = np.asarray(pivots, dtype=np.int64)
         slaves = cols[piv]
         base[slaves], target[slaves] = b[:piv.size, 0], b[:piv.size, 1]

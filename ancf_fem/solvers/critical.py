@@ -53,6 +53,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sl
@@ -387,13 +388,16 @@ class PathMonitor:
             equilibrium = Equilibrium(model, cond, NewtonSettings())
         self.equilibrium = equilibrium
         self._bordered: _Bordered | None = None
-        # the coordinate scale of the increment tests (as the static solvers')
-        self.xscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
         self._eigen: dict = {}           # (lam, z bytes) -> real eigenpairs of the tangent, kept for one step
         self._mu_last = None             # (key, mu, vector, scaling) of the last _mu
         #: real eigensolves of the tangent done (moments), and determinant signs taken
         self.eigen_solves = 0
         self.sign_checks = 0
+
+    @cached_property
+    def xscale(self) -> float:
+        """The coordinate scale of the increment tests (as the static solvers'), for the location's Newton solves."""
+        return max(1.0, float(np.max(np.abs(self.model.reference_state()))))
 
     @property
     def done(self) -> bool:

@@ -115,6 +115,9 @@ class Equilibrium:
         self.red = model.reduction()
         self.solver = model.linear_solver()
         self._memo = None
+        #: residuals evaluate the tangent as well (kept for the same state): on while a path monitor watches the
+        #: tangent at every converged state, where Newton's last evaluation is a residual alone (its probe)
+        self.keep_tangents = False
 
     def internal_data(self, q, order: int):
         """model.internal_data(q, order), the last second-order evaluation kept (read-only) for the same q: the
@@ -124,8 +127,9 @@ class Equilibrium:
         key = q.tobytes()
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]              # (a first-order request reads U and dU/dq of it)
-        if order < 2:
+        if order < 2 and not (self.keep_tangents and order == 1):
             return self.model.internal_data(q, order)
+        order = 2
         out = self.model.internal_data(q, order)
         for a in out[1:]:
             a.flags.writeable = False
@@ -265,7 +269,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     top = base if stepping.max_step is None else max(float(stepping.max_step), base)
     lam, dlam = 0.0, base
     res = StaticResult(model, q.copy())
-    qscale = max(1.0, float(np.abs(model.reference_state()).max()))
+    qscale = max(1.0, float(np.abs(q if q_start is None else model.reference_state()).max()))
     # the sign test needs a symmetric tangent (its determinant's sign then counts negative eigenvalues): dead loads
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
@@ -387,6 +391,10 @@ def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_aft
         return None
     monitor = crit.PathMonitor(model, cond, settings=settings, branch_switch=branch_switch, stop_after=stop_after,
                                equilibrium=eq)
+    if eq is not None:
+        # the monitor reads the tangent at each converged state, which Newton's final probe evaluates as a residual
+        # alone: evaluated there with the residual, and kept, it costs no second kernel pass
+        eq.keep_tangents = True
     monitor.start(z, lam)
     return monitor
 
