@@ -52,21 +52,22 @@ class NewtonSettings:
 
     ``monotonicity`` (None: on with the mixed tangent, ``mixed``, and without ``reuse``; True, False: on, off): stop
     as soon as a correction is not smaller than the one before, Theta_k = |dx_k+1| / |dx_k| >= 1 (``Problem.size``
-    of the undamped corrections), while the residual is above the tolerance: the contraction test of the local Newton method (Deuflhard, Newton Methods for Nonlinear
-    Problems, 2004, section 2.1: the affine covariant Newton-Mysovskikh theorem bounds |dx_k+1| <= (omega / 2)
-    |dx_k|^2, so Theta_k <= h_k / 2 with the Kantorovich quantity h_k = omega |dx_k|; the iteration is guaranteed
-    to converge only for h_k < 2, and Theta_k >= 1 shows h_k >= 2, the iterate outside the region of local
-    convergence). The bound is 1 by the theorem, not chosen: a load step whose corrections stop contracting is
-    handed back after a few iterations (the caller cuts it) instead of running to ``max_iter``. The test is on the
-    corrections, not on the residual: the residual is not affine invariant, and ANCF iterations that converge
-    pass through residuals many times their start. Deuflhard's own test takes the simplified correction
-    -J_k^-1 r(x_k+1) of the old matrix; with the mixed tangent, whose matrix holds stresses other than those of
-    r(x_k+1), that correction is no estimate of the next one (measured: 10^2 to 10^8 |dx_k| on steps that converge
-    quadratically), so the ordinary correction is compared, as in his a-posteriori estimate [h_k] = 2 Theta_k.
-    Not by default with the displacement tangent (``mixed=False``): its stresses of the spurious stretch make the
-    corrections alternate between axial and bending modes, the zig-zag the mixed tangent removes, so they are not
-    monotone even on steps that converge (measured Theta up to 13 on roll-up steps that converge in 10-13
-    iterations); the test would cut every such step. Modified Newton (``reuse``) has its own tests."""
+    of the undamped corrections), while the residual and the correction are above their tolerances: the contraction
+    test of the local Newton method (Deuflhard, Newton Methods for Nonlinear Problems, 2004, section 2.1: the affine
+    covariant Newton-Mysovskikh theorem bounds |dx_k+1| <= (omega / 2) |dx_k|^2, so Theta_k <= h_k / 2 with the
+    Kantorovich quantity h_k = omega |dx_k|; the iteration is guaranteed to converge only for h_k < 2, and Theta_k
+    >= 1 shows h_k >= 2, the iterate outside the region of local convergence). The bound is 1 by the theorem, not
+    chosen: a load step whose corrections stop contracting is handed back after a few iterations (the caller cuts
+    it) instead of running to ``max_iter``. The test is on the corrections, not on the residual: the residual is not
+    affine invariant, and ANCF iterations that converge pass through residuals many times their start. Deuflhard's
+    own test takes the simplified correction -J_k^-1 r(x_k+1) of the old matrix; with the mixed tangent, whose
+    matrix holds stresses other than those of r(x_k+1), that correction is no estimate of the next one (measured:
+    10^2 to 10^8 |dx_k| on steps that converge quadratically), so the ordinary correction is compared, as in his
+    a-posteriori estimate [h_k] = 2 Theta_k. Not by default with the displacement tangent (``mixed=False``): its
+    stresses of the spurious stretch make the corrections alternate between axial and bending modes, the zig-zag the
+    mixed tangent removes, so they are not monotone even on steps that converge (measured Theta up to 13 on roll-up
+    steps that converge in 10-13 iterations); the test would cut every such step. Modified Newton (``reuse``) has
+    its own tests."""
 
     tol: float = 1e-8
     xtol: float = 1e-8
@@ -228,7 +229,10 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
         if monotone:
             size, previous_full = problem.size(dx), full
             full = size
-            if it > 0 and previous_full > 0.0 and not small_r and size >= previous_full:
+            # only above the tolerances: corrections at the increment tolerance and residuals at the round-off floor
+            # scatter, and the convergence tests decide there
+            if it > 0 and previous_full > 0.0 and not small_r and size > settings.xtol * xscale and \
+                    size >= previous_full:
                 return _stop(out, x, False, f"diverging: the correction grew by Theta = {size / previous_full:.3g} "
                              ">= 1 (monotonicity test)", ev, F)
         alpha = 1.0
