@@ -20,10 +20,12 @@ def _model(kind: str, shape: str, section=None) -> af.Model:
     """A clamped beam of 6 elements: "straight" along x; "arc" a quarter-ish arc in the x-y plane; "skew" the arc in
     a plane with a skew normal (the cable, which takes straight references only: a straight cable along a skew axis)."""
     section = section or (SQUARE if kind == "cable" else SEC)
-    elastic, order = {"continuum": ("continuum", 3), "structural": ("structural", 3), "cable": ("continuum", "cable")}[kind]
+    elastic, order = {"continuum": ("continuum", 3), "structural": ("structural", 3),
+                      "cable": ("continuum", "cable")}[kind]
     if shape == "straight" or order == "cable":
         end = (1.0, 0, 0) if shape == "straight" else (0.6, 0.48, 0.64)
-        beam = af.Beam.straight((0, 0, 0), end, 6, section, MAT, name="b", element="cable" if order == "cable" else None)
+        beam = af.Beam.straight((0, 0, 0), end, 6, section, MAT, name="b",
+                                element="cable" if order == "cable" else None)
     else:
         normal = (0.0, 0.0, 1.0) if shape == "arc" else (0.36, 0.48, 0.8)
         beam = af.Beam.arc((0, 0, 0), 1.0, 0.0, 1.5, 6, section, MAT, normal=normal, name="b", order=order)
@@ -33,7 +35,7 @@ def _model(kind: str, shape: str, section=None) -> af.Model:
 
 
 def _pencil(m: af.Model):
-    _, _, K, M = modal._reduced_dense(m, m.reference_state(), 0.0, m.mass_matrix())
+    _, K, M = modal._reduced_dense(m, m.reference_state(), 0.0, m.mass_matrix())
     return K, M, modal._default_shift(K, M)
 
 
@@ -77,12 +79,18 @@ def test_block_solve_equals_the_full_dense_solve(kind, shape):
     assert np.max(np.linalg.norm(res, axis=0) / np.linalg.norm(K @ V_b, axis=0)) < 1e-10
 
 
-def test_square_section_solves_identical_blocks_once_and_keeps_degenerate_pairs():
-    """Square section: bending in y and z have identical blocks (one solve, equal eigenvalues), and the full solve's
-    pair spans the same plane."""
+def test_square_section_solves_identical_blocks_once_and_keeps_degenerate_pairs(monkeypatch):
+    """Square section: bending in y and z have identical blocks (one solve, equal eigenvalues), the axial block of the
+    slender cable holds none of the lowest 8 (its K - tau M is positive definite: not solved), and the full solve's
+    pairs span the same planes."""
     m = _model("cable", "straight", af.Rectangle(0.002, 0.002))
     K, M, s = _pencil(m)
+    sizes = []
+    solve = modal._dense_pencil
+    monkeypatch.setattr(modal, "_dense_pencil", lambda K, M, k, sigma: sizes.append(K.shape[0]) or solve(K, M, k, sigma))
     lam_b, V_b = modal._block_pencil(K, M, 8, s)
+    monkeypatch.undo()
+    assert sizes == [12]           # one bending block: r.y and r_x.y of 7 nodes, the clamped root's two fixed
     lam_f, V_f = modal._dense_pencil(K, M, 8, s)
     np.testing.assert_allclose(1.0 / (lam_b - s), 1.0 / (lam_f - s), rtol=0.0, atol=1e-12 / (lam_f[0] - s))
     assert np.all(lam_b[0::2] == lam_b[1::2])               # exact pairs from one solve
@@ -92,7 +100,8 @@ def test_square_section_solves_identical_blocks_once_and_keeps_degenerate_pairs(
 
 
 def test_coupling_components_cut_round_off_and_keep_real_coupling():
-    """Entries at or below eps max|A| are round-off (LAPACK's backward error is of that order); anything above couples."""
+    """Entries at or below eps max|A| are round-off (LAPACK's backward error is of that order); anything above
+    couples."""
     eps = np.finfo(float).eps
     rng = np.random.default_rng(1)
     A = np.zeros((6, 6))

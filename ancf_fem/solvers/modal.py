@@ -135,10 +135,20 @@ def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None, 
     return cond, T, K, M
 
 
+def _lift(cond, V: np.ndarray) -> np.ndarray:
+    """T V (n, k) in full coordinates: a scatter when T selects free coordinates (supports only; T is then never
+    built), else the sparse product."""
+    if cond.selection:
+        out = np.zeros((cond.base.size, V.shape[1]))
+        out[cond.free] = V
+        return out
+    return np.asarray(cond.T @ V)
+
+
 def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
-    """The reduced symmetric T^T K_t T and T^T M T as dense arrays for the dense eigensolver: straight from the
-    pattern data through the model's Reduction (no sparse matrix is built and converted: at the sizes the dense
-    solver takes, those conversions cost more than the eigensolver, benchmarks/RESULTS.md)."""
+    """(condensation, T^T K_t T, T^T M T): the reduced symmetric matrices as dense arrays for the dense eigensolver,
+    straight from the pattern data through the model's Reduction (no sparse matrix is built and converted: at the
+    sizes the dense solver takes, those conversions cost more than the eigensolver, benchmarks/RESULTS.md)."""
     cond = model.condensation()
     if cond.free.size == 0:
         raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
@@ -163,7 +173,7 @@ def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
     K = 0.5 * (K + K.T)
     md = model.pattern().data_of(mass)
     M = dense(red.data(md)) if md is not None else red.matrix(mass).toarray()
-    return cond, cond.T, K, M
+    return cond, K, M
 
 
 # ---- natural frequencies --------------------------------------------------------------------
@@ -251,17 +261,21 @@ def _default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
 #: index), called directly: scipy.linalg.eigh's argument checks cost as much as the solve of a 22 x 22 pencil
 _SYGVD = lapack.get_lapack_funcs("sygvd", (np.zeros(1),))
 _SYGVX = lapack.get_lapack_funcs("sygvx", (np.zeros(1),))
+_POTRF = lapack.get_lapack_funcs("potrf", (np.zeros(1),))
 
 
-def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int, subset: bool) -> tuple[np.ndarray, np.ndarray] | None:
+def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray] | None:
     """The k largest eigenpairs (ascending) of A v = mu B v, B symmetric positive definite; None when B is not
-    (LAPACK's info > n: its Cholesky factor does not exist). ``subset``: the subset driver (only the k pairs) instead
-    of divide and conquer (all pairs; faster below a few hundred coordinates, where the tridiagonal reduction that
-    both share dominates and the subset driver's bisection and inverse iteration cost more than the full
-    back-transformation, benchmarks/RESULTS.md). None also when LAPACK did not converge (info 1..n): the caller's
-    fallbacks take over, as they did for scipy's LinAlgError."""
+    (LAPACK's info > n: its Cholesky factor does not exist) or LAPACK did not converge (info 1..n): the caller's
+    fallbacks take over, as they did for scipy's LinAlgError.
+
+    Both drivers share the Cholesky factor, the reduction to standard form and to tridiagonal form (4/3 n^3); then
+    divide and conquer finds all n pairs and back-transforms all n vectors (order n^3 again), the subset driver
+    (bisection and inverse iteration) the k wanted ones (order n^2 k, with a larger constant per vector). Measured
+    (``benchmarks/modal.py``, the drivers table, k = 12): divide and conquer is faster at n = 22 and 46, the subset
+    driver from n = 92, so the subset driver runs where k < n / 4."""
     n = A.shape[0]
-    if subset and k < n:
+    if 4 * k < n:
         mu, V, m, _, info = _SYGVX(A, B, itype=1, jobz="V", range="I", uplo="L", il=n - k + 1, iu=n)
         mu, V = mu[:m], V[:, :m]
     else:
@@ -270,14 +284,13 @@ def _largest_of_pencil(A: np.ndarray, B: np.ndarray, k: int, subset: bool) -> tu
     return (mu, V) if info == 0 else None
 
 
-def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
-                  subset: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     """Lowest k eigenpairs of K phi = lam M phi (dense), in shift-invert form M phi = mu (K - sigma M) phi,
     lam = sigma + 1/mu. Unlike eigh(K, M), whose absolute error eps lam_max swamps the lowest modes of a
     slender beam (relative 4e-7 for the first bending mode at L/h = 100), this keeps their relative
     accuracy, and a singular M (no rotary inertia: the section vectors carry no mass) only adds
     infinite eigenvalues at mu = 0, which are dropped."""
-    got = _largest_of_pencil(M, K - sigma * M, k, subset)
+    got = _largest_of_pencil(M, K - sigma * M, k)
     if got is not None:
         mu, V = got
         finite = mu > 1e-13 * max(float(np.max(np.abs(mu))), 1e-300)
@@ -296,8 +309,8 @@ def _dense_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
 
 
 def coupling_components(K: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Labels (n,) of the connected components of the graph of the entries of K and M (dense, symmetric) above round-off:
-    coordinates i, j are joined where |K_ij| > eps max|K| or |M_ij| > eps max|M|. Each label is the smallest
+    """Labels (n,) of the connected components of the graph of the entries of K and M (dense, symmetric) above
+    round-off: coordinates i, j are joined where |K_ij| > eps max|K| or |M_ij| > eps max|M|. Each label is the smallest
     coordinate of its component.
 
     Why dropping the rest is exact to the solver's own accuracy: LAPACK's symmetric-definite eigensolver is backward
@@ -332,9 +345,15 @@ def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
                   labels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``_dense_pencil`` on each coupling component (``coupling_components``) separately: the same lowest k
     eigenpairs (each component gives its lowest min(k, size), merged ascending; a stable sort keeps components in
-    coordinate order among equal eigenvalues), at the cost of the blocks: three 22 x 22 pencils instead of one
-    66 x 66 for a straight cable. Components with identical matrices (bending in y and z of a square section) are
-    solved once: equal input, equal eigenpairs."""
+    coordinate order among equal eigenvalues), at the cost of the blocks: 22 x 22 pencils instead of one 67 x 67
+    for a straight cable of 11 elements.
+
+    Two exact savings. Components with identical matrices (bending in y and z of a square section) are solved
+    once: equal input, equal eigenpairs. And once k eigenvalues are known, tau the k-th lowest, a component whose
+    K_c - tau M_c has a Cholesky factor (positive definite) has no eigenvalue at or below tau (Sylvester's law of
+    inertia; Parlett, The Symmetric Eigenvalue Problem, 1998, section 3.3), so it holds none of the lowest k and is
+    not solved (the axial block of a slender cable). Components are taken in the order of min_i K_ii / M_ii, the
+    Rayleigh quotient of a unit vector, an upper bound of their lowest eigenvalue: the low ones come first."""
     labels = coupling_components(K, M) if labels is None else labels
     n = K.shape[0]
     order = np.argsort(labels, kind="stable")
@@ -342,25 +361,33 @@ def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
     if starts.size == 1:
         return _dense_pencil(K, M, k, sigma)
     groups = np.split(order, starts[1:])
-    lams, vecs, where, seen = [], [], [], []
-    for idx in groups:
-        Kc, Mc = K[np.ix_(idx, idx)], M[np.ix_(idx, idx)]
-        got = next((r for Ko, Mo, r in seen if Ko.shape == Kc.shape and np.array_equal(Ko, Kc)
-                    and np.array_equal(Mo, Mc)), None)
-        if got is None:
-            got = _dense_pencil(Kc, Mc, min(k, idx.size), sigma)
-            seen.append((Kc, Mc, got))
-        lams.append(got[0])
-        vecs.append(got[1])
-        where.append(idx)
-    lam = np.concatenate(lams)
+    blocks = [(K[idx][:, idx], M[idx][:, idx]) for idx in groups]
+    dm = np.diagonal(M)
+    bound = np.full(n, np.inf)
+    np.divide(np.diagonal(K), dm, out=bound, where=dm > 0.0)
+    solved: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    lams = np.zeros(0)
+    for c in np.argsort(np.minimum.reduceat(bound[order], starts), kind="stable"):
+        Kc, Mc = blocks[c]
+        if lams.size >= k:
+            tau = float(np.partition(lams, k - 1)[k - 1])
+            if _POTRF(Kc - tau * Mc, lower=1, clean=0)[1] == 0:
+                continue                     # every eigenvalue of this component lies above tau
+        got = next((solved[o] for o in solved if blocks[o][0].shape == Kc.shape and np.array_equal(blocks[o][0], Kc)
+                    and np.array_equal(blocks[o][1], Mc)), None)
+        solved[int(c)] = got if got is not None else _dense_pencil(Kc, Mc, min(k, Kc.shape[0]), sigma)
+        lams = np.concatenate([lams, solved[int(c)][0]])
+    keys = sorted(solved)                    # coordinate order of the components: the tie-break among equal values
+    lam = np.concatenate([solved[c][0] for c in keys])
     pick = np.argsort(lam, kind="stable")[:k]
-    block = np.repeat(np.arange(len(lams)), [x.size for x in lams])[pick]
-    column = np.concatenate([np.arange(x.size) for x in lams])[pick]
+    sizes = [solved[c][0].size for c in keys]
+    block = np.repeat(np.arange(len(keys)), sizes)[pick]
+    column = np.concatenate([np.arange(m) for m in sizes])[pick]
     V = np.zeros((n, pick.size))
-    for c in np.unique(block):
-        j = np.flatnonzero(block == c)
-        V[np.ix_(where[c], j)] = vecs[c][:, column[j]]
+    for j, c in enumerate(keys):
+        cols = np.flatnonzero(block == j)
+        if cols.size:
+            V[np.ix_(groups[c], cols)] = solved[c][1][:, column[cols]]
     return lam[pick], V
 
 
@@ -415,7 +442,7 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     nz = model.condensation().free.size
     k = _count("k", k, nz) if nz else k
     if nz and _use_dense(nz, k, dense, settings):
-        cond, T, K, M = _reduced_dense(model, q, lam, Mfull)
+        cond, K, M = _reduced_dense(model, q, lam, Mfull)
         ev, V = _block_pencil(K, M, k, _default_shift(K, M) if sigma is None else float(sigma))
         method = "dense"
     else:
@@ -427,7 +454,7 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     # mass-normalize and fix the sign (largest coordinate positive) so results are reproducible
     V = V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))
     V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
-    shapes = np.asarray(T @ V)
+    shapes = _lift(cond, V)
     shares, rigid = _classify(model, q, shapes, Mfull)
     kind = np.where(rigid >= settings.rigid_share, "rigid", np.asarray(CHANNELS)[np.argmax(shares, axis=1)]).tolist()
     return Modes(model, q, ev, shapes, kind, shares, rigid, method)
@@ -437,17 +464,20 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
 def _gauss_fields(beam, X: np.ndarray, gp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The field's vectors r0, r_y, r_z (3, m, 3, k) at the Gauss points gp (p,) of every element (m = elements p,
     element-major, along the beam) for a batch of beam coordinate columns X (ndofs, k), and the x-derivative of r0
-    of the first column (m, 3): one gather and two contractions for all points and columns."""
+    of the first column (m, 3): one gather and one batched product (per element: the (4 p, ns) rows of the values
+    of r0, r_y, r_z and of r0's derivative times the element's (ns, 3 k) coordinates) for all points and columns."""
     fam = beam.family
-    nel, p = beam.elements, gp.size
+    nel, p, k = beam.elements, gp.size, X.shape[1]
     le = np.diff(beam.s_nodes)[:, None]
     dofs = fam.per_node * np.arange(nel)[:, None] + np.arange(fam.element_dofs)[None, :]
-    Xe = X[dofs].reshape(nel, fam.ns, 3, -1)
-    groups = (fam.scalar_columns()[None, :] == np.arange(3)[:, None]).astype(float)     # (3, ns): r0, r_y, r_z
-    N0 = groups[:, :, None, None] * fam.scalar_shape(gp[None, :], le, 0)[None]          # (3, ns, nel, p)
-    F = np.einsum("gsep,esck->gepck", N0, Xe).reshape(3, nel * p, 3, -1)
-    rx = np.einsum("sep,esc->epc", groups[0][:, None, None] * fam.scalar_shape(gp[None, :], le, 1), Xe[..., 0])
-    return F, rx.reshape(nel * p, 3)
+    Xe = X[dofs].reshape(nel, fam.ns, 3 * k)
+    cols = fam.scalar_columns()[:, None, None]
+    N0 = fam.scalar_shape(gp[None, :], le, 0)                                          # (ns, nel, p)
+    rows = np.concatenate([N0 * (cols == 0), N0 * (cols == 1), N0 * (cols == 2),
+                           fam.scalar_shape(gp[None, :], le, 1) * (cols == 0)], axis=2)     # (ns, nel, 4 p)
+    Y = np.matmul(rows.transpose(1, 2, 0), Xe).reshape(nel, 4, p, 3, k)
+    F = Y[:, :3].transpose(1, 0, 2, 3, 4).reshape(3, nel * p, 3, k)
+    return F, Y[:, 3, :, :, 0].reshape(nel * p, 3)
 
 
 #: the permutation symbol eps_abc: (u x v)_a = eps_abc u_b v_c
