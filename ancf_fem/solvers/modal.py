@@ -527,13 +527,12 @@ def _classify(model, q: np.ndarray, shapes: np.ndarray, M: sp.spmatrix) -> tuple
         r00, ry0, rz0 = F[..., 0]
         if b.family.has_section:
             _, n, bn = section_triad(ry0, rz0)
+            frame = np.stack([rx0 / np.linalg.norm(rx0, axis=1, keepdims=True), n, bn], axis=-1)
         else:
             from ..energy.cable import frames_along
-            frame = frames_along(b, r00, rx0)
-            n, bn = frame[..., 1], frame[..., 2]
-        t = rx0 / np.linalg.norm(rx0, axis=1, keepdims=True)
+            frame = frames_along(b, r00, rx0)           # columns (t, n, b), t = r_x / |r_x| as above
         # P[g, m, j, mode]: velocity of vector g (r0, r_y, r_z) along frame axis j (t, n, b)
-        P = np.einsum("gmck,mcj->gmjk", F[..., 1:], np.stack([t, n, bn], axis=-1))
+        P = np.einsum("gmck,mcj->gmjk", F[..., 1:], frame)
         (d0t, d0n, d0b), (dyt, dyn, dyb), (dzt, dzn, dzb) = P.transpose(0, 2, 1, 3)
         sec = b.section
         dens = np.empty((len(CHANNELS),) + d0t.shape)          # (5, m, k)
