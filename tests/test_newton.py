@@ -108,9 +108,9 @@ def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up
 def test_mixed_tangent_and_predictor_reach_the_states_of_the_displacement_newton(elastic, element):
     # the same equilibrium path, step by step, as Newton from the converged state with the displacement tangent
     # (8 elements, the roll-up in 10 steps); measured differences 3e-13 (continuum), 8e-13 (structural), 7e-15
-    # (cable). In 5 steps of 72 degrees the same holds (3e-15, 6e-15, 2e-15), but the structural model's first step
-    # from the straight beam fails with the mixed tangent (30 iterations) and is cut, which the plain tangent does
-    # not need: 65 iterations in all against 95 (benchmarks/newton_loop.py)
+    # (cable). In 5 steps of 72 degrees the same holds (measured 5e-15, 7e-15, 5e-15); the first step from the
+    # straight beam of the continuum and structural models is cut there, after 2 corrections by the monotonicity
+    # test (30 before it): 29 / 37 / 28 iterations in all against 64 / 95 / 40 with the plain tangent
     from ancf_fem.app.cases import steel_cantilever
     from ancf_fem.solvers.static import LoadStepping
     model, beam = steel_cantilever(8, elastic, element, load="rollup")
