@@ -322,9 +322,9 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             if ok:
                 break
         if verbose:
-            bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
-                      f"{'' if ok else ('  (jumped to another branch, cutting step)' if jumped else '  (not converged, cutting step)')}",
-                      out)
+            why = "" if ok else ("  (jumped to another branch, cutting step)" if jumped else
+                                 f"  ({entry['reason']}; cutting step)")
+            bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}{why}", out)
         if ok:
             z, lam = zt, target
             if monitor is not None:
