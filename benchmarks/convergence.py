@@ -102,16 +102,17 @@ def definitions() -> list[Definition]:
                 "out, stay below 1e-4 for mode 4 (at L/h = 100 they would be 2e-3 and hide the discretization)."),
         Definition(
             "pendulum", "Soft pendulum (Berzeri-Shabana): time-step convergence of the tip at t = 1 s",
-            soft_pendulum(8), ["dt=0.02,0.01,...,7.8125e-05", both, cable],
+            soft_pendulum(8), ["dt=0.02,0.01,...,3.90625e-05", both, cable],
             why="8 elements (108 coordinates; the cable at 17 elements and the ANCF beam at 11 have as many), "
                 "generalized-alpha with spectral radius 0.8 (the ANCF beam 0.6, which it needs). The error is the "
-                "time-discretization error of each series: its reference is its own finest run, whose own error is "
-                "bounded by Richardson's estimate from its three finest runs (study.richardson_reference: the "
-                "last difference over min(observed ratio, 2^2) - 1, the scheme being of order 2); a row reaches an "
-                "error only when its error plus that bound is below it. A series stops refining once its next run "
-                "would take more than 20 s (estimated from its last run: steps double), the same rule for every "
-                "series; so the finest run of each series is its reference and is not scored.",
-            options={"max_case_time": 20.0}),
+                "time-discretization error of each series against its own finest run, whose own error is bounded "
+                "by Richardson's estimate from its three finest runs where they show the scheme's order 2 "
+                "(study.richardson_reference: Roache's 1.25 x the last difference / (min(observed ratio, 4) - 1)); "
+                "a row reaches an error only when its error plus that bound is below it. Each series halves dt "
+                "until that bound is below 1e-5 (a tenth of the finest threshold) or until its next run would "
+                "take more than 30 s (estimated from its fastest step rate), the same rules for every series; its "
+                "finest run is its reference and is not scored.",
+            options={"max_case_time": 30.0}),
     ]
 
 

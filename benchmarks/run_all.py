@@ -86,8 +86,9 @@ PHYSICS = {
     "frequencies": "the reference is Euler-Bernoulli (no shear, no rotary inertia): the cables have neither, the "
                    "beams both (below 1e-4 for mode 4 at L/h = 500)",
     "pendulum": "each series' reference is its own finest run, its error bounded by Richardson's estimate from its "
-                "three finest runs and added to every scored error: the time-discretization error of different "
-                "spatial models (Exudyn's ANCFBeam runs at spectral radius 0.6, the others 0.8)",
+                "three finest runs (where they show order 2) and added to every scored error: the "
+                "time-discretization error of different spatial models (Exudyn's ANCFBeam runs at spectral radius "
+                "0.6, the others 0.8)",
 }
 
 
@@ -327,8 +328,8 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
                 "Per study and error: the fastest of our series that reaches it (element and model named, with its "
                 "setting), its wall time, each Exudyn element's time to the same error and the ratio ours / Exudyn "
                 "(bold: above 1, ours slower); the last two columns compare like with like. Within the studied "
-                "refinements (elements 2-95, 191 for the frequencies; dt 0.02-0.000156 s, each series' finest "
-                "run its reference), so a time is that of the "
+                "refinements (elements 2-95, 191 for the frequencies; dt from 0.02 s halved per series until "
+                "its reference is established, its finest run the reference), so a time is that of the "
                 "cheapest studied setting, not of the exact error.", ""] + table + [""]
         out += ["### Rows with a ratio above 1, and why", ""]
         out += [f"- {line}" for line in over] or ["- none"]

@@ -277,9 +277,12 @@ def test_richardson_reference_bounds_the_finest_runs_own_error(third):
     assert "observed order" in rich.source
 
 
-def test_richardson_reference_gives_no_bound_without_convergence_and_none_for_uneven_steps():
+def test_richardson_reference_gives_no_bound_outside_the_asymptotic_range_and_none_for_uneven_steps():
     x = [np.array([1.0, 0.0, 0.0]) + 1e-3 * np.array([k % 2, 0.0, 0.0]) for k in range(3)]
     assert study.richardson_reference(_dt_rows([0.01, 0.005, 0.0025], x)).error is None
+    # differences shrinking by 14 (observed order 3.8: a cancellation, seen on the soft pendulum) give no bound
+    y = [np.array([1.0, 0.0, 0.0]) + np.array([d, 0.0, 0.0]) for d in (0.0, 1.4e-3, 1.5e-3)]
+    assert study.richardson_reference(_dt_rows([0.01, 0.005, 0.0025], y)).error is None
     assert study.richardson_reference(_dt_rows([0.01, 0.004, 0.002], x)) is None
     assert study.richardson_reference(_dt_rows([0.01, 0.005], x[:2])) is None
 
@@ -293,3 +296,20 @@ def test_cheapest_settings_test_the_error_bound_not_the_measured_error():
              "error_bound": None, "wall_time_s": 4.0}]
     best = study.cheapest_settings(rows, (1e-3, 1e-4))
     assert best[1e-3]["value"] == 0.005 and best[1e-4] is None
+
+
+def test_a_series_estimates_its_next_run_from_its_fastest_step_rate():
+    rows = [{"status": "ok", "parameter": "dt", "value": 0.02, "wall_time_s": 9.0, "times": [9.0]},   # compiling
+            {"status": "ok", "parameter": "dt", "value": 0.01, "wall_time_s": 0.5, "times": [0.6, 0.4]}]
+    case = study.Case(0, "s", "dt", 0.0025, "beam", "continuum", {"beams": []})
+    assert study.estimated_time(rows, case) == pytest.approx(0.4 * 4)
+    assert study.estimated_time(rows[:1], case) is None
+
+
+def test_scene_analyse_runs_the_solver_alone_and_gives_the_runs_result(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                         # where a default output directory would appear
+    scene = af.Scene.from_dict(cantilever())
+    run = scene.run(out=tmp_path / "run", quiet=True)
+    res, seconds = scene.analyse()
+    assert np.array_equal(res.state, run.result.state) and seconds > 0.0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]      # no files of its own

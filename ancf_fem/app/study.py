@@ -560,7 +560,10 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
     if jobs < 1:
         raise StudyError(f"jobs = {jobs}: must be >= 1")
     t0 = time.perf_counter()
-    raw = execute(cases, jobs=jobs, scheduler=scheduler, progress=progress, verbose=verbose)
+    kind = scene_dict(scene).get("analysis", {}).get("kind", "static")
+    # a dt series of a dynamic scene stops refining once its Richardson reference is established
+    until = reference_established if reference == "auto" and kind == "dynamic" else None
+    raw = execute(cases, jobs=jobs, scheduler=scheduler, progress=progress, verbose=verbose, until=until)
     elapsed = time.perf_counter() - t0
     base = scene_dict(scene)
     rows = _evaluate(cases, raw, base, reference, n_modes)
@@ -579,9 +582,11 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
 
 
 def execute(cases: list[Case], jobs: int = 1, scheduler: str | None = None, progress=None,
-            verbose: bool = False) -> list[dict]:
+            verbose: bool = False, until=None) -> list[dict]:
     """Run the cases: one after another here (jobs = 1), in a local process pool, or on a Dask cluster.
-    ``progress``/``verbose`` as in ``run_study``."""
+    ``progress``/``verbose`` as in ``run_study``. One after another, a series skips its further refinements when
+    ``until(rows)`` (its raw rows so far, coarse to fine) is true or the next one's estimated time
+    (``estimated_time``) exceeds the case's ``max_case_time``."""
     bar = Bar(progress, len(cases), "study", "cases")
     lines = progress if hasattr(progress, "write") else sys.stderr
 
@@ -593,12 +598,12 @@ def execute(cases: list[Case], jobs: int = 1, scheduler: str | None = None, prog
                       f"{r['status']}{'' if t is None else f', {t:.4g} s'}", lines)
 
     try:
-        return _execute(cases, jobs, scheduler, report)
+        return _execute(cases, jobs, scheduler, report, until)
     finally:
         bar.close()
 
 
-def _execute(cases: list[Case], jobs: int, scheduler: str | None, report) -> list[dict]:
+def _execute(cases: list[Case], jobs: int, scheduler: str | None, report, until=None) -> list[dict]:
 
     if scheduler is not None:
         try:
@@ -617,16 +622,17 @@ def _execute(cases: list[Case], jobs: int, scheduler: str | None, report) -> lis
         return sorted(out, key=lambda r: r["index"])
     if jobs == 1 or len(cases) == 1:
         out = []
-        last: dict[str, dict] = {}            # per series: the last case run (its value and wall time)
+        done: dict[str, list] = {}            # per series: the rows run so far, coarse to fine
         for c in cases:
-            prev = last.get(c.series)
-            est = None if prev is None else estimated_time(prev, c)
-            if est is not None and est > c.max_case_time:
-                out.append(_skipped(c, est))
+            prev = done.setdefault(c.series, [])
+            est = estimated_time(prev, c)
+            if until is not None and prev and until(sorted(prev, key=_refinement_key)):
+                out.append(_skipped(c, "its reference is established"))
+            elif est is not None and est > c.max_case_time:
+                out.append(_skipped(c, f"estimated {est:.3g} s > max_case_time {c.max_case_time:g} s"))
             else:
                 out.append(run_case(c))
-                if out[-1]["status"] == "ok":
-                    last[c.series] = out[-1]
+                prev.append(out[-1])
             report(out[-1])
         return out
     from concurrent.futures import ProcessPoolExecutor, as_completed as done
@@ -638,23 +644,24 @@ def _execute(cases: list[Case], jobs: int, scheduler: str | None, report) -> lis
     return sorted(out, key=lambda r: r["index"])
 
 
-def estimated_time(prev: dict, case: Case) -> float | None:
-    """The solve time of ``case`` estimated from the last run row of its series (``prev``): proportional to the number
-    of time steps (dt: prev dt / dt) or at least to the coordinates (elements, quadrature points); None for a
-    categorical case."""
-    t = prev.get("wall_time_s")
-    if t is None or case.parameter not in REFINEMENTS:
+def estimated_time(prev: list[dict], case: Case) -> float | None:
+    """The solve time of ``case`` estimated from the rows its series ran before (``prev``): the fastest of their
+    times scaled to it, proportional to the number of time steps (dt: dt_k / dt) or at least to the coordinates
+    (elements, quadrature points); the fastest, so that one run slowed by a first compilation or a busy machine
+    does not stop a series. None before two runs and for a categorical case."""
+    ran = [r for r in prev if r.get("status") == "ok" and r.get("wall_time_s") is not None]
+    if len(ran) < 2 or case.parameter not in REFINEMENTS:
         return None
-    a, b = float(prev["value"]), float(case.value)
-    return float(t) * (a / b if case.parameter == "dt" else b / a)
+    b = float(case.value)
+    return min(min(r.get("times") or [r["wall_time_s"]]) *
+               (float(r["value"]) / b if case.parameter == "dt" else b / float(r["value"])) for r in ran)
 
 
-def _skipped(case: Case, estimate: float) -> dict:
+def _skipped(case: Case, why: str) -> dict:
     return {"index": case.index, "series": case.series, "parameter": case.parameter, "value": case.value,
             "element": case.element, "elastic": case.elastic, "coordinates": case.coordinates,
             "elements_used": sum(int(b["elements"]) for b in case.scene["beams"]), "status": "skipped",
-            "note": "; ".join(x for x in (case.note, f"not run: estimated {estimate:.3g} s > max_case_time "
-                                                      f"{case.max_case_time:g} s") if x)}
+            "note": "; ".join(x for x in (case.note, f"not run: {why}") if x)}
 
 
 def _refinement_key(r: dict):
@@ -689,10 +696,7 @@ def _evaluate(cases: list[Case], raw: list[dict], base: dict, reference, n_modes
         if ref is None and reference == "auto" and kind == "dynamic" and ok and ok[0]["parameter"] == "dt":
             rich = richardson_reference(ok)
         if rich is not None:
-            ref_row, ref, source = rich.row, rich.row["position"], rich.source
-            x0 = np.asarray(ref_row["initial"], float)
-            ref_error = rich.error / max(float(np.linalg.norm(np.asarray(ref, float) - x0)), 1e-300) \
-                if rich.error is not None else None
+            ref_row, ref, source, ref_error = rich.row, rich.row["position"], rich.source, rich.relative_error()
         elif ref is None and ok and series[0]["parameter"] != "case":
             ref_row = ok[-1]
             ref = ref_row["bending_hz"] if kind == "modal" else ref_row["position"]
@@ -817,16 +821,31 @@ def cheapest_settings(rows: list[dict], thresholds=THRESHOLDS) -> dict[float, di
     return out
 
 
+#: Roache's safety factor of the grid convergence index for a study of three or more refinements whose observed
+#: order was checked (Roache, Verification and Validation in Computational Science and Engineering, 1998, ch. 5)
+SAFETY = 1.25
+#: a reference is good enough to stop refining a series when its error bound is below a tenth of the finest
+#: threshold: it then moves no threshold decision by more than a tenth of the threshold
+REFERENCE_SHARE = 0.1
+
+
 @dataclass
 class Richardson:
     """A dt series' reference: its finest run (``row``), the bound ``error`` on that run's own distance to the
-    dt -> 0 limit (absolute, in the units of the position; None when the three finest runs show no convergence),
-    the observed order from the three finest runs and a description (``source``)."""
+    dt -> 0 limit (absolute, in the units of the position; None when the three finest runs are not in the
+    scheme's asymptotic range), the observed order from the three finest runs and a description (``source``)."""
 
     row: dict
     error: float | None
     observed_order: float | None
     source: str
+
+    def relative_error(self) -> float | None:
+        """``error`` relative to the reference displacement |x_K - x_0| (as the study's errors)."""
+        if self.error is None:
+            return None
+        x, x0 = np.asarray(self.row["position"], float), np.asarray(self.row["initial"], float)
+        return self.error / max(float(np.linalg.norm(x - x0)), 1e-300)
 
 
 def richardson_reference(ok: list[dict], order: int = TIME_ORDER) -> Richardson | None:
@@ -834,13 +853,15 @@ def richardson_reference(ok: list[dict], order: int = TIME_ORDER) -> Richardson 
     its finest run x_K, with its own time-discretization error bounded by the Richardson estimate.
 
     With d_K = |x_K - x_{K-1}|, d_{K-1} = |x_{K-1} - x_{K-2}| over three steps refined by a common ratio q, the
-    observed ratio is r = d_{K-1} / d_K (observed order log r / log q). In the asymptotic range of a scheme of order
-    p the differences shrink by q^p per refinement (Richardson; Hairer, Norsett & Wanner I, section II.4), and the
-    remaining error of x_K is the tail sum_{j > K} d_j <= d_K / (s - 1) for differences shrinking at least by
-    s per refinement. The bound takes s = min(r, q^p): the observed ratio where it is below the asymptotic one
-    (a series still approaching its asymptotic range, whose differences shrink by more and more), the asymptotic
-    ratio where the observed one is above it (a lucky cancellation is not trusted). r <= 1 (no convergence seen)
-    gives no bound (``error`` None). None for fewer than three runs or unequal refinement ratios."""
+    observed ratio is r = d_{K-1} / d_K and the observed order p_obs = log r / log q. In the asymptotic range of a
+    scheme of order p the differences shrink by q^p per refinement (Richardson; Hairer, Norsett & Wanner I,
+    section II.4) and the remaining error of x_K is the tail sum_{j > K} d_j = d_K / (q^p - 1). The runs are taken
+    to be in that range when they show the order p rather than a neighbouring one, |p_obs - p| < 1/2 (a smaller
+    ratio is a series still approaching it, a larger one a cancellation of error terms: both seen on the soft
+    pendulum, where a single three-run ratio of 14 was followed by one of 1.4). Then the bound is Roache's grid
+    convergence index SAFETY d_K / (s - 1) with s = min(r, q^p) (the observed ratio where it is below the
+    asymptotic one: the slower tail; a larger one is not trusted). Outside the range there is no bound (``error``
+    None). None for fewer than three runs or unequal refinement ratios."""
     if len(ok) < 3:
         return None
     last = ok[-3:]
@@ -859,14 +880,23 @@ def richardson_reference(ok: list[dict], order: int = TIME_ORDER) -> Richardson 
         return Richardson(row, 0.0, None, f"{where}, equal to the run before it")
     r = d1 / d2
     p_obs = math.log(r) / math.log(q) if r > 0.0 else None
-    if r <= 1.0:
-        return Richardson(row, None, p_obs, f"{where}: no convergence seen over dt = {steps} (observed order "
-                                            f"{'–' if p_obs is None else format(p_obs, '.2f')}), no error bound")
+    if p_obs is None or not abs(p_obs - order) < 0.5:
+        return Richardson(row, None, p_obs, f"{where}: not in the asymptotic range over dt = {steps} (observed "
+                                            f"order {'–' if p_obs is None else format(p_obs, '.2f')}, scheme order "
+                                            f"{order}), no error bound")
     s = min(r, q ** order)
-    err = d2 / (s - 1.0)
+    err = SAFETY * d2 / (s - 1.0)
     return Richardson(row, err, p_obs, f"{where}, its own error bounded by Richardson's estimate "
-                                       f"|x(dt) - x(q dt)| / (min(r, q^{order}) - 1) = {err:.2g} [m] (observed "
-                                       f"order {p_obs:.2f} over dt = {steps}; scheme order {order})")
+                                       f"{SAFETY:g} |x(dt) - x(q dt)| / (min(r, q^{order}) - 1) = {err:.2g} [m] "
+                                       f"(observed order {p_obs:.2f} over dt = {steps}; scheme order {order})")
+
+
+def reference_established(rows: list[dict], thresholds=THRESHOLDS) -> bool:
+    """True when the ok rows of a dt series (sorted coarse to fine) give a Richardson reference whose relative
+    error bound is at most REFERENCE_SHARE of the finest threshold: refining further changes no result."""
+    rich = richardson_reference([r for r in rows if r.get("status") == "ok" and r.get("position") is not None])
+    rel = None if rich is None else rich.relative_error()
+    return rel is not None and rel <= REFERENCE_SHARE * min(thresholds)
 
 
 # ---- writing ------------------------------------------------------------------------------------------------
@@ -1052,5 +1082,6 @@ def plot(res: StudyResult, directory, stem: str = "study") -> dict[str, Path]:
 
 
 __all__ = ["Case", "Fit", "Reference", "Richardson", "StudyError", "StudyResult", "Vary", "closed_form",
-           "cheapest_settings", "euler_bernoulli", "execute", "family", "fit", "parse_vary", "plot", "richardson_reference",
+           "cheapest_settings", "euler_bernoulli", "estimated_time", "execute", "family", "fit", "parse_vary", "plot",
+           "reference_established", "richardson_reference",
            "run_case", "run_study"]
