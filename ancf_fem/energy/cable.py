@@ -24,6 +24,8 @@ five zero eigenvalues of its rigid motions, see tests/test_cable.py).
 """
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from . import cable_kernel, cable_mixed
@@ -54,21 +56,19 @@ class CableEnergy:
         self.EA = beam.material.E * beam.section.area
         self.EI = beam.material.E * beam.section.Iy          # isotropic: Iy == Iz (checked by Beam)
         self.D = np.array([self.EA, self.EI, self.EI, self.EI])
-        l = np.diff(beam.s_nodes)
+        s = beam.s_nodes
+        l = s[1:] - s[:-1]
         self.l = l
         self.ns = fam.ns
         xi, wq = np.asarray(points, float), np.asarray(weights, float)
         self.w = np.abs(l)[:, None] * wq[None, :]                                # (nel, nq)
         nq = xi.size
         self.nq = nq
-        unit = np.ones(1)
-        d1, d2 = (fam.scalar_shape(xi, unit[0], k) for k in (1, 2))            # (4, nq) on l = 1
-        self.Shat = np.stack([d1.T, d2.T], axis=1).reshape(nq * 2, 4)          # rows (p, k)
-        self.Z = (self.Shat.reshape(nq, 2, 1, 4, 1) * self.Shat.reshape(nq, 1, 2, 1, 4)).reshape(nq * 4, 16)
+        d1, d2 = fam.scalar_shape(xi, 1.0, 1), fam.scalar_shape(xi, 1.0, 2)    # (4, nq) on l = 1
+        self.Shat = np.array([d1.T, d2.T]).transpose(1, 0, 2).reshape(nq * 2, 4)    # rows (p, k)
         dv = np.array(fam.derivatives * 2, dtype=float)                          # d_s per scalar function
         self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
         self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)
-        self.lst = self.ls[:, :, None] * self.ls[:, None, :]                      # (nel, 4, 4)
         # the rows of every element from the shared ones (the factoring above): (nel, nq, 2, 4)
         self.S = self.Shat.reshape(1, nq, 2, 4) * self.ls[:, None, None, :] * self.lk[:, None, :, None]
         # the compiled kernel's view of the same rows (cable_kernel.evaluate); False: the numpy reference path
@@ -76,6 +76,17 @@ class CableEnergy:
         self._S1 = np.ascontiguousarray(self.S[:, :, 0, :])
         self._S2 = np.ascontiguousarray(self.S[:, :, 1, :])
         self._wc = np.ascontiguousarray(self.w)
+
+    @cached_property
+    def Z(self) -> np.ndarray:
+        """The products of the shared rows, (nq 4, 16): the numpy path's element sum (built on its first use)."""
+        nq = self.nq
+        return (self.Shat.reshape(nq, 2, 1, 4, 1) * self.Shat.reshape(nq, 1, 2, 1, 4)).reshape(nq * 4, 16)
+
+    @cached_property
+    def lst(self) -> np.ndarray:
+        """l^(d_s + d_t) per element, (nel, 4, 4): the numpy path's length factors (built on its first use)."""
+        return self.ls[:, :, None] * self.ls[:, None, :]
 
     def _rows(self, xi: np.ndarray) -> np.ndarray:
         fam = self.beam.family
@@ -272,6 +283,17 @@ class CableEnergy:
 
 
 # ---- the display frame ---------------------------------------------------------------------------------------------
+#: the permutation symbol: (a x b)_i = eps_ijk a_j b_k (one contraction: np.cross costs a dozen calls in axis handling)
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
+_LEVI_CIVITA[[0, 1, 2], [2, 0, 1], [1, 2, 0]] = -1.0
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (broadcast), the same sums of two products as np.cross."""
+    return np.einsum("ijk,...j,...k->...i", _LEVI_CIVITA, a, b)
+
+
 def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotation-minimizing frame along stations r (m, 3) with unit tangents t (m, 3), starting from the normal n0
     (3,) (perpendicular to t[0]): the double-reflection method of Wang, Juettler, Zheng & Liu (2008, ACM Trans.
@@ -282,9 +304,9 @@ def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.nd
         # a straight run (the reference, a modal analysis about it): every reflection maps n0 to itself when
         # the chords lie along the common tangent, so the frame is n0 throughout (no loop over the stations)
         chords = np.diff(r, axis=0)
-        if np.all(np.abs(np.cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
+        if np.all(np.abs(_cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
             n = np.broadcast_to(n0, (m, 3)).copy()
-            return n, np.cross(t, n)
+            return n, _cross(t, n)
     n = np.empty((m, 3))
     n[0] = n0
     for i in range(m - 1):
@@ -324,7 +346,8 @@ def frames_along(beam, r: np.ndarray, r_x: np.ndarray) -> np.ndarray:
     rotation, then transported (``transport_frame``)."""
     t = r_x / np.linalg.norm(r_x, axis=1, keepdims=True)
     t0 = beam.reference[0, 3:6] / np.linalg.norm(beam.reference[0, 3:6])
-    y0 = np.asarray(beam.meta.get("y_axis", perpendicular(t0)), dtype=float)
+    y0 = beam.meta.get("y_axis")
+    y0 = perpendicular(t0) if y0 is None else np.asarray(y0, dtype=float)
     n0 = _minimal_rotation(t0, t[0]) @ y0
     n0 = n0 - (n0 @ t[0]) * t[0]
     n, b = transport_frame(r, t, n0 / np.linalg.norm(n0))

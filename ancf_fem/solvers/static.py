@@ -139,10 +139,10 @@ class Equilibrium:
         mixed = None
         if tangent and self.settings.mixed and step is not None:
             if isinstance(step, Prediction):        # a predicted start: the stresses of its tangent part
-                mixed = m.mixed_data(q, cond.T @ step.stress_increment, self.settings.mixed_approximate,
+                mixed = m.mixed_data(q, cond.lift(step.stress_increment), self.settings.mixed_approximate,
                                      base=cond.expand(step.base, lam))
             else:
-                mixed = m.mixed_data(q, cond.T @ step, self.settings.mixed_approximate)
+                mixed = m.mixed_data(q, cond.lift(step), self.settings.mixed_approximate)
         _, dU, data = mixed if mixed is not None else self.internal_data(q, 2 if tangent else 1)
         # the load stiffness as data on the element pattern (None without state-dependent loads)
         f, J = m.external_data(q) if tangent else (m.external_force(q), None)
@@ -156,14 +156,18 @@ class Equilibrium:
     def floor_scale(self, q, data) -> float:
         """|A|_inf |q|_max of the reduced matrix with ``data`` at state q (Newton's round-off floor is eps times it)."""
         rowsum = np.bincount(self.red.rows, weights=np.abs(data), minlength=self.red.nz)
-        return float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
+        return float(rowsum.max() if rowsum.size else 0.0) * float(np.abs(q).max())
 
     def factor(self, q, data):
-        scale = self.floor_scale(q, data)
+        """(the factorization of the reduced matrix ``data``, or a FailedFactorization; ``floor_scale``)."""
+        return self.factor_only(data), self.floor_scale(q, data)
+
+    def factor_only(self, data):
+        """The factorization of the reduced matrix ``data`` (a FailedFactorization on a zero pivot)."""
         try:
-            return self.solver.factor(data), scale
+            return self.solver.factor(data)
         except SingularMatrix as exc:
-            return FailedFactorization(str(exc)), scale
+            return FailedFactorization(str(exc))
 
 
 class LoadStep(Problem):
@@ -172,18 +176,29 @@ class LoadStep(Problem):
     def __init__(self, eq: Equilibrium, lam: float, first: float | None = None) -> None:
         self.eq, self.lam = eq, lam
         self.first = first              # the residual norm the step starts from (its force scale)
+        self._floor = False             # Newton has the round-off floor's scale (it reads the first one only)
 
     def evaluate(self, z, tangent, step):
         q, r, fr, data = self.eq.residual(z, self.lam, tangent, step)
-        rn = float(np.linalg.norm(r))
+        rn = _norm(r)
         if self.first is None:
             self.first = rn
-        scale = max(self.lam * float(np.linalg.norm(fr)), self.first, 1e-300)
-        F, fs = self.eq.factor(q, data) if tangent else (None, 0.0)
+        scale = max(self.lam * _norm(fr), self.first, 1e-300)
+        if not tangent:
+            return Evaluation(r, rn, scale)
+        if self._floor:
+            return Evaluation(r, rn, scale, self.eq.factor_only(data), 0.0)
+        F, fs = self.eq.factor(q, data)
+        self._floor = fs > 0.0
         return Evaluation(r, rn, scale, F, fs)
 
     def residual_norm(self, z):
-        return float(np.linalg.norm(self.eq.residual(z, self.lam, False)[1]))
+        return _norm(self.eq.residual(z, self.lam, False)[1])
+
+
+def _norm(x: np.ndarray) -> float:
+    """|x|_2 of a vector, as np.linalg.norm computes it (sqrt of x . x) without its dispatch."""
+    return math.sqrt(float(x @ x))
 
 
 def _newton(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
@@ -244,13 +259,19 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         q = model.check_state(q_start, "q_start").copy()
         # prescribed coordinates ramp from the start state's values, not from the reference
         cond = cond.starting_from(q)
+    if settings.monotonicity is None and np.any(cond.target != cond.base):
+        # Newton's monotonicity test hands a step back to be cut; a cut shortens a load path, but a prescribed ramp
+        # interpolates coordinates linearly, so a cut step of a prescribed rotation ends at a chord (a shrunk,
+        # strained root), not part way along the motion (measured: the 30 degree spins of tests/hard, cut down to
+        # min_step, fail there; uncut they converge in 38 iterations)
+        settings = replace(settings, monotonicity=False)
     eq = Equilibrium(model, cond, settings)
     z = cond.reduce(q).copy()
     base = 1.0 / load_steps
     top = base if stepping.max_step is None else max(float(stepping.max_step), base)
     lam, dlam = 0.0, base
     res = StaticResult(model, q.copy())
-    qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    qscale = max(1.0, float(np.abs(model.reference_state()).max()))
     # the sign test needs a symmetric tangent (its determinant's sign then counts negative eigenvalues): dead loads
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
@@ -272,7 +293,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             zt, ok, norms = step.x, step.converged, step.residuals
             it = len(norms) - 1
             entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok,
-                     "factorizations": step.factorizations, "predictor": start is not None}
+                     "factorizations": step.factorizations, "predictor": start is not None, "reason": step.reason}
             jumped = False
             if not ok and start is not None:
                 entry["note"] = "not converged from the predicted start: again from the converged state"
@@ -333,7 +354,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                         "limit point)", res.history, cond.expand(z, lam))
                 raise SolverError(
                     f"static solve failed at load factor {target:.6g} (step {dlam / stepping.cut:.3g} after "
-                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history,
+                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e} ({entry['reason']})", res.history,
                     cond.expand(z, lam))
     bar.close()
     res.state = cond.expand(z, 1.0)
@@ -505,9 +526,12 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
                                   res.history, cond.expand(z, lam))
             continue
         if lam + Dlam > lam_max and lam < lam_max:
-            # land exactly on lam_max: Newton at fixed load from the interpolated state
+            # land exactly on lam_max: Newton at fixed load from the interpolated state (to the end: no cut of the
+            # landing would follow a failure of the monotonicity test)
             t = (lam_max - lam) / Dlam
-            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, replace(settings, line_search=True), qscale)
+            landing = replace(settings, line_search=True,
+                              monotonicity=False if settings.monotonicity is None else settings.monotonicity)
+            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, landing, qscale)
             if okl:
                 z, lam = zl, lam_max
                 if monitor is not None:
