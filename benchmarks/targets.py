@@ -7,9 +7,9 @@ as median and spread (min-max) of repeated runs, for the cable and the structura
 
 Steel, L = 1 m, 10 mm square (the frequencies: the same beam; the cable and the Euler-Bernoulli reference have no
 rotary inertia or shear, so the structural model's error there includes the Rayleigh-Timoshenko correction of
-order (r_g / L)^2 ~ 1e-4 for mode 4). The roll-up and the elastica take the fewest load steps (1, 2, 4, 8) whose
-run converges to the target error, the elastica the fewest elements (4, 6, 8, 12, 16, 23) as well; the table says
-which. Run with OPENBLAS_NUM_THREADS=1 (benchmarks/run_all.py sets it): small dense LAPACK calls are 10-100 x slower
+order (r_g / L)^2 ~ 1e-4 for mode 4). The roll-up and the elastica take, among the load steps (1, 2, 4, 8) and
+for the elastica the elements (4, 6, 8, 12, 16, 23) whose run converges to the target error, the fastest
+(time-to-accuracy: each screened by a median of 3 runs); the table says which. Run with OPENBLAS_NUM_THREADS=1 (benchmarks/run_all.py sets it): small dense LAPACK calls are 10-100 x slower
 with BLAS threads on a shared 2-core machine.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/targets.py [--repeats 9]
@@ -60,17 +60,22 @@ def frequencies(n: int, element, elastic: str) -> float:
     return float(np.max(np.abs(np.asarray(modes.omega)[sel] / exact - 1)))
 
 
-def _first(candidates, fn, target: float):
-    """The first candidate setting whose run converges with error <= target: (setting, error) or (None, last)."""
-    err = None
+def _fastest(candidates, fn, target: float, screen: int = 3):
+    """Time-to-accuracy: among the candidate settings whose run converges with error <= target, the fastest
+    (median of ``screen`` runs each): (setting, error), or (None, last error) when none reaches the target. Not the
+    first in the list: more load steps or elements can be cheaper (a big step that Newton cuts costs more than
+    two that converge)."""
+    err, best = None, None
     for c in candidates:
         try:
             err = fn(*c)
         except SolverError:
             continue
         if err <= target:
-            return c, err
-    return None, err
+            t = _timed(lambda: fn(*c), screen)[0]
+            if best is None or t < best[0]:
+                best = (t, c, err)
+    return (best[1], best[2]) if best is not None else (None, err)
 
 
 def _timed(fn, repeats: int) -> tuple[float, float, float]:
@@ -98,7 +103,7 @@ def rows(repeats: int = 9) -> list[dict]:
              [(16,)], lambda n: frequencies(n, element, elastic), lambda n: f"{n} el."),
         )
         for name, goal, target, candidates, fn, describe in specs:
-            setting, err = _first(candidates, fn, target)
+            setting, err = _fastest(candidates, fn, target)
             row = {"target": name, "choice": label, "goal_s": goal, "error": err}
             if setting is None:
                 row.update(setting="not reached", median_s=None, min_s=None, max_s=None)

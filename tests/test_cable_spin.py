@@ -45,17 +45,24 @@ def test_the_spin_of_a_curved_clamped_cable_is_its_turn_about_the_clamped_tangen
     assert solid.spin_modes(solid.reference_state()).shape[1] == 0
 
 
-@pytest.mark.parametrize("steps", [4, 7])
-def test_the_roll_up_of_a_cable_reports_no_critical_point(steps):
+@pytest.mark.parametrize("elements", [11, 16])
+def test_the_roll_up_of_a_cable_reports_no_critical_point(elements):
     # the tangent's real eigenvalue crosses zero at load factors 1/4 and 3/4 with the spin as its eigenvector;
-    # before the spin was recognised the monitor reported two bifurcations there (at 0.2500007 and 0.7501077)
-    b, model = _clamped(11)
+    # before the spin was recognised the monitor reported two bifurcations there (at 0.2500007 and 0.7501077). At
+    # the steps' ends the crossing eigenvector is the spin only near the crossing (16 elements: share 0.9987 at
+    # 0.05 in load from it, 0.84 at 0.25): the monitor judges it at the interpolated root and halves long steps
+    # (2 steps: the ends at 0, 1/2 and 1, the spin's stiffness zero at 1/2 and 1; before, 1643.8 and -56.8 were
+    # reported, not located). Every load-step count 1..10, both with and without the monotonicity test
+    b, model = _clamped(elements)
     model.moment(b, "end", (0, -2 * np.pi * EI, 0))
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", RuntimeWarning)        # nothing left unlocated either
-        res = af.solve_static(model, load_steps=steps, critical=True)
-    assert res.critical_points == []
-    assert np.linalg.norm(res.position(b, "end")) < 1e-3
+    for steps in range(1, 11):
+        for monotonicity in (None, False):
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", RuntimeWarning)        # nothing left unlocated either
+                res = af.solve_static(model, load_steps=steps, critical=True,
+                                      settings=af.NewtonSettings(monotonicity=monotonicity))
+            assert res.critical_points == [], (steps, monotonicity)
+            assert np.linalg.norm(res.position(b, "end")) < 1e-3
 
 
 def test_the_cable_column_still_buckles_at_the_euler_load():

@@ -215,3 +215,14 @@ def test_connected_collinear_beams_deflect_like_one_beam_of_the_same_length():
     da, db = m2.dofs(a, "end"), m2.dofs(b, "start")
     for v in ("r", "r_x", "r_y", "r_z"):
         np.testing.assert_allclose(res.state[da[v]], res.state[db[v]], atol=1e-14)
+
+
+def test_a_prediction_is_missed_only_when_the_step_reverses_its_direction():
+    # the orientation test of a continuation (Allgower & Georg 1990, section 2.1): a step with a positive part along
+    # the predicted one continues the path, however far the (overshooting) prediction lies; a reversed one does not
+    from ancf_fem.solvers.predictor import Prediction
+    z_old = np.zeros(3)
+    pred = Prediction(np.array([4.0, 0.0, 0.0]), z_old, np.array([1.0, 0.0, 0.0]), 1.0)
+    assert not pred.missed(np.array([0.5, 1.0, 0.0]), z_old)      # farther from the prediction, but along it
+    assert pred.missed(np.array([-0.5, 1.0, 0.0]), z_old)         # against it: another branch
+    assert pred.missed(np.array([0.0, 1.0, 0.0]), z_old)          # no part along it

@@ -38,9 +38,9 @@ The cable's spin. A clamped cable curved off its clamped tangent turns about tha
 (it has no torsion, ``Model.spin_modes``); the loads alone give the turn a stiffness, and an eigenvalue of the
 tangent crosses zero with the spin as its eigenvector (the roll-up: at tip rotations pi/2 and 3 pi/2). The rod the
 cable stands for holds the turn by its torsional stiffness (the structural model has no crossing there), so such a
-crossing is not reported: it is told at a step's end by inverse iteration with the solver's factorization (the
-eigenvector of the eigenvalue nearest zero is a spin, SPIN_SHARE), else by the dense eigenvectors, else after
-location by the located mode (``PathMonitor._spin_crossing``).
+crossing is not reported: it is told where the crossing eigenvalue's root lies inside the step, from the ends'
+eigenpairs (only computed after the count or sign changed), halving the step in load where that does not decide,
+else after location by the located mode (``PathMonitor._spin_crossing``).
 
 What the determinant's sign cannot see (moments): it flips where an odd number of real eigenvalues crosses zero
 between two converged steps; an even number within one step (two simultaneous crossings, or one eigenvalue crossing
@@ -72,8 +72,6 @@ _SPARSE_K = 6
 #: share of a crossing mode in the span of the cables' spins above which it is a cable's spin, not a critical
 #: point of the rod (at a spin crossing the eigenvector is the spin itself: measured share 1 - 3e-7 in the roll-up)
 SPIN_SHARE = 0.99
-#: inverse iterations allowed to find the tangent's eigenvector nearest zero (a cable's spin at a step's end)
-_INVERSE_STEPS = 12
 #: share of the load's work on the mode above which a critical point is a limit point (solve_buckling flags a
 #: linear factor with such a mode too)
 LOAD_SHARE_LIMIT = 1e-2
@@ -124,7 +122,7 @@ class CriticalSettings:
     jump: float = 0.05
     load_share: float = LOAD_SHARE_LIMIT
     plane_tol: float = 1e-12
-    newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(tol=1e-9))
+    newton: NewtonSettings = field(default_factory=lambda: NewtonSettings(tol=1e-9, monotonicity=False))
     switch_growth: float = 2.0
     switch_min_growth: float = 1.01
     switch_secant: int = 30
@@ -500,56 +498,76 @@ class PathMonitor:
             return False
         return float(np.linalg.norm(S.T @ phi)) >= SPIN_SHARE * max(float(np.linalg.norm(phi)), 1e-300)
 
-    def _near_zero(self, z: np.ndarray, lam: float) -> np.ndarray:
-        """The eigenvector (reduced coordinates) of the tangent's real eigenvalue nearest zero at (z, lam)."""
-        if self.symmetric:
-            A, d = _scaled(self._tangent(z, lam))
-            mu, V = sl.eigh(A.toarray()) if A.shape[0] <= DENSE_LIMIT else _smallest(A, _SPARSE_K)
-            return d * V[:, int(np.argmin(np.abs(mu)))]
-        mu, V = self._real_pairs(z, lam, _SPARSE_K)
-        if not mu.size:
-            return np.zeros(z.size)
-        return V[:, int(np.argmin(np.abs(mu)))]
-
-    def _nearest_zero_by_iteration(self, z: np.ndarray, lam: float) -> np.ndarray | None:
-        """The eigenvector of the eigenvalue nearest zero by inverse iteration with the solver's factorization
-        of the tangent at (z, lam) (a few banded solves instead of a dense eigensolver), or None where there is
-        no such factorization or the iteration does not settle (a close second eigenvalue, a complex pair)."""
-        eq = self.equilibrium
-        if eq is None:
-            return None
-        q, _, _, data = eq.residual(z, lam, True)
-        F = eq.factor(q, data)[0]
-        x = np.cos(np.arange(z.size) * 1.618)          # a fixed start with a part along every eigenvector
-        prev = None
-        try:
-            for _ in range(_INVERSE_STEPS):
-                x = F.solve(x)
-                x /= np.linalg.norm(x) * (1.0 if x[np.argmax(np.abs(x))] > 0 else -1.0)
-                if prev is not None and np.linalg.norm(x - prev) <= 1e-6:
-                    return x
-                prev = x
-        except (RuntimeError, ValueError):
-            return None
-        return None
-
-    def _spin_crossing(self, z0, lam0, z1, lam1) -> bool:
-        """Whether the eigenvalue that crossed zero within the step is a cable's spin, judged at the step's ends:
-        the eigenvector of the real eigenvalue nearest zero is a spin at either end. A cable has no torsion, so
+    def _spin_crossing(self, z0, lam0, c0, z1, lam1, c1, depth: int | None = None) -> bool:
+        """Whether what crossed zero within the step from (z0, lam0) to (z1, lam1), where the count (inertia, or
+        the determinant's parity under moments) went from c0 to c1, is a cable's spin. A cable has no torsion, so
         turning it about a clamped tangent costs no energy once it is curved off that axis, and the loads alone
         give the turn a stiffness, of either sign (the roll-up's end moment M: s^T K s / s^T s of order
         -M sin(2 theta) / 2 at tip rotation theta, an eigenvalue of the tangent crossing zero at theta = pi/2
         and 3 pi/2 with the spin as its eigenvector, to 3e-7). The rod the cable stands for holds that turn by
         its torsional stiffness (the structural model, with G J, has no crossing there): such a crossing is a
         point of the torsion-free cable, not a critical point of the rod, and it is neither located nor
-        reported. Where neither end tells (a long step), the crossing is located and its mode judged there."""
-        ends = [(z, lam, self._spins(z, lam)) for z, lam in ((z1, lam1), (z0, lam0))]
-        ends = [e for e in ends if e[2].shape[1]]
-        for z, lam, S in ends:                         # inverse iteration first: a few solves per end
-            v = self._nearest_zero_by_iteration(z, lam)
-            if v is not None and self._is_spin(z, lam, v, S):
-                return True
-        return any(self._is_spin(z, lam, self._near_zero(z, lam), S) for z, lam, S in ends)
+        reported.
+
+        The eigenvector is the spin only at the crossing itself: away from it the spin mixes with a bending mode
+        (measured in the 16-element roll-up: share 0.9987 at 0.05 in load factor from the crossing, 0.83 at
+        0.25), so an end's eigenvector does not tell. The crossing is judged at its estimate inside the step
+        (``_spin_pairs``: the crossing eigenpairs of the two ends interpolated linearly to the root of the
+        eigenvalue, the error of the direction O(h^2) in the step h); where that does not decide (an end without
+        a spin, the straight start; no matched pair), the step is halved in load (the equilibrium at the middle
+        load factor by the static load step, its count telling the half that holds the crossing) down to the
+        location's own resolution, ``CriticalSettings.bracket_width`` of the step; undecided there, the crossing
+        is located and its mode judged (``_not_spins``)."""
+        if depth is None:
+            depth = max(1, math.ceil(math.log2(1.0 / self.settings.bracket_width)))
+        S0, S1 = self._spins(z0, lam0), self._spins(z1, lam1)
+        if not (S0.shape[1] or S1.shape[1]):
+            return False
+        try:
+            verdict = self._spin_pairs(z0, lam0, S0, z1, lam1, S1)
+            if verdict is not None or depth == 0:
+                return bool(verdict)
+            lm = 0.5 * (lam0 + lam1)
+            zm, ok = self._solve_fixed_load(z0.copy(), lm)
+            cm = self._count(zm, lm) if ok else None
+            if cm is None:
+                return False
+            halves = [h for h, changed in (((z0, lam0, c0, zm, lm, cm), cm != c0), ((zm, lm, cm, z1, lam1, c1),
+                                                                                    c1 != cm)) if changed]
+            return bool(halves) and all(self._spin_crossing(*h, depth=depth - 1) for h in halves)
+        except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError):
+            return False
+
+    def _spin_pairs(self, z0, lam0, S0, z1, lam1, S1) -> bool | None:
+        """Whether every real eigenvalue that crossed zero between two states (of opposite signs at the two; the
+        pairs matched by their eigenvectors' largest |cosine|) has a spin as its eigenvector at
+        its root: the root t* = mu0 / (mu0 - mu1) of the linear interpolation of the eigenvalue, the eigenvector
+        (1 - t*) v0 + t* v1 and the spins' span (1 - t*) S0 + t* S1 W (W: the orthogonal polar factor of
+        S1^T S0, aligning the bases) interpolated alike, the share at least SPIN_SHARE: True; None where it
+        does not decide (a share below, no pair, an end without spins)."""
+        if not (S0.shape[1] and S0.shape[1] == S1.shape[1]):
+            return None
+        mu0, V0 = self._real_pairs(z0, lam0, _SPARSE_K)
+        mu1, V1 = self._real_pairs(z1, lam1, _SPARSE_K)
+        if not (mu0.size and mu1.size):
+            return None
+        V0 = V0 / np.linalg.norm(V0, axis=0)
+        V1 = V1 / np.linalg.norm(V1, axis=0)
+        cos = V0.T @ V1
+        u, _, vt = np.linalg.svd(S1.T @ S0)
+        S1a = S1 @ (u @ vt)
+        pairs = 0
+        for j in range(mu1.size):
+            i = int(np.argmax(np.abs(cos[:, j])))
+            if (mu0[i] > 0.0) == (mu1[j] > 0.0):
+                continue
+            pairs += 1
+            t = mu0[i] / (mu0[i] - mu1[j])
+            v = (1.0 - t) * V0[:, i] + t * math.copysign(1.0, cos[i, j]) * V1[:, j]
+            S = np.linalg.qr((1.0 - t) * S0 + t * S1a)[0]
+            if float(np.linalg.norm(S.T @ v)) < SPIN_SHARE * float(np.linalg.norm(v)):
+                return None
+        return True if pairs else None
 
     def _not_spins(self, points: list[CriticalPoint]) -> list[CriticalPoint]:
         """The located points whose mode is not a cable's spin (see _spin_crossing)."""
@@ -587,7 +605,7 @@ class PathMonitor:
         c1 = self._count(z1, lam1)
         if c1 is None or c1 <= c0 or not self.symmetric:
             return False
-        if self._spin_crossing(z0, lam0, z1, lam1):        # the path goes on: a cable's spin turned
+        if self._spin_crossing(z0, lam0, c0, z1, lam1, c1):   # the path goes on: a cable's spin turned
             self._pending = (z1.copy(), float(lam1), c1, [])
             return True
         try:
@@ -628,7 +646,7 @@ class PathMonitor:
         if c1 is None:
             return z
         crossed = c1 > c0 if self.symmetric else c1 != c0
-        if crossed and not self.done and not located and self._spin_crossing(z0, lam0, z, lam):
+        if crossed and not self.done and not located and self._spin_crossing(z0, lam0, c0, z, lam, c1):
             crossed = False                                  # a cable's spin: no critical point of the rod
         if crossed and not self.done and not self.symmetric and not located:
             # the determinant's sign flipped: count the negative real eigenvalues at both ends
@@ -695,7 +713,11 @@ class PathMonitor:
                 guess = (za + (t - ta) / (tb - ta) * (zb - za), la + (t - ta) / (tb - ta) * (lb - la))
                 zt, lt, ok = self._point(z0, dz, t, guess)
                 if not ok:
+                    # a failed trial is no state of the path (its load factor anything, measured 1643 in a cable
+                    # roll-up step from 0 to 0.5): the point is reported at the end of the bracket nearer the root,
+                    # an equilibrium between the step's ends
                     clean = False
+                    zt, lt = (za, la) if abs(fa) <= abs(fb) else (zb, lb)
                     break
                 ft = self._mu(zt, lt, index)[0]
                 if ft > 0.0:

@@ -27,10 +27,10 @@ with the mixed tangent; continuum, structural, cable): the secant of the last tw
 those of its own linearized strain), 4.9 / 7.2, 4.9 / 7.9, 4.0 / 5.1; the Euler predictor alone, 3.1 / 5.1, 3.3 / 5.2,
 3.2 / 4.2; this quadratic one, 3.1 / 4.2, 3.1 / 4.3, 3.1 / 4.2 (benchmarks/newton_loop.py has the last).
 
-A prediction that Newton leaves farther behind than the converged state itself (``Prediction.missed``) was no
-prediction: the state reached need not continue the path (measured: past the bifurcation of an imperfect column the
-quadratic start overshoots and Newton lands on the complementary branch), so ``solve_static`` then solves the step
-again from the converged state. The first step, and the first after a branch switch, start at the converged state."""
+A prediction that Newton's step went against (``Prediction.missed``: the step reached has no positive part along
+the predicted one) was no prediction: the state reached need not continue the path (measured: past the bifurcation
+of an imperfect column the quadratic start overshoots and Newton lands on the complementary branch), so
+``solve_static`` then solves the step again from the converged state. The first step, and the first after a branch switch, start at the converged state."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -50,9 +50,17 @@ class Prediction:
     start_norm: float
 
     def missed(self, z_new: np.ndarray, z_old: np.ndarray) -> bool:
-        """Whether the state Newton reached from the prediction lies farther from it than from the converged state
-        z_old: then the prediction was no better than none, and the state reached need not continue the path."""
-        return float(np.linalg.norm(z_new - self.z)) > float(np.linalg.norm(z_new - z_old))
+        """Whether the state Newton reached from the prediction went against it: the step z_new - z_old has no
+        positive part along the predicted one z - z_old, (z_new - z_old) . (z - z_old) <= 0. A continuation keeps
+        the orientation of the path (Allgower & Georg 1990, "Numerical Continuation Methods", section 2.1: the
+        tangents of consecutive points have a positive inner product); a step that reverses the predicted
+        direction has jumped to another branch or back along the path, and the state reached need not continue
+        it. Not the distance to the prediction: over a long step the quadratic prediction overshoots, and the
+        state on the path may lie farther from it than from z_old (measured: the cable roll-up from a half to a
+        full circle, solved right from the prediction and refused by that rule, a.p / |p|^2 > 0). Every refusal of
+        the distance rule in the test suite has a.p < 0 (a / |p|^2 from -0.005 to -3.0; the imperfect column
+        past its bifurcation lands on the complementary branch, its lateral deflection reversed)."""
+        return float((z_new - z_old) @ (self.z - z_old)) <= 0.0
 
 
 class PathPredictor:

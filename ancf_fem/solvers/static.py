@@ -94,7 +94,7 @@ class LoadStepping:
     ``predictor``: start each step after the first at the path extrapolated from the converged states
     (``ancf_fem.solvers.predictor``: the tangent from the factorization the last step ended with, a
     back-substitution instead of Newton's first tangent and factorization, and the curvature from the state before);
-    a step that fails, jumps branch or ends farther from the predicted start than from the converged state is
+    a step that fails, jumps branch or goes against the predicted start (``Prediction.missed``) is
     solved again from the converged state before it is cut. False: every step starts at the converged state."""
 
     cut: float = 0.5
@@ -303,7 +303,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                 entry["note"] = "not converged from the predicted start: again from the converged state"
             elif ok and start is not None and start.missed(zt, z):
                 ok = entry["converged"] = False
-                entry["note"] = ("converged farther from the predicted start than from the converged state: again "
+                entry["note"] = ("converged against the direction of the predicted start (another branch): again "
                                  "from the converged state")
             if ok and sign:
                 s_new = _det_sign(step.factorization)
