@@ -373,13 +373,18 @@ class LinearSolver:
             return x
         return Factorization("banded", solve, scale, lambda: 1)
 
-    def factor(self, data: np.ndarray, jacobi: bool | None = None) -> Factorization:
-        """Factorize the matrix with this pattern and ``data``; raises SingularMatrix on a zero pivot."""
+    def factor(self, data: np.ndarray, jacobi: bool | None = None, symmetric: bool = False) -> Factorization:
+        """Factorize the matrix with this pattern and ``data``; raises SingularMatrix on a zero pivot.
+        ``symmetric``: the caller knows the matrix is symmetric (a static tangent under dead loads): a positive
+        definite one, the common case, is factorized by the banded Cholesky (``positive_definite``: a third of the
+        LU's work, and only the upper band stored), an indefinite one by the LU as any other."""
         jacobi = self.choice.jacobi if jacobi is None else jacobi
         if jacobi and self._spd is not None:
             F = self._cholesky(data)
             if F is not None:
                 return F
+        if jacobi and symmetric and self.positive_definite(data):
+            return self._cholesky(data)
         scale = None
         if jacobi:
             scale = jacobi_scale(self.diagonal(data))

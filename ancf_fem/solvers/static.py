@@ -118,6 +118,8 @@ class Equilibrium:
         #: residuals evaluate the tangent as well (kept for the same state): on while a path monitor watches the
         #: tangent at every converged state, where Newton's last evaluation is a residual alone (its probe)
         self.keep_tangents = False
+        # dead loads: a symmetric tangent, factorized by the banded Cholesky where it is positive definite
+        self._symmetric = not model.has_moments
 
     def internal_data(self, q, order: int):
         """model.internal_data(q, order), the last second-order evaluation kept (read-only) for the same q: the
@@ -169,7 +171,7 @@ class Equilibrium:
     def factor_only(self, data):
         """The factorization of the reduced matrix ``data`` (a FailedFactorization on a zero pivot)."""
         try:
-            return self.solver.factor(data)
+            return self.solver.factor(data, symmetric=self._symmetric)
         except SingularMatrix as exc:
             return FailedFactorization(str(exc))
 
