@@ -157,7 +157,9 @@ def condense(n: int, fixed: dict[int, tuple[float, float]], linear: list[tuple[n
     linear constraints sum_k c_k q_{i_k} = d (master-slave elimination by reduced row echelon form).
 
     Set-up work of every solve of a new model, so written with a fixed number of array operations per pivot
-    (the elimination of a pivot column in all rows at once) and none per coordinate."""
+    (the elimination of a pivot column in all rows at once) and none per coordinate; a few constraints (up to
+    SMALL_SYSTEM terms: a clamped cable's tangent, a joint) are assembled and eliminated on Python floats, the same
+    operations in the same order (``_linear_system``, ``rref``)."""
     base = np.zeros(n)
     target = np.zeros(n)
     is_fixed = np.zeros(n, bool)
