@@ -8,9 +8,13 @@ repeats, each on a freshly built model as the study's scene runs are):
 - set-up: what a first solve of a new model builds once: the supports check (free rigid modes), the condensation,
   the reduction map, the linear solver, the element evaluator (and for modes the mass matrix, also shown alone);
 - solve: the rest of the analysis on the set-up model, and within it, for statics, the path monitor (the same solve
-  with ``critical=False`` subtracted), for modes its three parts: the reduced dense K and M (``modal._reduced_dense``:
-  the tangent at the state), the eigensolve (``modal._block_pencil``: the coupling components and LAPACK's pencil
-  per component) and the naming of the modes (``modal._classify``: kinetic-energy shares and rigid-body share).
+  with ``critical=False`` subtracted), for modes its two parts: the reduced dense K and M (``modal._reduced_dense``:
+  the tangent at the state) and the eigensolve (``modal._block_pencil``: the coupling components and LAPACK's pencil
+  per component);
+- mode naming: the first read of ``Modes.kind`` (``modal._classify``: kinetic-energy shares and rigid-body share),
+  its own column and not part of "total": ``solve_modes`` names the modes only when they are read, as Exudyn's
+  driver classifies its bending modes (``peers._bending_modes``) outside its timed region, so both sides time the
+  same work, the matrices and the eigensolve.
 
 Exudyn: the study's own driver (``ancf_fem.app.peers``: mbs.Assemble and the solve; for modes Exudyn's matrices and
 scipy's dense eigh), its median wall time.
@@ -80,6 +84,8 @@ def stages(case: str, n: int, analysis: str, repeats: int) -> dict:
             out["monitor"].append(out["solve"][-1] - _clock(lambda: af.solve_static(m, load_steps=1, critical=False)))
         else:
             out["total"].append(_clock(lambda: af.solve_modes(m, k=12)))
+            res = af.solve_modes(_model(case, n)[0], k=12)
+            out["naming"].append(_clock(lambda: res.kind))           # the names, on first read
             m, b = _model(case, n)
             out["setup"].append(_clock(lambda: _setup(m, b, analysis)))
             out["solve"].append(_clock(lambda: af.solve_modes(m, k=12)))
@@ -88,12 +94,9 @@ def stages(case: str, n: int, analysis: str, repeats: int) -> dict:
             out["mass"].append(_clock(m.mass_matrix))
             q, Mf = m.reference_state(), m.mass_matrix()
             out["matrices"].append(_clock(lambda: modal._reduced_dense(m, q, 0.0, Mf)))
-            cond, K, M = modal._reduced_dense(m, q, 0.0, Mf)
+            _, K, M = modal._reduced_dense(m, q, 0.0, Mf)
             s = modal._default_shift(K, M)
             out["eigensolver"].append(_clock(lambda: modal._block_pencil(K, M, 12, s)))
-            V = modal._block_pencil(K, M, 12, s)[1]
-            shapes = modal._lift(cond, V / np.sqrt(np.einsum("ik,ik->k", V, M @ V)))
-            out["naming"].append(_clock(lambda: modal._classify(m, q, shapes, Mf)))
     return {k: float(np.median(v)) if v else None for k, v in out.items()}
 
 
@@ -126,8 +129,8 @@ def rows(repeats: int = 30) -> list[dict]:
 def markdown(rs: list[dict]) -> list[str]:
     ms = lambda x: "–" if x is None else f"{1e3 * x:.2f}"  # noqa: E731
     out = ["| case | cable elements | ours total [ms] | set-up [ms] | of it: mass [ms] | solve [ms] | "
-           "of it: path monitor [ms] | of it: K, M reduced [ms] | of it: eigensolve [ms] | of it: mode naming [ms] | "
-           "Exudyn's cable [ms] | ratio |",
+           "of it: path monitor [ms] | of it: K, M reduced [ms] | of it: eigensolve [ms] | "
+           "mode naming, on first read (not in total) [ms] | Exudyn's cable [ms] | ratio |",
            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rs:
         ratio = "–" if not r["exudyn"] else f"{r['total'] / r['exudyn']:.2g}"

@@ -314,8 +314,10 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
            f"Timing: one case at a time (jobs = 1), median of up to {args.repeats} solves per case (fewer once a "
            f"case's solves passed {args.max_repeat_time:g} s), measured inside the process that ran the case. Ours: "
            "the analysis (`Scene.run`'s solve time for the first solve, `Scene.analyse` for the repeats: assembly "
-           "of the forms it needs and the solver, no result.json or other output); Exudyn: "
-           "`mbs.Assemble()` and the solve (modal: the matrices and scipy's dense eigensolver). The machine is shared "
+           "of the forms it needs and the solver, no result.json or other output; modal: the matrices and the "
+           "eigensolve, the modes' names (`Modes.kind`) being computed on first read, after the timed region); "
+           "Exudyn: `mbs.Assemble()` and the solve (modal: the matrices and scipy's dense eigensolver; its bending "
+           "modes are picked outside its timed region): both sides time the same work. The machine is shared "
            "with other work, so single timings can scatter by a factor of two; compare orders of magnitude.", "",
            "Errors: static and dynamic positions |x - x_ref| / |x_ref - x_0| (relative to the reference "
            "displacement; for the small-load closed form the deflection component); frequencies: the largest "
@@ -341,9 +343,9 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
             out += ["- The cable rows above 1 are rows of fixed cost (`python benchmarks/fixed_cost.py`, CPU time, "
                     "median of 30 freshly built models, in this run): a solve's set-up (supports check, "
                     "condensation, reduction map, linear solver, element evaluator; for modes the mass matrix) "
-                    "and a few Python-level array operations per Newton iteration or per mode-naming step, each "
-                    "microseconds, against Exudyn's compiled loop; for modes the dense LAPACK eigensolver alone is "
-                    "of the order of Exudyn's whole run at 11 elements.", ""] + fixed_cost.markdown(fixed)
+                    "and a few Python-level array operations per Newton iteration or per eigensolve block, each "
+                    "microseconds, against Exudyn's compiled loop; the mode naming is shown on its own, outside the "
+                    "total, as it is outside both sides' timed analyses.", ""] + fixed_cost.markdown(fixed)
         out += ["", "Physics per study: " + "; ".join(f"**{k}**: {v}" for k, v in PHYSICS.items()) + ".", ""]
         out += ["### Every series' time to the error (cheapest studied setting)", ""] + every_series_table(heads) + [""]
     if targets_rows:

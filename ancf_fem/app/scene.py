@@ -718,11 +718,17 @@ def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) 
     res = solve_modes(model, k=params["k"], state=pre)
     q = pre.state if pre is not None else model.reference_state()
     S = pictures.mode_columns(res.shapes, model.n)
-    kinds = list(getattr(res, "kind", [""] * S.shape[1]))
-    data = {"modes": {"frequency_hz": np.asarray(res.frequency_hz), "omega": np.asarray(res.omega), "kind": kinds}}
-    if pre is not None:
-        data["convergence"] = _convergence(pre.history)
-    if hasattr(res, "table"):
+    data = {"convergence": _convergence(pre.history)} if pre is not None else {}
+
+    def kinds() -> list[str]:
+        # the modes' names are computed when first read (Modes.kind): not part of the analysis' time when quiet
+        return list(getattr(res, "kind", [""] * S.shape[1]))
+
+    def summary() -> dict:
+        return {"modes": {"frequency_hz": np.asarray(res.frequency_hz), "omega": np.asarray(res.omega),
+                          "kind": kinds()}}
+
+    if hasattr(res, "table") and progress.active:
         progress.note(res.table())
 
     def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
@@ -737,12 +743,13 @@ def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) 
                                                  per_element=s.output.per_element)
         if s.output.png:
             f = np.asarray(res.frequency_hz, dtype=float)
-            files["png"] = pictures.modes_picture(m, q, S, [f"mode {i + 1}: {f[i]:.4g} Hz ({kinds[i]})"
+            names = kinds()
+            files["png"] = pictures.modes_picture(m, q, S, [f"mode {i + 1}: {f[i]:.4g} Hz ({names[i]})"
                                                             for i in range(S.shape[1])],
                                                   d / f"{s.output.stem}.png")
         return files
 
-    return _Outcome(res, q, data, pre.history if pre is not None else [], write)
+    return _Outcome(res, q, data, pre.history if pre is not None else [], write, summary=summary)
 
 
 def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:

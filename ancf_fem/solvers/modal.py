@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -185,20 +186,44 @@ class Modes:
     genuinely negative one means the state is unstable); ``omega`` clips them at 0. ``shapes`` is
     (n, k) in full model coordinates. ``kind`` names each mode by the channel holding most of its
     kinetic energy, ``shares`` (k, 5) the fractions per channel of ``CHANNELS`` and ``rigid_share``
-    the fraction of its M-norm in the rigid-body motions of the state."""
+    the fraction of its M-norm in the rigid-body motions of the state.
+
+    The names are computed on first read of ``kind``, ``shares`` or ``rigid_share`` (or ``select``, ``table``),
+    once, from ``mass`` (the full mass matrix the shapes are normalized with) and ``settings.rigid_share``: an
+    analysis asked for frequencies does not pay for them (the house rule: an effect that is off costs nothing),
+    and the values are those an eager naming gives."""
 
     model: object
     state: np.ndarray
     eigenvalues: np.ndarray
     shapes: np.ndarray
-    kind: list[str]
-    shares: np.ndarray
-    rigid_share: np.ndarray
     method: str
+    mass: sp.spmatrix = field(repr=False)
+    settings: ModalSettings = _DEFAULTS
     omega: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.omega = np.sqrt(np.clip(self.eigenvalues, 0.0, None))
+
+    @cached_property
+    def _naming(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """(kind, shares, rigid_share), computed once (``_classify``)."""
+        shares, rigid = _classify(self.model, self.state, self.shapes, self.mass)
+        kind = np.where(rigid >= self.settings.rigid_share, "rigid",
+                        np.asarray(CHANNELS)[np.argmax(shares, axis=1)]).tolist()
+        return kind, shares, rigid
+
+    @property
+    def kind(self) -> list[str]:
+        return self._naming[0]
+
+    @property
+    def shares(self) -> np.ndarray:
+        return self._naming[1]
+
+    @property
+    def rigid_share(self) -> np.ndarray:
+        return self._naming[2]
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -454,10 +479,8 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     # mass-normalize and fix the sign (largest coordinate positive) so results are reproducible
     V = V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))
     V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
-    shapes = _lift(cond, V)
-    shares, rigid = _classify(model, q, shapes, Mfull)
-    kind = np.where(rigid >= settings.rigid_share, "rigid", np.asarray(CHANNELS)[np.argmax(shares, axis=1)]).tolist()
-    return Modes(model, q, ev, shapes, kind, shares, rigid, method)
+    # the names (Modes.kind, shares, rigid_share) are computed when first read
+    return Modes(model, q, ev, _lift(cond, V), method, Mfull, settings)
 
 
 # ---- naming the modes -------------------------------------------------------------------------
