@@ -84,3 +84,30 @@ def test_compiled_path_gives_nan_past_ninety_degrees_of_shear():
     for compiled in (False, True):
         ev.compiled = compiled
         assert np.all(np.isnan(ev(qe, 0)[0]))
+
+
+def test_elements_with_equal_reference_data_share_it_and_give_their_own_result_to_the_bit():
+    # a uniform arc: a few kinds (the element lengths are differences of rounded node positions), each element's
+    # result equal to the bit to the kernel's with a copy of the data per element; a graded mesh: one kind each
+    sec = af.Rectangle(width=0.02, height=0.01)
+    beam = af.Beam.arc((0, 0, 0), 0.5, 0.0, 1.0, 12, sec, MAT, normal=(0, 1, 1), name="a")
+    model = af.Model([beam], elastic="structural")
+    d = model.discretizations[0]
+    ev = model.evaluator(d.beam)
+    nk = ev.Ag_k.shape[0]
+    assert nk < 12 and np.array_equal(np.unique(ev.kind), np.arange(nk))
+    np.testing.assert_array_equal(ev.Ag_k[ev.kind], ev.Ag)
+    np.testing.assert_array_equal(ev.omega_k[ev.kind], ev.omega)
+    rng = np.random.default_rng(5)
+    qe = (model.reference_state() + 1e-2 * rng.standard_normal(model.n))[d.element_dofs]
+    ue = rng.standard_normal(qe.shape)
+    shared = [structural_kernel.evaluate(ev, qe, 2), structural_kernel.evaluate(ev, qe, 2, ue)]
+    ev.kind, ev.Ag_k, ev.An_k = np.arange(12), ev.Ag, ev.An                 # one copy per element
+    ev.DF_k, ev.omega_k = ev.DF, ev.omega
+    own = [structural_kernel.evaluate(ev, qe, 2), structural_kernel.evaluate(ev, qe, 2, ue)]
+    for a, b, parts in zip(shared, own, ((0, 1, 2, 3), (0, 2, 3))):       # (stress mode computes no R)
+        for i in parts:
+            np.testing.assert_array_equal(a[i], b[i])
+    graded = af.Beam.straight((0, 0, 0), (1, 0, 0), 5, sec, MAT, nodes=[0.0, 0.1, 0.3, 0.35, 0.7, 1.0])
+    gm = af.Model([graded], elastic="structural")
+    assert gm.evaluator(graded).Ag_k.shape[0] == 5

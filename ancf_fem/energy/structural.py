@@ -173,6 +173,10 @@ class StructuralEnergy:
         self.xs = np.ascontiguousarray(self.xs, dtype=float)
         self.DF = np.ascontiguousarray(self.DF, dtype=float)
         self.eps0_c = np.ascontiguousarray(self.eps0, dtype=float)
+        # elements with equal operators and weights (a uniform mesh) share one copy of them in the kernel
+        self.kind, first = structural_kernel.element_kinds(self.Ag, self.An, self.DF, self.omega)
+        self.Ag_k, self.An_k = np.ascontiguousarray(self.Ag[first]), np.ascontiguousarray(self.An[first])
+        self.DF_k, self.omega_k = np.ascontiguousarray(self.DF[first]), np.ascontiguousarray(self.omega[first])
         if structural_kernel.AVAILABLE:
             # the reference strains as the kernel rounds them, so that the reference is stress-free to the bit
             self.eps0_c = self._compiled(self.q0e, 0)[3]

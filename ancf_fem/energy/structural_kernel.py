@@ -46,9 +46,13 @@ if AVAILABLE:
     # fused multiply-adds, reassociated sums (they vectorize), reciprocals: round-off only; NaN and inf keep their
     # IEEE meaning (the energy of a section sheared past 90 degrees stays NaN)
     _jit = numba.njit(cache=True, fastmath={"contract", "reassoc", "nsz", "arcp"}, nogil=True)
+    # the helpers are inlined into the element loop at numba's IR level: a helper called with array views
+    # (An[k, n], Gn[n, m], ...) otherwise costs an atomic reference-count increment and decrement per view, some
+    # 200 views per element, measured 11 % of the kernel's time (perf: NRT_incref / NRT_decref)
+    _helper = numba.njit(cache=True, fastmath={"contract", "reassoc", "nsz", "arcp"}, nogil=True, inline="always")
 
     # ---- 3-variable jets over (a, b, c): value, gradient g (3) and symmetric Hessian H (6: 00 01 02 11 12 22) --------
-    @_jit
+    @_helper
     def _put(W, k, v, g, H):
         """Store a jet in slot k of W: value, gradient, Hessian (3 x 3 row-major)."""
         W[k, 0] = v
@@ -57,14 +61,14 @@ if AVAILABLE:
         W[k, 7], W[k, 8], W[k, 9] = H[1], H[3], H[4]
         W[k, 10], W[k, 11], W[k, 12] = H[2], H[4], H[5]
 
-    @_jit
+    @_helper
     def _from_log(v, l, L):
         """Gradient and Hessian of v from those of log v (l, L): g = v l, H = v (L + l lᵀ)."""
         return ((v * l[0], v * l[1], v * l[2]),
                 (v * (L[0] + l[0] * l[0]), v * (L[1] + l[0] * l[1]), v * (L[2] + l[0] * l[2]),
                  v * (L[3] + l[1] * l[1]), v * (L[4] + l[1] * l[2]), v * (L[5] + l[2] * l[2])))
 
-    @_jit
+    @_helper
     def _prod(W, k, v, g, H, pv, pg, pH):
         """Slot k = the product of the jets (v, g, H) and (pv, pg, pH)."""
         _put(W, k, v * pv, (g[0] * pv + v * pg[0], g[1] * pv + v * pg[1], g[2] * pv + v * pg[2]),
@@ -75,13 +79,20 @@ if AVAILABLE:
     # slots: 13 1/s, 16 fα, 17 fβ, 18 fc, 19 hα, 20 hβ, 21 hc (the others unused)
     NSLOT = 22
 
-    @_jit
-    def _frame(W, a, b, c):
+    @_helper
+    def _frame(W, a, b, c, order):
         """The polar frame's coefficient functions of the Gram entries (a, b, c) as 3-jets (forms.structural
         frame_scalars: s = √(ab - c²), t = √(a + b + 2s), f = 1/(st)): fα, fβ, fc (slots 16-18), hα, hβ, hc with
-        h = 1/(s t²) (19-21) and 1/s (13), α = a + s, β = b + s. Derivatives through the logarithms of s and t."""
+        h = 1/(s t²) (19-21) and 1/s (13), α = a + s, β = b + s. Derivatives through the logarithms of s and t; order 0: the values alone."""
         s = np.sqrt(a * b - c * c)
         i_s = 1.0 / s
+        if order < 1:                                # an energy evaluation (line search): no jets
+            f = i_s / np.sqrt(a + b + 2.0 * s)
+            h = f * f * s
+            W[13, 0] = i_s
+            W[16, 0], W[17, 0], W[18, 0] = f * (a + s), f * (b + s), f * c
+            W[19, 0], W[20, 0], W[21, 0] = h * (a + s), h * (b + s), h * c
+            return
         g0, g1, g2 = 0.5 * b * i_s, 0.5 * a * i_s, -c * i_s                       # ∇s = (b, a, -2c) / 2s
         Hs = (-g0 * g0 * i_s, (0.5 - g0 * g1) * i_s, -g0 * g2 * i_s, -g1 * g1 * i_s, -g1 * g2 * i_s,
               -(1.0 + g2 * g2) * i_s)                                              # ∇²(ab - c²)/2s - ∇s ∇sᵀ/s
@@ -114,7 +125,7 @@ if AVAILABLE:
         _prod(W, 21, h, hg, hH, c, gc, zero)
 
     # ---- invariants: ("dot", i, j) X_i.X_j, ("det", i, j, k) (X_i x X_j).X_k (forms.structural INTERIOR, NODAL) --
-    @_jit
+    @_helper
     def _invariants(X, A, spec, vals, G, order):
         """Values (nI,) and, for order >= 1, gradients over the element coordinates G (nI, 3 ns) of the
         invariants of the point's vectors X (nv, 3) = A (nv, ns) Q."""
@@ -148,7 +159,7 @@ if AVAILABLE:
                     G[k, 3 * s + 1] = ai * cjl1 + aj * cli1 + al * cij1
                     G[k, 3 * s + 2] = ai * cjl2 + aj * cli2 + al * cij2
 
-    @_jit
+    @_helper
     def _invariant_curvature(X, A, sup, nsup, spec, w, S8, C):
         """Half of Σ_k w_k ∂²I_k/∂q²: dot products into S8 (ns, ns) (⊗ I3), triple products into C (3, ns, ns)
         (the ε blocks, C_r[s, t] ε_cdr); rows s over sup[v, :nsup[v]], the shape functions vector v depends on,
@@ -180,7 +191,7 @@ if AVAILABLE:
                     for t in range(ns):
                         C[r, s, t] += aj * A[l, t]
 
-    @_jit
+    @_helper
     def _pair(Lm, Rm, row, coef, u, v):
         """The half-matrix term coef u vᵀ as rows of the factors (Kh = Lmᵀ Rm); returns the next free row."""
         for r in range(u.shape[0]):
@@ -188,7 +199,7 @@ if AVAILABLE:
             Rm[row, r] = v[r]
         return row + 1
 
-    @_jit
+    @_helper
     def _combine(G, coef, nI, out):
         """out = Σ_k coef_k G[k] (the gradient of a measure from the invariants' gradients)."""
         n = out.shape[0]
@@ -201,7 +212,7 @@ if AVAILABLE:
                     out[r] += ck * G[k, r]
 
     # invariant order of forms.structural: interior a, b, c, xx, ky, kz, yyx, zyx, yzx, zzx; nodal a, b, c, xy, xz, xyz
-    @_jit
+    @_helper
     def _interior_derivs(W, I, dm):
         """Values (K1, K2cl, K3cl, xx) and their derivatives dm (4, 10) over the interior invariants I."""
         xx, ky, kz, yyx, zyx, yzx, zzx = I[3], I[4], I[5], I[6], I[7], I[8], I[9]
@@ -221,7 +232,7 @@ if AVAILABLE:
         dm[3, 3] = 1.0
         return K1, ix * P2, ix * P3, xx
 
-    @_jit
+    @_helper
     def _nodal_derivs(W, I, dm):
         """Values (Γ1, Γ2, Γ3, a, b, c) and their derivatives dm (6, 6) over the nodal invariants I."""
         xy, xz, xyz = I[3], I[4], I[5]
@@ -236,7 +247,7 @@ if AVAILABLE:
         dm[2, 3], dm[2, 4] = -W[18, 0], W[16, 0]
         return W[13, 0] * xyz, W[17, 0] * xy - W[18, 0] * xz, W[16, 0] * xz - W[18, 0] * xy
 
-    @_jit
+    @_helper
     def _measure_weights(c, dm, nm, nI, wI):
         """w_I = Σ_m c_m ∂m/∂I for nm measure weights c and nI invariants (dm (nm, nI) the derivatives)."""
         for I_ in range(nI):
@@ -245,7 +256,7 @@ if AVAILABLE:
                 acc += c[m] * dm[m, I_]
             wI[I_] = acc
 
-    @_jit
+    @_helper
     def _point_vectors(A, Q, nv, sup, nsup, X):
         """X[v] = Σ_s A[v, s] q_s for nv vectors at a point from the element coordinates Q (3 ns,), s over the
         nsup[v] shape functions sup[v] the vector depends on (the interpolation is sparse)."""
@@ -257,7 +268,7 @@ if AVAILABLE:
                     acc += A[v, s] * Q[3 * s + cc]
                 X[v, cc] = acc
 
-    @_jit
+    @_helper
     def _factor_rows(M, G, Lm, Rm, row, nL, nk):
         """Rows row .. row + nL of the two factors of Σ_L ∇L Z_Lᵀ: Lm = ∇L, Rm = Z_L = Σ_k M'_Lk ∇k over the nk
         gradients G, with the (L, L) block of M halved (Kh + Khᵀ counts it once); returns the next free row."""
@@ -273,7 +284,7 @@ if AVAILABLE:
                         Rm[row + L, r] += m * G[k, r]
         return row + nL
 
-    @_jit
+    @_helper
     def _interior_hessian(W, I, c, G, M, Lm, Rm, row):
         """Σ_m c_m Σ_IJ ∂²m/∂I∂J ∇I ∇Jᵀ at an interior point as half-matrix rows ∇L (into Lm) and Z_L (into Rm)
         from ``row`` on, for measure weights c = (c_K1, c_K2, c_K3, c_xx); G (10, nd) the invariants' gradients.
@@ -307,7 +318,7 @@ if AVAILABLE:
         M[3, 5] = -ix * ix * (c3 * W[16, 0] - c2 * W[18, 0])
         return _factor_rows(M, G, Lm, Rm, row, 4, 10)
 
-    @_jit
+    @_helper
     def _nodal_hessian(W, I, c, G, M, Lm, Rm, row):
         """As _interior_hessian at a node, c = (c_Γ1, c_Γ2, c_Γ3, c_a, c_b, c_c) (a, b, c are invariants)."""
         xy, xz, xyz = I[3], I[4], I[5]
@@ -323,18 +334,21 @@ if AVAILABLE:
             M[p, 5] = c0 * W[13, 1 + p]
         return _factor_rows(M, G, Lm, Rm, row, 3, 6)
 
-    @_jit
+    @_helper
     def _check(a, b, c):
         return a * b - c * c > 1e-12 * a * b
 
     @_jit
-    def _evaluate(qe, Ag, An, xg, xs, DF, omega, eps0, u0, offs, spec_i, spec_n, sup_i, nsup_i, sup_n, nsup_n, timoshenko, green, order,
+    def _evaluate(qe, kind, Ag, An, xg, xs, DF, omega, eps0, u0, offs, spec_i, spec_n, sup_i, nsup_i, sup_n, nsup_n, timoshenko, green, order,
                   stress, ue, U, R, K, eps_out, lin_out):
         """Energy U (nel,), gradient R (nel, nd), Hessian K (nel, nd, nd) (order 0, 1, 2) of the structural energy;
+        element e reads the operators Ag, An, DF and weights omega of its kind, kind[e] (elements with equal
+        reference data share one copy: ``element_kinds``), and its own reference strains eps0 and u0;
         with ``stress`` the initial-stress matrix of the strain stresses ω ∇ε·ue into K instead, and the
         linearized strains ∇ε·ue into lin_out (nel, nε) where it has rows. The strains go to eps_out (nel, nε).
         Returns (status, element) of the first degenerate point (status 0: none)."""
-        nel, nq, nvi, ns = Ag.shape
+        nel = qe.shape[0]
+        nq, nvi, ns = Ag.shape[1:]
         nd = 3 * ns
         neps = omega.shape[1]
         o_ax, o_to, o_b2, o_b3, o_s2, o_s3, o_ss, o_sd, o_sg = (offs[0], offs[1], offs[2], offs[3], offs[4],
@@ -373,14 +387,15 @@ if AVAILABLE:
         S8 = np.zeros((ns, ns))
         C = np.zeros((3, ns, ns))
         for e in range(nel):
+            ke = kind[e]
             Q = qe[e]
             # ---- nodal measures (Γ1, Γ2, Γ3, a, b, c) at the two nodes
             for n in range(2):
-                _point_vectors(An[e, n], Q, 3, sup_n, nsup_n, Xn[n])
-                _invariants(Xn[n], An[e, n], spec_n, In[n], Gin[n], order)
+                _point_vectors(An[ke, n], Q, 3, sup_n, nsup_n, Xn[n])
+                _invariants(Xn[n], An[ke, n], spec_n, In[n], Gin[n], order)
                 if not _check(In[n, 0], In[n, 1], In[n, 2]):
                     return BAD_SECTION, e
-                _frame(Wn[n], In[n, 0], In[n, 1], In[n, 2])
+                _frame(Wn[n], In[n, 0], In[n, 1], In[n, 2], order)
                 g1, g2, g3 = _nodal_derivs(Wn[n], In[n], dmn[n])
                 mn[n, 0], mn[n, 1], mn[n, 2] = g1, g2, g3
                 mn[n, 3], mn[n, 4], mn[n, 5] = In[n, 0], In[n, 1], In[n, 2]
@@ -389,20 +404,20 @@ if AVAILABLE:
                         _combine(Gin[n], dmn[n, m], 6, Gn[n, m])
             # ---- interior measures (K1, K2cl, K3cl, xx) at the Gauss points
             for p in range(nq):
-                _point_vectors(Ag[e, p], Q, nvi, sup_i, nsup_i, Xg[p])
-                _invariants(Xg[p], Ag[e, p], spec_i, Ig[p], Gig[p], order)
+                _point_vectors(Ag[ke, p], Q, nvi, sup_i, nsup_i, Xg[p])
+                _invariants(Xg[p], Ag[ke, p], spec_i, Ig[p], Gig[p], order)
                 if not _check(Ig[p, 0], Ig[p, 1], Ig[p, 2]):
                     return BAD_SECTION, e
                 if not Ig[p, 3] > 1e-24 * (Ig[p, 0] + 1e-300):
                     return BAD_SLOPE, e
-                _frame(Wg[p], Ig[p, 0], Ig[p, 1], Ig[p, 2])
+                _frame(Wg[p], Ig[p, 0], Ig[p, 1], Ig[p, 2], order)
                 k1, k2, k3, xx = _interior_derivs(Wg[p], Ig[p], dmg[p])
                 mg[p, 0], mg[p, 1], mg[p, 2], mg[p, 3] = k1, k2, k3, xx
                 if order >= 1:
                     for m in range(4):
                         _combine(Gig[p], dmg[p, m], 10, Gg[p, m])
             # ---- strains (ancf_fem.energy.structural._strains) and their gradients
-            dfe = DF[e]
+            dfe = DF[ke]
             if timoshenko:
                 dK2 = (mn[1, 2] - mn[0, 2]) / dfe
                 dK3 = -(mn[1, 1] - mn[0, 1]) / dfe
@@ -473,7 +488,7 @@ if AVAILABLE:
             for k in range(neps):
                 eps_out[e, k] = eps[k]
                 d = eps[k] - eps0[e, k]
-                sig[k] = omega[e, k] * d
+                sig[k] = omega[ke, k] * d
                 Ue += 0.5 * sig[k] * d
             U[e] = Ue
             if order < 1:
@@ -483,7 +498,7 @@ if AVAILABLE:
                     acc = 0.0
                     for r in range(nd):
                         acc += V[k, r] * ue[e, r]
-                    sig[k] = omega[e, k] * acc
+                    sig[k] = omega[ke, k] * acc
                     if lin_out.shape[0] > 0:
                         lin_out[e, k] = acc
             else:
@@ -501,14 +516,14 @@ if AVAILABLE:
             cn[:, :] = 0.0
             row = neps
             for k in range(neps):
-                coefv[k] = 0.0 if stress else omega[e, k]
+                coefv[k] = 0.0 if stress else omega[ke, k]
             # the nodal shears' 2 x 2 forms Σ W_ij ∇Γ_i ∇Γ_jᵀ (i, j the two nodes): shear strains and linked rows
             W2[:, :, :] = 0.0
             if not stress:
                 for i in range(2):
                     x = xs[i]
                     for j, o in ((0, o_s2), (1, o_s3)):
-                        w = omega[e, o + i]
+                        w = omega[ke, o + i]
                         W2[j, 0, 0] += w * (1.0 - x) * (1.0 - x)
                         W2[j, 0, 1] += w * (1.0 - x) * x
                         W2[j, 1, 1] += w * x * x
@@ -567,11 +582,11 @@ if AVAILABLE:
             for n in range(2):
                 # w_I = Σ_m c_m ∂m/∂I (the derivatives recomputed: dmn holds the last node's)
                 _measure_weights(cn[n], dmn[n], 6, 6, wI)
-                _invariant_curvature(Xn[n], An[e, n], sup_n, nsup_n, spec_n, wI, S8, C)
+                _invariant_curvature(Xn[n], An[ke, n], sup_n, nsup_n, spec_n, wI, S8, C)
                 row = _nodal_hessian(Wn[n], In[n], cn[n], Gin[n], Mn, Lm, Rm, row)
             for p in range(nq):
                 _measure_weights(cg[p], dmg[p], 4, 10, wI)
-                _invariant_curvature(Xg[p], Ag[e, p], sup_i, nsup_i, spec_i, wI, S8, C)
+                _invariant_curvature(Xg[p], Ag[ke, p], sup_i, nsup_i, spec_i, wI, S8, C)
                 row = _interior_hessian(Wg[p], Ig[p], cg[p], Gig[p], Mg, Lm, Rm, row)
             np.dot(Lm[:row].T, Rm[:row], Kh)
             # the invariants' own curvature: S8 ⊗ I3 and the ε blocks C_r[s, t] ε_cdr
@@ -590,11 +605,11 @@ if AVAILABLE:
                     Kh[b + 2, d + 1] -= c0
                     Kh[b + 2, d] += c1
                     Kh[b, d + 2] -= c1
+            # K = Kh + Khᵀ written row by row (contiguous stores: writing the two triangles at once, half of them
+            # strided, cost a tenth of the kernel), exactly symmetric
             for r in range(nd):
-                for t in range(r, nd):
-                    v = Kh[r, t] + Kh[t, r]
-                    K[e, r, t] = v
-                    K[e, t, r] = v
+                for t in range(nd):
+                    K[e, r, t] = Kh[r, t] + Kh[t, r]
         return OK, 0
 
 
@@ -608,6 +623,17 @@ def supports(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for v in range(used.shape[0]):
         sup[v, :nsup[v]] = np.flatnonzero(used[v])
     return sup, nsup
+
+
+def element_kinds(*arrays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(kind (nel,), first (nkinds,)): elements whose reference arrays (each (nel, ...)) are equal to the bit
+    share a kind, first[k] is the first element of kind k. Exact equality, so that a shared copy gives every
+    element the result its own data would (a uniform mesh has a few kinds: its element lengths, differences of
+    rounded node positions, take a few values)."""
+    nel = arrays[0].shape[0]
+    sig = np.concatenate([np.asarray(a, dtype=float).reshape(nel, -1) for a in arrays], axis=1)
+    _, first, kind = np.unique(sig, axis=0, return_index=True, return_inverse=True)
+    return np.ascontiguousarray(kind.reshape(-1), dtype=np.int64), first
 
 
 def spec_array(spec) -> np.ndarray:
@@ -627,7 +653,7 @@ def evaluate(ev, qe: np.ndarray, order: int, ue: np.ndarray | None = None, linea
     K = np.empty((nel, nd, nd)) if order >= 2 else np.empty((0, nd, nd))
     eps = np.empty((nel, ev.omega.shape[1]))
     stress = ue is not None
-    status, elem = _evaluate(np.ascontiguousarray(qe, dtype=float), ev.Ag, ev.An, ev.xg, ev.xs, ev.DF, ev.omega,
+    status, elem = _evaluate(np.ascontiguousarray(qe, dtype=float), ev.kind, ev.Ag_k, ev.An_k, ev.xg, ev.xs, ev.DF_k, ev.omega_k,
                              ev.eps0_c, ev.u0_c, ev.offsets, ev.spec_i, ev.spec_n, *ev.supports, ev.timoshenko, ev.green, order,
                              stress, np.ascontiguousarray(ue, dtype=float) if stress else qe[:0], U, R, K, eps,
                              linearized if linearized is not None else eps[:0])
