@@ -17,7 +17,7 @@ from .fe.assembly import LinearSolver, Pattern, Reduction
 from .energy.cable import CableEnergy
 from .fe.constraints import Condensation, condense
 from .energy.continuum_evaluator import ContinuumEvaluator
-from .fe.element import NODAL_VECTORS, element_for
+from .fe.element import NODAL_VECTORS, element_for, kron_eye3
 from .fe.geometry import Beam
 from .fe.loads import Gravity, LineLoad, Load, MOMENT_LOADS, PointForce, PointMoment, SectionMoment
 from .fe.quadrature import gauss_line
@@ -56,8 +56,7 @@ def _cable_mass(beam: Beam, element_dofs: np.ndarray, translational: bool) -> sp
 
 def _scalar_mass(H: np.ndarray, element_dofs: np.ndarray, n: int) -> sp.csr_matrix:
     """The (n, n) matrix of the element blocks H (nel, ns, ns) x I3 (element coordinates ordered (s, component))."""
-    ns = H.shape[1]
-    Me = np.einsum("est,cd->esctd", H, np.eye(3)).reshape(-1, 3 * ns, 3 * ns)
+    Me = kron_eye3(H)
     pattern = Pattern([element_dofs], n)
     return pattern.csr(pattern.data([Me]))
 
@@ -71,27 +70,6 @@ def _section_mass(d: Discretization, translational: bool, rotary: bool) -> sp.cs
     # scalar function s is basis function 3 s (its first component), its value in column cols[s]
     N = np.stack([np.asarray(d.basis.basis[3 * s][0])[0, c] for s, c in enumerate(cols)])
     return _scalar_mass(mass_blocks(N, cols, m, d.basis.dx, translational, rotary), d.element_dofs - d.offset, b.ndofs)
-
-
-def quadratic_stress_blocks(ue: np.ndarray, ref, chunk: int = 256) -> np.ndarray:
-    """``kernel.stress_matrix(ue, ue, ref)`` (nel, nd, nd), Kg(X:(U U^T)) x I3 with U the local coordinates of ue,
-    computed in chunks of elements that share one reference tensor where they do (no gathered copy of X per
-    element: that copy costs more than the kernel itself at 10,000 elements)."""
-    U = kernel.local_coordinates(ue, ref.positions)
-    nel, ns = U.shape[:2]
-    g = np.matmul(U, U.transpose(0, 2, 1)).reshape(nel, ns * ns)
-    out = np.zeros((nel, ns, 3, ns, 3))
-    for a in range(0, nel, chunk):
-        sl = slice(a, min(a + chunk, nel))
-        kinds = ref.kind[sl]
-        if np.all(kinds == kinds[0]):
-            Kg = g[sl] @ ref.X[kinds[0]]
-        else:
-            Kg = np.matmul(g[sl][:, None, :], ref.X[kinds])[:, 0]
-        Kg = Kg.reshape(-1, ns, ns)
-        for c in range(3):
-            out[sl, :, c, :, c] = Kg
-    return out.reshape(nel, 3 * ns, 3 * ns)
 
 
 class Model:
@@ -416,7 +394,7 @@ class Model:
 
         Continuum energy: the Green strain is quadratic in q, E(q) = E(q - dq) + dE[dq] + E2(dq) with E2(dq) =
         dE_dq[dq] / 2, so the change of the tangent is -1/2 of the initial-stress matrix of dq's linearized strain
-        about dq itself (``quadratic_stress_blocks``), for any base state. Structural and cable energies (sums of
+        about dq itself (``kernel.stress_matrix(dq, dq)``), for any base state. Structural and cable energies (sums of
         1/2 k eps(q)^2 over strain measures): the evaluator's ``mixed(qe, dqe)``, exact for them. For another
         evaluator with only ``stress_matrix``, ``approximate=True`` takes the change to second order,
         -(S(q, dq) - S(q - dq, dq)) / 2 (two initial-stress matrices more per iteration).
@@ -436,7 +414,7 @@ class Model:
             if d.beam.family.has_section and self.elastic == "continuum":
                 Ue, Re, Ke = ev(qe, 2)
                 D = de if pe is None else qe - pe
-                Ke = Ke - 0.5 * quadratic_stress_blocks(D, self.reference_tensors(d.beam))
+                Ke = Ke - 0.5 * kernel.stress_matrix(D, D, self.reference_tensors(d.beam))
                 if pe is not None:
                     Ke = Ke + ev.stress_matrix(pe, de - D)
             elif hasattr(ev, "mixed"):

@@ -261,21 +261,27 @@ def test_modified_newton_keeps_the_energy_momentum_scheme_exact_with_far_fewer_f
         assert np.abs(p - p[0]).max() <= 1e-12
 
 
-def test_quadratic_stress_blocks_equal_the_kernel_initial_stress_matrix():
+def test_continuum_initial_stress_matrix_in_shared_and_gathered_chunks_is_the_per_element_formula():
+    # kernel.stress_matrix (also the mixed tangent's change, S(dq, dq) / 2) in chunks of one kind (a uniform beam)
+    # and of mixed kinds (a graded mesh, chunks of 2 and 256) against Kg = X:dg / 2 x I3 element by element
     from ancf_fem.energy import kernel
-    from ancf_fem.model import quadratic_stress_blocks
     graded = af.Beam.straight((0, 0, 0), (1, 0, 0), 5, SECTION, STEEL, name="g",
-                              nodes=[0.0, 0.1, 0.3, 0.45, 0.8, 1.0])               # elements differ
-    for beam in (af.Beam.arc((0, 0, 0), 1.0, 0.0, 1.5, 5, SECTION, STEEL, name="arc"), graded):
+                              nodes=[0.0, 0.1, 0.3, 0.45, 0.8, 1.0])       # 4 lengths: 4 kinds
+    rng = np.random.default_rng(2)
+    for beam, kinds in ((af.Beam.straight((0, 0, 0), (1, 0, 0), 5, SECTION, STEEL, name="u"), 1), (graded, 4)):
         model = af.Model([beam])
         d = model.discretizations[0]
         ref = model.reference_tensors(beam)
-        ue = np.random.default_rng(2).standard_normal(d.element_dofs.shape)
+        assert np.unique(ref.kind).size == kinds
+        qe = (model.reference_state() + 1e-2 * rng.standard_normal(model.n))[d.element_dofs]
+        ue = rng.standard_normal(qe.shape)
+        Q, U = kernel.local_coordinates(qe), kernel.local_coordinates(ue)
+        dg = np.einsum("esc,etc->est", U, Q)
+        Kg = 0.5 * np.einsum("eab,eabcd->ecd", dg + dg.transpose(0, 2, 1), ref.X[ref.kind].reshape(5, 8, 8, 8, 8))
+        exact = np.einsum("est,cd->esctd", Kg, np.eye(3)).reshape(5, 24, 24)
         for chunk in (256, 2):
-            got = quadratic_stress_blocks(ue, ref, chunk)
-            exact = kernel.stress_matrix(ue, ue, ref)
+            got = kernel.stress_matrix(qe, ue, ref, chunk)
             assert np.abs(got - exact).max() <= 1e-12 * np.abs(exact).max()
-    assert np.unique(ref.kind).size > 1
 
 
 def test_solve_dynamic_keeps_the_former_tol_rtol_call():

@@ -8,6 +8,7 @@ import numpy as np
 
 
 from . import kernel
+from ..fe.element import kron_eye3
 
 # Why this module exists: ``kernel.evaluate`` returns U, dU/dq and d2U/dq2 only. With Q (8, 3) the element
 # coordinates and g = Q Q^T, the energy is U = (g:X:g - 2 L:g + c0) / 8, so dU/dQ = Kg(g) Q with the geometric
@@ -24,35 +25,13 @@ class _BeamTensors:
     ref: kernel.ReferenceTensors
 
 
-def _pair_contraction(P: np.ndarray, R: np.ndarray, X: np.ndarray, shared: bool) -> np.ndarray:
-    """B(P, R)[(s, c), (t, d)] = sum_uv P[u, c] X[u, s, v, t] R[v, d] for P, R (n, 8, 3); (n, 24, 24).
-    With P = R = Q it is the material part of the tangent (the kernel's Km)."""
-    n = P.shape[0]
-    Pt = P.transpose(0, 2, 1)                                               # (n, 3, 8): [c, u]
-    if shared:
-        Y = (Pt.reshape(n * 3, 8) @ X.reshape(8, 512)).reshape(n, 3, 8, 8, 8)
-    else:
-        Y = np.matmul(Pt, X.reshape(n, 8, 512)).reshape(n, 3, 8, 8, 8)      # [c, s, v, t]
-    B = np.matmul(Y.transpose(0, 1, 2, 4, 3).reshape(n, 192, 8), R)        # [c, s, t] x [v] . R[v, d]
-    return B.reshape(n, 3, 8, 8, 3).transpose(0, 2, 1, 3, 4).reshape(n, 24, 24)
-
-
-def _contract(g: np.ndarray, X: np.ndarray, shared: bool) -> np.ndarray:
-    """X:g for g (n, 64): (n, 64)."""
-    return g @ X if shared else np.matmul(g[:, None, :], X)[:, 0]
+def _pair(P: np.ndarray, R: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """kernel.pair_contraction as element blocks (n, 24, 24)."""
+    return kernel.pair_contraction(P, R, X).reshape(P.shape[0], 24, 24)
 
 
 def _gram(Q: np.ndarray) -> np.ndarray:
     return np.matmul(Q, Q.transpose(0, 2, 1)).reshape(Q.shape[0], 64)
-
-
-def _kron_eye3(A: np.ndarray) -> np.ndarray:
-    """A (n, 8, 8) -> A x I3 in the local ordering 3 s + c, (n, 24, 24)."""
-    n = A.shape[0]
-    out = np.zeros((n, 8, 3, 8, 3))
-    for c in range(3):
-        out[:, :, c, :, c] = A
-    return out.reshape(n, 24, 24)
 
 
 class GramEnergy:
@@ -67,25 +46,18 @@ class GramEnergy:
         self.assembler = model.pattern()            # the model's one element pattern (ancf_fem.fe.assembly)
 
     def _groups(self):
-        """(beam tensors, element slice, X, L, c0 per element, shared) per chunk of elements of one kind."""
+        """(beam tensors, the chunk: element slice, X, L, c0 per element; kernel.chunks) per chunk of each beam."""
         for bt in self.beams:
-            ref = bt.ref
-            nel = ref.kind.size
-            for a in range(0, nel, 256):
-                sl = slice(a, min(a + 256, nel))
-                kinds = ref.kind[sl]
-                shared = bool(np.all(kinds == kinds[0]))
-                X = ref.X[kinds[0]] if shared else ref.X[kinds]
-                L = ref.L[kinds[0]] if shared else ref.L[kinds]
-                yield bt, sl, X, L, ref.c0[kinds], shared
+            for c in kernel.chunks(bt.ref):
+                yield bt, c
 
     def start(self, q0: np.ndarray) -> list:
         """What ``discrete_gradient`` needs of q0 alone (element coordinates and X:g(q0) per group): the same for
         every iterate of a time step, so computed once per step."""
         out = []
-        for bt, sl, X, L, c0, shared in self._groups():
-            Q0 = q0[bt.element_dofs[sl]].reshape(-1, 8, 3)
-            out.append((Q0, _contract(_gram(Q0), X, shared)))
+        for bt, c in self._groups():
+            Q0 = q0[bt.element_dofs[c.elements]].reshape(-1, 8, 3)
+            out.append((Q0, kernel.contract(_gram(Q0), c.X)))
         return out
 
     def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray, jacobian: bool = True, data: bool = False,
@@ -96,17 +68,17 @@ class GramEnergy:
         U1 = 0.0
         locals_, blocks = [], []
         start = self.start(q0) if start is None else start
-        for (bt, sl, X, L, c0, shared), (Q0, Xg0) in zip(self._groups(), start):
-            dofs = bt.element_dofs[sl]
+        for (bt, c), (Q0, Xg0) in zip(self._groups(), start):
+            dofs = bt.element_dofs[c.elements]
             Q1 = q1[dofs].reshape(-1, 8, 3)
             g1 = _gram(Q1)
-            Xg1 = _contract(g1, X, shared)
-            U1 += float(np.sum(np.einsum("ea,ea->e", g1, Xg1 - 2.0 * L) + c0)) / 8.0
-            Kg = (0.25 * (Xg0 + Xg1) - 0.5 * L).reshape(-1, 8, 8)          # Kg(g_mid), affine in g
+            Xg1 = kernel.contract(g1, c.X)
+            U1 += float(np.sum(np.einsum("ea,ea->e", g1, Xg1 - 2.0 * c.L) + c.c0)) / 8.0
+            Kg = (0.25 * (Xg0 + Xg1) - 0.5 * c.L).reshape(-1, 8, 8)        # Kg(g_mid), affine in g
             Qm = 0.5 * (Q0 + Q1)
             locals_.append(np.matmul(Kg, Qm).reshape(-1, 24))
             if jacobian:
-                blocks.append(0.5 * _kron_eye3(Kg) + 0.5 * _pair_contraction(Qm, Q1, X, shared))
+                blocks.append(0.5 * kron_eye3(Kg) + 0.5 * _pair(Qm, Q1, c.X))
         dU = self.assembler.vector(np.concatenate(locals_))
         if not jacobian:
             return U1, dU, None
@@ -117,16 +89,16 @@ class GramEnergy:
         f . v = eta E_dot D E_dot integrated (>= 0, zero under rigid motion), and if asked df/dq, df/dv (CSR):
         df/dv = eta B(Q, Q) (the material tangent), df/dq = eta (A x I + B(Q, V)), A = X:g_dot / 2."""
         locals_, Jq, Jv = [], [], []
-        for bt, sl, X, L, c0, shared in self._groups():
-            dofs = bt.element_dofs[sl]
+        for bt, c in self._groups():
+            dofs = bt.element_dofs[c.elements]
             Q, V = q[dofs].reshape(-1, 8, 3), v[dofs].reshape(-1, 8, 3)
             h = np.matmul(V, Q.transpose(0, 2, 1))
             gdot = (h + h.transpose(0, 2, 1)).reshape(-1, 64)
-            A = (0.5 * eta) * _contract(gdot, X, shared).reshape(-1, 8, 8)
+            A = (0.5 * eta) * kernel.contract(gdot, c.X).reshape(-1, 8, 8)
             locals_.append(np.matmul(A, Q).reshape(-1, 24))
             if jacobian:
-                Jv.append(eta * _pair_contraction(Q, Q, X, shared))
-                Jq.append(_kron_eye3(A) + eta * _pair_contraction(Q, V, X, shared))
+                Jv.append(eta * _pair(Q, Q, c.X))
+                Jq.append(kron_eye3(A) + eta * _pair(Q, V, c.X))
         f = self.assembler.vector(np.concatenate(locals_))
         if not jacobian:
             return f, None, None

@@ -35,6 +35,8 @@ import numpy as np
 from forms.continuum import VOIGT, section_points
 from forms.field import section_frame
 
+from ..fe.element import kron_eye3
+
 
 @dataclass
 class PointSet:
@@ -195,32 +197,75 @@ def local_coordinates(qe: np.ndarray, positions=(0, 4)) -> np.ndarray:
     return Q
 
 
+@dataclass
+class Chunk:
+    """A run of elements of one beam with the reference tensors of their kinds: X (n2, n2) and L (n2,) when they
+    share one kind (plain matrix products), else gathered per element, X (n, n2, n2) and L (n, n2)."""
+
+    elements: slice
+    X: np.ndarray
+    L: np.ndarray
+    c0: np.ndarray                    # (n,) per element
+
+    @property
+    def shared(self) -> bool:
+        return self.X.ndim == 2
+
+
+def chunks(ref: ReferenceTensors, size: int = 256):
+    """The elements of ``ref`` in chunks of ``size`` (a gathered chunk's copy of X, n x 32 kB for the paper's
+    element, stays small): shared where all elements of the chunk are of one kind."""
+    nel = ref.kind.size
+    for a in range(0, nel, size):
+        sl = slice(a, min(a + size, nel))
+        kinds = ref.kind[sl]
+        k = kinds[0] if np.all(kinds == kinds[0]) else kinds
+        yield Chunk(sl, ref.X[k], ref.L[k], ref.c0[kinds])
+
+
+def contract(g: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """X:g (n, n2) for g (n, n2), X of one kind (n2, n2) or per element (n, n2, n2) (X symmetric in (ab) <-> (cd))."""
+    return g @ X if X.ndim == 2 else np.matmul(g[:, None, :], X)[:, 0]
+
+
+def pair_contraction(P: np.ndarray, R: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """B(P, R)[(s, c), (t, d)] = sum_uv P[u, c] X[u, s, v, t] R[v, d] for P, R (n, ns, 3), X of one kind or per
+    element: (n, ns, 3, ns, 3), the local DOF (s, c) = 3 s + c. With P = R = Q it is the material part of the
+    tangent."""
+    n, ns = P.shape[:2]
+    Pt = P.transpose(0, 2, 1)                                                    # (n, 3, ns): [c, u]
+    if X.ndim == 2:
+        Y = (Pt.reshape(n * 3, ns) @ X.reshape(ns, ns**3)).reshape(n, 3, ns, ns, ns)
+    else:
+        Y = np.matmul(Pt, X.reshape(n, ns, ns**3)).reshape(n, 3, ns, ns, ns)    # [c, s, v, t]
+    B = np.matmul(Y.transpose(0, 1, 2, 4, 3).reshape(n, 3 * ns * ns, ns), R)    # [c, s, t] x [v] . R[v, d]
+    return B.reshape(n, 3, ns, ns, 3).transpose(0, 2, 1, 3, 4)
+
+
 def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int = 256):
     """Energy (nel,), residual dU/de (nel, 24) and tangent d2U/de2 (nel, 24, 24) of elements with
     coordinates qe (nel, 24). ``order`` 0: energy only; 1: and residual; 2: and tangent.
 
     The Gram matrix enters through its change dg = g - g0 from the reference, computed as
     (dQ (Q + Q0)^T + transpose) / 2 so that small strains lose no digits; since X g0 = L (the
-    reference is stress-free), U = dg:X:dg / 8 and Kg = X dg / 2.  Elements are processed in chunks;
-    a chunk whose elements share one reference tensor uses plain matrix products, otherwise batched
-    products over the gathered tensors."""
+    reference is stress-free), U = dg:X:dg / 8 and Kg = X dg / 2.  Elements are processed in chunks
+    (``chunks``): a chunk whose elements share one reference tensor uses plain matrix products, otherwise
+    batched products over the gathered tensors."""
     nel = qe.shape[0]
     Q = local_coordinates(qe, ref.positions)
     ns = Q.shape[1]
     n2, nd = ns * ns, 3 * ns
     U = np.empty(nel)
     R = np.empty((nel, ns, 3)) if order >= 1 else None
-    K = np.empty((nel, ns, 3, ns, 3)) if order >= 2 else None
-    for a in range(0, nel, chunk):
-        sl = slice(a, min(a + chunk, nel))
-        kinds = ref.kind[sl]
-        shared = bool(np.all(kinds == kinds[0]))
-        X = ref.X[kinds[0]] if shared else ref.X[kinds]              # (64, 64) or (n, 64, 64)
+    K = np.empty((nel, nd, nd)) if order >= 2 else None
+    K5 = K.reshape(nel, ns, 3, ns, 3) if K is not None else None        # a view, in the ordering (s, c)
+    for c in chunks(ref, chunk):
+        sl = c.elements
         Qg, Q0 = Q[sl], ref.Q0[sl]
         n = Qg.shape[0]
         half = np.matmul(Qg - Q0, (Qg + Q0).transpose(0, 2, 1))
         dg = (0.5 * (half + half.transpose(0, 2, 1))).reshape(n, n2)
-        Xd = dg @ X if shared else np.matmul(dg[:, None, :], X)[:, 0]   # X symmetric in (ab) <-> (cd)
+        Xd = contract(dg, c.X)
         U[sl] = np.einsum("ea,ea->e", dg, Xd) / 8.0
         if order < 1:
             continue
@@ -228,30 +273,22 @@ def evaluate(qe: np.ndarray, ref: ReferenceTensors, order: int = 2, chunk: int =
         R[sl] = np.matmul(Kg, Qg)
         if order < 2:
             continue
-        # Y[e, c, s, v, t] = sum_u Q[e, u, c] X[u, s, v, t]
-        Qt = Qg.transpose(0, 2, 1)
-        if shared:
-            Y = (Qt.reshape(n * 3, ns) @ X.reshape(ns, ns**3)).reshape(n, 3, ns, ns, ns)
-        else:
-            Y = np.matmul(Qt, X.reshape(n, ns, ns**3)).reshape(n, 3, ns, ns, ns)
-        # Km[e, c, s, t, d] = sum_v Y[e, c, s, v, t] Q[e, v, d]
-        Km = np.matmul(Y.transpose(0, 1, 2, 4, 3).reshape(n, 3 * n2, ns), Qg).reshape(n, 3, ns, ns, 3)
-        Km = Km.transpose(0, 2, 1, 3, 4)
-        for c in range(3):
-            Km[:, :, c, :, c] += Kg
-        K[sl] = Km
-    return U, (R.reshape(nel, nd) if R is not None else None), (K.reshape(nel, nd, nd) if K is not None else None)
+        K5[sl] = pair_contraction(Qg, Qg, c.X)
+        kron_eye3(Kg, into=K[sl])
+    return U, (R.reshape(nel, nd) if R is not None else None), K
 
 
-def stress_matrix(qe: np.ndarray, ue: np.ndarray, ref: ReferenceTensors) -> np.ndarray:
+def stress_matrix(qe: np.ndarray, ue: np.ndarray, ref: ReferenceTensors, chunk: int = 256) -> np.ndarray:
     """Initial-stress (geometric) matrix (nel, 24, 24) of the stress that the linearized strain of the
     increment ue (nel, 24) about qe carries: Kg(dg) x I3 with dg = Q U^T + U Q^T, the classical
-    matrix of linear buckling analysis (without the initial-displacement terms)."""
+    matrix of linear buckling analysis (without the initial-displacement terms); in the chunks of ``evaluate``
+    (no gathered copy of X per element where elements share one)."""
     nel = qe.shape[0]
     Q, Uc = local_coordinates(qe, ref.positions), local_coordinates(ue, ref.positions)
     ns = Q.shape[1]
     half = np.matmul(Uc, Q.transpose(0, 2, 1))
     dg = (half + half.transpose(0, 2, 1)).reshape(nel, ns * ns)
-    Kg = 0.5 * np.matmul(dg[:, None, :], ref.X[ref.kind])[:, 0].reshape(nel, ns, ns)
-    return np.einsum("est,cd->esctd", Kg, np.eye(3)).reshape(nel, 3 * ns, 3 * ns)
-
+    out = np.zeros((nel, 3 * ns, 3 * ns))
+    for c in chunks(ref, chunk):
+        kron_eye3(0.5 * contract(dg[c.elements], c.X).reshape(-1, ns, ns), into=out[c.elements])
+    return out

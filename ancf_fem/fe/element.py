@@ -62,6 +62,18 @@ def scalar_shape(xi: np.ndarray, length: np.ndarray, order: int = 0) -> np.ndarr
     return np.stack([h[0], h[1], n[0], n[0], h[2], h[3], n[1], n[1]])
 
 
+def kron_eye3(A: np.ndarray, into: np.ndarray | None = None) -> np.ndarray:
+    """A ⊗ I3 (n, 3 ns, 3 ns) of scalar blocks A (n, ns, ns) in the element ordering 3 s + c (the components of a
+    vector coordinate are not coupled: mass, initial-stress matrices); ``into`` (n, 3 ns, 3 ns): added to it in
+    place instead (and returned)."""
+    n, ns = A.shape[:2]
+    out = np.zeros((n, 3 * ns, 3 * ns)) if into is None else into
+    v = out.reshape((n, ns, 3, ns, 3), copy=False)       # a view (raises rather than copy): the sum lands in out
+    for c in range(3):
+        v[:, :, c, :, c] += A
+    return out
+
+
 def scalar_columns() -> np.ndarray:
     """Column of [r0 | r_y | r_z] fed by each of the 8 scalar shape functions, shape (8,)."""
     return np.array([_COLUMN[s % 4] for s in range(8)])
