@@ -108,9 +108,9 @@ def test_mean_iterations_per_load_step_at_most_5_on_the_elastica_and_the_roll_up
 def test_mixed_tangent_and_predictor_reach_the_states_of_the_displacement_newton(elastic, element):
     # the same equilibrium path, step by step, as Newton from the converged state with the displacement tangent
     # (8 elements, the roll-up in 10 steps); measured differences 3e-13 (continuum), 8e-13 (structural), 7e-15
-    # (cable). In 5 steps of 72 degrees the same holds (3e-15, 6e-15, 2e-15), but the structural model's first step
-    # from the straight beam fails with the mixed tangent (30 iterations) and is cut, which the plain tangent does
-    # not need: 65 iterations in all against 95 (benchmarks/newton_loop.py)
+    # (cable). In 5 steps of 72 degrees the same holds (measured 5e-15, 7e-15, 5e-15); the first step from the
+    # straight beam of the continuum and structural models is cut there, after 2 corrections by the monotonicity
+    # test (30 before it): 29 / 37 / 28 iterations in all against 64 / 95 / 40 with the plain tangent
     from ancf_fem.app.cases import steel_cantilever
     from ancf_fem.solvers.static import LoadStepping
     model, beam = steel_cantilever(8, elastic, element, load="rollup")
@@ -225,6 +225,38 @@ def test_rate_test_stops_on_the_contraction_estimate_and_a_diverging_kept_factor
     assert fresh.converged and np.abs(fresh.x - exact).max() < 1e-9
 
 
+class _Offset(_Cubic):
+    """The cubic with a residual offset the corrections cannot remove (round-off noise of size |c|), and an
+    iteration matrix whose |A|_inf |q|_max is ``floor_scale``."""
+
+    def __init__(self, b, c, floor_scale):
+        super().__init__(b)
+        self.c, self.floor_scale = np.asarray(c, float), floor_scale
+
+    def evaluate(self, x, tangent, step):
+        ev = super().evaluate(x, tangent, step)
+        ev.r, ev.floor_scale = ev.r + self.c, self.floor_scale
+        ev.norm = float(np.linalg.norm(ev.r))
+        return ev
+
+    def correction(self, x, ev, F):
+        return F.solve(-(ev.r - self.c))
+
+
+def test_a_residual_at_the_round_off_floor_is_converged_and_the_floor_is_one_formula():
+    from ancf_fem.solvers.newton import newton
+    settings = NewtonSettings(tol=1e-12, xtol=1e-10, stall_rtol=0.0)     # no stall test: the floor alone
+    b, c = np.array([2.0, 10.0, 0.5]), np.array([3e-9, 0.0, 0.0])   # |c| = 3e-9 above tol |b| = 1.0e-11
+    scale = 1e-8 / (10.0 * np.finfo(float).eps * math.sqrt(3))       # floor = 1e-8 for n = 3
+    assert settings.round_off_floor(scale, 3) == pytest.approx(1e-8, rel=1e-15)
+    assert settings.round_off_floor(scale, 0) == settings.round_off_floor(scale, 1)
+    at = newton(_Offset(b, c, scale), np.ones(3), settings, 1.0)
+    assert at.converged and at.reason == "converged" and abs(at.residuals[-1] - 3e-9) < 1e-12
+    # ten times the offset is above the floor: the same iteration never converges
+    above = newton(_Offset(b, 10 * c, scale), np.ones(3), settings, 1.0)
+    assert not above.converged and above.reason.startswith("no convergence")
+
+
 def test_a_step_modified_newton_fails_is_solved_by_full_newton_so_large_steps_run_as_before():
     # the soft pendulum on 17 cable elements at dt = 0.02 s (RESULTS.md's coarsest step): near the edge (up to 23
     # full-Newton iterations per step, one halved step); on modified Newton alone two steps fail elsewhere, the
@@ -326,3 +358,56 @@ def test_moment_load_stiffness_as_pattern_data_equals_the_sparse_jacobian():
     assert np.abs(J).max() > 0.0
     assert af.Model([af.Beam.straight((0, 0, 0), (1, 0, 0), 2, SECTION, STEEL)]).external_data(
         np.zeros(36))[1] is None                                  # no state-dependent load: no Jacobian data
+
+
+class _Arctan(_Cubic):
+    """r(x) = arctan(x) (componentwise), J = diag(1 / (1 + x^2)): Newton's method converges from |x0| < 1.39 and
+    diverges, its corrections growing, from farther out (Deuflhard 2004, section 1.1, the classical example)."""
+
+    def evaluate(self, x, tangent, step):
+        from ancf_fem.fe.assembly import Factorization
+        from ancf_fem.solvers.newton import Evaluation
+        r = np.arctan(x)
+        F = None
+        if tangent:
+            d = 1.0 / (1.0 + x ** 2)
+            F = Factorization("dense", lambda rhs, d=d: rhs / d, None, lambda: 1.0)
+        return Evaluation(r, float(np.linalg.norm(r)), 1.0, F)
+
+
+def test_monotonicity_test_stops_a_diverging_newton_at_the_first_growing_correction():
+    from ancf_fem.solvers.newton import newton
+    on = NewtonSettings(line_search=False, monotonicity=True, max_iter=30)
+    off = NewtonSettings(line_search=False, monotonicity=False, max_iter=30)
+    # from x0 = 2 the corrections are dx0 = -5 arctan 2 = -5.54, dx1 = -(1 + x1^2) arctan x1 = +17.5 (x1 = -3.54):
+    # stopped at the second (Theta = 3.16), not at max_iter
+    x1 = 2.0 - 5.0 * math.atan(2.0)
+    theta = (1.0 + x1 ** 2) * abs(math.atan(x1)) / (5.0 * math.atan(2.0))
+    far = newton(_Arctan([0.0]), np.array([2.0]), on, 1.0)
+    assert not far.converged and far.iterations == 1 and "diverging" in far.reason
+    assert float(far.reason.split("Theta = ")[1].split()[0]) == pytest.approx(theta, abs=0.005)
+    run = newton(_Arctan([0.0]), np.array([2.0]), off, 1.0)
+    assert not run.converged and run.iterations > 1
+    # from x0 = 1 the corrections contract: the test never fires and the iterates are the plain loop's
+    near, plain = (newton(_Arctan([0.0]), np.array([1.0]), s, 1.0) for s in (on, off))
+    assert near.converged and plain.converged and near.iterations == plain.iterations
+    assert near.x[0] == plain.x[0] and abs(near.x[0]) < 1e-12
+    with pytest.raises(ValueError, match="monotonicity must be None, True or False"):
+        NewtonSettings(monotonicity="yes")
+
+
+def test_a_diverging_load_step_is_cut_after_a_few_iterations_and_the_history_says_why():
+    # issue 13: the structural roll-up in one load step. Without the test every step that fails runs to max_iter
+    # (measured 200 iterations in all: 5 attempts of 30); with it each is handed back after 1-4 corrections (54 in
+    # all), and the path and the final state are the same (measured 4e-15)
+    from ancf_fem.app.cases import steel_cantilever
+    model, beam = steel_cantilever(8, "structural", load="rollup")
+    res = af.solve_static(model, load_steps=1, critical=False)
+    slow = af.solve_static(model, load_steps=1, critical=False, settings=NewtonSettings(monotonicity=False))
+    failed = [h for h in res.history if not h["converged"]]
+    assert failed and all(h["iterations"] <= 5 for h in failed)                    # max_iter is 30
+    assert all("diverging" in h["reason"] and "Theta" in h["reason"] for h in failed)
+    assert all(h["reason"] == "no convergence in 30 iterations" for h in slow.history if not h["converged"])
+    assert sum(h["iterations"] for h in res.history) < 0.4 * sum(h["iterations"] for h in slow.history)
+    assert np.abs(res.state - slow.state).max() < 1e-10
+    assert np.linalg.norm(res.position(beam, "end")) < 3e-3                          # measured 1.96e-3 at 8 elements

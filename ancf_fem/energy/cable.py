@@ -24,6 +24,8 @@ five zero eigenvalues of its rigid motions, see tests/test_cable.py).
 """
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from . import cable_kernel, cable_mixed
@@ -54,21 +56,19 @@ class CableEnergy:
         self.EA = beam.material.E * beam.section.area
         self.EI = beam.material.E * beam.section.Iy          # isotropic: Iy == Iz (checked by Beam)
         self.D = np.array([self.EA, self.EI, self.EI, self.EI])
-        l = np.diff(beam.s_nodes)
+        s = beam.s_nodes
+        l = s[1:] - s[:-1]
         self.l = l
         self.ns = fam.ns
         xi, wq = np.asarray(points, float), np.asarray(weights, float)
         self.w = np.abs(l)[:, None] * wq[None, :]                                # (nel, nq)
         nq = xi.size
         self.nq = nq
-        unit = np.ones(1)
-        d1, d2 = (fam.scalar_shape(xi, unit[0], k) for k in (1, 2))            # (4, nq) on l = 1
-        self.Shat = np.stack([d1.T, d2.T], axis=1).reshape(nq * 2, 4)          # rows (p, k)
-        self.Z = (self.Shat.reshape(nq, 2, 1, 4, 1) * self.Shat.reshape(nq, 1, 2, 1, 4)).reshape(nq * 4, 16)
+        d1, d2 = fam.scalar_shape(xi, 1.0, 1), fam.scalar_shape(xi, 1.0, 2)    # (4, nq) on l = 1
+        self.Shat = np.array([d1.T, d2.T]).transpose(1, 0, 2).reshape(nq * 2, 4)    # rows (p, k)
         dv = np.array(fam.derivatives * 2, dtype=float)                          # d_s per scalar function
         self.ls = l[:, None] ** dv[None, :]                                       # (nel, 4)
         self.lk = l[:, None] ** -np.array([1.0, 2.0])[None, :]                    # (nel, 2): l^-(k+1)
-        self.lst = self.ls[:, :, None] * self.ls[:, None, :]                      # (nel, 4, 4)
         # the rows of every element from the shared ones (the factoring above): (nel, nq, 2, 4)
         self.S = self.Shat.reshape(1, nq, 2, 4) * self.ls[:, None, None, :] * self.lk[:, None, :, None]
         # the compiled kernel's view of the same rows (cable_kernel.evaluate); False: the numpy reference path
@@ -76,6 +76,17 @@ class CableEnergy:
         self._S1 = np.ascontiguousarray(self.S[:, :, 0, :])
         self._S2 = np.ascontiguousarray(self.S[:, :, 1, :])
         self._wc = np.ascontiguousarray(self.w)
+
+    @cached_property
+    def Z(self) -> np.ndarray:
+        """The products of the shared rows, (nq 4, 16): the numpy path's element sum (built on its first use)."""
+        nq = self.nq
+        return (self.Shat.reshape(nq, 2, 1, 4, 1) * self.Shat.reshape(nq, 1, 2, 1, 4)).reshape(nq * 4, 16)
+
+    @cached_property
+    def lst(self) -> np.ndarray:
+        """l^(d_s + d_t) per element, (nel, 4, 4): the numpy path's length factors (built on its first use)."""
+        return self.ls[:, :, None] * self.ls[:, None, :]
 
     def _rows(self, xi: np.ndarray) -> np.ndarray:
         fam = self.beam.family
@@ -239,18 +250,25 @@ class CableEnergy:
         display frame (t, n, b) there. N = EA eps and the bending moment m = EI kappa resolved on n and b (M2, M3);
         Q2 = Q3 = T = 0: the cable's energy has no shear strain and no torsion (equilibrium shear forces
         -t x dm/ds are not part of its constitutive law). The frame is rotation-minimizing (``transport_frame``),
-        for display and for naming the two bending components only: the cable has no material section frame."""
+        for display and for naming the two bending components only: the cable has no material section frame.
+        qe holds all elements of the beam in their order (each row of its own length; the frame runs along the
+        chain), as ``Model`` passes them."""
         xi = np.atleast_1d(np.asarray(xi, dtype=float))
-        nel, m = qe.shape[0], xi.size
-        X = self._points(qe, self._rows_for(xi, nel)).reshape(nel, m, 2, 3)
+        if xi.ndim != 1 or np.any(xi < 0.0) or np.any(xi > 1.0):
+            raise ValueError(f"xi must be local points in [0, 1], got {xi.tolist()}")
+        qe = np.asarray(qe, dtype=float)
+        nel, m = self.beam.elements, xi.size
+        if qe.shape != (nel, 3 * self.ns):
+            # every element in its chain: the rows take each element's own length and the display frame is
+            # transported along the whole beam
+            raise ValueError(f"qe must hold the coordinates of all {nel} elements of beam {self.beam.name!r}, "
+                             f"shape ({nel}, {3 * self.ns}), got {qe.shape}")
+        X = self._points(qe, self._rows(xi)).reshape(nel, m, 2, 3)
         eps, kappa = self.strains(X.reshape(-1, 2, 3))
         r = self._positions(qe, xi)
-        if nel == self.beam.elements:
-            order = np.argsort(xi, kind="stable")
-            A = frames_along(self.beam, r[:, order].reshape(-1, 3), X[:, order, 0].reshape(-1, 3))
-            A = A.reshape(nel, m, 3, 3)[:, np.argsort(order)]
-        else:      # elements out of their chain: each from the minimal rotation of the reference frame
-            A = np.stack([frames_along(self.beam, r[e], X[e, :, 0]) for e in range(nel)])
+        order = np.argsort(xi, kind="stable")
+        A = frames_along(self.beam, r[:, order].reshape(-1, 3), X[:, order, 0].reshape(-1, 3))
+        A = A.reshape(nel, m, 3, 3)[:, np.argsort(order)]
         mvec = self.EI * kappa.reshape(nel, m, 3)
         F = np.zeros((nel, m, 6))
         F[..., 0] = self.EA * eps.reshape(nel, m)
@@ -258,17 +276,24 @@ class CableEnergy:
         F[..., 5] = np.einsum("emi,emi->em", mvec, A[..., 2])
         return F, A
 
-    def _rows_for(self, xi: np.ndarray, nel: int) -> np.ndarray:
-        S = self._rows(xi)
-        return S if S.shape[0] == nel else S[:nel]
-
     def _positions(self, qe: np.ndarray, xi: np.ndarray) -> np.ndarray:
         fam = self.beam.family
-        N = fam.scalar_shape(xi[None, :], self.l[:qe.shape[0], None], 0)          # (4, nel, m)
+        N = fam.scalar_shape(xi[None, :], self.l[:, None], 0)                     # (4, nel, m)
         return np.einsum("sem,esc->emc", N, qe.reshape(qe.shape[0], 4, 3))
 
 
 # ---- the display frame ---------------------------------------------------------------------------------------------
+#: the permutation symbol: (a x b)_i = eps_ijk a_j b_k (one contraction: np.cross costs a dozen calls in axis handling)
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
+_LEVI_CIVITA[[0, 1, 2], [2, 0, 1], [1, 2, 0]] = -1.0
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (broadcast), the same sums of two products as np.cross."""
+    return np.einsum("ijk,...j,...k->...i", _LEVI_CIVITA, a, b)
+
+
 def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotation-minimizing frame along stations r (m, 3) with unit tangents t (m, 3), starting from the normal n0
     (3,) (perpendicular to t[0]): the double-reflection method of Wang, Juettler, Zheng & Liu (2008, ACM Trans.
@@ -279,9 +304,9 @@ def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.nd
         # a straight run (the reference, a modal analysis about it): every reflection maps n0 to itself when
         # the chords lie along the common tangent, so the frame is n0 throughout (no loop over the stations)
         chords = np.diff(r, axis=0)
-        if np.all(np.abs(np.cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
+        if np.all(np.abs(_cross(chords, t[0])) <= 1e-14 * np.abs(chords).max(initial=1e-300)):
             n = np.broadcast_to(n0, (m, 3)).copy()
-            return n, np.cross(t, n)
+            return n, _cross(t, n)
     n = np.empty((m, 3))
     n[0] = n0
     for i in range(m - 1):
@@ -303,6 +328,8 @@ def transport_frame(r: np.ndarray, t: np.ndarray, n0: np.ndarray) -> tuple[np.nd
 def _minimal_rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """The rotation by the smallest angle that takes unit u to unit v (3, 3) (a half-turn about a normal of u if
     v = -u)."""
+    if np.array_equal(u, v):            # the reference tangent itself (a modal analysis about the reference)
+        return np.eye(3)
     w = np.cross(u, v)
     c = float(u @ v)
     if c < -1.0 + 1e-12:
@@ -319,7 +346,8 @@ def frames_along(beam, r: np.ndarray, r_x: np.ndarray) -> np.ndarray:
     rotation, then transported (``transport_frame``)."""
     t = r_x / np.linalg.norm(r_x, axis=1, keepdims=True)
     t0 = beam.reference[0, 3:6] / np.linalg.norm(beam.reference[0, 3:6])
-    y0 = np.asarray(beam.meta.get("y_axis", perpendicular(t0)), dtype=float)
+    y0 = beam.meta.get("y_axis")
+    y0 = perpendicular(t0) if y0 is None else np.asarray(y0, dtype=float)
     n0 = _minimal_rotation(t0, t[0]) @ y0
     n0 = n0 - (n0 @ t[0]) * t[0]
     n, b = transport_frame(r, t, n0 / np.linalg.norm(n0))

@@ -53,6 +53,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sl
@@ -181,6 +182,10 @@ class CriticalPoint:
     def __repr__(self) -> str:
         extra = "" if self.located else ", not located"
         return f"CriticalPoint({self.kind}, load_factor={self.load_factor:.8g}, index={self.index}{extra})"
+
+
+#: the default policy (frozen, so one instance serves every monitor)
+_DEFAULT_SETTINGS = CriticalSettings()
 
 
 def check_option(critical, nz: int) -> bool:
@@ -367,7 +372,7 @@ class PathMonitor:
         if settings is not None and not isinstance(settings, CriticalSettings):
             raise ValueError(f"settings must be a CriticalSettings, got {settings!r}")
         self.model, self.cond = model, cond
-        self.settings = settings if settings is not None else CriticalSettings()
+        self.settings = settings if settings is not None else _DEFAULT_SETTINGS
         # dead loads: a symmetric tangent, whose inertia counts the crossings; a moment's load stiffness is not
         # symmetric (its symmetric part turns indefinite in a plain roll-up, measured, with no real eigenvalue of
         # the tangent anywhere near zero), so there the real eigenvalues of the tangent itself are followed
@@ -383,13 +388,16 @@ class PathMonitor:
             equilibrium = Equilibrium(model, cond, NewtonSettings())
         self.equilibrium = equilibrium
         self._bordered: _Bordered | None = None
-        # the coordinate scale of the increment tests (as the static solvers')
-        self.xscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
         self._eigen: dict = {}           # (lam, z bytes) -> real eigenpairs of the tangent, kept for one step
         self._mu_last = None             # (key, mu, vector, scaling) of the last _mu
         #: real eigensolves of the tangent done (moments), and determinant signs taken
         self.eigen_solves = 0
         self.sign_checks = 0
+
+    @cached_property
+    def xscale(self) -> float:
+        """The coordinate scale of the increment tests (as the static solvers'), for the location's Newton solves."""
+        return max(1.0, float(np.max(np.abs(self.model.reference_state()))))
 
     @property
     def done(self) -> bool:

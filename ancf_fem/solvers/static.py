@@ -115,6 +115,9 @@ class Equilibrium:
         self.red = model.reduction()
         self.solver = model.linear_solver()
         self._memo = None
+        #: residuals evaluate the tangent as well (kept for the same state): on while a path monitor watches the
+        #: tangent at every converged state, where Newton's last evaluation is a residual alone (its probe)
+        self.keep_tangents = False
 
     def internal_data(self, q, order: int):
         """model.internal_data(q, order), the last second-order evaluation kept (read-only) for the same q: the
@@ -124,8 +127,9 @@ class Equilibrium:
         key = q.tobytes()
         if self._memo is not None and self._memo[0] == key:
             return self._memo[1]              # (a first-order request reads U and dU/dq of it)
-        if order < 2:
+        if order < 2 and not (self.keep_tangents and order == 1):
             return self.model.internal_data(q, order)
+        order = 2
         out = self.model.internal_data(q, order)
         for a in out[1:]:
             a.flags.writeable = False
@@ -139,10 +143,10 @@ class Equilibrium:
         mixed = None
         if tangent and self.settings.mixed and step is not None:
             if isinstance(step, Prediction):        # a predicted start: the stresses of its tangent part
-                mixed = m.mixed_data(q, cond.T @ step.stress_increment, self.settings.mixed_approximate,
+                mixed = m.mixed_data(q, cond.lift(step.stress_increment), self.settings.mixed_approximate,
                                      base=cond.expand(step.base, lam))
             else:
-                mixed = m.mixed_data(q, cond.T @ step, self.settings.mixed_approximate)
+                mixed = m.mixed_data(q, cond.lift(step), self.settings.mixed_approximate)
         _, dU, data = mixed if mixed is not None else self.internal_data(q, 2 if tangent else 1)
         # the load stiffness as data on the element pattern (None without state-dependent loads)
         f, J = m.external_data(q) if tangent else (m.external_force(q), None)
@@ -156,14 +160,18 @@ class Equilibrium:
     def floor_scale(self, q, data) -> float:
         """|A|_inf |q|_max of the reduced matrix with ``data`` at state q (Newton's round-off floor is eps times it)."""
         rowsum = np.bincount(self.red.rows, weights=np.abs(data), minlength=self.red.nz)
-        return float(rowsum.max() if rowsum.size else 0.0) * float(np.max(np.abs(q)))
+        return float(rowsum.max() if rowsum.size else 0.0) * float(np.abs(q).max())
 
     def factor(self, q, data):
-        scale = self.floor_scale(q, data)
+        """(the factorization of the reduced matrix ``data``, or a FailedFactorization; ``floor_scale``)."""
+        return self.factor_only(data), self.floor_scale(q, data)
+
+    def factor_only(self, data):
+        """The factorization of the reduced matrix ``data`` (a FailedFactorization on a zero pivot)."""
         try:
-            return self.solver.factor(data), scale
+            return self.solver.factor(data)
         except SingularMatrix as exc:
-            return FailedFactorization(str(exc)), scale
+            return FailedFactorization(str(exc))
 
 
 class LoadStep(Problem):
@@ -172,18 +180,29 @@ class LoadStep(Problem):
     def __init__(self, eq: Equilibrium, lam: float, first: float | None = None) -> None:
         self.eq, self.lam = eq, lam
         self.first = first              # the residual norm the step starts from (its force scale)
+        self._floor = False             # Newton has the round-off floor's scale (it reads the first one only)
 
     def evaluate(self, z, tangent, step):
         q, r, fr, data = self.eq.residual(z, self.lam, tangent, step)
-        rn = float(np.linalg.norm(r))
+        rn = _norm(r)
         if self.first is None:
             self.first = rn
-        scale = max(self.lam * float(np.linalg.norm(fr)), self.first, 1e-300)
-        F, fs = self.eq.factor(q, data) if tangent else (None, 0.0)
+        scale = max(self.lam * _norm(fr), self.first, 1e-300)
+        if not tangent:
+            return Evaluation(r, rn, scale)
+        if self._floor:
+            return Evaluation(r, rn, scale, self.eq.factor_only(data), 0.0)
+        F, fs = self.eq.factor(q, data)
+        self._floor = fs > 0.0
         return Evaluation(r, rn, scale, F, fs)
 
     def residual_norm(self, z):
-        return float(np.linalg.norm(self.eq.residual(z, self.lam, False)[1]))
+        return _norm(self.eq.residual(z, self.lam, False)[1])
+
+
+def _norm(x: np.ndarray) -> float:
+    """|x|_2 of a vector, as np.linalg.norm computes it (sqrt of x . x) without its dispatch."""
+    return math.sqrt(float(x @ x))
 
 
 def _newton(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):
@@ -244,13 +263,19 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         q = model.check_state(q_start, "q_start").copy()
         # prescribed coordinates ramp from the start state's values, not from the reference
         cond = cond.starting_from(q)
+    if settings.monotonicity is None and np.any(cond.target != cond.base):
+        # Newton's monotonicity test hands a step back to be cut; a cut shortens a load path, but a prescribed ramp
+        # interpolates coordinates linearly, so a cut step of a prescribed rotation ends at a chord (a shrunk,
+        # strained root), not part way along the motion (measured: the 30 degree spins of tests/hard, cut down to
+        # min_step, fail there; uncut they converge in 38 iterations)
+        settings = replace(settings, monotonicity=False)
     eq = Equilibrium(model, cond, settings)
     z = cond.reduce(q).copy()
     base = 1.0 / load_steps
     top = base if stepping.max_step is None else max(float(stepping.max_step), base)
     lam, dlam = 0.0, base
     res = StaticResult(model, q.copy())
-    qscale = max(1.0, float(np.max(np.abs(model.reference_state()))))
+    qscale = max(1.0, float(np.abs(q if q_start is None else model.reference_state()).max()))
     # the sign test needs a symmetric tangent (its determinant's sign then counts negative eigenvalues): dead loads
     # only; a moment's load stiffness is not symmetric and turns the sign without any loss of stability
     check = stepping.stay_on_branch and not model.has_moments
@@ -272,7 +297,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             zt, ok, norms = step.x, step.converged, step.residuals
             it = len(norms) - 1
             entry = {"load_factor": target, "iterations": len(norms) - 1, "residuals": norms, "converged": ok,
-                     "factorizations": step.factorizations, "predictor": start is not None}
+                     "factorizations": step.factorizations, "predictor": start is not None, "reason": step.reason}
             jumped = False
             if not ok and start is not None:
                 entry["note"] = "not converged from the predicted start: again from the converged state"
@@ -301,9 +326,9 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
             if ok:
                 break
         if verbose:
-            bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}"
-                      f"{'' if ok else ('  (jumped to another branch, cutting step)' if jumped else '  (not converged, cutting step)')}",
-                      out)
+            why = "" if ok else ("  (jumped to another branch, cutting step)" if jumped else
+                                 f"  ({entry['reason']}; cutting step)")
+            bar.write(f"  load {target:8.4f}  iterations {entry['iterations']:3d}  |r| {norms[-1]:.3e}{why}", out)
         if ok:
             z, lam = zt, target
             if monitor is not None:
@@ -333,7 +358,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
                         "limit point)", res.history, cond.expand(z, lam))
                 raise SolverError(
                     f"static solve failed at load factor {target:.6g} (step {dlam / stepping.cut:.3g} after "
-                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e}", res.history,
+                    f"cut-backs): {len(norms) - 1} iterations, residual {norms[-1]:.3e} ({entry['reason']})", res.history,
                     cond.expand(z, lam))
     bar.close()
     res.state = cond.expand(z, 1.0)
@@ -372,6 +397,10 @@ def _monitor(model, cond, critical, branch_switch, z, lam: float = 0.0, stop_aft
         return None
     monitor = crit.PathMonitor(model, cond, settings=settings, branch_switch=branch_switch, stop_after=stop_after,
                                equilibrium=eq)
+    if eq is not None:
+        # the monitor reads the tangent at each converged state, which Newton's final probe evaluates as a residual
+        # alone: evaluated there with the residual, and kept, it costs no second kernel pass
+        eq.keep_tangents = True
     monitor.start(z, lam)
     return monitor
 
@@ -505,9 +534,12 @@ def solve_arclength(model, arc_length: float | None = None, *, max_steps: int = 
                                   res.history, cond.expand(z, lam))
             continue
         if lam + Dlam > lam_max and lam < lam_max:
-            # land exactly on lam_max: Newton at fixed load from the interpolated state
+            # land exactly on lam_max: Newton at fixed load from the interpolated state (to the end: no cut of the
+            # landing would follow a failure of the monotonicity test)
             t = (lam_max - lam) / Dlam
-            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, replace(settings, line_search=True), qscale)
+            landing = replace(settings, line_search=True,
+                              monotonicity=False if settings.monotonicity is None else settings.monotonicity)
+            zl, okl, nl = _newton(eq, z + t * Dz, lam_max, landing, qscale)
             if okl:
                 z, lam = zl, lam_max
                 if monitor is not None:
