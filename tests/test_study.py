@@ -304,6 +304,8 @@ def test_a_series_estimates_its_next_run_from_its_fastest_step_rate():
     case = study.Case(0, "s", "dt", 0.0025, "beam", "continuum", {"beams": []})
     assert study.estimated_time(rows, case) == pytest.approx(0.4 * 4)
     assert study.estimated_time(rows[:1], case) is None
+    rows[1]["cpu_per_solve_s"] = 0.3                    # the process' CPU time, where recorded, before wall time
+    assert study.estimated_time(rows, case) == pytest.approx(0.3 * 4)
 
 
 def test_scene_analyse_runs_the_solver_alone_and_gives_the_runs_result(tmp_path, monkeypatch):

@@ -342,12 +342,16 @@ def run_case(case: Case) -> dict:
            "coordinates": case.coordinates}
     kind = case.scene.get("analysis", {}).get("kind", "static")
     row["kind"] = kind
+    cpu = time.process_time()
     try:
         if case.element in PEERS:
             row.update(_run_peer(case, kind))
         else:
             row.update(_run_ours(case, kind))
         row.setdefault("status", "ok")
+        # CPU seconds of this process per solve (set-up and output included): what the next refinement's estimate
+        # scales, unlike the wall time nearly independent of other work on the machine
+        row["cpu_per_solve_s"] = (time.process_time() - cpu) / max(1, int(row.get("repeats") or 1))
     except Exception as exc:  # noqa: BLE001  (a failed case is a row of the table, not the end of the study)
         from .peers import PeerUnavailable
         status = "not available" if isinstance(exc, PeerUnavailable) else "failed"
@@ -646,15 +650,21 @@ def _execute(cases: list[Case], jobs: int, scheduler: str | None, report, until=
 
 def estimated_time(prev: list[dict], case: Case) -> float | None:
     """The solve time of ``case`` estimated from the rows its series ran before (``prev``): the fastest of their
-    times scaled to it, proportional to the number of time steps (dt: dt_k / dt) or at least to the coordinates
-    (elements, quadrature points); the fastest, so that one run slowed by a first compilation or a busy machine
-    does not stop a series. None before two runs and for a categorical case."""
+    times per solve (CPU seconds of the process where recorded, ``cpu_per_solve_s``: nearly independent of other
+    work on the machine; else the fastest wall time) scaled to it, proportional to the number of time steps
+    (dt: dt_k / dt) or at least to the coordinates (elements, quadrature points); the fastest, so that one run
+    slowed by a first compilation does not stop a series. None before two runs and for a categorical case."""
     ran = [r for r in prev if r.get("status") == "ok" and r.get("wall_time_s") is not None]
     if len(ran) < 2 or case.parameter not in REFINEMENTS:
         return None
     b = float(case.value)
-    return min(min(r.get("times") or [r["wall_time_s"]]) *
-               (float(r["value"]) / b if case.parameter == "dt" else b / float(r["value"])) for r in ran)
+
+    def seconds(r: dict) -> float:
+        return float(r["cpu_per_solve_s"]) if r.get("cpu_per_solve_s") is not None else \
+            min(r.get("times") or [r["wall_time_s"]])
+
+    return min(seconds(r) * (float(r["value"]) / b if case.parameter == "dt" else b / float(r["value"]))
+               for r in ran)
 
 
 def _skipped(case: Case, why: str) -> dict:
