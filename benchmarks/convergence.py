@@ -112,7 +112,7 @@ def definitions() -> list[Definition]:
                 "until that bound is below 1e-5 (a tenth of the finest threshold) or until its next run would "
                 "take more than 30 s (estimated from its fastest CPU time per step), the same rules for every "
                 "series; its finest run is its reference and is not scored.",
-            options={"max_case_time": 30.0}),
+            options={"max_case_time": 30.0, "until_reference": True}),
     ]
 
 

@@ -315,3 +315,23 @@ def test_scene_analyse_runs_the_solver_alone_and_gives_the_runs_result(tmp_path,
     res, seconds = scene.analyse()
     assert np.array_equal(res.state, run.result.state) and seconds > 0.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]      # no files of its own
+
+
+def test_a_dt_series_stops_refining_once_its_richardson_reference_is_established():
+    # the soft pendulum, 2 elements, 0.2 s: order 2 from dt = 0.0025 on; the bound falls below 1e-5 at 0.000625
+    scene = {"title": "soft pendulum",
+             "materials": {"soft": {"E": 0.7e6, "nu": 0.0, "rho": 5540.0}},
+             "sections": {"rod": {"kind": "general", "area": 0.0018, "Iy": 1.215e-8, "Iz": 1.215e-8}},
+             "beams": [{"name": "rod", "kind": "straight", "start": [0.0, 0.0, 0.0], "end": [1.2, 0.0, 0.0],
+                        "elements": 2, "section": "rod", "material": "soft"}],
+             "supports": [{"kind": "pin", "beam": "rod", "at": "start"}],
+             "effects": {"gravity": [0.0, 0.0, -9.81]},
+             "analysis": {"kind": "dynamic", "t_end": 0.2, "dt": 0.01, "integrator": "generalized-alpha"}}
+    res = study.run_study(scene, ["dt=0.01,0.005,...,0.00015625"], repeats=1, jobs=1, until_reference=True)
+    status = [r["status"] for r in res.rows]
+    ref = next(r for r in res.rows if r.get("is_reference"))
+    assert status[-1] == "skipped" and "reference is established" in res.rows[-1]["note"]
+    assert ref["reference_error"] <= study.REFERENCE_SHARE * min(study.THRESHOLDS)
+    assert "observed order" in ref["reference_source"]
+    scored = [r for r in res.rows if r["status"] == "ok" and not r.get("is_reference")]
+    assert all(r["error_bound"] == pytest.approx(r["error"] + ref["reference_error"]) for r in scored)

@@ -18,9 +18,10 @@ scene's own analysis, and reads one quantity of interest per analysis kind:
 The error of a position is |x - x_ref| / |x_ref - x_0| (relative to the reference displacement), of frequencies the
 largest relative error over the modes; where the reference carries a bounded error of its own (``reference_error``),
 a row reaches an error threshold only when its error plus that bound is below it (``error_bound``). Wall times are
-medians of repeated analyses (``Scene.analyse``: the solver alone, no files) measured inside the process that ran the
-case. Cases run in parallel on the local cores (``jobs``) or on a Dask cluster (``scheduler``); run one at a time, a
-series skips the refinements whose estimated time exceeds ``max_case_time``.
+medians of repeated solves (the first ``Scene.run``'s solve time, the repeats ``Scene.analyse``: the solver alone, no
+files) measured inside the process that ran the case. Cases run in parallel on the local cores (``jobs``) or on a
+Dask cluster (``scheduler``); run one at a time, a series skips the refinements whose estimated time exceeds
+``max_case_time`` and, with ``until_reference``, those after its Richardson reference is established.
 """
 from __future__ import annotations
 
@@ -545,13 +546,15 @@ class StudyResult:
 def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, scheduler: str | None = None,
               reference: str | Reference = "auto", peers=(), n_modes: int = 4, max_repeat_time: float = math.inf,
               equal_coordinates: bool = True, progress=None, verbose: bool = False,
-              max_case_time: float = math.inf) -> StudyResult:
+              max_case_time: float = math.inf, until_reference: bool = False) -> StudyResult:
     """Run a study (see the module docstring). ``reference``: "auto" (closed form, elastica or Euler-Bernoulli
     where the scene allows, else the finest run), "finest", or a Reference. ``jobs``: parallel local processes
     (default: the number of cores; 1 runs in this process); ``scheduler``: a Dask scheduler address instead.
     ``max_repeat_time``: stop repeating a case once its solves took this long (seconds); ``max_case_time``: run one
     at a time, a series skips its further refinements once the next one's time, estimated from the last one's
-    (``estimated_time``), exceeds this (seconds; rows with status "skipped"). ``progress``: a bar over
+    (``estimated_time``), exceeds this (seconds; rows with status "skipped"); ``until_reference``: run one at a
+    time, a dt series of a dynamic scene also skips them once its Richardson reference is established
+    (``reference_established``). ``progress``: a bar over
     the cases with rate and time estimate (True: on stderr, or a stream; shown on a terminal only);
     ``verbose``: one line per finished case (to the ``progress`` stream, else stderr)."""
     if isinstance(reference, str) and reference not in ("auto", "finest"):
@@ -565,8 +568,8 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
         raise StudyError(f"jobs = {jobs}: must be >= 1")
     t0 = time.perf_counter()
     kind = scene_dict(scene).get("analysis", {}).get("kind", "static")
-    # a dt series of a dynamic scene stops refining once its Richardson reference is established
-    until = reference_established if reference == "auto" and kind == "dynamic" else None
+    # a dt series of a dynamic scene stops refining once its Richardson reference is established (if asked)
+    until = reference_established if until_reference and reference == "auto" and kind == "dynamic" else None
     raw = execute(cases, jobs=jobs, scheduler=scheduler, progress=progress, verbose=verbose, until=until)
     elapsed = time.perf_counter() - t0
     base = scene_dict(scene)
