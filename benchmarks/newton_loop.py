@@ -53,9 +53,9 @@ class _Clock:
         solver = model.linear_solver()
         factor = solver.factor
 
-        def timed_factor(data, jacobi=None):
+        def timed_factor(data, jacobi=None, symmetric=False):
             t = time.perf_counter()
-            F = factor(data, jacobi)
+            F = factor(data, jacobi, symmetric)
             clock.linear += time.perf_counter() - t
             solve = F.solve
 
