@@ -39,7 +39,8 @@ The cable's spin. A clamped cable curved off its clamped tangent turns about tha
 tangent crosses zero with the spin as its eigenvector (the roll-up: at tip rotations pi/2 and 3 pi/2). The rod the
 cable stands for holds the turn by its torsional stiffness (the structural model has no crossing there), so such a
 crossing is not reported: it is told where the crossing eigenvalue's root lies inside the step, from the ends'
-eigenpairs (only computed after the count or sign changed), halving the step in load where that does not decide,
+eigenpairs nearest zero (shift-invert Arnoldi, only after the count or sign changed), halving the step in load where
+that does not decide,
 else after location by the located mode (``PathMonitor._spin_crossing``).
 
 What the determinant's sign cannot see (moments): it flips where an odd number of real eigenvalues crosses zero
@@ -547,8 +548,8 @@ class PathMonitor:
         does not decide (a share below, no pair, an end without spins)."""
         if not (S0.shape[1] and S0.shape[1] == S1.shape[1]):
             return None
-        mu0, V0 = self._real_pairs(z0, lam0, _SPARSE_K)
-        mu1, V1 = self._real_pairs(z1, lam1, _SPARSE_K)
+        mu0, V0 = self._near_zero_pairs(z0, lam0)
+        mu1, V1 = self._near_zero_pairs(z1, lam1)
         if not (mu0.size and mu1.size):
             return None
         V0 = V0 / np.linalg.norm(V0, axis=0)
@@ -573,6 +574,28 @@ class PathMonitor:
         """The located points whose mode is not a cable's spin (see _spin_crossing)."""
         return [p for p in points if not self._is_spin(self.cond.reduce(p.state), p.load_factor,
                                                         self.cond.reduce(p.mode))]
+
+    def _near_zero_pairs(self, z: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        """The real eigenpairs among the _SPARSE_K eigenvalues of the tangent at (z, lam) nearest zero (ascending),
+        by shift-invert Arnoldi at zero (one sparse LU; a dense eigensolve costs O(n^3), measured 56 ms against
+        8 ms at 283 coordinates), each state's once within a step. A crossing eigenvalue near a step's end is
+        among them; one that is not leaves its pair unmatched, and the step is halved."""
+        key = ("near", float(lam), z.tobytes())
+        hit = self._eigen.get(key)
+        if hit is None:
+            K = self._tangent(z, lam)
+            n = K.shape[0]
+            if n <= _SPARSE_K + 2:
+                hit = _real_eigenpairs(K, _SPARSE_K)
+            else:
+                w, V = spla.eigs(K, k=_SPARSE_K, sigma=0.0, which="LM")
+                real = np.abs(w.imag) <= 1e-9 * max(float(np.max(np.abs(w))), 1e-300)
+                w, V = w.real[real], V[:, real].real
+                order = np.argsort(w)
+                hit = (w[order], V[:, order])
+            self.eigen_solves += 1
+            self._eigen[key] = hit
+        return hit[0].copy(), hit[1].copy()
 
     def _real_pairs(self, z: np.ndarray, lam: float, k: int) -> tuple[np.ndarray, np.ndarray]:
         """_real_eigenpairs of the tangent at (z, lam), each state's once within a step (the dense route returns
@@ -630,8 +653,9 @@ class PathMonitor:
         return self._switch_lam is not None and self._switch_lam == lam
 
     def after_step(self, z: np.ndarray, lam: float, factorization=None) -> np.ndarray:
-        """(See the class.) ``factorization``: the solver's factorization of the exact tangent at (z, lam), where
-        it has one (read for the determinant's sign under moments, instead of a new factorization)."""
+        """(See the class.) ``factorization``: the solver's factorization of the tangent at (z, lam), where it has
+        one (the arc-length corrector's last; a load step's last iteration matrix, at the iterate before the
+        converged correction), read for the determinant's sign under moments instead of a new factorization."""
         if self._last is None:
             self.start(z, lam)
             return z

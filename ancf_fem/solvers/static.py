@@ -334,7 +334,10 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         if ok:
             z, lam = zt, target
             if monitor is not None:
-                z = monitor.after_step(z, lam)
+                # the determinant's sign (moments) from the factorization Newton ended on: the tangent at the
+                # iterate before the last, converged correction (max |dz| <= xtol), whose eigenvalues differ from
+                # the converged state's by O(xtol |K|): its sign differs only at a crossing to that order
+                z = monitor.after_step(z, lam, step.factorization)
                 if check and monitor.switched_at(lam):
                     count = monitor.count()          # the inertia at the switched state
                     sign = (-1) ** count if count is not None else \
