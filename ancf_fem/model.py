@@ -289,9 +289,77 @@ class Model:
         # on the straight reference the spin is the zero vector (to round-off): no motion
         return U[:, s > 1e-9 * scale]
 
+    def _held_by_a_node(self) -> bool:
+        """True when every beam has a node whose supports alone remove all its rigid motions that move a
+        coordinate (then no free mode exists and ``free_rigid_modes`` need not decompose anything); False when
+        this test does not decide (the full test then does).
+
+        An infinitesimal rigid motion of a beam moves the position of a node by u + w x r and each of its other
+        nodal vectors v (gradients, their derivatives) by w x v. At a node whose r is fixed, u = -w x r:
+        the motion is w alone. Fixed vectors v give w x v = 0. Two fixed vectors a, b that are not parallel
+        give w = 0 (w x a = 0 puts w along a, then w x b = 0 puts it along b): the structural and continuum
+        clamp (r, r_y, r_z), ``fix_all``. A cable node has r and r_x only; with r fixed and r_x held in the
+        two directions c1, c2 that complete t = r_x to a basis (the cable clamp; or r_x fixed), c_k . (w x t)
+        = 0 and t . (w x t) = 0 give w x t = 0: w = a t, the spin about the clamped tangent. It moves r_i of
+        every node by a t x (r_i - r_c) and every r_x,i by a t x r_x,i: nothing on a straight cable along t
+        (the spin ``free_rigid_modes`` leaves out), so the beam is held; a cable bent off t is left to the
+        full test, which names the spin. Other constraints only remove motions, and each beam's motions are its
+        own, so a model all of whose beams are held is supported.
+        The tolerances only decide when to trust this test: vectors at an angle of at least 1e-3 rad, and a
+        cable straight to 1e-12 of its size (straighter than the full test resolves); else False."""
+        fixed, q0 = self._fixed, None
+        if not fixed:
+            return False
+        held_rx = {}      # linear constraints on three indices (a cable clamp's r_x): their directions
+        for idx, c, _ in self._linear:
+            if idx.size == 3:
+                held_rx.setdefault(tuple(idx.tolist()), []).append(c.tolist())
+        for d in self._disc.values():
+            fam, o, pn = d.beam.family, d.offset, d.beam.family.per_node
+            nodes = sorted({(i - o) // pn for i in fixed if o <= i < o + d.beam.ndofs and (i - o) % pn < 3})
+            ok = False
+            for k in nodes:
+                base = o + pn * k
+                if not (base in fixed and base + 1 in fixed and base + 2 in fixed):
+                    continue
+                if q0 is None:
+                    q0 = self.reference_state()
+                # the 3-vectors on Python floats: a few products, cheaper than numpy's calls on them
+                vecs = [q0[base + 3 * j:base + 3 * j + 3].tolist() for j in range(1, fam.nvec)
+                        if base + 3 * j in fixed and base + 3 * j + 1 in fixed and base + 3 * j + 2 in fixed]
+                if fam.has_section:
+                    ok = any(math.sqrt(_dot(ab := _cross3(a, b), ab)) >= 1e-3 * math.sqrt(_dot(a, a) * _dot(b, b))
+                             for i, a in enumerate(vecs) for b in vecs[i + 1:])
+                else:
+                    t = q0[base + 3:base + 6].tolist()
+                    dirs = held_rx.get((base + 3, base + 4, base + 5), [])
+                    holds = bool(vecs) or any(
+                        abs(_dot(_cross3(c1, c2), t)) >= 1e-3 * math.sqrt(_dot(c1, c1) * _dot(c2, c2) * _dot(t, t))
+                        for i, c1 in enumerate(dirs) for c2 in dirs[i + 1:])
+                    if holds:
+                        # straight along t: every r_i - r_c and r_x,i without a part across t
+                        v = q0[o:o + d.beam.ndofs].reshape(-1, 2, 3)
+                        rel = np.concatenate([v[:, 0] - q0[base:base + 3], v[:, 1]])
+                        tn = np.asarray(t) / math.sqrt(_dot(t, t))
+                        across = rel - np.outer(rel @ tn, tn)
+                        ok = float(np.abs(across).max()) <= 1e-12 * float(np.abs(rel).max())
+                if ok:
+                    break
+            if not ok:
+                return False
+        return True
+
     def free_rigid_modes(self) -> list[str]:
         """Rigid-body motions that the supports and constraints leave free (an unsupported static model
-        is singular): empty for a supported model, else one description per free mode."""
+        is singular): empty for a supported model, else one description per free mode. Where a node of
+        every beam holds it (``_held_by_a_node``, decided from the supports alone) there is none, without the
+        singular value decompositions."""
+        if self._held_by_a_node():
+            return []
+        return self._free_rigid_modes_decomposed()
+
+    def _free_rigid_modes_decomposed(self) -> list[str]:
+        """``free_rigid_modes`` by the singular value decompositions of the constraint rows on the rigid modes."""
         R, names = self.rigid_modes()
         # a straight cable's spin about its own axis moves no coordinate: not a motion to support
         scale = np.linalg.norm(R, axis=0)
@@ -305,7 +373,8 @@ class Model:
         if free.shape[0] and any(not b.family.has_section for b in self.beams):
             # ... nor does a combination that amounts to that spin (a cable off the origin's axes)
             _, s2, V2 = np.linalg.svd((R / scale) @ free.T, full_matrices=False)
-            free = V2[s2 > 1e-9 * max(float(s2.max()), 1e-300)] @ free
+            # (on unit columns: relative to s2.max() alone the spin's round-off would pass as a motion)
+            free = V2[s2 > 1e-9 * max(float(s2.max()), 1.0)] @ free
         out = []
         for v in free:
             big = np.argsort(-np.abs(v))
@@ -736,3 +805,11 @@ class Model:
 
     def __repr__(self) -> str:
         return f"Model({len(self.beams)} beams, n={self.n}, elastic={self.elastic!r})"
+
+
+def _dot(a: list, b: list) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross3(a: list, b: list) -> list:
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]

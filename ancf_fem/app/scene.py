@@ -318,14 +318,17 @@ class Scene:
         progress = Progress(stream if stream is not None else sys.stdout, quiet=quiet, verbose=verbose,
                             label=self.analysis.kind, bar=bar)
         params = self.analysis.parameters()
-        data = self._header(model)          # bookkeeping of result.json: not part of the analysis' time
+        # the timed region holds all the analysis' set-up (the supports check, the condensation, ...), as Exudyn's
+        # holds mbs.Assemble(); result.json's header reads the condensation after it (built by then, not again)
         t0 = time.perf_counter()
         try:
             outcome = _RUNNERS[self.analysis.kind](self, model, params=params, progress=progress)
         except SolverError as exc:
+            elapsed = time.perf_counter() - t0
             progress.done()
+            data = self._header(model)
             data.update(status="failed", error=str(exc), convergence=_convergence(exc.history),
-                        wall_time_s={"solve": time.perf_counter() - t0, "total": time.perf_counter() - t0})
+                        wall_time_s={"solve": elapsed, "total": elapsed})
             if exc.state is not None and np.all(np.isfinite(exc.state)):
                 # keep what was computed: the last converged state, its load factor, and its tubes
                 forces = Resultants(model, exc.state)          # section forces once for both writers
@@ -338,6 +341,7 @@ class Scene:
             write_json(directory / "result.json", data)
             raise
         solve_time = time.perf_counter() - t0
+        data = self._header(model)          # bookkeeping of result.json: not part of the analysis' time
         progress.done()
         if verbose:
             progress.residuals(outcome.history)
