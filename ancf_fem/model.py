@@ -54,7 +54,11 @@ def _cable_mass(beam: Beam, translational: bool) -> np.ndarray:
     """The cable's element mass blocks rho A int S^T S dx in closed form (nel, 12, 12): per element rho A (Hermite
     mass, 4 x 4) x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
-    lengths, which = np.unique(np.diff(beam.s_nodes), return_inverse=True)    # one Hermite mass per length
+    le = np.diff(beam.s_nodes)
+    if np.all(le == le[0]):                     # a uniform mesh: one length (np.unique's sort is the cost here)
+        lengths, which = le[:1], np.zeros(le.size, dtype=np.intp)
+    else:
+        lengths, which = np.unique(le, return_inverse=True)                  # one Hermite mass per length
     H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])
     return kron_eye3(H)[which.ravel()]
 
@@ -129,6 +133,7 @@ class Model:
         self._linear: list[tuple[np.ndarray, np.ndarray, float]] = []
         self._loads: list[Load] = []       # the load items (fe.loads), in the order they were added
         self._masses: dict = {}            # mass matrices assembled so far, per (rotary, translational)
+        self._mass_data: dict = {}         # ... and their data in the model's pattern
         self._f_dead = None
         self._pattern = None
         self._load_positions: dict = {}    # (load, elements) -> positions of its Jacobian blocks in pattern()
@@ -472,16 +477,23 @@ class Model:
     def mass_matrix(self, rotary: bool | None = None, translational: bool = True) -> sp.csr_matrix:
         """Constant mass matrix M = int rho S^T S dV (eq. 24), assembled by scikit-fem once per
         combination of the eq. 26 terms. ``rotary`` None follows the model's ``rotary_inertia`` switch."""
-        rot = self.rotary_inertia if rotary is None else bool(rotary)
-        key = (rot, bool(translational))
+        key = (self.rotary_inertia if rotary is None else bool(rotary), bool(translational))
         if key not in self._masses:
+            self._masses[key] = self.pattern().csr(self.mass_data(*key))
+        return self._masses[key]
+
+    def mass_data(self, rotary: bool | None = None, translational: bool = True) -> np.ndarray:
+        """The mass matrix's data in the model's pattern (``pattern().csr(mass_data(...))`` is ``mass_matrix``), for
+        who reduces it through the pattern without the sparse matrix (a dense modal analysis)."""
+        key = (self.rotary_inertia if rotary is None else bool(rotary), bool(translational))
+        if key not in self._mass_data:
             # the element blocks of all beams scattered once through the model's pattern (the stiffness's: a
-            # modal analysis then takes both matrices' data in the same order, ``Pattern.data_of`` a no-op)
+            # modal analysis then takes both matrices' data in the same order)
             blocks = [_section_mass(d, key[1], key[0]) if d.beam.family.has_section
                       else _cable_mass(d.beam, key[1])     # the cable: centre-line inertia only (no rotary inertia)
                       for d in self._disc.values()]
-            self._masses[key] = self.pattern().matrix(blocks)
-        return self._masses[key]
+            self._mass_data[key] = self.pattern().data(blocks)
+        return self._mass_data[key]
 
     # ---- supports ---------------------------------------------------------------------------
     def _fix(self, idx: np.ndarray, values: np.ndarray | None = None) -> None:
@@ -600,7 +612,7 @@ class Model:
     @property
     def mass_assembled(self) -> bool:
         """Whether any mass matrix was assembled (a static analysis never needs one)."""
-        return bool(self._masses)
+        return bool(self._masses or self._mass_data)
 
     def condensation(self) -> Condensation:
         if self._condensation is None:

@@ -146,10 +146,11 @@ def _lift(cond, V: np.ndarray) -> np.ndarray:
     return np.asarray(cond.T @ V)
 
 
-def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
+def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix | np.ndarray):
     """(condensation, T^T K_t T, T^T M T): the reduced symmetric matrices as dense arrays for the dense eigensolver,
     straight from the pattern data through the model's Reduction (no sparse matrix is built and converted: at the
-    sizes the dense solver takes, those conversions cost more than the eigensolver, benchmarks/RESULTS.md)."""
+    sizes the dense solver takes, those conversions cost more than the eigensolver, benchmarks/RESULTS.md).
+    ``mass``: the full mass matrix, or its data in the model's pattern (``Model.mass_data``)."""
     cond = model.condensation()
     if cond.free.size == 0:
         raise ValueError("the model has no free coordinates (everything is fixed): nothing to solve")
@@ -172,7 +173,7 @@ def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix):
         warnings.warn(f"the tangent stiffness is not symmetric (max skew part {skew:.3e} of max entry {scale:.3e}, "
                       "from the load Jacobian of moments); its symmetric part is used", RuntimeWarning, stacklevel=3)
     K = 0.5 * (K + K.T)
-    md = model.pattern().data_of(mass)
+    md = mass if isinstance(mass, np.ndarray) and mass.ndim == 1 else model.pattern().data_of(mass)
     M = dense(red.data(md)) if md is not None else red.matrix(mass).toarray()
     return cond, K, M
 
@@ -189,21 +190,27 @@ class Modes:
     the fraction of its M-norm in the rigid-body motions of the state.
 
     The names are computed on first read of ``kind``, ``shares`` or ``rigid_share`` (or ``select``, ``table``),
-    once, from ``mass`` (the full mass matrix the shapes are normalized with) and ``settings.rigid_share``: an
-    analysis asked for frequencies does not pay for them (the house rule: an effect that is off costs nothing),
-    and the values are those an eager naming gives."""
+    once, from ``mass`` (the full mass matrix the shapes are normalized with: the model's, with ``rotary`` inertia
+    as the analysis took it) and ``settings.rigid_share``: an analysis asked for
+    frequencies does not pay for them (the house rule: an effect that is off costs nothing), and the values are
+    those an eager naming gives."""
 
     model: object
     state: np.ndarray
     eigenvalues: np.ndarray
     shapes: np.ndarray
     method: str
-    mass: sp.spmatrix = field(repr=False)
+    rotary: bool = False
     settings: ModalSettings = _DEFAULTS
     omega: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.omega = np.sqrt(np.clip(self.eigenvalues, 0.0, None))
+
+    @property
+    def mass(self) -> sp.csr_matrix:
+        """The full mass matrix M of phi^T M phi = 1 (the model's, assembled once)."""
+        return self.model.mass_matrix(rotary=self.rotary)
 
     @cached_property
     def _naming(self) -> tuple[list[str], np.ndarray, np.ndarray]:
@@ -353,9 +360,9 @@ def coupling_components(K: np.ndarray, M: np.ndarray) -> np.ndarray:
     if n == 0:
         return np.zeros(0, dtype=np.int64)
     eps = np.finfo(float).eps
-    mask = np.abs(K) > eps * float(np.max(np.abs(K)))
-    mask |= np.abs(M) > eps * float(np.max(np.abs(M)))
-    rows, cols = np.nonzero(mask | mask.T)
+    mask = np.abs(K) > eps * float(np.abs(K).max())
+    mask |= np.abs(M) > eps * float(np.abs(M).max())
+    rows, cols = np.divmod(np.flatnonzero(mask | mask.T), n)        # np.nonzero of a 2-d mask is slower
     lab = np.arange(n)
     while True:
         new = lab.copy()
@@ -382,37 +389,44 @@ def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
     labels = coupling_components(K, M) if labels is None else labels
     n = K.shape[0]
     order = np.argsort(labels, kind="stable")
-    starts = np.flatnonzero(np.r_[True, labels[order][1:] != labels[order][:-1]])
-    if starts.size == 1:
+    sorted_labels = labels[order]
+    starts = np.flatnonzero(sorted_labels[1:] != sorted_labels[:-1]) + 1
+    if starts.size == 0:
         return _dense_pencil(K, M, k, sigma)
-    groups = np.split(order, starts[1:])
-    blocks = [(K[idx][:, idx], M[idx][:, idx]) for idx in groups]
+    groups = [order[a:b] for a, b in zip([0] + starts.tolist(), starts.tolist() + [n])]
     dm = np.diagonal(M)
     bound = np.full(n, np.inf)
     np.divide(np.diagonal(K), dm, out=bound, where=dm > 0.0)
+    first = np.minimum.reduceat(bound[order], np.concatenate(([0], starts)))
     solved: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    lams = np.zeros(0)
-    for c in np.argsort(np.minimum.reduceat(bound[order], starts), kind="stable"):
-        Kc, Mc = blocks[c]
-        if lams.size >= k:
-            tau = float(np.partition(lams, k - 1)[k - 1])
+    blocks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    lams: list[np.ndarray] = []
+    count = 0
+    for c in np.argsort(first, kind="stable").tolist():
+        idx = groups[c]
+        Kc, Mc = K.take(idx, 0).take(idx, 1), M.take(idx, 0).take(idx, 1)
+        if count >= k:
+            tau = float(np.partition(np.concatenate(lams), k - 1)[k - 1])
             if _POTRF(Kc - tau * Mc, lower=1, clean=0)[1] == 0:
                 continue                     # every eigenvalue of this component lies above tau
+        blocks[c] = (Kc, Mc)
         got = next((solved[o] for o in solved if blocks[o][0].shape == Kc.shape and np.array_equal(blocks[o][0], Kc)
                     and np.array_equal(blocks[o][1], Mc)), None)
-        solved[int(c)] = got if got is not None else _dense_pencil(Kc, Mc, min(k, Kc.shape[0]), sigma)
-        lams = np.concatenate([lams, solved[int(c)][0]])
+        solved[c] = got if got is not None else _dense_pencil(Kc, Mc, min(k, Kc.shape[0]), sigma)
+        lams.append(solved[c][0])
+        count += solved[c][0].size
     keys = sorted(solved)                    # coordinate order of the components: the tie-break among equal values
     lam = np.concatenate([solved[c][0] for c in keys])
     pick = np.argsort(lam, kind="stable")[:k]
-    sizes = [solved[c][0].size for c in keys]
-    block = np.repeat(np.arange(len(keys)), sizes)[pick]
-    column = np.concatenate([np.arange(m) for m in sizes])[pick]
     V = np.zeros((n, pick.size))
-    for j, c in enumerate(keys):
-        cols = np.flatnonzero(block == j)
+    start = 0
+    for c in keys:
+        lc, Vc = solved[c]
+        stop = start + lc.size
+        cols = np.flatnonzero((pick >= start) & (pick < stop))
         if cols.size:
-            V[np.ix_(groups[c], cols)] = solved[c][1][:, column[cols]]
+            V[np.ix_(groups[c], cols)] = Vc[:, pick[cols] - start]
+        start = stop
     return lam[pick], V
 
 
@@ -463,15 +477,16 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     q, lam = _resolve_state(model, state, load_factor)
     if sigma is not None and not (math.isfinite(float(sigma))):
         raise ValueError(f"sigma must be a finite number or None, got {sigma!r}")
-    Mfull = model.mass_matrix(rotary=rotary)
+    rotary = model.rotary_inertia if rotary is None else bool(rotary)
     nz = model.condensation().free.size
     k = _count("k", k, nz) if nz else k
     if nz and _use_dense(nz, k, dense, settings):
-        cond, K, M = _reduced_dense(model, q, lam, Mfull)
+        # the mass's pattern data (the sparse matrix is built only if the modes' names are read: Modes.mass)
+        cond, K, M = _reduced_dense(model, q, lam, model.mass_data(rotary=rotary))
         ev, V = _block_pencil(K, M, k, _default_shift(K, M) if sigma is None else float(sigma))
         method = "dense"
     else:
-        cond, T, K, M = _reduced(model, q, lam, Mfull)
+        cond, T, K, M = _reduced(model, q, lam, model.mass_matrix(rotary=rotary))
         k = _count("k", k, cond.free.size)
         ev, V, method = _eigen_lowest(K, M, k, sigma, dense, settings)
     order = np.argsort(ev, kind="stable")
@@ -480,7 +495,7 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     V = V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))
     V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
     # the names (Modes.kind, shares, rigid_share) are computed when first read
-    return Modes(model, q, ev, _lift(cond, V), method, Mfull, settings)
+    return Modes(model, q, ev, _lift(cond, V), method, rotary, settings)
 
 
 # ---- naming the modes -------------------------------------------------------------------------
