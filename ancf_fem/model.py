@@ -52,15 +52,10 @@ class Discretization:
 
 def _cable_mass(beam: Beam, translational: bool) -> np.ndarray:
     """The cable's element mass blocks rho A int S^T S dx in closed form (nel, 12, 12): per element rho A (Hermite
-    mass, 4 x 4) x I3 (``forms.cable.hermite_mass``; the scikit-fem form ``forms.cable.mass`` is its test oracle)."""
+    mass, 4 x 4) x I3 (``forms.cable.hermite_masses``, all elements at once; the scikit-fem form ``forms.cable.mass``
+    is its test oracle)."""
     rho_a = beam.material.rho * beam.section.area if translational else 0.0
-    le = np.diff(beam.s_nodes)
-    if np.all(le == le[0]):                     # a uniform mesh: one length (np.unique's sort is the cost here)
-        lengths, which = le[:1], np.zeros(le.size, dtype=np.intp)
-    else:
-        lengths, which = np.unique(le, return_inverse=True)                  # one Hermite mass per length
-    H = np.stack([rho_a * cable_forms.hermite_mass(l) for l in lengths])
-    return kron_eye3(H)[which.ravel()]
+    return kron_eye3(rho_a * cable_forms.hermite_masses(np.diff(beam.s_nodes)))
 
 
 def _section_mass(d: Discretization, translational: bool, rotary: bool) -> np.ndarray:

@@ -127,6 +127,23 @@ def hermite_mass(length: float) -> np.ndarray:
                                  [-13 * l, -3 * l**2, -22 * l, 4 * l**2]])
 
 
+def hermite_masses(lengths) -> np.ndarray:
+    """``hermite_mass`` of every length at once (m, 4, 4), entry by entry the same operations (the squares as Python
+    floats, as there): one array expression for a mesh instead of one small array per element length."""
+    l = np.asarray(lengths, dtype=float)
+    l2 = np.array([v**2 for v in l.tolist()])
+    c = np.empty((l.size, 4, 4))
+    c[:, 0, 0] = c[:, 2, 2] = 156.0
+    c[:, 0, 2] = c[:, 2, 0] = 54.0
+    c[:, 0, 1] = c[:, 1, 0] = 22 * l
+    c[:, 2, 3] = c[:, 3, 2] = -22 * l
+    c[:, 0, 3] = c[:, 3, 0] = -13 * l
+    c[:, 1, 2] = c[:, 2, 1] = 13 * l
+    c[:, 1, 1] = c[:, 3, 3] = 4 * l2
+    c[:, 1, 3] = c[:, 3, 1] = -3 * l2
+    return (l / 420.0)[:, None, None] * c
+
+
 def body_load(force_per_length) -> LinearForm:
     """A dead load per reference length on the centre line, int S^T f dx: gravity (f = rho A g) or a line load."""
     f = tuple(float(c) for c in force_per_length)

@@ -68,3 +68,14 @@ def test_a_quiet_modal_scene_analysis_does_not_name_its_modes(monkeypatch):
     assert counter.calls == 0
     assert res.kind == ["bending-y", "bending-z"] * 2 or res.kind == ["bending-z", "bending-y"] * 2
     assert counter.calls == 1
+
+
+def test_the_mass_data_is_the_mass_matrix_and_the_hermite_masses_the_scalar_ones():
+    from forms.cable import hermite_mass, hermite_masses
+    lengths = np.random.default_rng(3).uniform(1e-3, 2.0, 200)
+    H = hermite_masses(lengths)
+    assert all(np.array_equal(H[i], hermite_mass(l)) for i, l in enumerate(lengths))      # bit for bit
+    for model in _models().values():
+        M = model.mass_matrix()
+        np.testing.assert_array_equal(model.pattern().csr(model.mass_data()).toarray(), M.toarray())
+        assert model.mass_data() is model.mass_data()                                          # built once

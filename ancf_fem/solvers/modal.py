@@ -418,16 +418,13 @@ def _block_pencil(K: np.ndarray, M: np.ndarray, k: int, sigma: float,
     keys = sorted(solved)                    # coordinate order of the components: the tie-break among equal values
     lam = np.concatenate([solved[c][0] for c in keys])
     pick = np.argsort(lam, kind="stable")[:k]
-    V = np.zeros((n, pick.size))
+    V = np.zeros((n, lam.size))              # every solved pair in full coordinates, then the k picked columns
     start = 0
     for c in keys:
-        lc, Vc = solved[c]
-        stop = start + lc.size
-        cols = np.flatnonzero((pick >= start) & (pick < stop))
-        if cols.size:
-            V[np.ix_(groups[c], cols)] = Vc[:, pick[cols] - start]
-        start = stop
-    return lam[pick], V
+        Vc = solved[c][1]
+        V[groups[c], start:start + Vc.shape[1]] = Vc
+        start += Vc.shape[1]
+    return lam[pick], V.take(pick, 1)
 
 
 def _use_dense(n: int, k: int, dense: bool | None, settings: ModalSettings) -> bool:
