@@ -26,8 +26,16 @@ outer products Σ ω ∇ε ∇εᵀ, the rank-one terms of the linked interpolat
 (ancf_fem.energy.structural._curvature) and the Σ_L ∇L Z_Lᵀ terms are collected as rows of two factors and
 summed by one matrix product per element (BLAS), Kh = Lᵀ R, the half-matrix of K = Kh + Khᵀ.
 
-Cost (benchmarks/assembly.py, loaded 2-core machine): about 10 us per element for residual and tangent and
-about 20 us per call of fixed cost; the numpy path 200-250 us per element and 1-3 ms per call."""
+Reference data. Elements whose operators and weights are equal to the bit (a uniform mesh: a few kinds, its element
+lengths being differences of rounded node positions) read one shared copy (``element_kinds``); the reference strains
+stay per element, so the reference is stress-free to the bit either way.
+
+Cost (thread CPU time on the loaded 2-core machine, 1,000 uniform elements): residual and tangent 8 us per element
+(10.6 us before the shared data, the inlined helpers and the value-only frame of an energy evaluation), the energy
+alone 0.6 us (1.5 us), against the continuum kernel's 5-6 us; about 17 us per call of fixed cost. What is left is
+spread over the pass (a flat profile): the final product Lmᵀ Rm (BLAS) is about a sixth. Inlining the helpers
+doubles the first compilation (about 30-40 s instead of 20 s on the loaded machine, then cached). The numpy path
+takes 200-250 us per element and 1-3 ms per call."""
 from __future__ import annotations
 
 import numpy as np
@@ -192,11 +200,12 @@ if AVAILABLE:
                         C[r, s, t] += aj * A[l, t]
 
     @_helper
-    def _pair(Lm, Rm, row, coef, u, v):
-        """The half-matrix term coef u vᵀ as rows of the factors (Kh = Lmᵀ Rm); returns the next free row."""
-        for r in range(u.shape[0]):
-            Lm[row, r] = coef * u[r]
-            Rm[row, r] = v[r]
+    def _pair(Lm, Rm, row, coef, G, i, j, k, l):
+        """The half-matrix term coef G[i, j] G[k, l]ᵀ as rows of the factors (Kh = Lmᵀ Rm); returns the next free
+        row (indices, not views: a view costs a reference-count pair)."""
+        for r in range(G.shape[2]):
+            Lm[row, r] = coef * G[i, j, r]
+            Rm[row, r] = G[k, l, r]
         return row + 1
 
     @_helper
@@ -257,15 +266,15 @@ if AVAILABLE:
             wI[I_] = acc
 
     @_helper
-    def _point_vectors(A, Q, nv, sup, nsup, X):
-        """X[v] = Σ_s A[v, s] q_s for nv vectors at a point from the element coordinates Q (3 ns,), s over the
+    def _point_vectors(A, qe, e, nv, sup, nsup, X):
+        """X[v] = Σ_s A[v, s] q_s for nv vectors at a point from the coordinates qe[e] (3 ns,) of element e, s over the
         nsup[v] shape functions sup[v] the vector depends on (the interpolation is sparse)."""
         for v in range(nv):
             for cc in range(3):
                 acc = 0.0
                 for m in range(nsup[v]):
                     s = sup[v, m]
-                    acc += A[v, s] * Q[3 * s + cc]
+                    acc += A[v, s] * qe[e, 3 * s + cc]
                 X[v, cc] = acc
 
     @_helper
@@ -388,10 +397,9 @@ if AVAILABLE:
         C = np.zeros((3, ns, ns))
         for e in range(nel):
             ke = kind[e]
-            Q = qe[e]
             # ---- nodal measures (Γ1, Γ2, Γ3, a, b, c) at the two nodes
             for n in range(2):
-                _point_vectors(An[ke, n], Q, 3, sup_n, nsup_n, Xn[n])
+                _point_vectors(An[ke, n], qe, e, 3, sup_n, nsup_n, Xn[n])
                 _invariants(Xn[n], An[ke, n], spec_n, In[n], Gin[n], order)
                 if not _check(In[n, 0], In[n, 1], In[n, 2]):
                     return BAD_SECTION, e
@@ -404,7 +412,7 @@ if AVAILABLE:
                         _combine(Gin[n], dmn[n, m], 6, Gn[n, m])
             # ---- interior measures (K1, K2cl, K3cl, xx) at the Gauss points
             for p in range(nq):
-                _point_vectors(Ag[ke, p], Q, nvi, sup_i, nsup_i, Xg[p])
+                _point_vectors(Ag[ke, p], qe, e, nvi, sup_i, nsup_i, Xg[p])
                 _invariants(Xg[p], Ag[ke, p], spec_i, Ig[p], Gig[p], order)
                 if not _check(Ig[p, 0], Ig[p, 1], Ig[p, 2]):
                     return BAD_SECTION, e
@@ -575,9 +583,9 @@ if AVAILABLE:
                 for r in range(nd):
                     Lm[k, r] = ck * V[k, r]
             for j in range(2):
-                row = _pair(Lm, Rm, row, 0.5 * W2[j, 0, 0], Gn[0, 1 + j], Gn[0, 1 + j])
-                row = _pair(Lm, Rm, row, 0.5 * W2[j, 1, 1], Gn[1, 1 + j], Gn[1, 1 + j])
-                row = _pair(Lm, Rm, row, W2[j, 0, 1], Gn[0, 1 + j], Gn[1, 1 + j])
+                row = _pair(Lm, Rm, row, 0.5 * W2[j, 0, 0], Gn, 0, 1 + j, 0, 1 + j)
+                row = _pair(Lm, Rm, row, 0.5 * W2[j, 1, 1], Gn, 1, 1 + j, 1, 1 + j)
+                row = _pair(Lm, Rm, row, W2[j, 0, 1], Gn, 0, 1 + j, 1, 1 + j)
             # measure curvatures at the nodes and the Gauss points
             for n in range(2):
                 # w_I = Σ_m c_m ∂m/∂I (the derivatives recomputed: dmn holds the last node's)
