@@ -110,9 +110,9 @@ def definitions() -> list[Definition]:
                 "(study.richardson_reference: Roache's 1.25 x the last difference / (min(observed ratio, 4) - 1)); "
                 "a row reaches an error only when its error plus that bound is below it. Each series halves dt "
                 "until that bound is below 1e-5 (a tenth of the finest threshold) or until its next run would "
-                "take more than 30 s (estimated from its fastest CPU time per step), the same rules for every "
+                "take more than 20 s (estimated from its fastest CPU time per step), the same rules for every "
                 "series; its finest run is its reference and is not scored.",
-            options={"max_case_time": 30.0, "until_reference": True}),
+            options={"max_case_time": 20.0, "until_reference": True}),
     ]
 
 
