@@ -167,8 +167,8 @@ def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix | np.ndar
         return A
 
     K = dense(red.data(data))
-    skew = float(np.max(np.abs(K - K.T))) if K.size else 0.0
-    scale = float(np.max(np.abs(K))) if K.size else 0.0
+    skew = float(np.abs(K - K.T).max()) if K.size else 0.0
+    scale = float(np.abs(K).max()) if K.size else 0.0
     if skew > 1e-8 * scale:
         warnings.warn(f"the tangent stiffness is not symmetric (max skew part {skew:.3e} of max entry {scale:.3e}, "
                       "from the load Jacobian of moments); its symmetric part is used", RuntimeWarning, stacklevel=3)
@@ -360,8 +360,9 @@ def coupling_components(K: np.ndarray, M: np.ndarray) -> np.ndarray:
     if n == 0:
         return np.zeros(0, dtype=np.int64)
     eps = np.finfo(float).eps
-    mask = np.abs(K) > eps * float(np.abs(K).max())
-    mask |= np.abs(M) > eps * float(np.abs(M).max())
+    aK, aM = np.abs(K), np.abs(M)
+    mask = aK > eps * float(aK.max())
+    mask |= aM > eps * float(aM.max())
     rows, cols = np.divmod(np.flatnonzero(mask | mask.T), n)        # np.nonzero of a 2-d mask is slower
     lab = np.arange(n)
     while True:
