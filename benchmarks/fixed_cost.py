@@ -6,7 +6,8 @@ Stages (CPU time, ``time.process_time``: on the shared machine wall time adds ot
 repeats, each on a freshly built model as the study's scene runs are):
 
 - set-up: what a first solve of a new model builds once: the supports check (free rigid modes), the condensation,
-  the reduction map, the linear solver, the element evaluator (and for modes the mass matrix, also shown alone);
+  the reduction map, the linear solver, the element evaluator (and for modes the mass, its data in the model's
+  pattern: ``Model.mass_data``, also shown alone);
 - solve: the rest of the analysis on the set-up model, and within it, for statics, the path monitor (the same solve
   with ``critical=False`` subtracted), for modes its two parts: the reduced dense K and M (``modal._reduced_dense``:
   the tangent at the state) and the eigensolve (``modal._block_pencil``: the coupling components and LAPACK's pencil
@@ -60,7 +61,7 @@ def _setup(m, b, analysis: str) -> None:
     m.linear_solver()
     m.evaluator(b)
     if analysis == "modal":
-        m.mass_matrix()
+        m.mass_data()              # what solve_modes reduces (the sparse mass is built when the names are read)
 
 
 def _clock(f) -> float:
@@ -91,8 +92,8 @@ def stages(case: str, n: int, analysis: str, repeats: int) -> dict:
             out["solve"].append(_clock(lambda: af.solve_modes(m, k=12)))
             m, b = _model(case, n)
             _setup(m, b, "static")
-            out["mass"].append(_clock(m.mass_matrix))
-            q, Mf = m.reference_state(), m.mass_matrix()
+            out["mass"].append(_clock(m.mass_data))
+            q, Mf = m.reference_state(), m.mass_data()
             out["matrices"].append(_clock(lambda: modal._reduced_dense(m, q, 0.0, Mf)))
             _, K, M = modal._reduced_dense(m, q, 0.0, Mf)
             s = modal._default_shift(K, M)
