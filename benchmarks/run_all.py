@@ -3,7 +3,7 @@ and our cable; Exudyn's cable and beam where it is installed) one case at a time
 (benchmarks/targets.py) and the Newton-loop table, and write benchmarks/RESULTS.md with the plots and tables in
 benchmarks/results/.
 
-    python benchmarks/run_all.py [--repeats 3] [--max-repeat-time 2] [--only NAME ...]
+    python benchmarks/run_all.py [--repeats 9] [--max-repeat-time 2] [--only NAME ...]
 
 BLAS runs single-threaded (OPENBLAS_NUM_THREADS=1, set here before numpy is imported; an explicit value in the
 environment is kept): on this shared 2-core machine BLAS threads make the small dense solves and eigensolves 10-100 x
@@ -88,7 +88,12 @@ PHYSICS = {
     "pendulum": "each series' reference is its own finest run, its error bounded by Richardson's estimate from its "
                 "three finest runs (where they show order 2) and added to every scored error: the "
                 "time-discretization error of different spatial models (Exudyn's ANCFBeam runs at spectral radius "
-                "0.6, the others 0.8)",
+                "0.6, the others 0.8). The series are not scored against each other: at E = 0.7 MPa the axial "
+                "strain is large (peak axial force 0.37 EA) and our continuum model (St. Venant-Kirchhoff, "
+                "Green-Lagrange strain) is another material than the engineering-strain models (our structural "
+                "model, both cables, Exudyn's ANCFBeam): a static hanging bar gives their closed forms to 1e-6, and "
+                "the tip positions at t = 1 s part (z = -0.10 against -0.31 m at 32 elements); from E = 7 MPa the "
+                "models agree within mesh error",
 }
 
 
@@ -221,7 +226,7 @@ def profile_static(defn, elastic: str, elements: int, top: int = 12, element: st
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--max-repeat-time", type=float, default=2.0)
     ap.add_argument("--target-repeats", type=int, default=9)
     ap.add_argument("--only", nargs="*", default=None,

@@ -350,3 +350,15 @@ def test_buckling_takes_the_modal_settings_and_refuses_anything_else():
         af.solve_buckling(model, k=1, settings={"dense_limit": 0})
     with pytest.raises(TypeError, match="settings must be a ModalSettings"):
         af.solve_modes(model, k=1, settings=3)
+
+
+def test_sparse_solver_is_reproducible_on_a_degenerate_pair():
+    """A square section's bending pairs are degenerate: ARPACK's default random start would turn each pair
+    differently from call to call; the fixed start vector gives the same eigenpairs, to the bit, every time."""
+    model = cantilever(8, section=af.Rectangle(width=0.01, height=0.01))
+    runs = [af.solve_modes(model, k=6, dense=False) for _ in range(3)]
+    assert all(r.method == "eigsh" for r in runs)
+    for r in runs[1:]:
+        assert np.array_equal(r.eigenvalues, runs[0].eigenvalues)
+        assert np.array_equal(r.shapes, runs[0].shapes)
+        assert r.kind == runs[0].kind

@@ -447,6 +447,15 @@ def _sparse_or_dense(n: int, sparse, dense, settings: ModalSettings, stacklevel:
     return dense(), "dense"
 
 
+def start_vector(n: int) -> np.ndarray:
+    """ARPACK's starting vector: fixed pseudo-random entries (a local generator, seed 0), so that the sparse
+    eigensolver returns the same eigenpairs on every run (its default draws a new random start each call, which
+    turns degenerate pairs differently from run to run). Random rather than constant: a constant start vector is
+    orthogonal to every antisymmetric mode of a symmetric structure, which a Krylov method then finds only
+    through round-off (Saad, Numerical Methods for Large Eigenvalue Problems, 2011, section 4.3)."""
+    return np.random.default_rng(0).standard_normal(n)
+
+
 def _eigen_lowest(K: sp.csc_matrix, M: sp.csc_matrix, k: int, sigma: float | None, dense: bool | None,
                   settings: ModalSettings = _DEFAULTS):
     n = K.shape[0]
@@ -454,7 +463,8 @@ def _eigen_lowest(K: sp.csc_matrix, M: sp.csc_matrix, k: int, sigma: float | Non
     if _use_dense(n, k, dense, settings):
         lam, V = _block_pencil(K.toarray(), M.toarray(), k, s)
         return lam, V, "dense"
-    (lam, V), method = _sparse_or_dense(n, lambda: spla.eigsh(K, k=k, M=M, sigma=s, which="LM"),
+    (lam, V), method = _sparse_or_dense(n, lambda: spla.eigsh(K, k=k, M=M, sigma=s, which="LM",
+                                                              v0=start_vector(n)),
                                         lambda: _block_pencil(K.toarray(), M.toarray(), k, s), settings)
     return lam, V, method
 
@@ -751,7 +761,7 @@ def solve_buckling(model, k: int = 3, state=None, *, load_factor: float | None =
 
     def sparse_solve():
         Minv = spla.LinearOperator(K0.shape, matvec=lu.solve, dtype=float)
-        return spla.eigsh(-KG, k=min(k + 2, nz - 1), M=K0, Minv=Minv, which="LA")
+        return spla.eigsh(-KG, k=min(k + 2, nz - 1), M=K0, Minv=Minv, which="LA", v0=start_vector(nz))
 
     if _use_dense(nz, k, dense, settings):
         (mu, V), method = dense_solve(), "dense"
