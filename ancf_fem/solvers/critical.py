@@ -106,7 +106,10 @@ class CriticalSettings:
       the accumulated sum).
     - ``newton``: the trial equilibria's Newton policy (``NewtonSettings``), run by ``newton.newton`` like every
       solve of the library; the residual tolerance 1e-9 is a decade below the static solvers' default 1e-8, so
-      that the eigenvalue followed belongs to a state at least as converged as the path's own.
+      that the eigenvalue followed belongs to a state at least as converged as the path's own. Without the
+      monotonicity test (``NewtonSettings.monotonicity``): that test hands a load step back for its caller to cut,
+      and a trial equilibrium has no cut to fall back on (measured: the cable roll-up's equilibrium at load factor
+      1/4 from the straight state converges in 10 iterations, stopped by the test at Theta = 1.19).
 
     Branch switch (``branch_switch``): the mode's amplitude is continued from ``branch_switch`` x the model size,
     multiplied by ``switch_growth`` (2: doubling, the quadratic lambda(a) of a stable symmetric branch then
