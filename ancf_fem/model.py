@@ -299,7 +299,8 @@ class Model:
         the motion is w alone. Fixed vectors v give w x v = 0. Two fixed vectors a, b that are not parallel
         give w = 0 (w x a = 0 puts w along a, then w x b = 0 puts it along b): the structural and continuum
         clamp (r, r_y, r_z), ``fix_all``. A cable node has r and r_x only; with r fixed and r_x held in the
-        two directions c1, c2 that complete t = r_x to a basis (the cable clamp; or r_x fixed), c_k . (w x t)
+        two directions c1, c2 that complete t = r_x to a basis (the cable clamp: two linear constraints, or two
+        fixed components for a tangent along an axis; or r_x fixed), c_k . (w x t)
         = 0 and t . (w x t) = 0 give w x t = 0: w = a t, the spin about the clamped tangent. It moves r_i of
         every node by a t x (r_i - r_c) and every r_x,i by a t x r_x,i: nothing on a straight cable along t
         (the spin ``free_rigid_modes`` leaves out), so the beam is held; a cable bent off t is left to the
@@ -332,7 +333,8 @@ class Model:
                              for i, a in enumerate(vecs) for b in vecs[i + 1:])
                 else:
                     t = q0[base + 3:base + 6].tolist()
-                    dirs = held_rx.get((base + 3, base + 4, base + 5), [])
+                    dirs = held_rx.get((base + 3, base + 4, base + 5), []) + [
+                        [float(a == c) for a in range(3)] for c in range(3) if base + 3 + c in fixed]
                     holds = bool(vecs) or any(
                         abs(_dot(_cross3(c1, c2), t)) >= 1e-3 * math.sqrt(_dot(c1, c1) * _dot(c2, c2) * _dot(t, t))
                         for i, c1 in enumerate(dirs) for c2 in dirs[i + 1:])
@@ -576,7 +578,8 @@ class Model:
         The quintic element needs nothing more: r, r_y, r_z remove the six rigid motions, and r_xx, r_yx,
         r_zx (root curvature, twist rate and section stretch rates) are free at a clamped root.
         The cable (no section vectors) is clamped by r and the direction of r_x (two linear constraints
-        perpendicular to the reference axis; its length, the root's axial strain, stays free)."""
+        perpendicular to the reference axis, two fixed components of r_x where that axis is a global one; its length,
+        the root's axial strain, stays free)."""
         d = self.dofs(beam, where, "where")
         if not self.beam(beam).family.has_section:
             q0 = self.reference_state()
@@ -586,7 +589,13 @@ class Model:
             n = np.cross(t, p)
             n /= np.linalg.norm(n)
             for v in (n, np.cross(t, n)):
-                self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
+                axis = np.flatnonzero(v)
+                if axis.size == 1 and abs(float(v[axis[0]])) == 1.0:
+                    # a tangent along a global axis: the constraint fixes one component of r_x at its reference
+                    # value (the elimination would give exactly that, as a selection), without a linear system
+                    self._fix(d["r_x"][axis])
+                else:
+                    self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
             return
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
         if self.euler_bernoulli:
