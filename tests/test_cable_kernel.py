@@ -41,3 +41,28 @@ def test_compiled_cable_kernel_equals_the_numpy_path(elements, amplitude):
     ev.compiled = True
     K = ev(qe, 2)[2]
     np.testing.assert_array_equal(K, np.swapaxes(K, 1, 2))               # assembled symmetric, exactly
+
+
+def test_fused_mixed_tangent_equals_the_kernel_plus_the_change():
+    # cable_mixed.mixed: the kernel and the mixed tangent's change in one compiled call, the change summed point by
+    # point into the plain tangent; against the two calls it replaces (kernel, then the change added to it) and
+    # against the numpy path of CableEnergy.mixed, to round-off
+    from ancf_fem.energy import cable_mixed
+    beam = af.Beam.straight((0, 0, 0), (1.3, 0.2, -0.1), 5, SEC, MAT, element="cable")
+    model = af.Model(beam)
+    d = model.discretization(beam)
+    ev = model.evaluator(beam)
+    rng = np.random.default_rng(11)
+    qe = (beam.reference_state() + 0.05 * rng.standard_normal(beam.ndofs))[d.element_dofs]
+    dq = 1e-2 * rng.standard_normal(qe.shape)
+    for qp in (qe - dq, qe - 2.0 * dq):
+        U, R, K = cable_mixed.mixed(qe, qp, dq, ev._S1, ev._S2, ev._wc, ev.EA, ev.EI)
+        U0, R0, K0 = cable_kernel.evaluate(qe, ev._S1, ev._S2, ev._wc, ev.EA, ev.EI, 2)
+        K1 = K0 + cable_mixed.change(qe, qp, dq, ev._S1, ev._S2, ev._wc, ev.EA, ev.EI)
+        assert np.array_equal(U, U0) and np.array_equal(R, R0)
+        assert np.abs(K1 - K0).max() > 1e-6 * np.abs(K0).max()        # the change is not round-off
+        assert np.abs(K - K1).max() <= 1e-12 * np.abs(K1).max()
+        ev.compiled = False
+        Kn = ev.mixed(qe, dq, qp)[2]
+        ev.compiled = True
+        assert np.abs(ev.mixed(qe, dq, qp)[2] - Kn).max() <= 1e-12 * np.abs(Kn).max()

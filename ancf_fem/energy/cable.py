@@ -233,10 +233,10 @@ class CableEnergy:
         G(s_lin - D e(X)) (see ``StructuralEnergy.mixed`` for the argument; ``base``: X_p's coordinates, default
         qe - dqe). Compiled: the same change per point in ``ancf_fem.energy.cable_mixed``."""
         qe, dqe = np.asarray(qe, dtype=float), np.asarray(dqe, dtype=float)
-        U, R, K = self(qe, 2)
-        if self.compiled:                    # the same change per point, compiled (ancf_fem.energy.cable_mixed)
+        if self.compiled:   # the kernel and the same change per point, in one compiled call (energy.cable_mixed)
             qp = qe - dqe if base is None else np.asarray(base, dtype=float)
-            return U, R, K + cable_mixed.change(qe, qp, dqe, self._S1, self._S2, self._wc, self.EA, self.EI)
+            return cable_mixed.mixed(qe, qp, dqe, self._S1, self._S2, self._wc, self.EA, self.EI)
+        U, R, K = self(qe, 2)
         X, dX = self._points(qe, self.S), self._points(dqe, self.S).reshape(-1, 6)
         Xp = X - dX.reshape(X.shape) if base is None else self._points(np.asarray(base, dtype=float), self.S)
         ep, kp = self.strains(Xp)

@@ -86,6 +86,9 @@ if AVAILABLE:
                     for j in range(i + 1, 12):
                         K[e, j, i] = K[e, i, j]
 
+    #: the compiled pass itself, adding into U, R, K (the fused mixed tangent of ``cable_mixed`` calls it)
+    evaluate_into = _evaluate
+
 
 def evaluate(qe: np.ndarray, S1: np.ndarray, S2: np.ndarray, w: np.ndarray, EA: float, EI: float, order: int):
     """(U (nel,), dU/dqe (nel, 12) or None, d2U/dqe2 (nel, 12, 12) or None) of the cable energy: qe (nel, 12),

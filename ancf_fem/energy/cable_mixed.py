@@ -19,6 +19,8 @@ import numpy as np
 from .compiled import AVAILABLE, numba
 
 if AVAILABLE:
+    from .cable_kernel import evaluate_into as _evaluate
+
     @numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
     def _change(qe, qp, dq, S1, S2, w, EA, EI, K):                    # pragma: no cover (compiled)
         nel, nq = S1.shape[0], S1.shape[1]
@@ -103,6 +105,12 @@ if AVAILABLE:
                             for d in range(3):
                                 K[e, 3 * s + c, 3 * t + d] += T[s, c, d] * d1 + T[s, c, 3 + d] * d2
 
+    @numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+    def _mixed(qe, qp, dq, S1, S2, w, EA, EI, U, R, K):                 # pragma: no cover (compiled)
+        # the plain energy, gradient and tangent, then the change added into the same K: one compiled call
+        _evaluate(qe, S1, S2, w, EA, EI, 2, U, R, K)
+        _change(qe, qp, dq, S1, S2, w, EA, EI, K)
+
 
 def change(qe: np.ndarray, qp: np.ndarray, dq: np.ndarray, S1: np.ndarray, S2: np.ndarray, w: np.ndarray,
            EA: float, EI: float) -> np.ndarray:
@@ -113,3 +121,15 @@ def change(qe: np.ndarray, qp: np.ndarray, dq: np.ndarray, S1: np.ndarray, S2: n
     _change(np.ascontiguousarray(qe, dtype=float), np.ascontiguousarray(qp, dtype=float),
             np.ascontiguousarray(dq, dtype=float), S1, S2, w, float(EA), float(EI), K)
     return K
+
+
+def mixed(qe: np.ndarray, qp: np.ndarray, dq: np.ndarray, S1: np.ndarray, S2: np.ndarray, w: np.ndarray,
+          EA: float, EI: float):
+    """(U (nel,), dU/dqe (nel, 12), the mixed tangent (nel, 12, 12)) in one compiled call: ``cable_kernel.evaluate``
+    at qe with the change of ``change`` summed into its tangent (the same arithmetic; the change's terms are added
+    point by point to the plain tangent instead of to zero, so the two agree to round-off)."""
+    nel = qe.shape[0]
+    U, R, K = np.zeros(nel), np.zeros((nel, 12)), np.zeros((nel, 12, 12))
+    _mixed(np.ascontiguousarray(qe, dtype=float), np.ascontiguousarray(qp, dtype=float),
+           np.ascontiguousarray(dq, dtype=float), S1, S2, w, float(EA), float(EI), U, R, K)
+    return U, R, K

@@ -30,8 +30,12 @@ def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
 def _flat(blocks) -> np.ndarray:
     """Element blocks or vectors (an array, or a list of arrays, one per beam) as one flat array."""
     if isinstance(blocks, (list, tuple)):
-        return np.ravel(blocks[0]) if len(blocks) == 1 else np.concatenate([np.ravel(b) for b in blocks])
-    return np.ravel(blocks)
+        if len(blocks) == 1:
+            blocks = blocks[0]
+        else:
+            return np.concatenate([np.ravel(b) for b in blocks])
+    # the method where it is an array: np.ravel's dispatch costs more than the ravel of a few element blocks
+    return blocks.ravel() if isinstance(blocks, np.ndarray) else np.ravel(blocks)
 
 
 class Pattern:
@@ -345,7 +349,7 @@ class LinearSolver:
         d = self.diagonal(data)
         if self.n == 0:
             return True
-        if not (d > 0.0).all():
+        if not d.min() > 0.0:                  # (a NaN on the diagonal fails too)
             return False
         scale = 1.0 / np.sqrt(d)
         up = self._upper

@@ -32,6 +32,11 @@ class Condensation:
         return self._T
 
     @property
+    def ramps(self) -> bool:
+        """Whether a prescribed coordinate ramps with the load factor (target differs from base)."""
+        return self._ramps
+
+    @property
     def selection(self) -> bool:
         """Whether T selects the free columns of the identity (supports only, no constraint with masters)."""
         return self._selection

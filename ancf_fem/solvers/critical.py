@@ -429,7 +429,7 @@ class PathMonitor:
     def _tangent_data(self, z: np.ndarray, lam: float) -> np.ndarray:
         """The reduced tangent T^T (K - lam dQ/dq) T at (z, lam) as data on the reduced pattern, exact (no mixed
         correction)."""
-        return self.equilibrium.residual(z, lam, True)[3]
+        return self.equilibrium.tangent_data(z, lam)
 
     def _tangent(self, z: np.ndarray, lam: float) -> sp.csc_matrix:
         """The reduced (unsymmetric) tangent at (z, lam) as a sparse matrix."""

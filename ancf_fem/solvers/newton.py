@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..fe.assembly import Factorization, SingularMatrix
+from ..validate import finite_positive, integer_at_least, nonnegative
 
 
 @dataclass(frozen=True)
@@ -88,7 +89,6 @@ class NewtonSettings:
     monotonicity: bool | None = None
 
     def __post_init__(self) -> None:
-        from ..validate import finite_positive, integer_at_least, nonnegative
         for name in ("tol", "floor_factor", "line_search_growth", "contraction"):
             finite_positive(name, getattr(self, name))
         if not (isinstance(self.xtol, (int, float)) and self.xtol > 0):       # inf: no increment test
@@ -226,6 +226,7 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
             return _stop(out, x, False, "singular iteration matrix", ev, None)
         if not np.isfinite(dx).all():
             return _stop(out, x, False, "non-finite correction", ev, None)
+        size = None                     # problem.size(dx), taken once for the tests below
         if monotone:
             size, previous_full = problem.size(dx), full
             full = size
@@ -239,11 +240,14 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
         if settings.line_search and it > 0:
             # the full step is tried with the evaluation the next iteration needs (residual and, unless that will
             # be a residual-only test, the tangent): accepted, it is reused there and no work is repeated
-            nxt = problem.size(dx) <= settings.xtol * xscale or \
+            if size is None:
+                size = problem.size(dx)
+            nxt = size <= settings.xtol * xscale or \
                 abs(float(dx[:ev.r.size] @ ev.r[:dx.size])) <= settings.energy_tol * (e0 or 0.0)
             tangent = not ((nxt and settings.probe) or settings.reuse)
+            xt = x + dx
             try:
-                trial = problem.evaluate(x + dx, tangent, dx)
+                trial = problem.evaluate(xt, tangent, dx)
             except (ValueError, ArithmeticError, np.linalg.LinAlgError):   # e.g. a section crushed at the trial
                 trial = None
             if trial is not None and math.isfinite(trial.norm) and \
@@ -251,10 +255,14 @@ def newton(problem: Problem, x0: np.ndarray, settings: NewtonSettings, xscale: f
                 pending = trial
             else:
                 alpha = _line_search(problem, x, dx, ev.norm, settings, start=0.5)
-        dx = alpha * dx
-        x = x + dx
+        if alpha != 1.0:
+            dx = alpha * dx
+            size = None
+            x = x + dx
+        else:
+            x = xt if pending is not None else x + dx      # the accepted trial point is x + dx
         dx_last = dx
-        step, previous = problem.size(dx), step
+        step, previous = (problem.size(dx) if size is None else size), step
         if settings.rate_test and it > 0:
             theta = step / previous if previous > 0.0 else 0.0
         energy = abs(float(dx[:ev.r.size] @ ev.r[:dx.size]))

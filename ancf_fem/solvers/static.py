@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -120,6 +121,18 @@ class Equilibrium:
         self.keep_tangents = False
         # dead loads: a symmetric tangent, factorized by the banded Cholesky where it is positive definite
         self._symmetric = not model.has_moments
+        # dead loads only: Q_ext and T^T Q_ext are constants of the solve, taken once (read-only)
+        self._dead = None
+        if self._symmetric:
+            f = model.dead_load().copy()
+            fr = self.red.vector(f)
+            f.flags.writeable = fr.flags.writeable = False
+            self._dead = (f, fr, _norm(fr))
+
+    @property
+    def dead_load_norm(self) -> float | None:
+        """|T^T Q_ext| where the loads are all dead (a constant of the solve), else None."""
+        return self._dead[2] if self._dead is not None else None
 
     def internal_data(self, q, order: int):
         """model.internal_data(q, order), the last second-order evaluation kept (read-only) for the same q: the
@@ -150,6 +163,10 @@ class Equilibrium:
             else:
                 mixed = m.mixed_data(q, cond.lift(step), self.settings.mixed_approximate)
         _, dU, data = mixed if mixed is not None else self.internal_data(q, 2 if tangent else 1)
+        if self._dead is not None:
+            f, fr, _ = self._dead
+            r = red.vector(dU - lam * f)
+            return (q, r, fr, red.data(data)) if tangent else (q, r, fr, None)
         # the load stiffness as data on the element pattern (None without state-dependent loads)
         f, J = m.external_data(q) if tangent else (m.external_force(q), None)
         r, fr = red.vector(dU - lam * f), red.vector(f)
@@ -158,6 +175,14 @@ class Equilibrium:
         if J is not None:
             data = data - lam * J
         return q, r, fr, red.data(data)
+
+    def tangent_data(self, z, lam: float) -> np.ndarray:
+        """The reduced exact tangent T^T (K - lam dQ_ext/dq) T at (z, lam) as data on the reduced pattern: what
+        ``residual(z, lam, True)[3]`` gives, without the residual vectors under dead loads (the path monitor's
+        inertia test reads the matrix alone)."""
+        if self._dead is None:
+            return self.residual(z, lam, True)[3]
+        return self.red.data(self.internal_data(self.cond.expand(z, lam), 2)[2])
 
     def floor_scale(self, q, data) -> float:
         """|A|_inf |q|_max of the reduced matrix with ``data`` at state q (Newton's round-off floor is eps times it)."""
@@ -189,7 +214,8 @@ class LoadStep(Problem):
         rn = _norm(r)
         if self.first is None:
             self.first = rn
-        scale = max(self.lam * _norm(fr), self.first, 1e-300)
+        fn = self.eq.dead_load_norm
+        scale = max(self.lam * (_norm(fr) if fn is None else fn), self.first, 1e-300)
         if not tangent:
             return Evaluation(r, rn, scale)
         if self._floor:
@@ -224,6 +250,18 @@ def _det_sign(F) -> int:
     return F.det_sign() if isinstance(F, Factorization) else 0
 
 
+@lru_cache(maxsize=16)
+def _settings(tol: float, xtol: float, max_iter: int, line_search: bool) -> NewtonSettings:
+    """The NewtonSettings of solve_static's keyword shortcuts (frozen: one instance per combination, built once)."""
+    return NewtonSettings(tol=tol, xtol=xtol, max_iter=max_iter, line_search=line_search)
+
+
+@lru_cache(maxsize=16)
+def _stepping(min_step: float) -> LoadStepping:
+    """The LoadStepping of solve_static's ``min_step`` shortcut (frozen, built once per value)."""
+    return LoadStepping(min_step=min_step)
+
+
 def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: int = 30,
                  line_search: bool = True, min_step: float = 1e-5, verbose: bool = False,
                  q_start: np.ndarray | None = None, stream=None, progress=False, xtol: float = 1e-8,
@@ -254,9 +292,9 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
     finite_positive("min_step", min_step)
     model.check_supported()
     if settings is None:
-        settings = NewtonSettings(tol=float(tol), xtol=float(xtol), max_iter=int(max_iter), line_search=bool(line_search))
+        settings = _settings(float(tol), float(xtol), int(max_iter), bool(line_search))
     if stepping is None:
-        stepping = LoadStepping(min_step=float(min_step))
+        stepping = _stepping(float(min_step))
     out = stream if stream is not None else sys.stdout
     cond = model.condensation()
     if q_start is None:
@@ -265,7 +303,7 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         q = model.check_state(q_start, "q_start").copy()
         # prescribed coordinates ramp from the start state's values, not from the reference
         cond = cond.starting_from(q)
-    if settings.monotonicity is None and np.any(cond.target != cond.base):
+    if settings.monotonicity is None and cond.ramps:
         # Newton's monotonicity test hands a step back to be cut; a cut shortens a load path, but a prescribed ramp
         # interpolates coordinates linearly, so a cut step of a prescribed rotation ends at a chord (a shrunk,
         # strained root), not part way along the motion (measured: the 30 degree spins of tests/hard, cut down to
