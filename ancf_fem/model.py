@@ -407,8 +407,10 @@ class Model:
                 grads = () if self.torsion != "saint-venant" else (kernel.build_gradient_set(
                     d.basis, q0, torsion_coefficients(b.material, b.section, self.shear_correction,
                                                       self.section_degree), d.weights),)
+                kinds = kernel.element_kinds(*kernel.reference_key(d.basis, q0, b.family.positions))
                 ref = kernel.reference_tensors(kernel.build_point_sets(d.basis, q0, b.section, sets, d.weights,
-                                                                          self.section_degree), gradient_sets=grads)
+                                                                          self.section_degree), gradient_sets=grads,
+                                               kinds=kinds)
                 ref.positions = b.family.positions
                 ref.Q0 = kernel.local_coordinates(q0[d.basis.element_dofs.T], b.family.positions)
                 d.reference = ref

@@ -86,18 +86,20 @@ def test_compiled_path_gives_nan_past_ninety_degrees_of_shear():
         assert np.all(np.isnan(ev(qe, 0)[0]))
 
 
-def test_elements_with_equal_reference_data_share_it_and_give_their_own_result_to_the_bit():
-    # a uniform arc: a few kinds (the element lengths are differences of rounded node positions), each element's
-    # result equal to the bit to the kernel's with a copy of the data per element; a graded mesh: one kind each
+def test_elements_with_equal_reference_data_share_it_and_give_their_own_result_to_the_round_off():
+    # a uniform arc: one kind (its element lengths, differences of rounded node positions, agree to the bound
+    # of kernel.element_kinds), each element's result that of a copy of the data per element to O(eps X / l);
+    # a graded mesh: one kind each
+    from ancf_fem.energy.kernel import KEY_ULPS
     sec = af.Rectangle(width=0.02, height=0.01)
     beam = af.Beam.arc((0, 0, 0), 0.5, 0.0, 1.0, 12, sec, MAT, normal=(0, 1, 1), name="a")
     model = af.Model([beam], elastic="structural")
     d = model.discretizations[0]
     ev = model.evaluator(d.beam)
-    nk = ev.Ag_k.shape[0]
-    assert nk < 12 and np.array_equal(np.unique(ev.kind), np.arange(nk))
-    np.testing.assert_array_equal(ev.Ag_k[ev.kind], ev.Ag)
-    np.testing.assert_array_equal(ev.omega_k[ev.kind], ev.omega)
+    assert ev.Ag_k.shape[0] == 1 and np.all(ev.kind == 0)
+    bound = KEY_ULPS * np.finfo(float).eps * 1.0 * 12             # eps X / l: X <= 1 (radius 0.5), l = 1 / 12
+    np.testing.assert_allclose(ev.Ag_k[ev.kind], ev.Ag, rtol=0, atol=bound * np.max(np.abs(ev.Ag)))
+    np.testing.assert_allclose(ev.omega_k[ev.kind], ev.omega, rtol=bound)
     rng = np.random.default_rng(5)
     qe = (model.reference_state() + 1e-2 * rng.standard_normal(model.n))[d.element_dofs]
     ue = rng.standard_normal(qe.shape)
@@ -106,8 +108,9 @@ def test_elements_with_equal_reference_data_share_it_and_give_their_own_result_t
     ev.DF_k, ev.omega_k = ev.DF, ev.omega
     own = [structural_kernel.evaluate(ev, qe, 2), structural_kernel.evaluate(ev, qe, 2, ue)]
     for a, b, parts in zip(shared, own, ((0, 1, 2, 3), (0, 2, 3))):       # (stress mode computes no R)
+        assert shared[1][1] is None
         for i in parts:
-            np.testing.assert_array_equal(a[i], b[i])
+            np.testing.assert_allclose(a[i], b[i], rtol=0, atol=bound * np.max(np.abs(b[i])))
     graded = af.Beam.straight((0, 0, 0), (1, 0, 0), 5, sec, MAT, nodes=[0.0, 0.1, 0.3, 0.35, 0.7, 1.0])
     gm = af.Model([graded], elastic="structural")
     assert gm.evaluator(graded).Ag_k.shape[0] == 5

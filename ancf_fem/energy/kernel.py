@@ -149,17 +149,96 @@ def _voigt_pairs(B: np.ndarray) -> np.ndarray:
     return Y.reshape(B.shape[:-2] + (ns * ns, 6))
 
 
-def reference_tensors(point_sets: list[PointSet], dedupe_tol: float = 1e-12,
-                      gradient_sets: tuple = ()) -> ReferenceTensors:
+#: the round-off budget of a reference key entry, in units of eps times the magnitude of the numbers it is computed
+#: from (``element_kinds``)
+KEY_ULPS = 16.0
+
+
+def element_kinds(keys: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(kind (nel,), first (nkinds,)): the one grouping rule of the element evaluators (continuum and structural).
+    keys (nel, m) are the elements' translation-invariant reference inputs, tol (m,) the round-off bound of
+    each entry (``reference_key``); first[k] is the representative (first) element of kind k.
+
+    Each column is sorted and cut into runs whose values lie within tol of the run's first value (a leader
+    rule, so runs do not chain across a graded mesh); elements in the same run of every column share a kind.
+    Elements whose keys differ by more than the round-off of the mesh construction never share (a graded
+    mesh: one kind per element); elements equal to the bit always do. No fixed rounding bins: a uniform mesh
+    whose element lengths differ by ulps is one kind wherever those ulps fall.
+
+    Why sharing is harmless: the key entries of one run agree to tol = KEY_ULPS eps X (X the magnitude of
+    the coordinates they were computed from), the same order as the round-off already in each element's node
+    positions, so the representative's reference operators perturb each element's stiffness by O(eps X / l)
+    relative, l the element length: the size of the perturbation the node positions' own rounding makes. The
+    reference state itself stays exact: every evaluator keeps each element's own reference coordinates or
+    strains (stress-free to the bit)."""
+    keys = np.asarray(keys, dtype=float)
+    nel, m = keys.shape
+    labels = np.empty((nel, m), dtype=np.int64)
+    for j in range(m):
+        order = np.argsort(keys[:, j], kind="stable")
+        v = keys[order, j]
+        # runs of consecutive values within tol; a run wider than tol (a chain of near-equal values) is
+        # re-cut from its first value on (the leader rule), so no run spans more than tol
+        start = np.flatnonzero(np.r_[True, np.diff(v) > tol[j]])
+        stop = np.r_[start[1:], nel]
+        wide = np.flatnonzero(v[stop - 1] - v[start] > tol[j])
+        if wide.size:
+            cuts = [start]
+            for r in wide:
+                lead = start[r]
+                while lead < stop[r]:
+                    lead = int(np.searchsorted(v, v[lead] + tol[j], side="right"))
+                    if lead < stop[r]:
+                        cuts.append(np.array([lead]))
+            start = np.unique(np.concatenate(cuts))
+        run = np.zeros(nel, dtype=np.int64)
+        run[start[1:]] = 1
+        labels[order, j] = np.cumsum(run)
+    _, first, kind = np.unique(labels, axis=0, return_index=True, return_inverse=True)
+    return np.ascontiguousarray(kind.reshape(-1), dtype=np.int64), first
+
+
+def reference_key(basis, q0_beam: np.ndarray, positions=(0, 4)) -> tuple[np.ndarray, np.ndarray]:
+    """(keys (nel, 3 ns + 1), tol (3 ns + 1,)) of ``element_kinds`` for the elements of one beam: the reference
+    coordinates with positions taken relative to node A, in the reference section frame R0 at the element's
+    first axial point (translation and rotation invariant: a uniform circular beam is one kind), and the
+    element's parameter length dx/dxi. Every reference operator of the beam (the continuum's B, w, M; the
+    structural operators and weights) is a function of these and of beam-wide data (section, material, rules).
+
+    The bound, per entry, KEY_ULPS eps times the magnitude of its inputs: a node position of magnitude <= X
+    carries <= 2 eps X of round-off (its construction, x_A + s t), their difference <= 5 eps X, its rotation
+    into R0 (itself accurate to a few eps) <= 3 eps more of the vector's magnitude; two elements' entries then
+    differ by <= 16 eps X from round-off alone. X is the largest absolute position of the beam for the
+    position entries, the largest norm of that nodal vector over the beam for the slope entries, and the
+    largest absolute parameter coordinate for the length."""
+    phi, dphi = scalar_basis_arrays(basis)
+    ns = phi.shape[0]
+    q0e = np.asarray(q0_beam, dtype=float)[basis.element_dofs.T].reshape(-1, ns, 3)
+    _, J00 = reference_gradient(phi, dphi, q0e, 0.0, 0.0)
+    R0 = section_frame(J00[:, 0, :, 1], J00[:, 0, :, 2])                            # (nel, 3, 3)
+    Q0 = local_coordinates(q0e.reshape(q0e.shape[0], -1), positions)
+    Qf = np.matmul(Q0, R0)                                                           # components in R0
+    norms = np.linalg.norm(q0e, axis=2)                                              # (nel, ns)
+    mag = np.max(norms, axis=0)
+    mag[list(positions)] = np.max(norms[:, list(positions)])                         # X of the positions
+    DF = basis.mapping.DF(basis.X)[0, 0][:, 0]
+    xmax = np.max(np.abs(basis.mesh.p))
+    eps = np.finfo(float).eps
+    tol = KEY_ULPS * eps * np.r_[np.repeat(mag, 3), xmax]
+    return np.concatenate([Qf.reshape(Qf.shape[0], -1), DF[:, None]], axis=1), tol
+
+
+def reference_tensors(point_sets: list[PointSet], gradient_sets: tuple = (),
+                      kinds: tuple[np.ndarray, np.ndarray] | None = None) -> ReferenceTensors:
     """Fold the point sets (and the torsion correction's gradient sets) of one beam into its reference
-    tensors (once per distinct element)."""
+    tensors, once per kind: ``kinds`` = (kind, first) of ``element_kinds`` (None: elements equal to the bit
+    share)."""
     nel = point_sets[0].B.shape[0]
-    # elements with equal reference data share one tensor
-    sig = np.concatenate([np.concatenate([ps.B.reshape(nel, -1), ps.w], axis=1) for ps in point_sets] +
-                         [np.concatenate([gs.M.reshape(nel, -1), gs.w], axis=1) for gs in gradient_sets], axis=1)
-    scale = np.max(np.abs(sig), axis=0, keepdims=True) + 1e-300
-    key = np.round(sig / scale / dedupe_tol).astype(np.int64)
-    _, first, kind = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    if kinds is None:
+        sig = np.concatenate([np.concatenate([ps.B.reshape(nel, -1), ps.w], axis=1) for ps in point_sets] +
+                             [np.concatenate([gs.M.reshape(nel, -1), gs.w], axis=1) for gs in gradient_sets], axis=1)
+        kinds = element_kinds(sig, np.zeros(sig.shape[1]))
+    kind, first = kinds
     n2 = point_sets[0].B.shape[2] ** 2
     X = np.zeros((first.size, n2, n2))
     L = np.zeros((first.size, n2))

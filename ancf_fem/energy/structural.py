@@ -62,7 +62,7 @@ import skfem
 from forms.structural import (INTERIOR, NODAL, StructuralStiffness, StructuralTerms, interior_measures,
                               nodal_measures, section_frame)
 
-from . import structural_kernel
+from . import kernel, structural_kernel
 from .kernel import scalar_basis_arrays
 from ..fe.quadrature import gauss_legendre
 
@@ -174,7 +174,12 @@ class StructuralEnergy:
         self.DF = np.ascontiguousarray(self.DF, dtype=float)
         self.eps0_c = np.ascontiguousarray(self.eps0, dtype=float)
         # elements with equal operators and weights (a uniform mesh) share one copy of them in the kernel
-        self.kind, first = structural_kernel.element_kinds(self.Ag, self.An, self.DF, self.omega)
+        # (kernel.element_kinds: the operators are functions of the parameter length dx/dxi, the weights of it
+        # and of the stiffnesses, omega / |dx/dxi|; each bound KEY_ULPS eps of its inputs' magnitude)
+        stiff = self.omega / Le[:, None]
+        eps = np.finfo(float).eps
+        tol = kernel.KEY_ULPS * eps * np.r_[np.max(np.abs(basis.mesh.p)), np.max(np.abs(stiff), axis=0)]
+        self.kind, first = kernel.element_kinds(np.concatenate([self.DF[:, None], stiff], axis=1), tol)
         self.Ag_k, self.An_k = np.ascontiguousarray(self.Ag[first]), np.ascontiguousarray(self.An[first])
         self.DF_k, self.omega_k = np.ascontiguousarray(self.DF[first]), np.ascontiguousarray(self.omega[first])
         if structural_kernel.AVAILABLE:

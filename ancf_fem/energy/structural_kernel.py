@@ -26,9 +26,10 @@ outer products Σ ω ∇ε ∇εᵀ, the rank-one terms of the linked interpolat
 (ancf_fem.energy.structural._curvature) and the Σ_L ∇L Z_Lᵀ terms are collected as rows of two factors and
 summed by one matrix product per element (BLAS), Kh = Lᵀ R, the half-matrix of K = Kh + Khᵀ.
 
-Reference data. Elements whose operators and weights are equal to the bit (a uniform mesh: a few kinds, its element
-lengths being differences of rounded node positions) read one shared copy (``element_kinds``); the reference strains
-stay per element, so the reference is stress-free to the bit either way.
+Reference data. Elements whose operators and weights agree to the round-off of the mesh construction (a uniform mesh:
+one kind, though its element lengths, differences of rounded node positions, differ by ulps) read one shared copy
+(``ancf_fem.energy.kernel.element_kinds``, the continuum's rule too); the reference strains stay per element (as
+this kernel rounds them from the shared operators), so the reference is stress-free to the bit either way.
 
 Cost (thread CPU time on the loaded 2-core machine, 1,000 uniform elements): residual and tangent 8 us per element
 (10.6 us before the shared data, the inlined helpers and the value-only frame of an energy evaluation), the energy
@@ -352,7 +353,7 @@ if AVAILABLE:
                   stress, ue, U, R, K, eps_out, lin_out):
         """Energy U (nel,), gradient R (nel, nd), Hessian K (nel, nd, nd) (order 0, 1, 2) of the structural energy;
         element e reads the operators Ag, An, DF and weights omega of its kind, kind[e] (elements with equal
-        reference data share one copy: ``element_kinds``), and its own reference strains eps0 and u0;
+        reference data share one copy: ``kernel.element_kinds``), and its own reference strains eps0 and u0;
         with ``stress`` the initial-stress matrix of the strain stresses ω ∇ε·ue into K instead, and the
         linearized strains ∇ε·ue into lin_out (nel, nε) where it has rows. The strains go to eps_out (nel, nε).
         Returns (status, element) of the first degenerate point (status 0: none)."""
@@ -633,17 +634,6 @@ def supports(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return sup, nsup
 
 
-def element_kinds(*arrays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(kind (nel,), first (nkinds,)): elements whose reference arrays (each (nel, ...)) are equal to the bit
-    share a kind, first[k] is the first element of kind k. Exact equality, so that a shared copy gives every
-    element the result its own data would (a uniform mesh has a few kinds: its element lengths, differences of
-    rounded node positions, take a few values)."""
-    nel = arrays[0].shape[0]
-    sig = np.concatenate([np.asarray(a, dtype=float).reshape(nel, -1) for a in arrays], axis=1)
-    _, first, kind = np.unique(sig, axis=0, return_index=True, return_inverse=True)
-    return np.ascontiguousarray(kind.reshape(-1), dtype=np.int64), first
-
-
 def spec_array(spec) -> np.ndarray:
     """Invariant specification as integers (nI, 4): kind (0 dot, 1 triple product), i, j, k."""
     return np.array([(0 if s[0] == "dot" else 1, s[1], s[2], s[3] if len(s) > 3 else -1) for s in spec],
@@ -652,17 +642,17 @@ def spec_array(spec) -> np.ndarray:
 
 def evaluate(ev, qe: np.ndarray, order: int, ue: np.ndarray | None = None, linearized: np.ndarray | None = None):
     """(U, R, K, eps, status) of the compiled kernel for the StructuralEnergy ev (its operators, weights and
-    reference strains); ``ue`` given: K is the initial-stress matrix of the increment ue (R is not computed), and
-    ``linearized`` (nel, nε), if given, receives the linearized strains ∇ε(qe)·ue (order >= 1)."""
+    reference strains); ``ue`` given: K is the initial-stress matrix of the increment ue, R is not computed and
+    comes back None, and ``linearized`` (nel, nε), if given, receives the linearized strains ∇ε(qe)·ue (order >= 1)."""
     nel = qe.shape[0]
     nd = ev.nd
+    stress = ue is not None
     U = np.empty(nel)
-    R = np.empty((nel, nd)) if order >= 1 else np.empty((0, nd))
+    R = np.empty((nel, nd)) if order >= 1 and not stress else np.empty((0, nd))
     K = np.empty((nel, nd, nd)) if order >= 2 else np.empty((0, nd, nd))
     eps = np.empty((nel, ev.omega.shape[1]))
-    stress = ue is not None
     status, elem = _evaluate(np.ascontiguousarray(qe, dtype=float), ev.kind, ev.Ag_k, ev.An_k, ev.xg, ev.xs, ev.DF_k, ev.omega_k,
                              ev.eps0_c, ev.u0_c, ev.offsets, ev.spec_i, ev.spec_n, *ev.supports, ev.timoshenko, ev.green, order,
                              stress, np.ascontiguousarray(ue, dtype=float) if stress else qe[:0], U, R, K, eps,
                              linearized if linearized is not None else eps[:0])
-    return U, (R if order >= 1 else None), (K if order >= 2 else None), eps, status
+    return U, (R if order >= 1 and not stress else None), (K if order >= 2 else None), eps, status
