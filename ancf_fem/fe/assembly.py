@@ -346,10 +346,10 @@ class LinearSolver:
         third of the banded LU's work (Golub & Van Loan, 4.3.5)."""
         if self.kind != "banded" or self.kl != self.ku:
             return None
-        d = self.diagonal(data)
         if self.n == 0:
             return True
-        if not d.min() > 0.0:                  # (a NaN on the diagonal fails too)
+        d = data[self._diag] if self._full_diag else self.diagonal(data)
+        if not np.minimum.reduce(d) > 0.0:      # (a NaN on the diagonal fails too)
             return False
         scale = 1.0 / np.sqrt(d)
         up = self._upper

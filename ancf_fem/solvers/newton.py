@@ -16,6 +16,9 @@ import numpy as np
 from ..fe.assembly import Factorization, SingularMatrix
 from ..validate import finite_positive, integer_at_least, nonnegative
 
+#: the machine epsilon of float (np.finfo's lookup costs a microsecond per call)
+_EPS = float(np.finfo(float).eps)
+
 
 @dataclass(frozen=True)
 class NewtonSettings:
@@ -104,7 +107,7 @@ class NewtonSettings:
         """The residual norm below which round-off hides convergence: ``floor_factor`` eps |A|_inf |q|_max sqrt(n)
         for an iteration matrix and state with |A|_inf |q|_max = ``floor_scale`` and n unknowns (the one formula
         of the loop and of the callers that test the residual themselves)."""
-        return self.floor_factor * np.finfo(float).eps * floor_scale * math.sqrt(max(n, 1))
+        return self.floor_factor * _EPS * floor_scale * math.sqrt(max(n, 1))
 
 
 @dataclass
