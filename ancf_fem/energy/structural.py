@@ -168,7 +168,9 @@ class StructuralEnergy:
         self.offsets = np.array([starts.get(b, -1) for b in structural_kernel.BLOCKS], dtype=np.int64)
         self.spec_i, self.spec_n = structural_kernel.spec_array(INTERIOR), structural_kernel.spec_array(NODAL)
         self.supports = structural_kernel.supports(self.Ag) + structural_kernel.supports(self.An)
-        self.u0_c = np.ascontiguousarray(np.broadcast_to(self.u0, self.wq.shape), dtype=float)
+        # a writable copy always: a read-only view (broadcast_to of an array of the right shape) is another numba
+        # type, and the kernel would be compiled twice (some 25 s each from a cold cache)
+        self.u0_c = np.array(np.broadcast_to(self.u0, self.wq.shape), dtype=float, order="C")
         self.omega = np.ascontiguousarray(self.omega)
         self.xs = np.ascontiguousarray(self.xs, dtype=float)
         self.DF = np.ascontiguousarray(self.DF, dtype=float)
