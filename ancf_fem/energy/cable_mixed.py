@@ -108,7 +108,8 @@ if AVAILABLE:
     @numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
     def _mixed(qe, qp, dq, S1, S2, w, EA, EI, U, R, K):                 # pragma: no cover (compiled)
         # the plain energy, gradient and tangent, then the change added into the same K: one compiled call
-        _evaluate(qe, S1, S2, w, EA, EI, 2, U, R, K)
+        # order as an int64, not the literal 2: a literal is another type, a second compile of the kernel
+        _evaluate(qe, S1, S2, w, EA, EI, np.int64(2), U, R, K)
         _change(qe, qp, dq, S1, S2, w, EA, EI, K)
 
 
