@@ -88,12 +88,7 @@ def drivers(sizes=(11, 23, 46, 92), k: int = 12) -> None:
     from ancf_fem.solvers import modal
 
     def cpu(f, repeats=200):
-        ts = []
-        for _ in range(repeats):
-            t0 = time.process_time()
-            f()
-            ts.append(time.process_time() - t0)
-        return float(np.median(ts))
+        return median_time(f, repeats, clock=time.process_time)
 
     print(f"\n| cable elements | block size n | divide and conquer, all pairs [us] | subset, {k} pairs [us] |")
     print("| --- | --- | --- | --- |")

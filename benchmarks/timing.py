@@ -5,13 +5,14 @@ import time
 import numpy as np
 
 
-def median_time(fn, repeats: int = 3) -> float:
-    """Median wall time [s] of ``repeats`` calls of ``fn()`` (medians: the machine is noisy)."""
+def median_time(fn, repeats: int = 3, clock=time.perf_counter) -> float:
+    """Median time [s] of ``repeats`` calls of ``fn()`` on ``clock`` (wall time; ``time.process_time`` for CPU
+    time) (medians: the machine is noisy)."""
     ts = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         fn()
-        ts.append(time.perf_counter() - t)
+        ts.append(clock() - t)
     return float(np.median(ts))
 
 

@@ -30,6 +30,20 @@ def _beam(kind, n):
     return af.Beam.straight((0, 0, 0), (1, 0, 0), n, SEC, MAT, nodes=nodes)
 
 
+def _uniform(elastic: str, n: int = 300):
+    beam = _beam("uniform", n)
+    model = af.Model([beam], elastic=elastic)
+    return beam, model, model.discretizations[0], model.evaluator(beam)
+
+
+def _within_round_off(grouped, ungrouped, n: int) -> None:
+    """The bound of element_kinds: O(eps X / l) relative, X the coordinates' magnitude (1.3), l = 1 / n."""
+    bound = kernel.KEY_ULPS * EPS * 1.3 * n
+    for x, y in zip(grouped, ungrouped):
+        rel = np.max(np.abs(x - y)) / np.max(np.abs(y))
+        assert rel <= bound, rel
+
+
 def test_the_rule_groups_within_the_bound_and_never_chains():
     # a run of values each within tol of the next spans 3 tol: the leader rule cuts it, no run spans > tol
     v = np.array([0.0, 0.8, 1.6, 2.4, 3.2, 10.0])[:, None]
@@ -53,10 +67,7 @@ def test_uniform_meshes_are_one_kind_and_graded_ones_one_per_element(elastic, ki
 
 def test_continuum_results_equal_the_ungrouped_ones_to_the_mesh_round_off():
     n = 300
-    beam = _beam("uniform", n)
-    model = af.Model([beam], elastic="continuum")
-    d = model.discretizations[0]
-    ev = model.evaluator(beam)
+    beam, model, d, ev = _uniform("continuum", n)
     ref = model.reference_tensors(beam)
     assert np.unique(ref.kind).size == 1
     q0 = beam.reference_state()
@@ -68,12 +79,7 @@ def test_continuum_results_equal_the_ungrouped_ones_to_the_mesh_round_off():
     per.positions, per.Q0 = ref.positions, ref.Q0
     rng = np.random.default_rng(0)
     qe = (model.reference_state() + 1e-3 * rng.standard_normal(model.n))[d.element_dofs]
-    a, b = kernel.evaluate(qe, ref, 2), kernel.evaluate(qe, per, 2)
-    # the bound of element_kinds: O(eps X / l) relative, X the coordinates' magnitude (1.3), l = 1 / n
-    bound = kernel.KEY_ULPS * EPS * 1.3 * n
-    for x, y in zip(a, b):
-        rel = np.max(np.abs(x - y)) / np.max(np.abs(y))
-        assert rel <= bound, rel
+    _within_round_off(kernel.evaluate(qe, ref, 2), kernel.evaluate(qe, per, 2), n)
     # the reference state is stress-free to the bit: each element keeps its own reference coordinates
     U, R, _ = kernel.evaluate(model.reference_state()[d.element_dofs], ref, 1)
     assert np.all(U == 0.0) and np.all(R == 0.0)
@@ -82,10 +88,7 @@ def test_continuum_results_equal_the_ungrouped_ones_to_the_mesh_round_off():
 @pytest.mark.skipif(not structural_kernel.AVAILABLE, reason="numba is not installed (or ANCF_NO_NUMBA)")
 def test_structural_results_equal_the_ungrouped_ones_to_the_mesh_round_off():
     n = 300
-    beam = _beam("uniform", n)
-    model = af.Model([beam], elastic="structural")
-    d = model.discretizations[0]
-    ev = model.evaluator(beam)
+    beam, model, d, ev = _uniform("structural", n)
     assert np.unique(ev.kind).size == 1
     rng = np.random.default_rng(0)
     q0e = model.reference_state()[d.element_dofs]
@@ -99,10 +102,7 @@ def test_structural_results_equal_the_ungrouped_ones_to_the_mesh_round_off():
     ungrouped.Ag_k, ungrouped.An_k = ungrouped.Ag, ungrouped.An
     ungrouped.DF_k, ungrouped.omega_k = ungrouped.DF, ungrouped.omega
     ungrouped.eps0_c = structural_kernel.evaluate(ungrouped, q0e, 0)[3]
-    bound = kernel.KEY_ULPS * EPS * 1.3 * n
-    for x, y in zip(grouped, ungrouped(qe, 2)):
-        rel = np.max(np.abs(x - y)) / np.max(np.abs(y))
-        assert rel <= bound, rel
+    _within_round_off(grouped, ungrouped(qe, 2), n)
 
 
 def test_stress_mode_returns_no_residual():
