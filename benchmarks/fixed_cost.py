@@ -15,7 +15,8 @@ repeats, each on a freshly built model as the study's scene runs are):
 - mode naming: the first read of ``Modes.kind`` (``modal._classify``: kinetic-energy shares and rigid-body share),
   its own column and not part of "total": ``solve_modes`` names the modes only when they are read, as Exudyn's
   driver classifies its bending modes (``peers._bending_modes``) outside its timed region, so both sides time the
-  same work, the matrices and the eigensolve.
+  same steps, the matrices and the eigensolve (not the same algorithm: ours solves the decoupled blocks, the driver
+  one full dense ``scipy.linalg.eigh``).
 
 Exudyn: the study's own driver (``ancf_fem.app.peers``: mbs.Assemble and the solve; for modes Exudyn's matrices and
 scipy's dense eigh), its median wall time.

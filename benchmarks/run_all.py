@@ -86,12 +86,18 @@ PHYSICS = {
     "frequencies": "the reference is Euler-Bernoulli (no shear, no rotary inertia): the cables have neither, the "
                    "beams both (below 1e-4 for mode 4 at L/h = 500)",
     "pendulum": "each series' reference is its own finest run, its error bounded by Richardson's estimate from its "
-                "three finest runs (where they show order 2) and added to every scored error: the "
+                "three finest runs (where they show order 2) and added to every scored error; a series whose "
+                "finest runs do not show order 2, or that has fewer than three (its refinement stopped by "
+                "max_case_time), has no bound and reaches no error (\"not reached\" then means unbounded, not "
+                "inaccurate: Exudyn's ANCFBeam, observed order about 1.5, starts from zero accelerations with a "
+                "singular Jacobian); the "
                 "time-discretization error of different spatial models (Exudyn's ANCFBeam runs at spectral radius "
                 "0.6, the others 0.8). The series are not scored against each other: at E = 0.7 MPa the axial "
                 "strain is large (peak axial force 0.37 EA) and our continuum model (St. Venant-Kirchhoff, "
                 "Green-Lagrange strain) is another material than the engineering-strain models (our structural "
-                "model, both cables, Exudyn's ANCFBeam): a static hanging bar gives their closed forms to 1e-6, and "
+                "model, both cables, Exudyn's ANCFBeam by its source): a static hanging bar gives our three models "
+                "and Exudyn's cable their closed forms to 1e-6 (Exudyn's ANCFBeam: 9 % above the engineering-strain "
+                "one, not looked into), and "
                 "the tip positions at t = 1 s part (z = -0.10 against -0.31 m at 32 elements); from E = 7 MPa the "
                 "models agree within mesh error",
 }
@@ -322,7 +328,11 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
            "of the forms it needs and the solver, no result.json or other output; modal: the matrices and the "
            "eigensolve, the modes' names (`Modes.kind`) being computed on first read, after the timed region); "
            "Exudyn: `mbs.Assemble()` and the solve (modal: the matrices and scipy's dense eigensolver; its bending "
-           "modes are picked outside its timed region): both sides time the same work. The machine is shared "
+           "modes are picked outside its timed region): both sides time the same steps, the matrices and an "
+           "eigensolve, but not the same algorithm: ours solves the decoupled blocks of K and M "
+           "(`modal.coupling_components`), the driver one full dense `scipy.linalg.eigh` of the whole pencil, most "
+           "of its time at these sizes (0.39 ms at 67 free coordinates), so the frequencies rows measure that choice "
+           "as well as Exudyn. The machine is shared "
            "with other work, so single timings can scatter by a factor of two; compare orders of magnitude.", "",
            "Errors: static and dynamic positions |x - x_ref| / |x_ref - x_0| (relative to the reference "
            "displacement; for the small-load closed form the deflection component); frequencies: the largest "
@@ -336,7 +346,8 @@ def write_results(heads, sections, profiles, total, have_exudyn, args, loop=None
                 "setting), its wall time, each Exudyn element's time to the same error and the ratio ours / Exudyn "
                 "(bold: above 1, ours slower); the last two columns compare like with like. Within the studied "
                 "refinements (elements 2-95, 191 for the frequencies; dt from 0.02 s halved per series until "
-                "its reference is established, its finest run the reference), so a time is that of the "
+                "its reference is established or its next run would exceed max_case_time, its finest run the "
+                "reference), so a time is that of the "
                 "cheapest studied setting, not of the exact error.", ""] + table + [""]
         out += ["### Rows with a ratio above 1, and why", ""]
         out += [f"- {line}" for line in over] or ["- none"]

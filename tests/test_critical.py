@@ -344,3 +344,27 @@ def test_a_square_column_reports_its_double_bifurcation_with_two_modes():
     a, b = cps[0].mode, cps[1].mode
     assert abs(a @ b) <= 1e-6 * np.linalg.norm(a) * np.linalg.norm(b)
     assert cps[0].load_factor == pytest.approx(af.solve_buckling(model, k=1).load_factors[0], rel=1e-4)
+
+
+def test_the_monitor_runs_its_trial_equilibria_without_the_monotonicity_test_unless_asked():
+    # a trial equilibrium has no cut to fall back on (CriticalSettings.newton)
+    assert af.CriticalSettings().newton.monotonicity is False
+    assert af.CriticalSettings(newton=NewtonSettings(tol=1e-9)).newton.monotonicity is False
+    assert af.CriticalSettings(newton=NewtonSettings(tol=1e-9, monotonicity=True)).newton.monotonicity is True
+
+
+def test_a_spin_verdict_accounts_for_every_crossing_the_count_saw():
+    # two eigenvalues crossed (the inertia rose by 2): the spin's pair is found, the bending mode's left the
+    # eigenpairs nearest zero; "spin" would drop a real critical point, so the verdict is left open (None)
+    n, E = 5, np.eye(5)
+
+    class Ends:
+        pairs = {0.0: (np.array([1.0, 2.0]), E[:, [0, 1]]), 1.0: (np.array([-1.0, 3.0]), E[:, [0, 2]])}
+
+        def _near_zero_pairs(self, z, lam):
+            return self.pairs[lam]
+
+    S, z = E[:, [0]], np.zeros(n)
+    spin_pairs = critical.PathMonitor._spin_pairs
+    assert spin_pairs(Ends(), z, 0.0, S, z, 1.0, S, 2, 0) is None
+    assert spin_pairs(Ends(), z, 0.0, S, z, 1.0, S, 1, 1) is True      # one crossing, the spin's

@@ -335,3 +335,10 @@ def test_a_dt_series_stops_refining_once_its_richardson_reference_is_established
     assert "observed order" in ref["reference_source"]
     scored = [r for r in res.rows if r["status"] == "ok" and not r.get("is_reference")]
     assert all(r["error_bound"] == pytest.approx(r["error"] + ref["reference_error"]) for r in scored)
+
+
+def test_the_sequential_rules_refuse_parallel_runs_before_any_work():
+    # until_reference and max_case_time read the cases run before in the same series: one at a time
+    for kw in ({"until_reference": True}, {"max_case_time": 5.0}):
+        with pytest.raises(study.StudyError, match="jobs = 1"):
+            study.run_study(cantilever(), ["elements=2,4"], repeats=1, jobs=2, **kw)

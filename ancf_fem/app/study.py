@@ -566,6 +566,11 @@ def run_study(scene, varies, *, repeats: int = 3, jobs: int | None = None, sched
     jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     if jobs < 1:
         raise StudyError(f"jobs = {jobs}: must be >= 1")
+    if (until_reference or math.isfinite(max_case_time)) and (jobs != 1 or scheduler is not None) and len(cases) > 1:
+        # both rules read the cases run before in the same series: one case at a time
+        raise StudyError(f"until_reference = {until_reference!r} and max_case_time = {max_case_time!r} need "
+                         f"jobs = 1 and no scheduler (one case at a time), got jobs = {jobs}, scheduler = "
+                         f"{scheduler!r}")
     t0 = time.perf_counter()
     kind = scene_dict(scene).get("analysis", {}).get("kind", "static")
     # a dt series of a dynamic scene stops refining once its Richardson reference is established (if asked)
@@ -706,7 +711,8 @@ def _evaluate(cases: list[Case], raw: list[dict], base: dict, reference, n_modes
                 if eb is not None:
                     ref, source = eb, f"Euler-Bernoulli cantilever, modes 1-{n_modes}, both bending planes"
         ref_error, rich = None, None
-        if ref is None and reference == "auto" and kind == "dynamic" and ok and ok[0]["parameter"] == "dt":
+        bounded = ref is None and reference == "auto" and kind == "dynamic" and ok and ok[0]["parameter"] == "dt"
+        if bounded:
             rich = richardson_reference(ok)
         if rich is not None:
             ref_row, ref, source, ref_error = rich.row, rich.row["position"], rich.source, rich.relative_error()
@@ -740,6 +746,8 @@ def _evaluate(cases: list[Case], raw: list[dict], base: dict, reference, n_modes
                         else:
                             row["error"] = float(np.linalg.norm(x - xr) / max(np.linalg.norm(xr - x0), 1e-300))
                 row["error_bound"] = row["error"]
+                if bounded and rich is None and r is not ref_row:
+                    row["error_bound"] = None     # too few runs for Richardson's estimate: no bound, as below
                 if rich is not None and r is not ref_row:
                     # the true error lies within the reference's own bound of the measured one; a row counts as
                     # reaching a threshold by the upper end; without a bound (no convergence seen) by none
@@ -890,7 +898,8 @@ def richardson_reference(ok: list[dict], order: int = TIME_ORDER) -> Richardson 
     where = f"finest run ({row['parameter']} = {row['value']:g})"
     steps = ", ".join(f"{v:g}" for v in h)
     if d2 == 0.0:
-        return Richardson(row, 0.0, None, f"{where}, equal to the run before it")
+        # two equal runs show no convergence rate: no bound (a series stalled, not an exact one)
+        return Richardson(row, None, None, f"{where}, equal to the run before it: no error bound")
     r = d1 / d2
     p_obs = math.log(r) / math.log(q) if r > 0.0 else None
     if p_obs is None or not abs(p_obs - order) < 0.5:

@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -149,6 +149,9 @@ class CriticalSettings:
         integer_at_least("switch_secant", self.switch_secant, 0)
         if not isinstance(self.newton, NewtonSettings):
             raise ValueError(f"newton must be a NewtonSettings, got {self.newton!r}")
+        if self.newton.monotonicity is None:
+            # a trial equilibrium has no cut to fall back on: the test is off unless asked for explicitly
+            object.__setattr__(self, "newton", replace(self.newton, monotonicity=False))
         if not (isinstance(self.switch_min_growth, (int, float)) and
                 1.0 < self.switch_min_growth < self.switch_growth and math.isfinite(self.switch_growth)):
             raise ValueError("switch_growth and switch_min_growth must satisfy 1 < switch_min_growth < switch_growth, "
@@ -528,7 +531,9 @@ class PathMonitor:
         if not (S0.shape[1] or S1.shape[1]):
             return False
         try:
-            verdict = self._spin_pairs(z0, lam0, S0, z1, lam1, S1)
+            # every crossing must be accounted for: the inertia's change under dead loads, its parity under moments
+            crossings = abs(int(c1) - int(c0)) if self.symmetric else None
+            verdict = self._spin_pairs(z0, lam0, S0, z1, lam1, S1, crossings, (int(c1) - int(c0)) % 2)
             if verdict is not None or depth == 0:
                 return bool(verdict)
             lm = 0.5 * (lam0 + lam1)
@@ -542,13 +547,16 @@ class PathMonitor:
         except (ValueError, RuntimeError, np.linalg.LinAlgError, spla.ArpackError):
             return False
 
-    def _spin_pairs(self, z0, lam0, S0, z1, lam1, S1) -> bool | None:
+    def _spin_pairs(self, z0, lam0, S0, z1, lam1, S1, crossings: int | None = None,
+                    parity: int | None = None) -> bool | None:
         """Whether every real eigenvalue that crossed zero between two states (of opposite signs at the two; the
         pairs matched by their eigenvectors' largest |cosine|) has a spin as its eigenvector at
         its root: the root t* = mu0 / (mu0 - mu1) of the linear interpolation of the eigenvalue, the eigenvector
         (1 - t*) v0 + t* v1 and the spins' span (1 - t*) S0 + t* S1 W (W: the orthogonal polar factor of
         S1^T S0, aligning the bases) interpolated alike, the share at least SPIN_SHARE: True; None where it
-        does not decide (a share below, no pair, an end without spins)."""
+        does not decide (a share below, no pair, an end without spins, an eigenvector of one end matched twice,
+        or fewer pairs than the crossings the count says happened: ``crossings`` the inertia's change under dead
+        loads, ``parity`` its parity under moments; a crossing outside the eigenpairs found is not a spin's)."""
         if not (S0.shape[1] and S0.shape[1] == S1.shape[1]):
             return None
         mu0, V0 = self._near_zero_pairs(z0, lam0)
@@ -560,18 +568,24 @@ class PathMonitor:
         cos = V0.T @ V1
         u, _, vt = np.linalg.svd(S1.T @ S0)
         S1a = S1 @ (u @ vt)
-        pairs = 0
+        pairs, matched = 0, set()
         for j in range(mu1.size):
             i = int(np.argmax(np.abs(cos[:, j])))
             if (mu0[i] > 0.0) == (mu1[j] > 0.0):
                 continue
+            if i in matched:
+                return None
+            matched.add(i)
             pairs += 1
             t = mu0[i] / (mu0[i] - mu1[j])
             v = (1.0 - t) * V0[:, i] + t * math.copysign(1.0, cos[i, j]) * V1[:, j]
             S = np.linalg.qr((1.0 - t) * S0 + t * S1a)[0]
             if float(np.linalg.norm(S.T @ v)) < SPIN_SHARE * float(np.linalg.norm(v)):
                 return None
-        return True if pairs else None
+        if not pairs or (crossings is not None and pairs != crossings) or \
+                (crossings is None and parity is not None and pairs % 2 != parity):
+            return None
+        return True
 
     def _not_spins(self, points: list[CriticalPoint]) -> list[CriticalPoint]:
         """The located points whose mode is not a cable's spin (see _spin_crossing)."""

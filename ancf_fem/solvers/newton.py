@@ -60,9 +60,13 @@ class NewtonSettings:
     test of the local Newton method (Deuflhard, Newton Methods for Nonlinear Problems, 2004, section 2.1: the affine
     covariant Newton-Mysovskikh theorem bounds |dx_k+1| <= (omega / 2) |dx_k|^2, so Theta_k <= h_k / 2 with the
     Kantorovich quantity h_k = omega |dx_k|; the iteration is guaranteed to converge only for h_k < 2, and Theta_k
-    >= 1 shows h_k >= 2, the iterate outside the region of local convergence). The bound is 1 by the theorem, not
-    chosen: a load step whose corrections stop contracting is handed back after a few iterations (the caller cuts
-    it) instead of running to ``max_iter``. The test is on the corrections, not on the residual: the residual is not
+    >= 1 shows h_k >= 2: the iterate has left the region where convergence is guaranteed). The theorem is for the
+    exact Jacobian; the mixed tangent, whose matrix differs from it by the stresses of the last correction, agrees
+    with it as the corrections shrink, and the bound 1 is the theorem's carried over, not a value fitted to cases:
+    it is a heuristic there, and it may hand back a step that would have converged after a growing correction (the
+    cut step then converges: measured on the cable roll-up, 3 attempts instead of 1). A load step whose
+    corrections stop contracting is handed back after a few iterations (the caller cuts it) instead of running to
+    ``max_iter``. The test is on the corrections, not on the residual: the residual is not
     affine invariant, and ANCF iterations that converge pass through residuals many times their start. Deuflhard's
     own test takes the simplified correction -J_k^-1 r(x_k+1) of the old matrix; with the mixed tangent, whose
     matrix holds stresses other than those of r(x_k+1), that correction is no estimate of the next one (measured:

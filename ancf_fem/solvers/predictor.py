@@ -60,7 +60,10 @@ class Prediction:
         full circle, solved right from the prediction and refused by that rule, a.p / |p|^2 > 0). Every refusal of
         the distance rule in the test suite has a.p < 0 (a / |p|^2 from -0.005 to -3.0; the imperfect column
         past its bifurcation lands on the complementary branch, its lateral deflection reversed)."""
-        return float((z_new - z_old) @ (self.z - z_old)) <= 0.0
+        p = self.z - z_old
+        if not np.any(p):
+            return False                 # no predicted motion: nothing to go against
+        return float((z_new - z_old) @ p) <= 0.0
 
 
 class PathPredictor:

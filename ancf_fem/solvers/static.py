@@ -372,10 +372,11 @@ def solve_static(model, load_steps: int = 10, *, tol: float = 1e-8, max_iter: in
         if ok:
             z, lam = zt, target
             if monitor is not None:
-                # the determinant's sign (moments) from the factorization Newton ended on: the tangent at the
-                # iterate before the last, converged correction (max |dz| <= xtol), whose eigenvalues differ from
-                # the converged state's by O(xtol |K|): its sign differs only at a crossing to that order
-                z = monitor.after_step(z, lam, step.factorization)
+                # the determinant's sign (moments) from the factorization Newton ended on: the (mixed) tangent at
+                # the iterate before the last, converged correction, which differs from the converged state's by
+                # the size of the last corrections: its sign differs only at a crossing to that order. Not with
+                # modified Newton (reuse): its matrix may be many iterations old, from the step's start
+                z = monitor.after_step(z, lam, None if settings.reuse else step.factorization)
                 if check and monitor.switched_at(lam):
                     count = monitor.count()          # the inertia at the switched state
                     sign = (-1) ** count if count is not None else \
