@@ -592,9 +592,11 @@ class Model:
             n /= np.linalg.norm(n)
             for v in (n, np.cross(t, n)):
                 axis = np.flatnonzero(v)
-                if axis.size == 1 and abs(float(v[axis[0]])) == 1.0:
+                if axis.size == 1 and abs(float(v[axis[0]])) == 1.0 and \
+                        not any(int(i) in self._fixed for i in d["r_x"]):
                     # a tangent along a global axis: the constraint fixes one component of r_x at its reference
-                    # value (the elimination would give exactly that, as a selection), without a linear system
+                    # value (the elimination would give exactly that, as a selection), without a linear system;
+                    # not where r_x is already prescribed: the constraint then tells an inconsistent clamp
                     self._fix(d["r_x"][axis])
                 else:
                     self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))

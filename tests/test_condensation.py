@@ -96,3 +96,18 @@ def test_inconsistent_constraints_are_named():
     linear = [(np.array([0, 1]), np.array([1.0, 1.0]), 1.0), (np.array([0, 1]), np.array([2.0, 2.0]), 3.0)]
     with pytest.raises(ValueError, match="constraints are inconsistent: after elimination a row reads 0 = -0.5"):
         constraints.condense(4, {}, linear)
+
+
+def test_a_cable_clamp_over_a_prescribed_tangent_is_refused_not_overwritten():
+    # the clamp holds the tangent's direction; a prescribed r_x along another one contradicts it, whether the
+    # tangent lies on a global axis (where the clamp fixes components) or not
+    import ancf_fem as af
+    for end in ((1.0, 0.0, 0.0), (1.0, 1.0, 0.0)):
+        b = af.Beam.straight((0, 0, 0), end, 3, af.Rectangle(0.01, 0.01), af.Material(E=2.1e11, nu=0.3),
+                             element="cable")
+        m = af.Model([b])
+        m.prescribe(b, "start", "r_x", [0.0, 0.0, 1.0])
+        m.clamp(b)
+        m.force(b, "end", (0.0, 0.0, -1.0))
+        with pytest.raises(ValueError, match="inconsistent"):
+            af.solve_static(m, load_steps=1)

@@ -341,6 +341,8 @@ class Scene:
             write_json(directory / "result.json", data)
             raise
         solve_time = time.perf_counter() - t0
+        if outcome.after is not None:
+            outcome.after()
         data = self._header(model)          # bookkeeping of result.json: not part of the analysis' time
         progress.done()
         if verbose:
@@ -588,6 +590,7 @@ class _Outcome:
     writer: Any = None
     _forces: Resultants | None = field(default=None, repr=False)
     summary: Any = None        # () -> more of result.json, computed after the analysis' time is taken
+    after: Any = None          # () -> None: messages printed after the analysis' time is taken
 
     def forces(self, model: Model) -> Resultants:
         """The shown state's section forces, each computed once for every writer (VTK, PNGs, result.json)."""
@@ -732,8 +735,10 @@ def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) 
         return {"modes": {"frequency_hz": np.asarray(res.frequency_hz), "omega": np.asarray(res.omega),
                           "kind": kinds()}}
 
-    if hasattr(res, "table") and progress.active:
-        progress.note(res.table())
+    def after() -> None:
+        # the table reads the modes' names: printed after the analysis' time is taken, quiet or not
+        if hasattr(res, "table") and progress.active:
+            progress.note(res.table())
 
     def write(s: Scene, m: Model, d: Path, forces: Resultants) -> dict[str, Path]:
         files: dict[str, Path] = {}
@@ -753,7 +758,7 @@ def _run_modal(scene: Scene, model: Model, *, params: dict, progress: Progress) 
                                                   d / f"{s.output.stem}.png")
         return files
 
-    return _Outcome(res, q, data, pre.history if pre is not None else [], write, summary=summary)
+    return _Outcome(res, q, data, pre.history if pre is not None else [], write, summary=summary, after=after)
 
 
 def _run_buckling(scene: Scene, model: Model, *, params: dict, progress: Progress) -> _Outcome:

@@ -169,8 +169,11 @@ def element_kinds(keys: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.nda
     the coordinates they were computed from), the same order as the round-off already in each element's node
     positions, so the representative's reference operators perturb each element's stiffness by O(eps X / l)
     relative, l the element length: the size of the perturbation the node positions' own rounding makes. The
-    reference state itself stays exact: every evaluator keeps each element's own reference coordinates or
-    strains (stress-free to the bit)."""
+    reference state itself stays exact for the static evaluators (the continuum kernel and the structural one keep
+    each element's own reference coordinates or strains: stress-free to the bit). ``GramEnergy`` (the
+    energy-momentum scheme, damping) forms (X:g - L) / 2 from absolute coordinates and the representative's L:
+    at the reference it is zero only to the round-off of those Gram matrices, which grows with the distance from
+    the origin (measured: a beam 2 km off the origin, U(q0) 0.085 J grouped, 0.056 J per element)."""
     keys = np.asarray(keys, dtype=float)
     nel, m = keys.shape
     labels = np.empty((nel, m), dtype=np.int64)

@@ -383,7 +383,8 @@ class LinearSolver:
         definite one, the common case, is factorized by the banded Cholesky (``positive_definite``: a third of the
         LU's work, and only the upper band stored), an indefinite one by the LU as any other."""
         jacobi = self.choice.jacobi if jacobi is None else jacobi
-        if jacobi and self._spd is not None:
+        if jacobi and symmetric and self._spd is not None:
+            # (only for a matrix the caller knows symmetric: the factor holds the upper band alone)
             F = self._cholesky(data)
             if F is not None:
                 return F

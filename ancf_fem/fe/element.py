@@ -79,7 +79,9 @@ def kron_eye3(A: np.ndarray, into: np.ndarray | None = None) -> np.ndarray:
     place instead (and returned)."""
     n, ns = A.shape[:2]
     out = np.zeros((n, 3 * ns, 3 * ns)) if into is None else into
-    v = out.reshape((n, ns, 3, ns, 3), copy=False)       # a view (raises rather than copy): the sum lands in out
+    v = out.reshape((n, ns, 3, ns, 3))
+    if not np.may_share_memory(v, out):                   # a copy (a non-contiguous ``into``): the sum would be lost
+        raise ValueError("kron_eye3: into must be a C-contiguous (n, 3 ns, 3 ns) array")
     for c in range(3):
         v[:, :, c, :, c] += A
     return out
