@@ -272,14 +272,14 @@ def det_parity(K: sp.spmatrix) -> int:
     return 0 if sign > 0 else 1
 
 
-def _real_eigenpairs(K: sp.spmatrix, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """Real eigenvalues (ascending) and right eigenvectors of the (not symmetric) K: all of them up to DENSE_LIMIT,
-    else the k nearest zero (shift-invert Arnoldi)."""
+def _real_eigenpairs(K: sp.spmatrix, k: int, dense_limit: int = DENSE_LIMIT) -> tuple[np.ndarray, np.ndarray]:
+    """Real eigenvalues (ascending) and right eigenvectors of the (not symmetric) K: all of them up to
+    ``dense_limit`` coordinates, else the k nearest zero (shift-invert Arnoldi)."""
     n = K.shape[0]
-    if n <= DENSE_LIMIT:
+    if n <= dense_limit:
         w, V = sl.eig(K.toarray())
     else:
-        w, V = spla.eigs(sp.csc_matrix(K), k=min(k, n - 2), sigma=0.0)
+        w, V = spla.eigs(sp.csc_matrix(K), k=min(k, n - 2), sigma=0.0, which="LM")
     scale = max(float(np.max(np.abs(w))), 1e-300)
     real = np.abs(w.imag) <= 1e-9 * scale
     w, V = w.real[real], V[:, real].real
@@ -600,16 +600,8 @@ class PathMonitor:
         key = ("near", float(lam), z.tobytes())
         hit = self._eigen.get(key)
         if hit is None:
-            K = self._tangent(z, lam)
-            n = K.shape[0]
-            if n <= _SPARSE_K + 2:
-                hit = _real_eigenpairs(K, _SPARSE_K)
-            else:
-                w, V = spla.eigs(K, k=_SPARSE_K, sigma=0.0, which="LM")
-                real = np.abs(w.imag) <= 1e-9 * max(float(np.max(np.abs(w))), 1e-300)
-                w, V = w.real[real], V[:, real].real
-                order = np.argsort(w)
-                hit = (w[order], V[:, order])
+            # Arnoldi from a few more coordinates than eigenpairs asked (ARPACK needs k < n - 1)
+            hit = _real_eigenpairs(self._tangent(z, lam), _SPARSE_K, dense_limit=_SPARSE_K + 2)
             self.eigen_solves += 1
             self._eigen[key] = hit
         return hit[0].copy(), hit[1].copy()
