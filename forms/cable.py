@@ -120,11 +120,7 @@ def mass(rho_area: float) -> BilinearForm:
 def hermite_mass(length: float) -> np.ndarray:
     """int_0^l h_i h_j dx of the four cubic Hermite functions (value A, slope A, value B, slope B), (4, 4): the
     classical consistent mass of a cubic beam element, l / 420 [[156, 22 l, 54, -13 l], ...]."""
-    l = float(length)
-    return l / 420.0 * np.array([[156.0, 22 * l, 54.0, -13 * l],
-                                 [22 * l, 4 * l**2, 13 * l, -3 * l**2],
-                                 [54.0, 13 * l, 156.0, -22 * l],
-                                 [-13 * l, -3 * l**2, -22 * l, 4 * l**2]])
+    return hermite_masses([float(length)])[0]
 
 
 def hermite_masses(lengths) -> np.ndarray:

@@ -226,21 +226,22 @@ def reference_key(basis, q0_beam: np.ndarray, positions=(0, 4)) -> tuple[np.ndar
     mag[list(positions)] = np.max(norms[:, list(positions)])                         # X of the positions
     DF = basis.mapping.DF(basis.X)[0, 0][:, 0]
     xmax = np.max(np.abs(basis.mesh.p))
-    eps = np.finfo(float).eps
-    tol = KEY_ULPS * eps * np.r_[np.repeat(mag, 3), xmax]
-    return np.concatenate([Qf.reshape(Qf.shape[0], -1), DF[:, None]], axis=1), tol
+    key = np.concatenate([Qf.reshape(Qf.shape[0], -1), DF[:, None]], axis=1)
+    return key, key_tol(np.r_[np.repeat(mag, 3), xmax])
+
+
+def key_tol(magnitudes: np.ndarray) -> np.ndarray:
+    """The bound ``element_kinds`` groups within, per key column: KEY_ULPS ulps of the magnitude of the inputs
+    that column was computed from (the round-off of the mesh construction; ``element_kinds``)."""
+    return KEY_ULPS * np.finfo(float).eps * np.asarray(magnitudes, dtype=float)
 
 
 def reference_tensors(point_sets: list[PointSet], gradient_sets: tuple = (),
-                      kinds: tuple[np.ndarray, np.ndarray] | None = None) -> ReferenceTensors:
+                      kinds: tuple[np.ndarray, np.ndarray] = ()) -> ReferenceTensors:
     """Fold the point sets (and the torsion correction's gradient sets) of one beam into its reference
-    tensors, once per kind: ``kinds`` = (kind, first) of ``element_kinds`` (None: elements equal to the bit
-    share)."""
-    nel = point_sets[0].B.shape[0]
-    if kinds is None:
-        sig = np.concatenate([np.concatenate([ps.B.reshape(nel, -1), ps.w], axis=1) for ps in point_sets] +
-                             [np.concatenate([gs.M.reshape(nel, -1), gs.w], axis=1) for gs in gradient_sets], axis=1)
-        kinds = element_kinds(sig, np.zeros(sig.shape[1]))
+    tensors, once per kind: ``kinds`` = (kind, first) of ``element_kinds`` (of ``reference_key``)."""
+    if len(kinds) != 2:
+        raise ValueError("reference_tensors needs kinds = (kind, first) of element_kinds")
     kind, first = kinds
     n2 = point_sets[0].B.shape[2] ** 2
     X = np.zeros((first.size, n2, n2))

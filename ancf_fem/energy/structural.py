@@ -179,8 +179,7 @@ class StructuralEnergy:
         # (kernel.element_kinds: the operators are functions of the parameter length dx/dxi, the weights of it
         # and of the stiffnesses, omega / |dx/dxi|; each bound KEY_ULPS eps of its inputs' magnitude)
         stiff = self.omega / Le[:, None]
-        eps = np.finfo(float).eps
-        tol = kernel.KEY_ULPS * eps * np.r_[np.max(np.abs(basis.mesh.p)), np.max(np.abs(stiff), axis=0)]
+        tol = kernel.key_tol(np.r_[np.max(np.abs(basis.mesh.p)), np.max(np.abs(stiff), axis=0)])
         self.kind, first = kernel.element_kinds(np.concatenate([self.DF[:, None], stiff], axis=1), tol)
         self.Ag_k, self.An_k = np.ascontiguousarray(self.Ag[first]), np.ascontiguousarray(self.An[first])
         self.DF_k, self.omega_k = np.ascontiguousarray(self.DF[first]), np.ascontiguousarray(self.omega[first])
