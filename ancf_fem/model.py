@@ -24,16 +24,14 @@ from .fe.quadrature import gauss_line
 from .validate import finite_vector, integer_in
 
 ELASTIC_MODELS = ("continuum", "structural")
+#: (e_k x v)_c = v @ _CROSS[:, 3 c + k]: the cross products of the axes with a vector v (3,), _CROSS[j, 3 c + k] =
+#: eps_ckj (Levi-Civita), for ``Model.rigid_modes``
+_CROSS = np.cross(np.eye(3)[:, None], np.eye(3)[None]).transpose(1, 2, 0).reshape(3, 9)
 #: the rotation a point moment works on, per elastic model (docs/elastic_models.md, "Point moments"): "section"
 #: (the polar frame of r_y, r_z, ``fe.loads.SectionMoment``), "tangent" (bending on the tangent, torque on
 #: the section: ``fe.loads.TangentMoment``; the cable's moments always work on its tangent);
 #: ``forms.loads.point_moment`` (the spin of [r_x r_y r_z], Chrono's load) stays as the test oracle of the
 #: former load
-#: (e_k x v)_c = v @ _CROSS[:, 3 c + k]: the cross products of the axes with a vector v (3,), _CROSS[j, 3 c + k] =
-#: eps_ckj (Levi-Civita), for ``Model.rigid_modes``
-_CROSS = np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]],
-                   [[0.0, 0.0, -1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
-                   [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]]).reshape(3, 9)
 MOMENT_WORK = {"continuum": "section", "structural": "section", "structural-euler-bernoulli": "tangent"}
 
 
@@ -457,7 +455,7 @@ class Model:
         U, R, data = self.internal_data(q, order)
         return U, R, (self.pattern().csr(data) if data is not None else None)
 
-    def mixed_data(self, q, dq, approximate: bool = False, base=None):
+    def mixed_data(self, q, dq, base=None):
         """U, dU/dq (n,) and the mixed-integration-point tangent as pattern data at q after the Newton increment dq
         (Magisano, Leonetti & Garcea 2017, CMAME 313:986), or None where a beam's energy has none (then the
         caller uses the plain tangent).
@@ -472,9 +470,8 @@ class Model:
         Continuum energy: the Green strain is quadratic in q, E(q) = E(q - dq) + dE[dq] + E2(dq) with E2(dq) =
         dE_dq[dq] / 2, so the change of the tangent is -1/2 of the initial-stress matrix of dq's linearized strain
         about dq itself (``kernel.stress_matrix(dq, dq)``), for any base state. Structural and cable energies (sums of
-        1/2 k eps(q)^2 over strain measures): the evaluator's ``mixed(qe, dqe)``, exact for them. For another
-        evaluator with only ``stress_matrix``, ``approximate=True`` takes the change to second order,
-        -(S(q, dq) - S(q - dq, dq)) / 2 (two initial-stress matrices more per iteration).
+        1/2 k eps(q)^2 over strain measures): the evaluator's ``mixed(qe, dqe)``, exact for them. An evaluator
+        without ``mixed`` gives None (the plain tangent).
 
         ``base``: the state q_p whose linearized strain the stresses extrapolate by dq (default q - dq); a predicted
         start differs from it (``ancf_fem.solvers.predictor``). Continuum: with D = q - q_p, sigma_lin - C E(q) =
@@ -495,16 +492,7 @@ class Model:
                 if pe is not None:
                     Ke = Ke + ev.stress_matrix(pe, de - D)
             elif hasattr(ev, "mixed"):
-                try:
-                    Ue, Re, Ke = ev.mixed(qe, de) if pe is None else ev.mixed(qe, de, pe)
-                except NotImplementedError:         # e.g. a compiled kernel without it: the plain tangent
-                    return None
-            elif approximate and hasattr(ev, "stress_matrix") and pe is None:
-                try:
-                    Ue, Re, Ke = ev(qe, 2)
-                    Ke = Ke - 0.5 * (ev.stress_matrix(qe, de) - ev.stress_matrix(qe - de, de))
-                except NotImplementedError:
-                    return None
+                Ue, Re, Ke = ev.mixed(qe, de) if pe is None else ev.mixed(qe, de, pe)
             else:
                 return None
             U += float(Ue.sum())
@@ -580,7 +568,7 @@ class Model:
         The quintic element needs nothing more: r, r_y, r_z remove the six rigid motions, and r_xx, r_yx,
         r_zx (root curvature, twist rate and section stretch rates) are free at a clamped root.
         The cable (no section vectors) is clamped by r and the direction of r_x (two linear constraints
-        perpendicular to the reference axis, two fixed components of r_x where that axis is a global one; its length,
+        perpendicular to the reference axis, which the condensation makes a selection where that axis is a global one; its length,
         the root's axial strain, stays free)."""
         d = self.dofs(beam, where, "where")
         if not self.beam(beam).family.has_section:
@@ -591,15 +579,8 @@ class Model:
             n = np.cross(t, p)
             n /= np.linalg.norm(n)
             for v in (n, np.cross(t, n)):
-                axis = np.flatnonzero(v)
-                if axis.size == 1 and abs(float(v[axis[0]])) == 1.0 and \
-                        not any(int(i) in self._fixed for i in d["r_x"]):
-                    # a tangent along a global axis: the constraint fixes one component of r_x at its reference
-                    # value (the elimination would give exactly that, as a selection), without a linear system;
-                    # not where r_x is already prescribed: the constraint then tells an inconsistent clamp
-                    self._fix(d["r_x"][axis])
-                else:
-                    self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
+                # along a global axis a constraint with one unit coefficient: the condensation makes it a selection
+                self.constrain(d["r_x"], v, float(v @ q0[d["r_x"]]))
             return
         self._fix(np.concatenate([d["r"], d["r_y"], d["r_z"]]))
         if self.euler_bernoulli:

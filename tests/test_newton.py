@@ -407,7 +407,8 @@ def test_a_diverging_load_step_is_cut_after_a_few_iterations_and_the_history_say
     failed = [h for h in res.history if not h["converged"]]
     assert failed and all(h["iterations"] <= 5 for h in failed)                    # max_iter is 30
     assert all("diverging" in h["reason"] and "Theta" in h["reason"] for h in failed)
-    assert all(h["reason"] == "no convergence in 30 iterations" for h in slow.history if not h["converged"])
+    slow_failed = [h for h in slow.history if not h["converged"]]
+    assert slow_failed and all(h["reason"] == "no convergence in 30 iterations" for h in slow_failed)
     assert sum(h["iterations"] for h in res.history) < 0.4 * sum(h["iterations"] for h in slow.history)
     assert np.abs(res.state - slow.state).max() < 1e-10
     assert np.linalg.norm(res.position(beam, "end")) < 3e-3                          # measured 1.96e-3 at 8 elements

@@ -11,7 +11,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..fe.assembly import FailedFactorization, SingularMatrix
-from .newton import Evaluation, NewtonSettings, Problem, newton
+from .newton import Evaluation, NewtonSettings, Problem, newton, norm2
 from ..fe.quadrature import gauss3
 
 INTEGRATORS = ("generalized-alpha", "hht", "newmark", "explicit", "energy-momentum")
@@ -102,11 +102,6 @@ def alpha_parameters(integrator: str, rho_inf: float, beta: float | None = None,
     raise ValueError(f"integrator {integrator!r} is not a Newmark-family scheme")
 
 
-def _norm(x: np.ndarray) -> float:
-    """Euclidean norm (what np.linalg.norm gives, without its per-call overhead)."""
-    return math.sqrt(float(x @ x))
-
-
 class _Timer:
     def __init__(self, timing: dict, key: str) -> None:
         self.timing, self.key = timing, key
@@ -168,7 +163,7 @@ class _StepProblem(Problem):
             r, g, A, Bl, Gz, fscale, extra = self.assemble(x[:nz], x[nz:], tangent)
         self.timing["evaluations"] += 1
         self.timing["tangents"] += bool(tangent)
-        rn = _norm(r)
+        rn = norm2(r)
         gn = float(np.max(np.abs(g))) if g.size else 0.0
         side_ok = gn <= self.settings.xtol * self.qscale
         F, floor_scale = None, 0.0
@@ -316,10 +311,6 @@ class _Implicit:
         self.sys = sys
         self._kept: dict = {}           # step size -> factorization of the iteration matrix (modified Newton)
 
-    def forget(self) -> None:
-        """Drop the kept factorization (the next step starts with a fresh iteration matrix)."""
-        self._kept.clear()
-
     def kept_arrays(self) -> dict[str, np.ndarray]:
         """The kept factorization as the arrays it was made of (references, no copies; empty when none): stored
         with a restart point, so that a resumed run takes the very same iterates as the uninterrupted one."""
@@ -371,10 +362,10 @@ class NewmarkFamily(_Implicit):
         # what does not change within the step, once: the previous step's weighted terms, the driven part of
         # the inertia, and the external force when it does not depend on the state (no point moments)
         prior = am * s.inertia + af * s.F
-        prior_scale = _norm(s.F) + _norm(s.inertia)
+        prior_scale = norm2(s.F) + norm2(s.inertia)
         inertia_c = sys.reduce_vector(M @ cdd1) if d1.size else None
         loads = None if sys.state_loads else sys.external(s.q, False)
-        loads_scale = None if loads is None else _norm(sys.reduce_vector(loads[0]))
+        loads_scale = None if loads is None else norm2(sys.reduce_vector(loads[0]))
         no_damping = np.zeros(sys.n)
 
         k_acc = 1.0 / (b * h * h)
@@ -396,8 +387,8 @@ class NewmarkFamily(_Implicit):
             F1 = sys.reduce_vector(Ff)
             in1 = sys.Mz_csr @ zdd1 if inertia_c is None else sys.Mz_csr @ zdd1 + inertia_c
             r = ((1.0 - am) * in1 + prior + (1.0 - af) * F1) / (1.0 - af)
-            fscale = _norm(in1) + _norm(sys.reduce_vector(dU1)) + prior_scale + \
-                (_norm(sys.reduce_vector(Q1)) if loads_scale is None else loads_scale)
+            fscale = norm2(in1) + norm2(sys.reduce_vector(dU1)) + prior_scale + \
+                (norm2(sys.reduce_vector(Q1)) if loads_scale is None else loads_scale)
             A = Bl = Gz = None
             if tangent:
                 data = cm * sys.M_data + sys.model_data(Kd)
@@ -478,7 +469,7 @@ class EnergyMomentum(_Implicit):
         loads = None if sys.state_loads else sys.external(s.q, False)
         avg = None if loads is None else 0.5 * (s.Q + loads[0])
         avg_z = None if avg is None else sys.reduce_vector(avg)
-        avg_scale = None if avg_z is None else _norm(avg_z)
+        avg_scale = None if avg_z is None else norm2(avg_z)
         start = self.sys.gram.start(s.q) if self.kind == "gram" else None      # the Gram terms of q0
 
         def assemble(z1, lam1, tangent):
@@ -504,7 +495,7 @@ class EnergyMomentum(_Implicit):
             Ga, Ha = sys.averaged_constraints(s.q, q1, lam1) if sys.m else (None, None)
             if sys.m:
                 r += sys.reduce_vector(Ga.T @ lam1)
-            fscale = _norm(in_z) + _norm(dU_z) + (_norm(Qa_z) if avg_scale is None else avg_scale)
+            fscale = norm2(in_z) + norm2(dU_z) + (norm2(Qa_z) if avg_scale is None else avg_scale)
             A = Bl = Gz = None
             if tangent:
                 Jd = sys.model_data(J)    # model-pattern data (the Gram form and the averaged tangent)
@@ -551,9 +542,6 @@ class CentralDifference:
             raise ValueError("the explicit scheme does not take joints (Lagrange multipliers); use supports "
                              "(condensation) or an implicit integrator")
         self.sys, self.lu = sys, mass_lu
-
-    def forget(self) -> None:
-        """Nothing is kept between explicit steps but the mass factorization."""
 
     def kept_arrays(self) -> dict[str, np.ndarray]:
         return {}

@@ -20,6 +20,12 @@ from ..validate import finite_positive, integer_at_least, nonnegative
 _EPS = float(np.finfo(float).eps)
 
 
+def norm2(x: np.ndarray) -> float:
+    """|x|_2 of a vector, as np.linalg.norm computes it (sqrt of x . x), without its dispatch (the solvers' hot
+    loops take several per iteration of small vectors)."""
+    return math.sqrt(float(x @ x))
+
+
 @dataclass(frozen=True)
 class NewtonSettings:
     """How Newton's method iterates and when it stops.
@@ -50,8 +56,7 @@ class NewtonSettings:
     residual grows above the tolerance; a factorization handed in that diverges so (the residual grows, or Theta_k
     >= 1) before any refresh stops the solve (the caller restarts with a fresh one). ``mixed``:
     the mixed-integration-point tangent where the problem offers it (``Model.mixed_data``: exact for the continuum,
-    structural and cable energies); ``mixed_approximate`` also for an evaluator that has only an initial-stress
-    matrix (its second-order form, two ``stress_matrix`` calls per iteration). ``probe``: once
+    structural and cable energies). ``probe``: once
     the increment test holds, evaluate the residual alone first (the tangent only if that is not yet converged).
 
     ``monotonicity`` (None: on with the mixed tangent, ``mixed``, and without ``reuse``; True, False: on, off): stop
@@ -90,7 +95,6 @@ class NewtonSettings:
     reuse: bool = False
     contraction: float = 0.25
     mixed: bool = True
-    mixed_approximate: bool = False
     probe: bool = True
     rate_test: bool = False
     monotonicity: bool | None = None

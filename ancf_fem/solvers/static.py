@@ -12,7 +12,7 @@ import numpy as np
 
 from ..fe.assembly import FailedFactorization, Factorization, SingularMatrix
 from ..errors import SolverError  # noqa: F401  (re-exported: ancf_fem.solvers.static.SolverError)
-from .newton import Evaluation, NewtonSettings, Problem, newton
+from .newton import Evaluation, NewtonSettings, Problem, newton, norm2
 from .predictor import PathPredictor, Prediction
 from ..io.progress import Bar
 from ..validate import finite_positive, integer_at_least
@@ -127,7 +127,7 @@ class Equilibrium:
             f = model.dead_load().copy()
             fr = self.red.vector(f)
             f.flags.writeable = fr.flags.writeable = False
-            self._dead = (f, fr, _norm(fr))
+            self._dead = (f, fr, norm2(fr))
 
     @property
     def dead_load_norm(self) -> float | None:
@@ -158,10 +158,9 @@ class Equilibrium:
         mixed = None
         if tangent and self.settings.mixed and step is not None:
             if isinstance(step, Prediction):        # a predicted start: the stresses of its tangent part
-                mixed = m.mixed_data(q, cond.lift(step.stress_increment), self.settings.mixed_approximate,
-                                     base=cond.expand(step.base, lam))
+                mixed = m.mixed_data(q, cond.lift(step.stress_increment), base=cond.expand(step.base, lam))
             else:
-                mixed = m.mixed_data(q, cond.lift(step), self.settings.mixed_approximate)
+                mixed = m.mixed_data(q, cond.lift(step))
         _, dU, data = mixed if mixed is not None else self.internal_data(q, 2 if tangent else 1)
         if self._dead is not None:
             f, fr, _ = self._dead
@@ -211,11 +210,11 @@ class LoadStep(Problem):
 
     def evaluate(self, z, tangent, step):
         q, r, fr, data = self.eq.residual(z, self.lam, tangent, step)
-        rn = _norm(r)
+        rn = norm2(r)
         if self.first is None:
             self.first = rn
         fn = self.eq.dead_load_norm
-        scale = max(self.lam * (_norm(fr) if fn is None else fn), self.first, 1e-300)
+        scale = max(self.lam * (norm2(fr) if fn is None else fn), self.first, 1e-300)
         if not tangent:
             return Evaluation(r, rn, scale)
         if self._floor:
@@ -225,12 +224,7 @@ class LoadStep(Problem):
         return Evaluation(r, rn, scale, F, fs)
 
     def residual_norm(self, z):
-        return _norm(self.eq.residual(z, self.lam, False)[1])
-
-
-def _norm(x: np.ndarray) -> float:
-    """|x|_2 of a vector, as np.linalg.norm computes it (sqrt of x . x) without its dispatch."""
-    return math.sqrt(float(x @ x))
+        return norm2(self.eq.residual(z, self.lam, False)[1])
 
 
 def _newton(eq: Equilibrium, z: np.ndarray, lam: float, settings: NewtonSettings, qscale: float):

@@ -512,8 +512,9 @@ def test_newton_failure_in_a_scene_exits_1_and_the_message_reports_step_iteratio
     assert err.startswith("ancf: the solver failed: static solve failed at load factor")
     m = FAILURE.search(err)
     last = api.history[-1]
-    # each correction evaluated, at most max_iter = 6 (past the limit the monotonicity test cuts the step earlier)
-    assert not last["converged"] and len(last["residuals"]) == last["iterations"] + 1 <= 7
+    # each correction evaluated; past the limit the monotonicity test cuts the step before max_iter = 6 (measured 2)
+    assert not last["converged"] and len(last["residuals"]) == last["iterations"] + 1
+    assert last["iterations"] < 6 and "monotonicity test" in last["reason"]
     assert float(m.group(1)) == pytest.approx(last["load_factor"], rel=1e-5)   # 0.265503: past the limit
     assert 0.2 < float(m.group(1)) < 0.3
     assert float(m.group(2)) < 1e-4                                         # cut back to the minimum step
