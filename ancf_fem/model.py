@@ -568,8 +568,8 @@ class Model:
         The quintic element needs nothing more: r, r_y, r_z remove the six rigid motions, and r_xx, r_yx,
         r_zx (root curvature, twist rate and section stretch rates) are free at a clamped root.
         The cable (no section vectors) is clamped by r and the direction of r_x (two linear constraints
-        perpendicular to the reference axis, which the condensation makes a selection where that axis is a global one; its length,
-        the root's axial strain, stays free)."""
+        perpendicular to the reference axis, which the condensation makes a selection where that axis is a global
+        one; its length, the root's axial strain, stays free)."""
         d = self.dofs(beam, where, "where")
         if not self.beam(beam).family.has_section:
             q0 = self.reference_state()

@@ -56,12 +56,13 @@ class Condensation:
         return q + self.T @ z
 
     def lift(self, dz: np.ndarray) -> np.ndarray:
-        """T dz (n,): the change of q of a change dz of the free coordinates (a scatter for a selection)."""
-        if self._selection and np.ndim(dz) == 1:
-            dq = np.zeros(self.base.size)
+        """T dz ((n,) or (n, k) for columns dz (nz, k)): the change of q of a change dz of the free coordinates (a
+        scatter for a selection: T is then never built)."""
+        if self._selection:
+            dq = np.zeros((self.base.size,) + np.shape(dz)[1:])
             dq[self.free] = dz
             return dq
-        return self.T @ dz
+        return np.asarray(self.T @ dz)
 
     def reduce(self, q: np.ndarray) -> np.ndarray:
         return q[self.free]

@@ -136,16 +136,6 @@ def _reduced(model, q: np.ndarray, lam: float, mass: sp.spmatrix | None = None, 
     return cond, T, K, M
 
 
-def _lift(cond, V: np.ndarray) -> np.ndarray:
-    """T V (n, k) in full coordinates: a scatter when T selects free coordinates (supports only; T is then never
-    built), else the sparse product."""
-    if cond.selection:
-        out = np.zeros((cond.base.size, V.shape[1]))
-        out[cond.free] = V
-        return out
-    return np.asarray(cond.T @ V)
-
-
 def _reduced_dense(model, q: np.ndarray, lam: float, mass: sp.spmatrix | np.ndarray):
     """(condensation, T^T K_t T, T^T M T): the reduced symmetric matrices as dense arrays for the dense eigensolver,
     straight from the pattern data through the model's Reduction (no sparse matrix is built and converted: at the
@@ -503,7 +493,7 @@ def solve_modes(model, k: int = 10, state=None, sigma: float | None = None, rota
     V = V / np.sqrt(np.einsum("ik,ik->k", V, M @ V))
     V = V * np.where(V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])] < 0.0, -1.0, 1.0)
     # the names (Modes.kind, shares, rigid_share) are computed when first read
-    return Modes(model, q, ev, _lift(cond, V), method, rotary, settings)
+    return Modes(model, q, ev, cond.lift(V), method, rotary, settings)
 
 
 # ---- naming the modes -------------------------------------------------------------------------
